@@ -1,0 +1,85 @@
+"""US76 against the standard's published table (MODEL.md), smoothness of lambda, ranges."""
+import importlib.util
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tethersat.atmosphere import Exponential, US76
+from tethersat.errors import AtmosphereRangeError
+
+# U.S. Standard Atmosphere 1976, Table I, as listed in MODEL.md [km -> kg/m^3].
+PUBLISHED = {86: 6.958e-6, 90: 3.416e-6, 100: 5.604e-7, 110: 9.708e-8, 120: 2.222e-8,
+             130: 8.152e-9, 140: 3.831e-9, 150: 2.076e-9, 180: 5.194e-10, 200: 2.541e-10,
+             250: 6.073e-11, 300: 1.916e-11, 400: 2.803e-12, 500: 5.215e-13}
+
+
+@pytest.mark.parametrize("h_km, rho", sorted(PUBLISHED.items()))
+def test_us76_within_one_percent_of_published_value(us76, h_km, rho):
+    assert us76.density(h_km * 1e3) == pytest.approx(rho, rel=0.01)
+    assert us76.delta(h_km * 1e3) * 1.225 == pytest.approx(rho, rel=0.01)
+
+
+@pytest.mark.parametrize("h_km", [95.0, 165.0, 350.0, 750.0])
+def test_us76_between_published_values_is_bracketed_log_linearly(us76, h_km):
+    # ln(rho) is convex-ish between table points: it must lie between its neighbours.
+    keys = sorted(PUBLISHED) + [600, 1000]
+    lo = max(k for k in keys if k < h_km)
+    hi = min(k for k in keys if k > h_km)
+    r = us76.density(h_km * 1e3)
+    assert us76.density(hi * 1e3) < r < us76.density(lo * 1e3)
+
+
+def test_lambda_has_no_jump_above_half_a_percent_in_80_to_400_km(us76):
+    h = np.arange(80e3, 400e3 + 1.0, 5.0)
+    lam = us76.log_gradient(h)
+    assert np.all(lam < 0.0)
+    jumps = np.abs(np.diff(lam) / lam[:-1])
+    assert jumps.max() < 0.005
+    # and at the 1-km knots, left and right limits agree (C2 spline, so to rounding)
+    knots = np.arange(81e3, 400e3, 1e3)
+    left, right = us76.log_gradient(knots - 1e-6), us76.log_gradient(knots + 1e-6)
+    assert np.max(np.abs(left - right) / np.abs(left)) < 1e-6
+
+
+def test_lambda_is_the_derivative_of_ln_rho(us76):
+    h = np.array([85e3, 120e3, 140e3, 250e3, 700e3])
+    d = 1.0
+    fd = (np.log(us76.density(h + d)) - np.log(us76.density(h - d))) / (2 * d)
+    np.testing.assert_allclose(us76.log_gradient(h), fd, rtol=1e-6)
+
+
+def test_scalar_and_array_paths_agree(us76):
+    h = np.linspace(80e3, 1000e3, 1237)
+    np.testing.assert_allclose(us76.delta_array(h), [us76.delta(float(v)) for v in h], rtol=1e-14)
+    np.testing.assert_allclose(us76.delta_array(h) * 1.225, us76.density(h), rtol=1e-12)
+
+
+@pytest.mark.parametrize("h", [79_999.0, 1_000_001.0, math.nan])
+def test_out_of_range_is_an_error_never_extrapolated(us76, h):
+    with pytest.raises(AtmosphereRangeError, match="altitude_m must be in"):
+        us76.delta(h)
+    with pytest.raises(AtmosphereRangeError):
+        us76.density(np.array([100e3, h]))
+
+
+def test_exponential_model_is_analytic():
+    atm = Exponential(rho0_kg_m3=1e-9, h0_m=150e3, scale_height_m=20e3)
+    assert atm.density(170e3) == pytest.approx(1e-9 / math.e, rel=1e-14)
+    assert atm.log_gradient(123e3) == pytest.approx(-1 / 20e3, rel=1e-14)
+    assert atm.density_gradient(150e3) == pytest.approx(-1e-9 / 20e3, rel=1e-14)
+
+
+@pytest.mark.skipif(importlib.util.find_spec("ussa1976") is None, reason="needs ussa1976")
+def test_committed_table_regenerates_from_its_script(tmp_path):
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("mk", root / "tools" / "make_us76_table.py")
+    mk = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mk)
+    fresh = mk.table()
+    committed = np.loadtxt(root / "tethersat" / "data" / "us76_density.csv", delimiter=",",
+                           skiprows=2)
+    np.testing.assert_allclose(committed, fresh, rtol=1e-12, atol=0)

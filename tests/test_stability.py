@@ -1,0 +1,72 @@
+"""Eq. (12) against a finite-difference Jacobian; Routh discriminant; equilibrium."""
+import numpy as np
+import pytest
+
+from tethersat.dynamics import rhs_inplane
+from tethersat.perturbation import jacobians
+from tethersat.stability import equilibrium, linear_analysis, routh_discriminant, state_matrix
+
+from conftest import case
+
+
+def fd_jacobian(f, x0, h=1e-7):
+    x0 = np.asarray(x0, dtype=float)
+    cols = []
+    for j in range(len(x0)):
+        d = np.zeros_like(x0)
+        d[j] = h * max(1.0, abs(x0[j]))
+        cols.append((f(x0 + d) - f(x0 - d)) / (2 * d[j]))
+    return np.array(cols).T
+
+
+@pytest.mark.parametrize("L, m", [(60, 500.0), (100, 500.0), (100, 1000.0), (85, 700.0)])
+def test_eq12_matches_finite_difference_jacobian(us76, L, m):
+    p = case(L, m)
+    eq = equilibrium(p, us76)
+    J = state_matrix(eq)
+    fd = fd_jacobian(lambda xi: rhs_inplane(0.0, xi, p, us76), [eq.x, eq.y, 0.0, 0.0])
+    np.testing.assert_allclose(J, fd, rtol=1e-5, atol=1e-7 * np.abs(J).max())
+
+
+def test_equilibrium_is_a_rest_point(us76):
+    p = case(100)
+    eq = equilibrium(p, us76)
+    d = rhs_inplane(0.0, [eq.x, eq.y, 0, 0], p, us76)
+    assert np.abs(d).max() < 1e-12 * p.Pi_s
+    assert eq.l == pytest.approx(p.Pi_s / (p.Pi_s - 3.0), rel=1e-15)
+    assert eq.tension_N == pytest.approx(3 * p.mass_kg * p.omega ** 2 * p.length_m * eq.l,
+                                         rel=1e-12)
+
+
+def test_routh_discriminant_sign_follows_the_eigenvalues(us76):
+    for L in (40, 55, 75, 95, 110):
+        la = linear_analysis(case(L), us76)
+        assert la.stable == bool(np.all(la.eigenvalues.real < 0))
+
+
+def test_routh_discriminant_of_a_known_polynomial():
+    # (s^2 + 1)(s^2 + 4) is marginal: a1 = a3 = 0 -> R = 0
+    assert routh_discriminant([1, 0, 5, 0, 4]) == 0.0
+    # roots -1, -2, -3, -4: s^4 + 10 s^3 + 35 s^2 + 50 s + 24
+    assert routh_discriminant([1, 10, 35, 50, 24]) == pytest.approx(
+        (10 * 35 * 50 - 100 * 24 - 2500) / (35 ** 2 - 96))
+
+
+def test_no_drag_libration_tends_to_sqrt3_for_a_stiff_tether(us76):
+    la = linear_analysis(case(60, aero=False).with_(ea_N=2e10), us76)
+    assert la.libration.eigenvalue.imag == pytest.approx(np.sqrt(3), rel=1e-5)
+    assert la.elastic.eigenvalue.imag == pytest.approx(np.sqrt(la.equilibrium.params.Pi_s + 3),
+                                                       rel=1e-5)
+    assert la.libration.damping_ratio == pytest.approx(0.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("L, e, t", [(60, 1.5e-4, 0.7), (100, 1e-3, 3.1)])
+def test_perturbation_jacobians_B_and_C_match_finite_differences(us76, L, e, t):
+    p = case(L, e=e)
+    eq = equilibrium(p, us76)
+    xi = np.array([eq.x + 1e-3, eq.y - 2e-3, 1e-3, -2e-3])
+    B, C = jacobians(t, xi, p, us76)
+    fdB = fd_jacobian(lambda s: rhs_inplane(t, s, p, us76, x_B=0.0, y_B=0.0), xi)
+    fdC = fd_jacobian(lambda b: rhs_inplane(t, xi, p, us76, x_B=b[0], y_B=b[1]), [0.0, 0.0])
+    np.testing.assert_allclose(B, fdB, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(C, fdC, rtol=1e-5, atol=1e-6)

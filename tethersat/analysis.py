@@ -1,0 +1,99 @@
+"""Analysis of runs: pitch and roll figures, phase-plane semi-axes, spectra, Figs. 5 and 9."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .dynamics import orbiter_offset
+from .errors import ParameterError
+from .simulation import Run, pitch_rate
+
+
+def half_range(a) -> float:
+    """Half the peak-to-peak range of a series [its unit]."""
+    a = np.asarray(a)
+    return 0.5 * float(a.max() - a.min())
+
+
+def pitch_semi_axes(run: Run) -> tuple[float, float]:
+    """Phase-plane semi-axes (theta - theta_s [rad], d theta/dt [-]) as the paper draws them:
+    half the peak-to-peak range over the run of each."""
+    theta = run.out["pitch_rad"] - run.eq.pitch_rad
+    return half_range(theta), half_range(pitch_rate(run.params, run.t, run.states))
+
+
+def summary(run: Run) -> dict:
+    """The figures of `tethersat simulate --json`."""
+    o = run.out
+    th, thd = pitch_semi_axes(run)
+    s = {
+        "max_abs_pitch_dev_rad": float(np.abs(o["pitch_rad"] - run.eq.pitch_rad).max()),
+        "max_abs_roll_rad": float(np.abs(o["roll_rad"]).max()),
+        "max_abs_z_dev_m": float(np.abs(o["z_m"] - o["z_m"][0]).max()),
+        "tension_N": {"min": float(o["tension_N"].min()), "max": float(o["tension_N"].max())},
+        "pitch_semi_axes": [th, thd],
+        "duration_s": float(run.time_s[-1]),
+        "samples": int(len(run.time_s)),
+        "equilibrium_pitch_rad": float(run.eq.pitch_rad),
+    }
+    if run.error:
+        s["error"] = run.error
+    return s
+
+
+def spectrum(t, signal, pad: int = 8):
+    """One-sided amplitude spectrum of a uniformly sampled signal against dimensionless angular
+    frequency [-] (units of omega); Hann window, zero padding by ``pad``."""
+    t = np.asarray(t, dtype=float)
+    sig = np.asarray(signal, dtype=float)
+    if len(t) < 8:
+        raise ParameterError(f"spectrum needs at least 8 samples, got {len(t)}")
+    dt = float(t[1] - t[0])
+    if not math.isclose(t[-1] - t[-2], dt, rel_tol=1e-6):   # a run's shortened last step
+        t, sig = t[:-1], sig[:-1]
+    if not np.allclose(np.diff(t), dt, rtol=1e-6, atol=1e-12 * abs(dt)):
+        raise ParameterError("spectrum needs uniformly sampled t")
+    win = np.hanning(len(sig))
+    n = pad * len(sig)
+    amp = np.abs(np.fft.rfft((sig - sig.mean()) * win, n)) * 2.0 / win.sum()
+    freq = 2.0 * np.pi * np.fft.rfftfreq(n, dt)
+    return freq, amp
+
+
+def spectrum_peaks(t, signal, n_peaks: int = 3, min_freq: float = 0.3, pad: int = 8,
+                   min_separation: float | None = None):
+    """The n largest local maxima of the spectrum above min_freq, as (frequency [-], amplitude)
+    sorted by frequency. Peaks closer than ``min_separation`` (default: the window's main-lobe
+    half-width) to a larger one are dropped."""
+    freq, amp = spectrum(t, signal, pad)
+    T = float(t[-1] - t[0])
+    sep = min_separation if min_separation is not None else 2.0 * 2.0 * np.pi / T
+    i = np.flatnonzero((amp[1:-1] > amp[:-2]) & (amp[1:-1] >= amp[2:])) + 1
+    i = i[freq[i] >= min_freq]
+    chosen = []
+    for j in i[np.argsort(amp[i])[::-1]]:
+        if all(abs(freq[j] - freq[c]) >= sep for c in chosen):
+            chosen.append(j)
+        if len(chosen) == n_peaks:
+            break
+    chosen.sort()
+    out = []
+    for j in chosen:   # parabolic interpolation of the peak on log amplitude
+        a, b, c = np.log(amp[j - 1: j + 2] + 1e-300)
+        d = 0.5 * (a - c) / (a - 2 * b + c) if (a - 2 * b + c) != 0 else 0.0
+        out.append((float(freq[j] + d * (freq[1] - freq[0])), float(amp[j])))
+    return out
+
+
+def delta_y_e(run: Run) -> float:
+    """Max |y(t) - y(0) - y_B(t)| over the run [-] (Fig. 5, eccentric case)."""
+    _, y_B = orbiter_offset(run.params.eccentricity, run.params.Pi_l, run.t)
+    y = run.states[:, 1]
+    return float(np.abs(y - y[0] - y_B).max())
+
+
+def delta_z(run: Run) -> float:
+    """Max |z(t) - z(0)| over the run [-] (Fig. 9)."""
+    z = run.states[:, 2]
+    return float(np.abs(z - z[0]).max())

@@ -1,0 +1,191 @@
+"""Atmosphere models: density rho(h) and its log-gradient lambda = d ln(rho)/dh.
+
+The density gradient drives the instability (Eq. 13c), so ln(rho) must be smooth in h: the US76
+model here is a C2 cubic spline of ln(rho) on a 1-km grid, 80-1000 km (table and its provenance in
+``tools/make_us76_table.py``). Both models raise :class:`AtmosphereRangeError` outside their valid
+range instead of extrapolating.
+
+Each model offers the same interface:
+  * ``density(h)`` [kg/m^3], ``log_gradient(h)`` [1/m], ``density_gradient(h)`` [kg/m^4] on floats
+    or arrays;
+  * ``delta(h)``: rho/rho_L [-], the paper's delta (Eq. 8), fast on a float;
+  * ``delta_array(h)``: the same on an array (the batched path).
+"""
+from __future__ import annotations
+
+import math
+from importlib import resources
+
+import numpy as np
+
+from .constants import RHO_SEA_LEVEL_KG_M3
+from .errors import AtmosphereRangeError, ParameterError
+from .params import MAX_ALTITUDE_M, MIN_ALTITUDE_M, _check
+
+_LN_RHO_L = math.log(RHO_SEA_LEVEL_KG_M3)
+
+
+class _RangeChecked:
+    h_min_m: float
+    h_max_m: float
+
+    def _out_of_range(self, h) -> AtmosphereRangeError:
+        h = np.asarray(h, dtype=float)
+        bad = h[~((h >= self.h_min_m) & (h <= self.h_max_m))]
+        return AtmosphereRangeError(
+            f"altitude_m must be in [{self.h_min_m:g}, {self.h_max_m:g}] m for the {self.name} "
+            f"atmosphere, got {float(bad.flat[0])!r}")
+
+    def _check_array(self, h: np.ndarray) -> None:
+        if not (h.min() >= self.h_min_m and h.max() <= self.h_max_m):   # NaN fails too
+            raise self._out_of_range(h)
+
+    def density_gradient(self, h):
+        """d rho/dh [kg/m^4]."""
+        return self.density(h) * self.log_gradient(h)
+
+
+class US76(_RangeChecked):
+    """U.S. Standard Atmosphere 1976 density, geometric altitude 80-1000 km."""
+
+    name = "US76"
+
+    def __init__(self):
+        from scipy.interpolate import CubicSpline
+
+        with resources.files("tethersat").joinpath("data/us76_density.csv").open() as f:
+            tab = np.loadtxt(f, delimiter=",", comments="#", skiprows=2)
+        h, ln_rho = tab[:, 0], tab[:, 1]
+        self.h_min_m, self.h_max_m = float(h[0]), float(h[-1])
+        self._dh = float(h[1] - h[0])
+        if not np.allclose(np.diff(h), self._dh):
+            raise ValueError("US76 table must be on a uniform grid")   # a packaging defect
+        self._spline = CubicSpline(h, ln_rho)              # not-a-knot: C2 everywhere
+        self._dspline = self._spline.derivative()
+        # Polynomial per interval in s = h - h_k, the constant term shifted to give rho/rho_L.
+        c = self._spline.c.T.copy()
+        c[:, 3] -= _LN_RHO_L
+        self._coef = c
+        self._coef_rows = [tuple(map(float, row)) for row in c]
+        self._inv_dh = 1.0 / self._dh
+        self._last = len(self._coef_rows) - 1
+
+    def delta(self, h: float) -> float:
+        """rho(h)/rho_L [-] for one altitude h [m] (the scalar integrator's hot path)."""
+        if not (self.h_min_m <= h <= self.h_max_m):
+            raise self._out_of_range(h)
+        k = int((h - self.h_min_m) * self._inv_dh)
+        if k > self._last:
+            k = self._last
+        s = h - (self.h_min_m + k * self._dh)
+        c0, c1, c2, c3 = self._coef_rows[k]
+        return math.exp(((c0 * s + c1) * s + c2) * s + c3)
+
+    def delta_array(self, h: np.ndarray) -> np.ndarray:
+        """rho(h)/rho_L [-] for an array of altitudes h [m]."""
+        self._check_array(h)
+        k = np.minimum(((h - self.h_min_m) * self._inv_dh).astype(np.intp), self._last)
+        s = h - (self.h_min_m + k * self._dh)
+        c = self._coef[k]
+        return np.exp(((c[..., 0] * s + c[..., 1]) * s + c[..., 2]) * s + c[..., 3])
+
+    def density(self, h):
+        """rho(h) [kg/m^3]."""
+        h = np.asarray(h, dtype=float)
+        self._check_array(h)
+        out = np.exp(self._spline(h))
+        return float(out) if out.ndim == 0 else out
+
+    def log_gradient(self, h):
+        """lambda = d ln(rho)/dh [1/m] (negative: density falls with height)."""
+        h = np.asarray(h, dtype=float)
+        self._check_array(h)
+        out = self._dspline(h)
+        return float(out) if out.ndim == 0 else out
+
+
+class Exponential(_RangeChecked):
+    """rho = rho0 exp(-(h - h0)/H): a single scale height, for analytic tests."""
+
+    name = "exponential"
+
+    def __init__(self, rho0_kg_m3: float = 5.604e-7, h0_m: float = 100e3, scale_height_m: float = 6e3,
+                 h_min_m: float = MIN_ALTITUDE_M, h_max_m: float = MAX_ALTITUDE_M):
+        _check("rho0_kg_m3", rho0_kg_m3, 0.0, 1e3, low_open=True, unit="kg/m^3")
+        _check("h0_m", h0_m, -1e6, 1e7, unit="m")
+        _check("scale_height_m", scale_height_m, 0.0, 1e7, low_open=True, unit="m")
+        if not h_min_m < h_max_m:
+            raise ParameterError(f"h_min_m must be < h_max_m, got {h_min_m!r} >= {h_max_m!r}")
+        self.rho0, self.h0, self.H = float(rho0_kg_m3), float(h0_m), float(scale_height_m)
+        self.h_min_m, self.h_max_m = float(h_min_m), float(h_max_m)
+        self._ln_delta0 = math.log(self.rho0) - _LN_RHO_L
+
+    def delta(self, h: float) -> float:
+        if not (self.h_min_m <= h <= self.h_max_m):
+            raise self._out_of_range(h)
+        return math.exp(self._ln_delta0 - (h - self.h0) / self.H)
+
+    def delta_array(self, h: np.ndarray) -> np.ndarray:
+        self._check_array(h)
+        return np.exp(self._ln_delta0 - (h - self.h0) / self.H)
+
+    def density(self, h):
+        h = np.asarray(h, dtype=float)
+        self._check_array(h)
+        out = self.rho0 * np.exp(-(h - self.h0) / self.H)
+        return float(out) if out.ndim == 0 else out
+
+    def log_gradient(self, h):
+        h = np.asarray(h, dtype=float)
+        self._check_array(h)
+        out = np.full(h.shape, -1.0 / self.H)
+        return float(out) if out.ndim == 0 else out
+
+
+class HeldDensity(_RangeChecked):
+    """Density supplied from outside (an Atmosphere FMU): rho and drho/dh held from a
+    communication point at altitude h_k, extrapolated linearly inside the step,
+    rho(h) = rho_k + drho_dh_k (h - h_k)."""
+
+    name = "held external"
+    h_min_m, h_max_m = -math.inf, math.inf
+
+    def __init__(self, rho_kg_m3: float, drho_dh_kg_m4: float, h_ref_m: float):
+        self.rho, self.drho, self.h_ref = float(rho_kg_m3), float(drho_dh_kg_m4), float(h_ref_m)
+
+    def delta(self, h: float) -> float:
+        rho = self.rho + self.drho * (h - self.h_ref)
+        if not rho >= 0.0:
+            raise AtmosphereRangeError(
+                f"rho extrapolated to altitude_m={h!r} from rho={self.rho!r} kg/m^3, "
+                f"drho_dh={self.drho!r} kg/m^4 at {self.h_ref!r} m is {rho!r}: must be >= 0")
+        return rho / RHO_SEA_LEVEL_KG_M3
+
+    def delta_array(self, h: np.ndarray) -> np.ndarray:
+        return np.array([self.delta(float(v)) for v in np.ravel(h)]).reshape(np.shape(h))
+
+    def density(self, h):
+        return self.delta(float(h)) * RHO_SEA_LEVEL_KG_M3
+
+    def log_gradient(self, h):
+        return self.drho / self.density(h)
+
+
+def make_atmosphere(model: str = "us76", **kw):
+    """An atmosphere by name: 'us76' or 'exponential' (keywords of :class:`Exponential`)."""
+    if model == "us76":
+        return default_us76()
+    if model == "exponential":
+        return Exponential(**kw)
+    raise ParameterError(f"atmosphere model must be one of 'us76', 'exponential', got {model!r}")
+
+
+_US76 = None
+
+
+def default_us76() -> US76:
+    """The shared US76 instance (the table is read once per process)."""
+    global _US76
+    if _US76 is None:
+        _US76 = US76()
+    return _US76

@@ -1,0 +1,128 @@
+"""Equations of motion, dimensionless (time in 1/omega, lengths in l_u), Secs. II and III.
+
+Frame (MODEL.md): rotating on the circular reference orbit of radius R0; x toward the Earth's
+centre, y opposite to the orbital velocity, z = x cross y. The orbiter moves on its relative
+ellipse (x_B, y_B) of Eq. (4), z_B = 0.
+
+:func:`derivatives` is the one kernel of the 3-D model (Eqs. 17-24) with the orbiter offset of
+Eq. (4): with e = 0 it is the paper's Sec. III model, with i = 0 its Sec. II model (Eqs. 1-8;
+z and w then stay zero). Both at once (e > 0, i > 0) is our extension of the paper. It takes
+the six state components as separate floats or as equally shaped arrays, so the scalar
+integrator and the batched one run the same arithmetic. :func:`rhs_inplane` is the separate,
+literal transcription of Eqs. (1)-(8) on a 4-state, the reference for the first-order
+perturbation analysis.
+"""
+from __future__ import annotations
+
+import math
+from typing import Callable, NamedTuple
+
+import numpy as np
+
+from .constants import WGS84_A_M
+from .earth import radius_from_sin_latitude_m
+from .params import SystemParams
+
+
+class Coefficients(NamedTuple):
+    """The groups the kernel needs, as floats or as arrays over a batch [-] (l_u, R0 in m)."""
+
+    Pi_l: float
+    Pi_s: float
+    Pi_A: float
+    Pi_Omega: float
+    e: float
+    sin_i: float
+    cos_i: float
+    l_u: float      # [m], turns x into an altitude
+    R0: float       # [m]
+
+    @classmethod
+    def of(cls, p: SystemParams) -> "Coefficients":
+        return cls(p.Pi_l, p.Pi_s, p.Pi_A, p.Pi_Omega, p.eccentricity,
+                   math.sin(p.inclination_rad), math.cos(p.inclination_rad),
+                   p.length_m, p.orbit_radius_m)
+
+    @classmethod
+    def stack(cls, params: list[SystemParams]) -> "Coefficients":
+        """Coefficients of a batch: each field an array of shape (N,)."""
+        rows = [cls.of(p) for p in params]
+        return cls(*(np.array(col, dtype=float) for col in zip(*rows)))
+
+
+def no_air(h):
+    """delta = 0: the density function used when aerodynamics is off (no range to check)."""
+    return 0.0 * h
+
+
+def orbiter_offset(e, Pi_l, t):
+    """Orbiter position on its relative ellipse, first order in e [-]: Eq. (4)."""
+    return e * Pi_l * np.cos(t), -2.0 * e * Pi_l * np.sin(t)
+
+
+def orbiter_velocity(e, Pi_l, t):
+    """d/dt of Eq. (4) [-]."""
+    return -e * Pi_l * np.sin(t), -2.0 * e * Pi_l * np.cos(t)
+
+
+def derivatives(t: float, x, y, z, u, v, w, k: Coefficients, delta: Callable):
+    """Time derivatives (u, v, w, du, dv, dw) of the 3-D model at dimensionless time t.
+
+    ``delta(h)`` maps the subsatellite's geometric altitude h [m] to rho/rho_L (Eqs. 8, 24).
+    """
+    Pi_l, Pi_s, Pi_A, Pi_Omega, e, sin_i, cos_i, l_u, R0 = k
+    cos_t = math.cos(t)
+    sin_t = math.sin(t)
+    dx = x - e * Pi_l * cos_t                          # Eq. (4): x_B = e Pi_l cos t
+    dy = y + 2.0 * e * Pi_l * sin_t                    # Eq. (4): y_B = -2 e Pi_l sin t
+    l = (dx * dx + dy * dy + z * z) ** 0.5             # Eqs. (3), (20)
+    stretch = l - 1.0
+    # Pi_s eps / l with eps = max(l - 1, 0): a slack tether pulls, it never pushes.
+    t_l = Pi_s * (0.5 * (stretch + abs(stretch))) / l
+    r = Pi_l - x
+    h = R0 - radius_from_sin_latitude_m(sin_i * sin_t) - x * l_u   # (Pi_l - Pi_R(i,t) - x) l_u, Eq. (24)
+    d = delta(h)
+    wy = v - r * (1.0 - Pi_Omega * cos_i)              # Eq. (21) (Eq. 6 at i = 0)
+    wz = w + r * Pi_Omega * sin_i * cos_t              # Eq. (22)
+    drag = d * Pi_A * (u * u + wy * wy + wz * wz) ** 0.5   # delta Pi_A V, Eq. (23)
+    du = 2.0 * v + 3.0 * x - t_l * dx - drag * u       # Eqs. (17), (5)
+    dv = -2.0 * u - t_l * dy - drag * wy               # Eq. (18)
+    dw = -z - t_l * z - drag * wz                      # Eq. (19)
+    return u, v, w, du, dv, dw
+
+
+def rhs(t: float, state: np.ndarray, k: Coefficients, delta: Callable) -> np.ndarray:
+    """The 3-D right-hand side on a state of shape (..., 6) = (x, y, z, u, v, w)."""
+    s = np.asarray(state, dtype=float)
+    return np.stack(derivatives(t, *(s[..., j] for j in range(6)), k, delta), axis=-1)
+
+
+def rhs_inplane(t: float, xi: np.ndarray, p: SystemParams, atmosphere, *, x_B=None, y_B=None):
+    """Eqs. (1)-(8) on xi = (x, y, u, v) of shape (..., 4); x_B, y_B default to Eq. (4)."""
+    x, y, u, v = (np.asarray(xi, dtype=float)[..., j] for j in range(4))
+    if x_B is None:
+        x_B, y_B = orbiter_offset(p.eccentricity, p.Pi_l, t)
+    Pi_l, Pi_s, Pi_A, Pi_omega = p.Pi_l, p.Pi_s, p.Pi_A, p.Pi_omega
+    l = np.hypot(x - x_B, y - y_B)                                    # Eq. (3)
+    eps = np.maximum(l - 1.0, 0.0)
+    delta = atmosphere.delta_array(np.asarray((Pi_l - WGS84_A_M / p.length_m - x) * p.length_m))
+    V = np.sqrt(u ** 2 + (v - Pi_omega * (Pi_l - x)) ** 2)           # Eq. (7)
+    X = -delta * Pi_A * V * u                                         # Eq. (5)
+    Y = -delta * Pi_A * V * (v - Pi_omega * (Pi_l - x))               # Eq. (6)
+    du = 2.0 * v + 3.0 * x - Pi_s * eps * (x - x_B) / l + X           # Eq. (1)
+    dv = -2.0 * u - Pi_s * eps * (y - y_B) / l + Y                    # Eq. (2)
+    return np.stack([u, v, du, dv], axis=-1)
+
+
+def tension_N(l, ea_N):
+    """Tether tension EA max(l - 1, 0) [N] from the dimensionless length l."""
+    return ea_N * np.maximum(np.asarray(l) - 1.0, 0.0)
+
+
+def jacobi_integral(state, Pi_s):
+    """Jacobi integral of the drag-free circular case [-], conserved with aero off and e = 0:
+    J = (u^2 + v^2 + w^2)/2 - 3 x^2/2 + z^2/2 + Pi_s eps^2/2 (from Eqs. 17-19)."""
+    s = np.asarray(state, dtype=float)
+    x, y, z, u, v, w = (s[..., j] for j in range(6))
+    eps = np.maximum(np.sqrt(x * x + y * y + z * z) - 1.0, 0.0)
+    return 0.5 * (u * u + v * v + w * w) - 1.5 * x * x + 0.5 * z * z + 0.5 * Pi_s * eps * eps

@@ -1,0 +1,196 @@
+"""Nonlinear simulation in SI: the propagator shared by `tethersat simulate` and the FMUs.
+
+The state inside is dimensionless (the paper's); time at this boundary is in seconds, t = 0 at
+perigee and at the ascending node.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .atmosphere import HeldDensity, default_us76
+from .constants import WGS84_A_M
+from .dynamics import Coefficients, no_air, orbiter_offset, orbiter_velocity
+from .earth import radius_from_sin_latitude_m
+from .errors import ParameterError, SimulationError
+from .integrate import rk4
+from .params import SystemParams
+from .stability import equilibrium
+
+DEFAULT_INTERNAL_STEP_S = 5.0    # converged RK4 step [s] (benchmarks/convergence.py)
+DEFAULT_OUTPUT_STEP_S = 10.0     # result sampling [s]
+PAPER_PERTURBATION_M = 100.0     # lateral offset of the phase-plane runs, Figs. 3-5 [m]
+
+
+def orbit_duration_s(p: SystemParams, orbits: float) -> float:
+    """Duration of ``orbits`` revolutions of the reference orbit, 2 pi orbits / omega [s]."""
+    return 2.0 * math.pi * orbits / p.omega
+
+
+def default_perturbation_m(p: SystemParams) -> float:
+    """MODEL.md: phase-plane (equatorial) runs start 100 m off; inclined runs unperturbed."""
+    return PAPER_PERTURBATION_M if p.inclination_rad == 0.0 else 0.0
+
+
+def initial_state(p: SystemParams, atmosphere=None, perturbation_m: float = 0.0):
+    """Equilibrium + lateral offset + the orbiter's relative ellipse e xi_1(0) (MODEL.md) [-]."""
+    if not math.isfinite(perturbation_m) or abs(perturbation_m) > 0.5 * p.length_m:
+        raise ParameterError(f"perturbation_m must be in [-{0.5 * p.length_m:g}, "
+                             f"{0.5 * p.length_m:g}] m, got {perturbation_m!r}")
+    eq = equilibrium(p, atmosphere or default_us76())
+    e_Pi_l = p.eccentricity * p.Pi_l
+    return (eq.x + e_Pi_l, eq.y + perturbation_m / p.length_m, eq.z, 0.0, -2.0 * e_Pi_l, 0.0), eq
+
+
+def outputs(p: SystemParams, t, state) -> dict:
+    """SI outputs from dimensionless time t and states of shape (..., 6)."""
+    s = np.asarray(state, dtype=float)
+    x, y, z, u, v, w = (s[..., j] for j in range(6))
+    x_B, y_B = orbiter_offset(p.eccentricity, p.Pi_l, t)
+    dx, dy = x - x_B, y - y_B
+    l = np.sqrt(dx * dx + dy * dy + z * z)
+    sin_phi = math.sin(p.inclination_rad) * np.sin(t)
+    L = p.length_m
+    return {
+        "pitch_rad": np.arctan2(dy, dx),                      # MODEL.md: seen from the orbiter
+        "roll_rad": np.arcsin(np.clip(z / l, -1.0, 1.0)),
+        "tension_N": p.ea_N * np.maximum(l - 1.0, 0.0),
+        "x_m": x * L, "y_m": y * L, "z_m": z * L,
+        "u_m_s": u * L * p.omega, "v_m_s": v * L * p.omega, "w_m_s": w * L * p.omega,
+        "altitude_m": p.orbit_radius_m - radius_from_sin_latitude_m(sin_phi) - x * L,
+        "latitude_rad": np.arcsin(sin_phi),
+    }
+
+
+def pitch_rate(p: SystemParams, t, state):
+    """d theta/dt [-] (units of omega) from the state: theta = atan2(y - y_B, x - x_B)."""
+    s = np.asarray(state, dtype=float)
+    x_B, y_B = orbiter_offset(p.eccentricity, p.Pi_l, t)
+    u_B, v_B = orbiter_velocity(p.eccentricity, p.Pi_l, t)
+    dx, dy = s[..., 0] - x_B, s[..., 1] - y_B
+    return (dx * (s[..., 4] - v_B) - dy * (s[..., 3] - u_B)) / (dx * dx + dy * dy)
+
+
+class Propagator:
+    """One system integrated by RK4 at a fixed internal step; advanced by communication steps.
+
+    Everything that determines the future is in :meth:`get_state`: the state vector, the time and
+    the held external density, so a restored propagator replays bit for bit.
+    """
+
+    def __init__(self, p: SystemParams, state, time_s: float = 0.0, atmosphere=None,
+                 internal_step_s: float = DEFAULT_INTERNAL_STEP_S):
+        if not (isinstance(internal_step_s, (int, float)) and 0.0 < internal_step_s <= 600.0):
+            raise ParameterError(f"internal_step_s must be in (0, 600] s, got {internal_step_s!r}")
+        self.params = p
+        self.k = Coefficients.of(p)
+        self.internal_step_s = float(internal_step_s)
+        self.state = tuple(float(c) for c in state)
+        self.time_s = float(time_s)
+        self.atmosphere = atmosphere or default_us76()
+        self.held = None           # (rho, drho_dh, h_ref) when the density comes from outside
+        self.rhs_evaluations = 0
+
+    def hold_density(self, rho_kg_m3: float, drho_dh_kg_m4: float, h_ref_m: float) -> None:
+        """Use an external density for the next steps: held at h_ref, linear in h (see docs)."""
+        vals = (rho_kg_m3, drho_dh_kg_m4, h_ref_m)
+        if not all(math.isfinite(v) for v in vals) or rho_kg_m3 < 0.0:
+            raise SimulationError(f"external density must be finite with rho >= 0, got rho="
+                                  f"{rho_kg_m3!r} kg/m^3, drho_dh={drho_dh_kg_m4!r} kg/m^4")
+        self.held = tuple(float(v) for v in vals)
+
+    def _delta(self):
+        if not self.params.aero:
+            return no_air
+        if self.held is not None:
+            return HeldDensity(*self.held).delta
+        return self.atmosphere.delta
+
+    def advance(self, t_start_s: float, dt_s: float) -> None:
+        """Integrate from t_start_s over dt_s [s] in n = ceil(dt/internal_step) equal steps.
+        On failure the state stays at t_start_s and the error says why."""
+        n = max(1, math.ceil(dt_s / self.internal_step_s - 1e-9))
+        omega = self.params.omega
+        new = rk4(omega * t_start_s, self.state, omega * dt_s / n, n, self.k, self._delta())
+        self.rhs_evaluations += 4 * n
+        if not all(math.isfinite(c) for c in new):
+            raise SimulationError(f"state became non-finite in the step from t={t_start_s!r} s")
+        self.state = new
+        self.time_s = t_start_s + dt_s
+
+    def outputs(self) -> dict:
+        out = outputs(self.params, self.params.omega * self.time_s, np.array(self.state))
+        return {k: float(v) for k, v in out.items()}
+
+    def get_state(self) -> dict:
+        return {"state": list(self.state), "time_s": self.time_s, "held": self.held,
+                "rhs_evaluations": self.rhs_evaluations}
+
+    def set_state(self, d: dict) -> None:
+        self.state = tuple(float(c) for c in d["state"])
+        self.time_s = float(d["time_s"])
+        self.held = None if d["held"] is None else tuple(d["held"])
+        self.rhs_evaluations = int(d["rhs_evaluations"])
+
+
+@dataclass
+class Run:
+    """A finished simulation: time [s], dimensionless states, SI outputs."""
+
+    params: SystemParams
+    time_s: np.ndarray
+    states: np.ndarray
+    eq: object
+    rhs_evaluations: int = 0
+    error: str | None = None        # set when the run stopped early; the arrays hold what was done
+    out: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.out = outputs(self.params, self.t, self.states)
+
+    @property
+    def t(self) -> np.ndarray:
+        return self.params.omega * self.time_s
+
+
+def simulate(p: SystemParams, *, orbits: float = 11.0, duration_s: float | None = None,
+             output_step_s: float = DEFAULT_OUTPUT_STEP_S,
+             internal_step_s: float = DEFAULT_INTERNAL_STEP_S, perturbation_m: float | None = None,
+             atmosphere=None, state0=None) -> Run:
+    """Run the nonlinear model in-process from the MODEL.md initial state (or ``state0``).
+
+    The output grid is t_k = k output_step_s; the last step is shortened to end at the duration.
+    A failure mid-run (e.g. the subsatellite leaving the atmosphere table) ends the run early:
+    the result keeps what was computed and carries the reason in ``error``.
+    """
+    atmosphere = atmosphere or default_us76()
+    if perturbation_m is None:
+        perturbation_m = default_perturbation_m(p)
+    s0, eq = initial_state(p, atmosphere, perturbation_m)
+    if state0 is not None:
+        s0 = tuple(state0)
+    if duration_s is None:
+        if not (isinstance(orbits, (int, float)) and 0.0 < orbits <= 1000.0):
+            raise ParameterError(f"orbits must be in (0, 1000], got {orbits!r}")
+        duration_s = orbit_duration_s(p, orbits)
+    if not (isinstance(output_step_s, (int, float)) and 0.0 < output_step_s <= duration_s):
+        raise ParameterError(f"output_step_s must be in (0, {duration_s:g}] s, got {output_step_s!r}")
+    n_out = math.ceil(duration_s / output_step_s - 1e-9)
+    prop = Propagator(p, s0, 0.0, atmosphere, internal_step_s)
+    times, states = [0.0], [prop.state]
+    error = None
+    for k in range(n_out):
+        t0 = k * output_step_s
+        try:
+            prop.advance(t0, min(output_step_s, duration_s - t0))
+        except SimulationError as exc:
+            error = str(exc)
+            break
+        except ValueError as exc:    # atmosphere range and friends: keep what was computed
+            error = f"at t={t0!r} s: {exc}"
+            break
+        times.append(prop.time_s)
+        states.append(prop.state)
+    return Run(p, np.array(times), np.array(states), eq, prop.rhs_evaluations, error)
