@@ -81,6 +81,18 @@ class US76(_RangeChecked):
         c0, c1, c2, c3 = self._coef_rows[k]
         return math.exp(((c0 * s + c1) * s + c2) * s + c3)
 
+    def density_and_gradient(self, h: float) -> tuple[float, float]:
+        """(rho [kg/m^3], d rho/dh [kg/m^4]) at one altitude h [m], from the same polynomials."""
+        if not (self.h_min_m <= h <= self.h_max_m):
+            raise self._out_of_range(h)
+        k = int((h - self.h_min_m) * self._inv_dh)
+        if k > self._last:
+            k = self._last
+        s = h - (self.h_min_m + k * self._dh)
+        c0, c1, c2, c3 = self._coef_rows[k]
+        rho = RHO_SEA_LEVEL_KG_M3 * math.exp(((c0 * s + c1) * s + c2) * s + c3)
+        return rho, rho * ((3.0 * c0 * s + 2.0 * c1) * s + c2)
+
     def delta_array(self, h: np.ndarray) -> np.ndarray:
         """rho(h)/rho_L [-] for an array of altitudes h [m]."""
         self._check_array(h)
@@ -128,6 +140,10 @@ class Exponential(_RangeChecked):
     def delta_array(self, h: np.ndarray) -> np.ndarray:
         self._check_array(h)
         return np.exp(self._ln_delta0 - (h - self.h0) / self.H)
+
+    def density_and_gradient(self, h: float) -> tuple[float, float]:
+        rho = self.delta(h) * RHO_SEA_LEVEL_KG_M3
+        return rho, -rho / self.H
 
     def density(self, h):
         h = np.asarray(h, dtype=float)

@@ -24,7 +24,7 @@ def _check(name: str, value, low: float, high: float, *, low_open=False, unit=""
         ok = (value > low if low_open else value >= low) and value <= high
     if not ok:
         left = "(" if low_open else "["
-        unit_s = f" {unit}" if unit else ""
+        unit_s = f" {unit}" if unit and unit != "1" else ""   # "1": dimensionless
         raise ParameterError(f"{name} must be in {left}{low:g}, {high:g}]{unit_s}, got {value!r}")
 
 

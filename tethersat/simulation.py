@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Callable, NamedTuple
 
 import numpy as np
 
@@ -44,23 +45,46 @@ def initial_state(p: SystemParams, atmosphere=None, perturbation_m: float = 0.0)
     return (eq.x + e_Pi_l, eq.y + perturbation_m / p.length_m, eq.z, 0.0, -2.0 * e_Pi_l, 0.0), eq
 
 
-def outputs(p: SystemParams, t, state) -> dict:
-    """SI outputs from dimensionless time t and states of shape (..., 6)."""
-    s = np.asarray(state, dtype=float)
-    x, y, z, u, v, w = (s[..., j] for j in range(6))
-    x_B, y_B = orbiter_offset(p.eccentricity, p.Pi_l, t)
-    dx, dy = x - x_B, y - y_B
-    l = np.sqrt(dx * dx + dy * dy + z * z)
-    sin_phi = math.sin(p.inclination_rad) * np.sin(t)
-    L = p.length_m
+class _Ops(NamedTuple):
+    """The few functions the outputs need, for floats (math) or arrays (numpy)."""
+
+    sin: Callable
+    cos: Callable
+    sqrt: Callable
+    atan2: Callable
+    asin: Callable
+    pos: Callable       # max(v, 0)
+    unit: Callable      # clip to [-1, 1]
+
+
+SCALAR = _Ops(math.sin, math.cos, math.sqrt, math.atan2, math.asin, lambda v: v if v > 0.0 else 0.0,
+              lambda v: -1.0 if v < -1.0 else (1.0 if v > 1.0 else v))
+ARRAY = _Ops(np.sin, np.cos, np.sqrt, np.arctan2, np.arcsin, lambda v: np.maximum(v, 0.0),
+             lambda v: np.clip(v, -1.0, 1.0))
+
+
+def outputs(p: SystemParams, t, state, ops: _Ops = ARRAY) -> dict:
+    """SI outputs at dimensionless time t from the state (x, y, z, u, v, w): a sequence of six
+    floats with ``ops=SCALAR``, or an array of shape (..., 6) with ``ops=ARRAY``."""
+    if ops is ARRAY:
+        s = np.asarray(state, dtype=float)
+        x, y, z, u, v, w = (s[..., j] for j in range(6))
+    else:
+        x, y, z, u, v, w = state
+    eP = p.eccentricity * p.Pi_l
+    dx = x - eP * ops.cos(t)                                   # Eq. (4)
+    dy = y + 2.0 * eP * ops.sin(t)
+    l = ops.sqrt(dx * dx + dy * dy + z * z)
+    sin_phi = math.sin(p.inclination_rad) * ops.sin(t)
+    L, vL = p.length_m, p.length_m * p.omega
     return {
-        "pitch_rad": np.arctan2(dy, dx),                      # MODEL.md: seen from the orbiter
-        "roll_rad": np.arcsin(np.clip(z / l, -1.0, 1.0)),
-        "tension_N": p.ea_N * np.maximum(l - 1.0, 0.0),
+        "pitch_rad": ops.atan2(dy, dx),                        # MODEL.md: seen from the orbiter
+        "roll_rad": ops.asin(ops.unit(z / l)),
+        "tension_N": p.ea_N * ops.pos(l - 1.0),
         "x_m": x * L, "y_m": y * L, "z_m": z * L,
-        "u_m_s": u * L * p.omega, "v_m_s": v * L * p.omega, "w_m_s": w * L * p.omega,
+        "u_m_s": u * vL, "v_m_s": v * vL, "w_m_s": w * vL,
         "altitude_m": p.orbit_radius_m - radius_from_sin_latitude_m(sin_phi) - x * L,
-        "latitude_rad": np.arcsin(sin_phi),
+        "latitude_rad": ops.asin(sin_phi),
     }
 
 
@@ -93,6 +117,11 @@ class Propagator:
         self.held = None           # (rho, drho_dh, h_ref) when the density comes from outside
         self.rhs_evaluations = 0
 
+    def set_params(self, p: SystemParams) -> None:
+        """Change the parameters between steps (an FMU input such as e or i changed)."""
+        self.params = p
+        self.k = Coefficients.of(p)
+
     def hold_density(self, rho_kg_m3: float, drho_dh_kg_m4: float, h_ref_m: float) -> None:
         """Use an external density for the next steps: held at h_ref, linear in h (see docs)."""
         vals = (rho_kg_m3, drho_dh_kg_m4, h_ref_m)
@@ -121,8 +150,7 @@ class Propagator:
         self.time_s = t_start_s + dt_s
 
     def outputs(self) -> dict:
-        out = outputs(self.params, self.params.omega * self.time_s, np.array(self.state))
-        return {k: float(v) for k, v in out.items()}
+        return outputs(self.params, self.params.omega * self.time_s, self.state, SCALAR)
 
     def get_state(self) -> dict:
         return {"state": list(self.state), "time_s": self.time_s, "held": self.held,

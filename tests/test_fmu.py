@@ -1,0 +1,245 @@
+"""The FMUs: build, validate, match the core, state, errors, independence (FMI 2.0 CS)."""
+import math
+import subprocess
+import sys
+import zipfile
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave
+from fmpy.validation import validate_fmu
+from lxml import etree
+
+from tethersat.cosim.master import Component, Connection, Master, System
+from tethersat.fmu.interface import SPECS
+
+W = math.sqrt(3.986004418e14 / 6.5779e6 ** 3)
+ELEVEN_ORBITS_S = 2 * math.pi * 11 / W
+
+
+@pytest.fixture(scope="session")
+def fmus(tmp_path_factory):
+    from tethersat.fmu.build import build_fmus
+    out = tmp_path_factory.mktemp("fmus")
+    return {p.stem: p for p in build_fmus(out)}
+
+
+class Slave:
+    """A TetherSat (or other) instance driven directly, with its log collected."""
+
+    def __init__(self, fmu, name="a"):
+        from tethersat.cosim.master import _Instance
+        self.log = []
+        self.inst = _Instance(Component(name, fmu), extract(str(fmu)), self.log)
+        self.s = self.inst.slave
+        self.s.instantiate(callbacks=self.inst.callbacks, loggingOn=True)
+        self.md = self.inst.md
+
+    def vr(self, name):
+        return self.inst.vars[name].valueReference
+
+    def init(self, **values):
+        self.s.setupExperiment(startTime=0.0)
+        self.s.enterInitializationMode()
+        for k, v in values.items():
+            self.inst.set(k, v, 0.0)
+        self.s.exitInitializationMode()
+
+    def real(self, *names):
+        return self.s.getReal([self.vr(n) for n in names])
+
+    def messages(self):
+        return " | ".join(m for _, _, m in self.log)
+
+
+@pytest.mark.parametrize("name", ["TetherSat", "Orbit", "Atmosphere"])
+def test_fmu_validates_with_no_problem_and_is_self_describing(fmus, name):
+    assert validate_fmu(str(fmus[name])) == []
+    md = read_model_description(str(fmus[name]))
+    assert md.description and md.coSimulation.canGetAndSetFMUstate
+    assert md.coSimulation.canSerializeFMUstate
+    for v in md.modelVariables:
+        assert v.description, v.name
+        if v.type == "Real":
+            assert v.unit, v.name
+    with zipfile.ZipFile(fmus[name]) as z:
+        doc = z.read("documentation/index.html").decode()
+        xml = etree.fromstring(z.read("modelDescription.xml"))
+        assert "numpy" in z.read("resources/requirements.txt").decode()
+        assert "resources/tethersat/dynamics.py" in z.namelist()
+    for var in SPECS[name]:
+        assert f"<code>{var.name}</code>" in doc
+    assert len(xml.findall("ModelStructure/InitialUnknowns/Unknown")) == len(md.outputs)
+
+
+def test_tethersat_declares_true_output_dependencies(fmus):
+    md = read_model_description(str(fmus["TetherSat"]))
+    deps = {u.variable.name: sorted(d.name for d in u.dependencies) for u in md.outputs}
+    assert deps["x"] == [] and deps["u"] == []
+    assert deps["pitch"] == ["e"] and deps["altitude"] == ["i"]
+    assert float(md.defaultExperiment.stopTime) == pytest.approx(ELEVEN_ORBITS_S, rel=1e-12)
+    m = {v.name: v for v in md.modelVariables}
+    assert m["m"].unit == "kg" and m["tension"].unit == "N" and m["drho_dh"].unit == "kg/m4"
+    assert float(m["i"].max) == pytest.approx(math.pi)
+
+
+@pytest.mark.parametrize("length_km, e, inc_deg", [(60, 0.0, 0.0), (100, 1.5e-4, 90.0)])
+def test_tethersat_alone_matches_tethersat_simulate(fmus, tmp_path, length_km, e, inc_deg):
+    out = tmp_path / "cli"
+    r = subprocess.run([sys.executable, "-m", "tethersat", "simulate", "--length-km",
+                        str(length_km), "--mass-kg", "500", "--eccentricity", str(e),
+                        "--inclination-deg", str(inc_deg), "--out", str(out)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    cli = np.genfromtxt(out / "results.csv", delimiter=",", names=True)
+    dy0 = 100.0 if inc_deg == 0 else 0.0            # the CLI's MODEL.md default
+    res = simulate_fmu(str(fmus["TetherSat"]), stop_time=cli["time_s"][-1], output_interval=10.0,
+                       start_values={"l_u": length_km * 1e3, "e": e, "i": math.radians(inc_deg),
+                                     "dy0": dy0}, output=["pitch", "roll", "tension"])
+    np.testing.assert_allclose(res["time"], cli["time_s"], rtol=0, atol=1e-9)
+    for fmu_name, col in [("pitch", "pitch_rad"), ("roll", "roll_rad"), ("tension", "tension_N")]:
+        scale = max(np.abs(cli[col]).max(), 1e-300)
+        assert np.abs(res[fmu_name] - cli[col]).max() <= 1e-9 * scale, fmu_name
+    if inc_deg:
+        assert np.abs(cli["roll_rad"]).max() > 1e-4     # the comparison covered a real roll
+
+
+def coupled(fmus, e0=1.5e-4, l_u=100e3):
+    return System(
+        [Component("orbit", fmus["Orbit"], {"e0": e0}),
+         Component("tether", fmus["TetherSat"], {"l_u": l_u, "external_atmosphere": True}),
+         Component("atm", fmus["Atmosphere"], {})],
+        [Connection("orbit", "e", "tether", "e"), Connection("orbit", "i", "tether", "i"),
+         Connection("tether", "altitude", "atm", "altitude"),
+         Connection("atm", "rho", "tether", "rho"),
+         Connection("atm", "drho_dh", "tether", "drho_dh")])
+
+
+def test_three_coupled_fmus_match_tethersat_alone(fmus):
+    alone = System([Component("tether", fmus["TetherSat"], {"l_u": 100e3, "e": 1.5e-4})], [])
+    ra = Master(alone, 10.0, record=["tether.pitch"]).run(ELEVEN_ORBITS_S)
+    rc = Master(coupled(fmus), 10.0, record=["tether.pitch", "atm.rho"]).run(ELEVEN_ORBITS_S)
+    assert ra.error is None and rc.error is None
+    amp_a, amp_c = np.ptp(ra["tether.pitch"]), np.ptp(rc["tether.pitch"])
+    assert abs(amp_c / amp_a - 1.0) < 1e-4
+    assert amp_a > 0.1                                  # the unstable 100 km case: a real swing
+    assert not np.array_equal(ra["tether.pitch"], rc["tether.pitch"])   # two distinct paths
+    assert 1e-7 < rc["atm.rho"].min() < rc["atm.rho"].max() < 1e-6
+
+
+def run_steps(sl, t0, n, h=10.0):
+    out = []
+    for k in range(n):
+        sl.s.doStep(t0 + k * h, h)
+        out.append(sl.real("pitch", "roll", "tension", "x", "y", "altitude"))
+    return out
+
+
+@pytest.mark.parametrize("serialize", [False, True])
+def test_restored_state_replays_bit_for_bit(fmus, serialize):
+    sl = Slave(fmus["TetherSat"])
+    sl.init(l_u=90e3, e=1e-3, i=1.0, internal_step=3.0)
+    run_steps(sl, 0.0, 50)
+    state = sl.s.getFMUstate()
+    if serialize:
+        state = sl.s.deSerializeFMUstate(sl.s.serializeFMUstate(state))
+    first = run_steps(sl, 500.0, 40)
+    sl.s.setFMUstate(state)
+    again = run_steps(sl, 500.0, 40)
+    assert first == again
+    # and into a second, fresh instance: the state holds everything
+    other = Slave(fmus["TetherSat"], "b")
+    other.init(l_u=90e3)
+    blob = sl.s.serializeFMUstate(sl.s.getFMUstate())
+    sl2 = run_steps(sl, 900.0, 5)
+    other.s.setFMUstate(other.s.deSerializeFMUstate(blob))
+    assert run_steps(other, 900.0, 5) == sl2
+
+
+def test_bad_parameter_fails_initialization_with_its_name_value_and_range(fmus):
+    sl = Slave(fmus["TetherSat"])
+    sl.s.setupExperiment(startTime=0.0)
+    sl.s.enterInitializationMode()
+    sl.inst.set("m", -1.0, 0.0)
+    with pytest.raises(FMICallException):
+        sl.s.exitInitializationMode()
+    assert "m must be in (0, 1e+06] kg, got -1.0" in sl.messages()
+
+
+def test_too_long_tether_fails_initialization(fmus):
+    sl = Slave(fmus["TetherSat"])
+    sl.s.setupExperiment(startTime=0.0)
+    sl.s.enterInitializationMode()
+    sl.inst.set("l_u", 200e3, 0.0)
+    with pytest.raises(FMICallException):
+        sl.s.exitInitializationMode()
+    assert "length_m must be in (0, 118275] m" in sl.messages()
+
+
+@pytest.mark.parametrize("name, value, needle", [
+    ("rho", math.nan, "external density must be finite"),
+    ("i", 4.0, "i must be in [0, 3.14159] rad, got 4.0"),
+    ("e", math.nan, "e must be in [0, 0.01], got nan"),
+])
+def test_failure_while_running_is_a_logged_discard_and_the_state_is_kept(fmus, name, value,
+                                                                        needle):
+    sl = Slave(fmus["TetherSat"])
+    sl.init(l_u=60e3, external_atmosphere=True, rho=3.26e-9 * 1.225, drho_dh=-5e-14)
+    run_steps(sl, 0.0, 3)
+    before = sl.real("x", "y")
+    sl.inst.set(name, value, 30.0)
+    with pytest.raises(FMICallException, match="discard"):
+        sl.s.doStep(30.0, 10.0)
+    assert needle in sl.messages()
+    assert sl.real("x", "y") == before                    # nothing computed is lost
+    sl.s.terminate()
+
+
+def test_atmosphere_below_its_range_discards_with_reason(fmus):
+    sl = Slave(fmus["Atmosphere"])
+    sl.init(altitude=120e3)
+    assert sl.real("rho")[0] == pytest.approx(2.222e-8, rel=1e-3)
+    sl.inst.set("altitude", 50e3, 0.0)
+    assert math.isnan(sl.real("rho")[0])
+    with pytest.raises(FMICallException, match="discard"):
+        sl.s.doStep(0.0, 1.0)
+    assert "altitude_m must be in [80000, 1e+06] m" in sl.messages()
+
+
+def test_two_instances_in_one_process_are_independent(fmus):
+    a, b = Slave(fmus["TetherSat"], "a"), Slave(fmus["TetherSat"], "b")
+    a.init(l_u=60e3)
+    b.init(l_u=100e3, e=1.5e-4)
+    ra, rb = [], []
+    for k in range(30):
+        ra += run_steps(a, k * 10.0, 1)
+        rb += run_steps(b, k * 10.0, 1)
+    solo = Slave(fmus["TetherSat"], "c")
+    solo.init(l_u=60e3)
+    assert run_steps(solo, 0.0, 30) == ra
+    assert ra != rb
+
+
+def test_reset_returns_to_a_fresh_instance(fmus):
+    sl = Slave(fmus["TetherSat"])
+    sl.init(l_u=80e3)
+    first = run_steps(sl, 0.0, 20)
+    sl.s.reset()
+    sl.init(l_u=80e3)
+    assert run_steps(sl, 0.0, 20) == first
+
+
+def test_orbit_fmu_gives_the_relative_ellipse_and_the_oblate_earth(fmus):
+    R0, T = 6.5779e6, 5309.35642064867
+    res = simulate_fmu(str(fmus["Orbit"]), stop_time=T, output_interval=10.0,
+                       start_values={"e0": 1e-3})
+    assert res["x_B"][0] == pytest.approx(1e-3 * R0, rel=1e-12)          # perigee at t = 0
+    assert res["y_B"].min() == pytest.approx(-2e-3 * R0, rel=1e-4)       # Eq. (4)
+    assert np.ptp(res["altitude"]) == pytest.approx(2e-3 * R0, rel=1e-4)  # 2 e R0, equatorial
+    assert res["arg_latitude"][-1] == pytest.approx(0.0, abs=1e-9)          # mod 2 pi
+    assert res["arg_latitude"][-2] == pytest.approx(2 * math.pi - 10 * W, abs=1e-6)
+    polar = simulate_fmu(str(fmus["Orbit"]), stop_time=T, output_interval=10.0,
+                         start_values={"i0": math.pi / 2})
+    assert np.ptp(polar["altitude"]) == pytest.approx(6378137.0 - 6356752.3, rel=1e-4)  # a - b

@@ -1,0 +1,1 @@
+"""Co-simulation of FMUs: the master (the only place that imports fmpy), scenarios, SSP."""

@@ -1,0 +1,368 @@
+"""A fixed-step co-simulation master on fmpy's low-level FMU2Slave.
+
+Why not ``fmpy.ssp.simulate_ssp``: it starts every connector at 0.0, ignores SSD parameter
+bindings and accumulates time (FMI-NOTES.md). This master:
+  * instantiates the components, applies parameters in initialization mode;
+  * propagates connected outputs before the first step, in an order that follows the FMUs'
+    declared output dependencies (direct feedthrough), so every input holds its source's
+    initial output;
+  * steps at a fixed communication step, time t_k = t0 + k h from an integer counter, in
+    dependency order (Gauss-Seidel, the default) or all from the values at t_k (Jacobi);
+  * records chosen variables every ``output_every`` steps;
+  * on an FMU error stops, names the instance, the FMI call and the time, and keeps the results.
+"""
+from __future__ import annotations
+
+import math
+import shutil
+import tempfile
+from ctypes import byref
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import FMUError, ScenarioError
+
+ALGORITHMS = ("gauss-seidel", "jacobi")
+
+
+@dataclass(frozen=True)
+class Component:
+    name: str
+    fmu: Path
+    parameters: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Connection:
+    src: str
+    src_var: str
+    dst: str
+    dst_var: str
+
+    def __str__(self):
+        return f"{self.src}.{self.src_var} -> {self.dst}.{self.dst_var}"
+
+
+@dataclass
+class System:
+    components: list
+    connections: list
+
+
+@dataclass
+class Result:
+    time_s: np.ndarray
+    data: dict                # "instance.variable" -> array
+    error: str | None = None
+    log: list = field(default_factory=list)   # (instance, status, message)
+
+    def __getitem__(self, key):
+        return self.data[key]
+
+
+def describe(fmu: Path):
+    """The FMU's model description (fmpy), cached per file and modification time."""
+    from fmpy import read_model_description
+    key = (str(fmu), Path(fmu).stat().st_mtime_ns)
+    if key not in _MD_CACHE:
+        _MD_CACHE[key] = read_model_description(str(fmu))
+    return _MD_CACHE[key]
+
+
+_MD_CACHE: dict = {}
+
+
+def check_system(system: System, where: str = "system") -> list[str]:
+    """Every structural problem of a system, each naming its place: unknown variables,
+    causality and type mismatches, inputs connected twice, unknown parameters."""
+    problems = []
+    mds = {}
+    for c in system.components:
+        try:
+            mds[c.name] = describe(c.fmu)
+        except Exception as exc:   # missing or broken FMU file
+            problems.append(f"{where}: component {c.name!r}: cannot read FMU {c.fmu}: {exc}")
+            continue
+        vars_ = {v.name: v for v in mds[c.name].modelVariables}
+        for pname in c.parameters:
+            v = vars_.get(pname)
+            if v is None:
+                problems.append(f"{where}: {c.name}.{pname}: no such variable in {c.fmu.name}")
+            elif v.causality not in ("parameter", "input"):
+                problems.append(f"{where}: {c.name}.{pname}: is an {v.causality}, not a parameter")
+            else:
+                problems += _check_value(where, c.name, v, c.parameters[pname])
+    seen = {}
+    for con in system.connections:
+        ends = []
+        for inst, var, want in ((con.src, con.src_var, "output"), (con.dst, con.dst_var, "input")):
+            if inst not in mds:
+                if not any(c.name == inst for c in system.components):
+                    problems.append(f"{where}: connection {con}: no component {inst!r}")
+                ends.append(None)
+                continue
+            v = next((x for x in mds[inst].modelVariables if x.name == var), None)
+            if v is None:
+                problems.append(f"{where}: connection {con}: {inst} has no variable {var!r}")
+            elif v.causality != want:
+                problems.append(f"{where}: connection {con}: {inst}.{var} is an {v.causality}, "
+                                f"the connection needs an {want} there")
+            ends.append(v)
+        if all(ends) and ends[0].type != ends[1].type:
+            problems.append(f"{where}: connection {con}: type {ends[0].type} to {ends[1].type}")
+        key = (con.dst, con.dst_var)
+        if key in seen:
+            problems.append(f"{where}: input {con.dst}.{con.dst_var} is connected twice "
+                            f"({seen[key]} and {con})")
+        seen[key] = con
+    return problems
+
+
+def _check_value(where, inst, v, value) -> list[str]:
+    kind = {"Real": (int, float), "Integer": (int,), "Boolean": (bool,)}.get(v.type, ())
+    if isinstance(value, bool) and v.type != "Boolean" or not isinstance(value, kind):
+        return [f"{where}: {inst}.{v.name}: expected {v.type}, got {value!r}"]
+    if v.type in ("Real", "Integer"):
+        lo = None if v.min is None else float(v.min)
+        hi = None if v.max is None else float(v.max)
+        if (lo is not None and value < lo) or (hi is not None and value > hi) or (
+                isinstance(value, float) and not math.isfinite(value)):
+            return [f"{where}: {inst}.{v.name} = {value!r} is out of range "
+                    f"[{'-inf' if lo is None else lo:g}, {'inf' if hi is None else hi:g}]"
+                    f"{' ' + v.unit if v.unit else ''}"]
+    return []
+
+
+class _Instance:
+    """One FMU instance with its logger and typed access by variable name."""
+
+    def __init__(self, comp: Component, unzip_dir: str, log: list):
+        from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+        from fmpy.fmi1 import calloc, free
+        from fmpy.logging import addLoggerProxy
+        self.name = comp.name
+        self.md = describe(comp.fmu)
+        self.vars = {v.name: v for v in self.md.modelVariables}
+        self.log = log
+
+        def logger(component, instance_name, status, category, message):
+            self.log.append((self.name, int(status), message.decode("utf-8", "replace")))
+
+        # The callbacks live as long as the instance (a dangling pointer crashes pythonfmu).
+        self._logger = fmi2CallbackLoggerTYPE(logger)
+        self.callbacks = fmi2CallbackFunctions()
+        self.callbacks.logger = self._logger
+        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(byref(self.callbacks))
+        self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=unzip_dir,
+                               modelIdentifier=self.md.coSimulation.modelIdentifier,
+                               instanceName=comp.name)
+        self.alive = False
+
+    def call(self, what: str, t: float, fn, *args):
+        try:
+            return fn(*args)
+        except Exception as exc:
+            msgs = [m for inst, st, m in self.log if inst == self.name and st >= 2]
+            reason = f"; FMU log: {msgs[-1]}" if msgs else ""
+            raise FMUError(f"{self.name}: {what} failed at t = {t!r} s ({exc}){reason}") from exc
+
+    _CONV = {"Real": float, "Integer": int, "Boolean": bool}
+
+    def set_many(self, names, values, t):
+        """One fmi2Set<Type> call per type for these variables."""
+        for typ in ("Real", "Integer", "Boolean"):
+            sel = [(self.vars[n].valueReference, self._CONV[typ](x))
+                   for n, x in zip(names, values) if self.vars[n].type == typ]
+            if sel:
+                fn = getattr(self.slave, f"set{typ}")
+                self.call(f"fmi2Set{typ}({', '.join(names)})", t, fn, [r for r, _ in sel],
+                          [x for _, x in sel])
+
+    def get_many(self, names, t):
+        """Values of these variables, one fmi2Get<Type> call per type."""
+        out = {}
+        for typ in ("Real", "Integer", "Boolean"):
+            sel = [n for n in names if self.vars[n].type == typ]
+            if sel:
+                fn = getattr(self.slave, f"get{typ}")
+                vals = self.call(f"fmi2Get{typ}({', '.join(sel)})", t, fn,
+                                 [self.vars[n].valueReference for n in sel])
+                out.update(zip(sel, vals))
+        return [out[n] for n in names]
+
+    def set(self, name, value, t):
+        self.set_many([name], [value], t)
+
+    def feedthrough(self, output: str, input_: str) -> bool:
+        """Does ``output`` depend directly on ``input_``? (no information: assume yes)"""
+        for u in self.md.outputs:
+            if u.variable.name == output:
+                if u.dependencies is None:
+                    return True
+                return any(d.name == input_ for d in u.dependencies)
+        return True
+
+
+def exchange_stages(system: System, instances: dict) -> list[list[Connection]]:
+    """Connections in stages: a connection into a direct-feedthrough input sits in an earlier
+    stage than the connections out of the outputs it feeds (Kahn by layers); within a stage all
+    values can be read first and then written. An algebraic loop is an error."""
+    cons = list(system.connections)
+    after = {i: set() for i in range(len(cons))}
+    for i, a in enumerate(cons):
+        for j, b in enumerate(cons):
+            if i != j and a.dst == b.src and instances[a.dst].feedthrough(b.src_var, a.dst_var):
+                after[j].add(i)
+    stages, done = [], set()
+    while len(done) < len(cons):
+        ready = [j for j in range(len(cons)) if j not in done and after[j] <= done]
+        if not ready:
+            loop = ", ".join(str(cons[j]) for j in range(len(cons)) if j not in done)
+            raise ScenarioError([f"algebraic loop through direct feedthrough: {loop}"])
+        done.update(ready)
+        stages.append([cons[j] for j in ready])
+    return stages
+
+
+def step_order(system: System) -> list[str]:
+    """Components in dependency order: sources before their receivers (Kahn, file order to
+    break ties); a cycle is broken at the first remaining component in file order."""
+    names = [c.name for c in system.components]
+    preds = {n: {c.src for c in system.connections if c.dst == n and c.src != n} for n in names}
+    order = []
+    while len(order) < len(names):
+        left = [n for n in names if n not in order]
+        ready = [n for n in left if preds[n] <= set(order)]
+        order.append(ready[0] if ready else left[0])
+    return order
+
+
+class Master:
+    """Runs a :class:`System` at a fixed communication step."""
+
+    def __init__(self, system: System, step_s: float, *, algorithm: str = "gauss-seidel",
+                 record: list[str] | None = None, output_every: int = 1):
+        problems = check_system(system)
+        if not (isinstance(step_s, (int, float)) and step_s > 0 and math.isfinite(step_s)):
+            problems.append(f"step_s must be > 0 s, got {step_s!r}")
+        if algorithm not in ALGORITHMS:
+            problems.append(f"algorithm must be one of {', '.join(ALGORITHMS)}, got {algorithm!r}")
+        if not (isinstance(output_every, int) and output_every >= 1):
+            problems.append(f"output_every must be an integer >= 1, got {output_every!r}")
+        names = {c.name for c in system.components}
+        for r in record or []:
+            inst, _, var = r.partition(".")
+            if inst not in names:
+                problems.append(f"record {r!r}: no component {inst!r}")
+            elif not any(v.name == var for v in describe(
+                    next(c.fmu for c in system.components if c.name == inst)).modelVariables):
+                problems.append(f"record {r!r}: {inst} has no variable {var!r}")
+        if problems:
+            raise ScenarioError(problems)
+        self.system, self.step_s, self.algorithm = system, float(step_s), algorithm
+        self.record = list(record or [])
+        self.output_every = output_every
+
+    def run(self, stop_s: float, start_s: float = 0.0, progress=None) -> Result:
+        """Simulate from start_s to stop_s [s]; ``progress(k, n)`` is called after each step."""
+        from fmpy import extract
+        n = max(1, math.ceil((stop_s - start_s) / self.step_s - 1e-9))
+        log: list = []
+        times, rows = [], []
+        error = None
+        tmp = Path(tempfile.mkdtemp(prefix="tethersat_cosim_"))
+        insts: dict[str, _Instance] = {}
+        try:
+            unzipped = {}
+            for c in self.system.components:
+                key = str(Path(c.fmu).resolve())
+                if key not in unzipped:
+                    unzipped[key] = extract(str(c.fmu), unzipdir=str(tmp / f"fmu{len(unzipped)}"))
+            for c in self.system.components:
+                insts[c.name] = _Instance(c, unzipped[str(Path(c.fmu).resolve())], log)
+            stages = exchange_stages(self.system, insts)
+            order = step_order(self.system)
+            t = start_s
+            for c in self.system.components:
+                inst = insts[c.name]
+                inst.call("fmi2Instantiate", t, inst.slave.instantiate, False, inst.callbacks, True)
+                inst.alive = True
+                inst.call("fmi2SetupExperiment", t, inst.slave.setupExperiment, None, start_s, stop_s)
+                inst.call("fmi2EnterInitializationMode", t, inst.slave.enterInitializationMode)
+                for name, value in c.parameters.items():
+                    inst.set(name, value, t)
+            for stage in stages:
+                self._exchange(stage, insts, t)
+            for c in self.system.components:
+                inst = insts[c.name]
+                inst.call("fmi2ExitInitializationMode", t, inst.slave.exitInitializationMode)
+            for stage in stages:
+                self._exchange(stage, insts, t)
+            times.append(t)
+            rows.append(self._sample(insts, t))
+            into = {name: [c for c in self.system.connections if c.dst == name]
+                    for name in order}
+            for k in range(n):
+                t = start_s + k * self.step_s
+                h = min(self.step_s, stop_s - t)
+                if self.algorithm == "jacobi":
+                    for stage in stages:
+                        self._exchange(stage, insts, t)
+                for name in order:
+                    if self.algorithm == "gauss-seidel":
+                        self._exchange(into[name], insts, t)
+                    inst = insts[name]
+                    inst.call("fmi2DoStep", t, inst.slave.doStep, t, h)
+                t_next = t + h
+                if (k + 1) % self.output_every == 0 or k == n - 1:
+                    times.append(t_next)
+                    rows.append(self._sample(insts, t_next))
+                if progress is not None:
+                    progress(k + 1, n)
+        except FMUError as exc:
+            error = str(exc)
+        finally:
+            for inst in insts.values():
+                if inst.alive:
+                    try:
+                        inst.slave.terminate()
+                    except Exception:   # an FMU that failed may refuse; free it anyway
+                        pass
+                    try:
+                        inst.slave.freeInstance()
+                    except Exception:
+                        pass
+            shutil.rmtree(tmp, ignore_errors=True)
+        data = {r: np.array([row[j] for row in rows], dtype=float)
+                for j, r in enumerate(self.record)}
+        return Result(np.array(times), data, error, log)
+
+    @staticmethod
+    def _exchange(cons, insts, t):
+        """Read every source of ``cons`` (one call per source), then write every destination."""
+        values = {}
+        for src in dict.fromkeys(c.src for c in cons):
+            names = [c.src_var for c in cons if c.src == src]
+            values.update(zip(((src, n) for n in names), insts[src].get_many(names, t)))
+        for dst in dict.fromkeys(c.dst for c in cons):
+            mine = [c for c in cons if c.dst == dst]
+            insts[dst].set_many([c.dst_var for c in mine],
+                                [values[(c.src, c.src_var)] for c in mine], t)
+
+    def _sample(self, insts, t):
+        if not hasattr(self, "_rec_groups"):
+            groups = {}
+            for j, r in enumerate(self.record):
+                inst, _, var = r.partition(".")
+                groups.setdefault(inst, []).append((j, var))
+            self._rec_groups = groups
+        row = [0.0] * len(self.record)
+        for inst, items in self._rec_groups.items():
+            for (j, _), val in zip(items, insts[inst].get_many([v for _, v in items], t)):
+                row[j] = val
+        return row
