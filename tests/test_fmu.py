@@ -239,7 +239,7 @@ def test_orbit_fmu_gives_the_relative_ellipse_and_the_oblate_earth(fmus):
     assert res["y_B"].min() == pytest.approx(-2e-3 * R0, rel=1e-4)       # Eq. (4)
     assert np.ptp(res["altitude"]) == pytest.approx(2e-3 * R0, rel=1e-4)  # 2 e R0, equatorial
     assert res["arg_latitude"][-1] == pytest.approx(0.0, abs=1e-9)          # mod 2 pi
-    assert res["arg_latitude"][-2] == pytest.approx(2 * math.pi - 10 * W, abs=1e-6)
+    assert res["arg_latitude"][-2] == pytest.approx(W * 5300.0, rel=1e-12)   # last grid point
     polar = simulate_fmu(str(fmus["Orbit"]), stop_time=T, output_interval=10.0,
                          start_values={"i0": math.pi / 2})
     assert np.ptp(polar["altitude"]) == pytest.approx(6378137.0 - 6356752.3, rel=1e-4)  # a - b
