@@ -2,9 +2,11 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import sys
+import tempfile
 from pathlib import Path
 
 
@@ -126,6 +128,63 @@ def cmd_build(a) -> int:
     return 0
 
 
+@contextlib.contextmanager
+def _scenario(path: str, build_dir: str):
+    """A scenario from a .toml file, or from a .ssp unpacked into a folder removed afterwards."""
+    if path.endswith(".ssp"):
+        from .cosim.ssp import load_ssp
+        with tempfile.TemporaryDirectory(prefix="tethersat_ssp_") as tmp:
+            yield load_ssp(Path(path), Path(tmp))
+        return
+    from .cosim.scenario import load
+    yield load(path, build_dir)
+
+
+def cmd_check(a) -> int:
+    from .errors import ScenarioError
+    try:
+        with _scenario(a.file, a.build_dir) as sc:
+            print(f"{a.file}: ok ({len(sc.system.components)} components, "
+                  f"{len(sc.system.connections)} connections, stop {sc.stop_s:.6g} s, "
+                  f"step {sc.step_s:g} s)")
+    except ScenarioError as exc:
+        for p in exc.problems:
+            print(p, file=sys.stderr)
+        print(f"{a.file}: {len(exc.problems)} problem(s)", file=sys.stderr)
+        return 2
+    return 0
+
+
+def cmd_run(a) -> int:
+    from .cosim.run import run_scenario
+    from .errors import ScenarioError
+    try:
+        with _scenario(a.file, a.build_dir) as sc:
+            out = Path(a.out or Path("results") / sc.name)
+            summ = run_scenario(sc, out, progress=not a.json)
+    except ScenarioError as exc:
+        for p in exc.problems:
+            print(p, file=sys.stderr)
+        return 2
+    if a.json:
+        print(json.dumps(summ, indent=2))
+    else:
+        print(f"wrote {out}/results.csv, summary.json, report.html")
+    if "error" in summ:
+        print(f"tethersat: error: {summ['error']} (results so far in {out})", file=sys.stderr)
+        return 1
+    return 0
+
+
+def cmd_export_ssp(a) -> int:
+    from .cosim.scenario import load
+    from .cosim.ssp import export_ssp, validate_ssp
+    target = export_ssp(load(a.file, a.build_dir), Path(a.output))
+    validate_ssp(target)
+    print(f"wrote {target} (validated against the SSP 1.0 schema)")
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="tethersat", description="Tethered subsatellite dynamics "
                                  "(de Matteis & de Socio) and its FMUs.")
@@ -150,6 +209,21 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("names", nargs="*", metavar="NAME", help="TetherSat, Orbit, Atmosphere (all)")
     p.add_argument("--out", default="build", help="output folder (build)")
     p.set_defaults(func=cmd_build)
+    p = sub.add_parser("check", help="check a scenario (.toml) or SSP (.ssp) file")
+    p.add_argument("file")
+    p.add_argument("--build-dir", default="build", help="where our FMUs are built (build)")
+    p.set_defaults(func=cmd_check)
+    p = sub.add_parser("run", help="run a scenario (.toml) or SSP (.ssp) with the FMUs")
+    p.add_argument("file")
+    p.add_argument("--out", default=None, help="output folder (results/<name>)")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--build-dir", default="build", help="where our FMUs are built (build)")
+    p.set_defaults(func=cmd_run)
+    p = sub.add_parser("export-ssp", help="write a scenario as an SSP 1.0 package")
+    p.add_argument("file")
+    p.add_argument("-o", "--output", required=True, help="target .ssp file")
+    p.add_argument("--build-dir", default="build", help="where our FMUs are built (build)")
+    p.set_defaults(func=cmd_export_ssp)
     return ap
 
 

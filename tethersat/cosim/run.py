@@ -1,0 +1,91 @@
+"""`tethersat run`: a scenario through the master, then results.csv, plots, summary, report."""
+from __future__ import annotations
+
+import csv
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ..analysis import summary as run_summary
+from ..atmosphere import default_us76
+from ..simulation import Run
+from ..stability import equilibrium, linear_analysis
+from .master import Master
+from .scenario import Scenario, tether_params
+
+TETHER_VARS = ("x", "y", "z", "u", "v", "w", "pitch", "roll", "tension", "altitude")
+
+
+class _Progress:
+    """A one-line progress bar on stderr (only when it is a terminal)."""
+
+    def __init__(self, enabled):
+        self.enabled = enabled and sys.stderr.isatty()
+        self.last = -1
+
+    def __call__(self, k, n):
+        if not self.enabled:
+            return
+        pct = int(100 * k / n)
+        if pct != self.last:
+            self.last = pct
+            bar = "#" * (pct // 4)
+            sys.stderr.write(f"\r[{bar:<25}] {pct:3d}% ({k}/{n} steps)")
+            if k == n:
+                sys.stderr.write("\n")
+            sys.stderr.flush()
+
+
+def record_list(sc: Scenario) -> list[str]:
+    rec = list(sc.record)
+    if sc.tether:
+        rec += [f"{sc.tether}.{v}" for v in TETHER_VARS if f"{sc.tether}.{v}" not in rec]
+    return rec
+
+
+def simulate_scenario(sc: Scenario, progress: bool = False):
+    master = Master(sc.system, sc.step_s, algorithm=sc.algorithm, record=record_list(sc),
+                    output_every=sc.output_every)
+    return master.run(sc.stop_s, progress=_Progress(progress))
+
+
+def tether_run(sc: Scenario, res) -> Run | None:
+    """The recorded TetherSat outputs as a core Run (for the summary and the phase plane)."""
+    if sc.tether is None or len(res.time_s) < 2:
+        return None
+    p, _ = tether_params(sc)
+    L, vL = p.length_m, p.length_m * p.omega
+    st = np.column_stack([res[f"{sc.tether}.{v}"] / s for v, s in
+                          zip("xyzuvw", (L, L, L, vL, vL, vL))])
+    return Run(p, res.time_s, st, equilibrium(p, default_us76()))
+
+
+def write_csv(path: Path, res) -> None:
+    keys = list(res.data)
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["time_s"] + keys)
+        for j, t in enumerate(res.time_s):
+            w.writerow([repr(float(t))] + [repr(float(res.data[k][j])) for k in keys])
+
+
+def run_scenario(sc: Scenario, out: Path, progress: bool = True) -> dict:
+    """Run, write everything into ``out``; returns the summary (with ``error`` on failure)."""
+    out.mkdir(parents=True, exist_ok=True)
+    res = simulate_scenario(sc, progress)
+    write_csv(out / "results.csv", res)
+    run = tether_run(sc, res)
+    summ = run_summary(run) if run is not None else {}
+    if res.error:
+        summ["error"] = res.error
+    lin = None
+    if run is not None:
+        lin = linear_analysis(run.params, default_us76()).as_dict()
+    (out / "summary.json").write_text(json.dumps(summ, indent=2) + "\n")
+    from .report import plots, write_report
+    images = plots(sc, res, run, lin, out)
+    write_report(sc, res, summ, lin, images, out)
+    return summ

@@ -1,0 +1,264 @@
+"""Scenario files (TOML): FMUs, parameters, connections, experiment, records, plots.
+
+    name = "default"
+    description = "..."
+    [experiment]
+    stop_orbits = 11          # or stop_s; orbits of the reference orbit R0
+    step_s = 10.0             # communication step
+    algorithm = "gauss-seidel"   # or "jacobi"
+    output_every = 1          # record every n-th communication point
+    [components.tether]
+    fmu = "TetherSat"         # one of ours (built into the build folder) or a path to a .fmu
+    parameters = { l_u = 100e3, m = 500.0 }
+    connections = [["orbit.e", "tether.e"]]     # top level, before the tables
+    record = ["tether.pitch"]                   # top level too
+    [[plots]]
+    kind = "time"             # time | phase | spectrum
+    variables = ["tether.pitch"]
+
+:func:`load` reports every problem at once, each with the file and the key.
+"""
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..constants import MU_EARTH_M3_S2, PAPER_R0_M
+from ..errors import ScenarioError, TetherSatError
+from .master import Component, Connection, System, check_system
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:   # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+OUR_FMUS = ("TetherSat", "Orbit", "Atmosphere")
+TOP_KEYS = {"name": str, "description": str, "experiment": dict, "components": dict,
+            "connections": list, "record": list, "plots": list}
+EXPERIMENT_KEYS = {"stop_orbits": (int, float), "stop_s": (int, float), "step_s": (int, float),
+                   "algorithm": str, "output_every": int, "orbit_radius_m": (int, float)}
+COMPONENT_KEYS = {"fmu": str, "parameters": dict}
+PLOT_KEYS = {"kind": str, "variables": list, "title": str}
+PLOT_KINDS = ("time", "phase", "spectrum")
+
+
+@dataclass
+class Scenario:
+    path: Path
+    name: str
+    description: str
+    system: System
+    stop_s: float
+    step_s: float
+    algorithm: str
+    output_every: int
+    record: list
+    plots: list
+    fmu_names: dict = field(default_factory=dict)   # component -> our FMU name (or None)
+    text: str = ""
+
+    def component(self, name):
+        return next(c for c in self.system.components if c.name == name)
+
+    @property
+    def tether(self) -> str | None:
+        """The TetherSat component analysed in the summary (the first one)."""
+        return next((n for n, f in self.fmu_names.items() if f == "TetherSat"), None)
+
+
+def _is(value, types) -> bool:
+    """isinstance, except that a bool is not a number here."""
+    types = types if isinstance(types, tuple) else (types,)
+    return isinstance(value, types) and not (isinstance(value, bool) and bool not in types)
+
+
+def _typed(problems, where, table, spec, required=()):
+    for k, v in table.items():
+        if k not in spec:
+            problems.append(f"{where}: unknown key {k!r} (allowed: {', '.join(sorted(spec))})")
+        elif not _is(v, spec[k]):
+            t = spec[k] if isinstance(spec[k], tuple) else (spec[k],)
+            problems.append(f"{where}.{k}: expected {'/'.join(x.__name__ for x in t)}, got {v!r}")
+    for k in required:
+        if k not in table:
+            problems.append(f"{where}: missing key {k!r}")
+
+
+def ensure_built(build_dir: Path, names) -> dict:
+    """Our FMUs in build_dir, built when missing or older than their sources."""
+    from ..fmu.build import build_fmu, source_files
+    newest = max(p.stat().st_mtime for p in source_files())
+    out = {}
+    for n in names:
+        p = Path(build_dir) / f"{n}.fmu"
+        if not p.exists() or p.stat().st_mtime < newest:
+            build_fmu(n, Path(build_dir))
+        out[n] = p
+    return out
+
+
+def _var_ref(problems, where, ref):
+    if not isinstance(ref, str) or ref.count(".") < 1:
+        problems.append(f"{where}: expected \"component.variable\", got {ref!r}")
+        return None
+    inst, _, var = ref.partition(".")
+    return inst, var
+
+
+def load(path, build_dir="build", build=True) -> Scenario:
+    """Read and check a scenario; raises ScenarioError listing every problem."""
+    path = Path(path)
+    f = str(path)
+    problems: list[str] = []
+    try:
+        text = path.read_text()
+        data = tomllib.loads(text)
+    except FileNotFoundError:
+        raise ScenarioError([f"{f}: no such file"])
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError([f"{f}: not valid TOML: {exc}"])
+    _typed(problems, f, data, TOP_KEYS, required=("experiment", "components"))
+    exp = data.get("experiment", {}) if isinstance(data.get("experiment"), dict) else {}
+    _typed(problems, f"{f}: experiment", exp, EXPERIMENT_KEYS, required=("step_s",))
+    comps = data.get("components", {}) if isinstance(data.get("components"), dict) else {}
+    if not comps:
+        problems.append(f"{f}: components: at least one component is needed")
+    fmu_names, components = {}, []
+    ours = sorted({c.get("fmu") for c in comps.values() if isinstance(c, dict)
+                   and c.get("fmu") in OUR_FMUS})
+    built = {}
+    if ours and build:
+        try:
+            built = ensure_built(Path(build_dir), ours)
+        except TetherSatError as exc:
+            problems.append(f"{f}: building {', '.join(ours)}: {exc}")
+    for cname, c in comps.items():
+        where = f"{f}: components.{cname}"
+        if not isinstance(c, dict):
+            problems.append(f"{where}: expected a table, got {c!r}")
+            continue
+        _typed(problems, where, c, COMPONENT_KEYS, required=("fmu",))
+        fmu = c.get("fmu")
+        if not isinstance(fmu, str):
+            continue
+        if fmu in OUR_FMUS:
+            fpath = built.get(fmu, Path(build_dir) / f"{fmu}.fmu")
+            fmu_names[cname] = fmu
+        else:
+            fpath = (path.parent / fmu).resolve()
+            fmu_names[cname] = None
+            if fpath.suffix != ".fmu" or not fpath.exists():
+                problems.append(f"{where}.fmu: {fmu!r} is neither one of {', '.join(OUR_FMUS)} "
+                                f"nor an existing .fmu file")
+                continue
+        params = c.get("parameters", {}) if isinstance(c.get("parameters"), dict) else {}
+        components.append(Component(cname, fpath, dict(params)))
+    connections = []
+    for j, pair in enumerate(data.get("connections", []) if isinstance(data.get("connections"), list) else []):
+        where = f"{f}: connections[{j}]"
+        if not (isinstance(pair, list) and len(pair) == 2):
+            problems.append(f"{where}: expected [\"src.output\", \"dst.input\"], got {pair!r}")
+            continue
+        a, b = _var_ref(problems, where, pair[0]), _var_ref(problems, where, pair[1])
+        if a and b:
+            connections.append(Connection(a[0], a[1], b[0], b[1]))
+    system = System(components, connections)
+    if not problems:
+        problems += [p.replace("system: ", f"{f}: ") for p in check_system(system, "system")]
+        problems += _physics(f, system, fmu_names)
+    record = []
+    for j, ref in enumerate(data.get("record", []) if isinstance(data.get("record"), list) else []):
+        r = _var_ref(problems, f"{f}: record[{j}]", ref)
+        if r:
+            record.append(ref)
+    plots = []
+    for j, pl in enumerate(data.get("plots", []) if isinstance(data.get("plots"), list) else []):
+        where = f"{f}: plots[{j}]"
+        if not isinstance(pl, dict):
+            problems.append(f"{where}: expected a table, got {pl!r}")
+            continue
+        _typed(problems, where, pl, PLOT_KEYS, required=("kind",))
+        if pl.get("kind") not in PLOT_KINDS:
+            problems.append(f"{where}.kind: must be one of {', '.join(PLOT_KINDS)}, got "
+                            f"{pl.get('kind')!r}")
+        plots.append(pl)
+    stop_s = _stop(problems, f, exp, components)
+    step_s = exp.get("step_s", 10.0)
+    if isinstance(step_s, (int, float)) and not (0 < step_s and math.isfinite(step_s)):
+        problems.append(f"{f}: experiment.step_s: must be > 0 s, got {step_s!r}")
+    algorithm = exp.get("algorithm", "gauss-seidel")
+    if algorithm not in ("gauss-seidel", "jacobi"):
+        problems.append(f"{f}: experiment.algorithm: must be gauss-seidel or jacobi, got "
+                        f"{algorithm!r}")
+    output_every = exp.get("output_every", 1)
+    if isinstance(output_every, int) and output_every < 1:
+        problems.append(f"{f}: experiment.output_every: must be >= 1, got {output_every!r}")
+    if problems:
+        raise ScenarioError(problems)
+    names = {c.name for c in components}
+    for ref in record:
+        if ref.partition(".")[0] not in names:
+            problems.append(f"{f}: record: no component {ref.partition('.')[0]!r} in {ref!r}")
+    if problems:
+        raise ScenarioError(problems)
+    return Scenario(path, data.get("name", path.stem), data.get("description", ""), system,
+                    float(stop_s), float(step_s), algorithm, output_every, record, plots,
+                    fmu_names, text)
+
+
+def _stop(problems, f, exp, components) -> float:
+    has_o, has_s = "stop_orbits" in exp, "stop_s" in exp
+    if has_o == has_s:
+        problems.append(f"{f}: experiment: give exactly one of stop_orbits and stop_s")
+        return 0.0
+    if has_s:
+        v = exp["stop_s"]
+        if isinstance(v, (int, float)) and not v > 0:
+            problems.append(f"{f}: experiment.stop_s: must be > 0 s, got {v!r}")
+        return float(v) if isinstance(v, (int, float)) else 0.0
+    v = exp["stop_orbits"]
+    if isinstance(v, (int, float)) and not v > 0:
+        problems.append(f"{f}: experiment.stop_orbits: must be > 0, got {v!r}")
+    r0s = {c.parameters["R0"] for c in components if "R0" in c.parameters}
+    r0 = exp.get("orbit_radius_m", r0s.pop() if len(r0s) == 1 else PAPER_R0_M)
+    if len(r0s) > 1 and "orbit_radius_m" not in exp:
+        problems.append(f"{f}: experiment: components disagree on R0; set orbit_radius_m")
+    if not isinstance(v, (int, float)) or not isinstance(r0, (int, float)) or r0 <= 0:
+        return 0.0
+    return 2.0 * math.pi * v / math.sqrt(MU_EARTH_M3_S2 / r0 ** 3)
+
+
+def _physics(f, system, fmu_names) -> list[str]:
+    """Our FMUs' own validation of their parameters (the same as the CLI and the FMU)."""
+    from ..fmu.interface import MODELS
+    problems = []
+    for c in system.components:
+        name = fmu_names.get(c.name)
+        if name is None:
+            continue
+        model = MODELS[name]()
+        model.values.update(c.parameters)
+        try:
+            model.initialize()
+        except (TetherSatError, ValueError) as exc:
+            problems.append(f"{f}: components.{c.name}.parameters: {exc}")
+    return problems
+
+
+def tether_params(sc: Scenario):
+    """SystemParams of the scenario's TetherSat component: its parameters (FMU defaults where
+    not set) and the e, i it receives (from a connected Orbit's e0, i0, or its own)."""
+    from ..fmu.interface import TetherSatModel
+    name = sc.tether
+    if name is None:
+        return None
+    model = TetherSatModel()
+    model.values.update(sc.component(name).parameters)
+    for con in sc.system.connections:
+        if con.dst == name and con.dst_var in ("e", "i") and sc.fmu_names.get(con.src) == "Orbit":
+            src = sc.component(con.src).parameters
+            model.values[con.dst_var] = src.get({"e": "e0", "i": "i0"}[con.src_var]
+                                                if con.src_var in ("e", "i") else con.src_var, 0.0)
+    return model.params(), float(model.values["dy0"])

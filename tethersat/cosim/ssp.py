@@ -1,0 +1,154 @@
+"""SSP 1.0 out and in: a package with the FMUs under resources/ and SystemStructure.ssd with
+connectors, connections, parameter bindings and the default experiment.
+
+What SSP 1.0 has no element for (the communication step, the algorithm, what to record, the
+plots) travels in an ``ssc:Annotation`` of type ``org.tethersat.experiment`` (JSON), so that
+``tethersat run X.ssp`` reproduces the TOML run exactly; other tools ignore it.
+"""
+from __future__ import annotations
+
+import json
+import shutil
+import tempfile
+import zipfile
+from pathlib import Path
+
+from lxml import etree
+
+from ..errors import ScenarioError
+from ..fmu.build import UNITS
+from .master import Component, Connection, System, describe
+from .scenario import Scenario
+
+NS = {
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+}
+ANNOTATION = "org.tethersat.experiment"
+TS_NS = "urn:org.tethersat:experiment"   # our element inside the annotation (lax content)
+
+
+def _q(prefix, tag):
+    return f"{{{NS[prefix]}}}{tag}"
+
+
+def _value_element(parent, prefix, typ, value):
+    el = etree.SubElement(parent, _q(prefix, typ))
+    el.set("value", ("true" if value else "false") if typ == "Boolean" else repr(value))
+    return el
+
+
+def export_ssp(sc: Scenario, target: Path) -> Path:
+    """Write ``target`` (.ssp) from a loaded scenario."""
+    root = etree.Element(_q("ssd", "SystemStructureDescription"), nsmap=NS, version="1.0",
+                         name=sc.name)
+    root.set("description", sc.description) if sc.description else None
+    root.set("generationTool", "tethersat")
+    system = etree.SubElement(root, _q("ssd", "System"), name=sc.name)
+    elements = etree.SubElement(system, _q("ssd", "Elements"))
+    used_units = set()
+    sources = {}
+    for c in sc.system.components:
+        md = describe(c.fmu)
+        src = f"resources/{Path(c.fmu).name}"
+        sources[src] = c.fmu
+        comp = etree.SubElement(elements, _q("ssd", "Component"), name=c.name,
+                                type="application/x-fmu-sharedlibrary", source=src)
+        conns = etree.SubElement(comp, _q("ssd", "Connectors"))
+        for v in md.modelVariables:
+            if v.causality not in ("input", "output", "parameter"):
+                continue
+            kind = v.causality
+            con = etree.SubElement(conns, _q("ssd", "Connector"), name=v.name, kind=kind)
+            t = etree.SubElement(con, _q("ssc", v.type))
+            if v.type == "Real" and v.unit:
+                t.set("unit", v.unit)
+                used_units.add(v.unit)
+        if c.parameters:
+            pb = etree.SubElement(comp, _q("ssd", "ParameterBindings"))
+            b = etree.SubElement(pb, _q("ssd", "ParameterBinding"))
+            pv = etree.SubElement(b, _q("ssd", "ParameterValues"))
+            ps = etree.SubElement(pv, _q("ssv", "ParameterSet"), version="1.0", name=c.name)
+            params = etree.SubElement(ps, _q("ssv", "Parameters"))
+            vars_ = {v.name: v for v in md.modelVariables}
+            for name, value in c.parameters.items():
+                p = etree.SubElement(params, _q("ssv", "Parameter"), name=name)
+                _value_element(p, "ssv", vars_[name].type, value)
+    cons = etree.SubElement(system, _q("ssd", "Connections"))
+    for con in sc.system.connections:
+        etree.SubElement(cons, _q("ssd", "Connection"), startElement=con.src,
+                         startConnector=con.src_var, endElement=con.dst, endConnector=con.dst_var)
+    units = etree.SubElement(root, _q("ssd", "Units"))
+    for u in sorted(used_units):
+        unit = etree.SubElement(units, _q("ssc", "Unit"), name=u)
+        etree.SubElement(unit, _q("ssc", "BaseUnit"), **{k: str(e) for k, e in UNITS.get(u, {}).items()})
+    etree.SubElement(root, _q("ssd", "DefaultExperiment"), startTime="0.0", stopTime=repr(sc.stop_s))
+    ann = etree.SubElement(etree.SubElement(root, _q("ssd", "Annotations")), _q("ssc", "Annotation"),
+                           type=ANNOTATION)
+    payload = etree.SubElement(ann, f"{{{TS_NS}}}Experiment", nsmap={"ts": TS_NS})
+    payload.text = etree.CDATA(json.dumps({"step_s": sc.step_s, "algorithm": sc.algorithm,
+                                       "output_every": sc.output_every, "record": sc.record,
+                                       "plots": sc.plots, "description": sc.description}))
+    target = Path(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("SystemStructure.ssd", etree.tostring(root, pretty_print=True,
+                                                         xml_declaration=True, encoding="UTF-8"))
+        for arc, path in sources.items():
+            z.write(path, arc)
+    return target
+
+
+def validate_ssp(path: Path) -> None:
+    """Validate against the SSP 1.0 schema shipped with fmpy (raises on a problem)."""
+    from fmpy.ssp.ssd import read_ssd
+    read_ssd(str(path), validate=True)
+
+
+def _parse_value(el):
+    typ = etree.QName(el).localname
+    v = el.get("value")
+    if typ == "Boolean":
+        return v == "true"
+    if typ == "Integer":
+        return int(v)
+    return float(v)
+
+
+def load_ssp(path: Path, workdir: Path | None = None) -> Scenario:
+    """An SSP (from export_ssp or any SSP 1.0 with inline parameter values) as a Scenario."""
+    path = Path(path)
+    try:
+        validate_ssp(path)
+    except Exception as exc:
+        raise ScenarioError([f"{path}: not a valid SSP 1.0 package: {exc}"])
+    workdir = Path(workdir or tempfile.mkdtemp(prefix="tethersat_ssp_"))
+    with zipfile.ZipFile(path) as z:
+        z.extractall(workdir)
+    root = etree.parse(str(workdir / "SystemStructure.ssd")).getroot()
+    system = root.find("ssd:System", NS)
+    comps, fmu_names = [], {}
+    for c in system.findall("ssd:Elements/ssd:Component", NS):
+        params = {}
+        for p in c.findall(".//ssv:Parameter", NS):
+            params[p.get("name")] = _parse_value(p[0])
+        fmu = workdir / c.get("source")
+        comps.append(Component(c.get("name"), fmu, params))
+        ident = describe(fmu).coSimulation.modelIdentifier
+        fmu_names[c.get("name")] = ident if ident in ("TetherSat", "Orbit", "Atmosphere") else None
+    cons = [Connection(x.get("startElement"), x.get("startConnector"), x.get("endElement"),
+                       x.get("endConnector")) for x in system.findall("ssd:Connections/ssd:Connection", NS)]
+    exp = root.find("ssd:DefaultExperiment", NS)
+    stop = float(exp.get("stopTime")) if exp is not None and exp.get("stopTime") else None
+    meta = {"step_s": 10.0, "algorithm": "gauss-seidel", "output_every": 1, "record": [],
+            "plots": [], "description": root.get("description", "")}
+    for a in root.findall("ssd:Annotations/ssc:Annotation", NS):
+        if a.get("type") == ANNOTATION:
+            meta.update(json.loads(a.find(f"{{{TS_NS}}}Experiment").text))
+    if stop is None:
+        raise ScenarioError([f"{path}: DefaultExperiment/stopTime is needed"])
+    return Scenario(path, root.get("name"), meta["description"], System(comps, cons), stop,
+                    float(meta["step_s"]), meta["algorithm"], int(meta["output_every"]),
+                    list(meta["record"]), list(meta["plots"]), fmu_names,
+                    (workdir / "SystemStructure.ssd").read_text())
