@@ -75,7 +75,7 @@ def export_ssp(sc: Scenario, target: Path) -> Path:
             for name, value in c.parameters.items():
                 p = etree.SubElement(params, _q("ssv", "Parameter"), name=name)
                 _value_element(p, "ssv", vars_[name].type, value)
-    cons = etree.SubElement(system, _q("ssd", "Connections"))
+    cons = etree.SubElement(system, _q("ssd", "Connections")) if sc.system.connections else None
     for con in sc.system.connections:
         etree.SubElement(cons, _q("ssd", "Connection"), startElement=con.src,
                          startConnector=con.src_var, endElement=con.dst, endConnector=con.dst_var)
