@@ -135,6 +135,10 @@ def _check_value(where, inst, v, value) -> list[str]:
     return []
 
 
+def _raise(exc):
+    raise exc
+
+
 class _Instance:
     """One FMU instance with its logger and typed access by variable name."""
 
@@ -198,6 +202,39 @@ class _Instance:
     def set(self, name, value, t):
         self.set_many([name], [value], t)
 
+    # The hot path: preallocated value-reference and value buffers, the FMU's own C functions
+    # (fmpy's wrappers cost ~10 us a call in Python), the status checked as fmpy does.
+    def bind(self):
+        from ctypes import c_double, c_uint, c_int
+        self._c_uint, self._c_double = c_uint, c_double
+        self._get = getattr(self.slave.dll, "fmi2GetReal")
+        self._set = getattr(self.slave.dll, "fmi2SetReal")
+        self._step = getattr(self.slave.dll, "fmi2DoStep")
+        self._true = c_int(1)
+
+    def real_port(self, names):
+        n = len(names)
+        return (names, (self._c_uint * n)(*[self.vars[x].valueReference for x in names]),
+                (self._c_double * n)(), n)
+
+    def _status(self, what, t, status):
+        if status > 1:
+            from fmpy.fmi1 import FMICallException
+            self.call(what, t, _raise, FMICallException(what, status))
+
+    def read(self, port, t):
+        names, vr, val, n = port
+        self._status("fmi2GetReal", t, self._get(self.slave.component, vr, n, val))
+        return val[:]
+
+    def write(self, port, values, t):
+        names, vr, val, n = port
+        val[:] = values
+        self._status("fmi2SetReal", t, self._set(self.slave.component, vr, n, val))
+
+    def do_step(self, t, h):
+        self._status("fmi2DoStep", t, self._step(self.slave.component, t, h, self._true))
+
     def feedthrough(self, output: str, input_: str) -> bool:
         """Does ``output`` depend directly on ``input_``? (no information: assume yes)"""
         for u in self.md.outputs:
@@ -242,6 +279,35 @@ def step_order(system: System) -> list[str]:
     return order
 
 
+class _Plan:
+    """A precompiled exchange: read every source once, write every destination once."""
+
+    def __init__(self, cons, insts):
+        self.cons = list(cons)
+        self.fast = all(insts[c.src].vars[c.src_var].type == "Real" for c in self.cons)
+        if not self.fast:
+            return
+        srcs = list(dict.fromkeys(c.src for c in self.cons))
+        dsts = list(dict.fromkeys(c.dst for c in self.cons))
+        self.reads = [(insts[s], insts[s].real_port([c.src_var for c in self.cons if c.src == s]))
+                      for s in srcs]
+        flat = [(c.src, c.src_var) for s in srcs for c in self.cons if c.src == s]
+        self.writes = []
+        for d in dsts:
+            mine = [c for c in self.cons if c.dst == d]
+            self.writes.append((insts[d], insts[d].real_port([c.dst_var for c in mine]),
+                                [flat.index((c.src, c.src_var)) for c in mine]))
+
+    def run(self, insts, t):
+        if not self.fast:
+            return Master._exchange(self.cons, insts, t)
+        vals = []
+        for inst, port in self.reads:
+            vals += inst.read(port, t)
+        for inst, port, idx in self.writes:
+            inst.write(port, [vals[i] for i in idx], t)
+
+
 class Master:
     """Runs a :class:`System` at a fixed communication step."""
 
@@ -259,9 +325,15 @@ class Master:
             inst, _, var = r.partition(".")
             if inst not in names:
                 problems.append(f"record {r!r}: no component {inst!r}")
-            elif not any(v.name == var for v in describe(
-                    next(c.fmu for c in system.components if c.name == inst)).modelVariables):
-                problems.append(f"record {r!r}: {inst} has no variable {var!r}")
+            else:
+                v = next((v for v in describe(next(c.fmu for c in system.components
+                                                   if c.name == inst)).modelVariables
+                          if v.name == var), None)
+                if v is None:
+                    problems.append(f"record {r!r}: {inst} has no variable {var!r}")
+                elif v.type != "Real":
+                    problems.append(f"record {r!r}: only Real variables are recorded, "
+                                    f"{var} is {v.type}")
         if problems:
             raise ScenarioError(problems)
         self.system, self.step_s, self.algorithm = system, float(step_s), algorithm
@@ -285,6 +357,7 @@ class Master:
                     unzipped[key] = extract(str(c.fmu), unzipdir=str(tmp / f"fmu{len(unzipped)}"))
             for c in self.system.components:
                 insts[c.name] = _Instance(c, unzipped[str(Path(c.fmu).resolve())], log)
+                insts[c.name].bind()
             stages = exchange_stages(self.system, insts)
             order = step_order(self.system)
             t = start_s
@@ -305,23 +378,29 @@ class Master:
                 self._exchange(stage, insts, t)
             times.append(t)
             rows.append(self._sample(insts, t))
-            into = {name: [c for c in self.system.connections if c.dst == name]
+            plans = [_Plan(st, insts) for st in stages]
+            into = {name: _Plan([c for c in self.system.connections if c.dst == name], insts)
                     for name in order}
+            sample = [(insts[i], insts[i].real_port(v)) for i, v in self._record_groups()]
+            steppers = [insts[name] for name in order]
+            jacobi = self.algorithm == "jacobi"
             for k in range(n):
                 t = start_s + k * self.step_s
                 h = min(self.step_s, stop_s - t)
-                if self.algorithm == "jacobi":
-                    for stage in stages:
-                        self._exchange(stage, insts, t)
-                for name in order:
-                    if self.algorithm == "gauss-seidel":
-                        self._exchange(into[name], insts, t)
-                    inst = insts[name]
-                    inst.call("fmi2DoStep", t, inst.slave.doStep, t, h)
+                if jacobi:
+                    for plan in plans:
+                        plan.run(insts, t)
+                for name, inst in zip(order, steppers):
+                    if not jacobi:
+                        into[name].run(insts, t)
+                    inst.do_step(t, h)
                 t_next = t + h
                 if (k + 1) % self.output_every == 0 or k == n - 1:
                     times.append(t_next)
-                    rows.append(self._sample(insts, t_next))
+                    row = []
+                    for inst, port in sample:
+                        row += inst.read(port, t_next)
+                    rows.append(row)
                 if progress is not None:
                     progress(k + 1, n)
         except FMUError as exc:
@@ -338,8 +417,9 @@ class Master:
                     except Exception:
                         pass
             shutil.rmtree(tmp, ignore_errors=True)
-        data = {r: np.array([row[j] for row in rows], dtype=float)
-                for j, r in enumerate(self.record)}
+        order_rec = [f"{i}.{v}" for i, vs in self._record_groups() for v in vs]
+        table = np.array(rows, dtype=float).reshape(len(rows), len(order_rec))
+        data = {r: table[:, order_rec.index(r)] for r in self.record}
         return Result(np.array(times), data, error, log)
 
     @staticmethod
@@ -354,15 +434,13 @@ class Master:
             insts[dst].set_many([c.dst_var for c in mine],
                                 [values[(c.src, c.src_var)] for c in mine], t)
 
+    def _record_groups(self):
+        """The recorded variables grouped by instance, in first-seen order."""
+        groups = {}
+        for r in self.record:
+            inst, _, var = r.partition(".")
+            groups.setdefault(inst, []).append(var)
+        return list(groups.items())
+
     def _sample(self, insts, t):
-        if not hasattr(self, "_rec_groups"):
-            groups = {}
-            for j, r in enumerate(self.record):
-                inst, _, var = r.partition(".")
-                groups.setdefault(inst, []).append((j, var))
-            self._rec_groups = groups
-        row = [0.0] * len(self.record)
-        for inst, items in self._rec_groups.items():
-            for (j, _), val in zip(items, insts[inst].get_many([v for _, v in items], t)):
-                row[j] = val
-        return row
+        return [x for i, vs in self._record_groups() for x in insts[i].get_many(vs, t)]

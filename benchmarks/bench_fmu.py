@@ -1,0 +1,64 @@
+"""TetherSat through fmpy against the same run in-process; the three coupled FMUs too.
+
+    python benchmarks/bench_fmu.py
+
+Builds the FMUs into a temporary folder, then times (best of 3, after one warm-up run so that
+one-off imports are not counted) an 11-orbit run of the 100 km, e = 1.5e-4 case at a 10 s
+communication step, for several internal RK4 steps:
+  * in-process: tethersat.simulation.simulate, output every 10 s;
+  * TetherSat alone through fmpy (our master on FMU2Slave, recording pitch and tension);
+  * Orbit + TetherSat (external atmosphere) + Atmosphere coupled (Gauss-Seidel).
+"""
+import math
+import tempfile
+import time
+from pathlib import Path
+
+from tethersat.cosim.master import Component, Connection, Master, System
+from tethersat.fmu.build import build_fmus
+from tethersat.params import SystemParams
+from tethersat.simulation import simulate
+
+W = math.sqrt(3.986004418e14 / 6.5779e6 ** 3)
+STOP = 2 * math.pi * 11 / W
+
+
+def best(n, f):
+    f()
+    ts = []
+    for _ in range(n):
+        t0 = time.perf_counter()
+        f()
+        ts.append(time.perf_counter() - t0)
+    return min(ts)
+
+
+def main():
+    with tempfile.TemporaryDirectory() as d:
+        fmus = {p.stem: p for p in build_fmus(Path(d))}
+        rec = ["tether.pitch", "tether.tension"]
+        print("11 orbits, communication step 10 s; times in s (best of 3)")
+        print(f"{'internal step':>13s} {'in-process':>10s} {'TetherSat':>10s} {'ratio':>6s} "
+              f"{'coupled':>8s} {'ratio':>6s}")
+        for h in (5.0, 2.0, 1.0):
+            p = SystemParams(length_m=100e3, eccentricity=1.5e-4)
+            t_in = best(3, lambda: simulate(p, orbits=11, output_step_s=10.0, internal_step_s=h))
+            alone = System([Component("tether", fmus["TetherSat"],
+                                      {"l_u": 100e3, "e": 1.5e-4, "internal_step": h})], [])
+            t_fmu = best(3, lambda: Master(alone, 10.0, record=rec).run(STOP))
+            coupled = System(
+                [Component("orbit", fmus["Orbit"], {"e0": 1.5e-4}),
+                 Component("tether", fmus["TetherSat"], {"l_u": 100e3, "internal_step": h,
+                                                        "external_atmosphere": True}),
+                 Component("atm", fmus["Atmosphere"], {})],
+                [Connection("orbit", "e", "tether", "e"), Connection("orbit", "i", "tether", "i"),
+                 Connection("tether", "altitude", "atm", "altitude"),
+                 Connection("atm", "rho", "tether", "rho"),
+                 Connection("atm", "drho_dh", "tether", "drho_dh")])
+            t_cpl = best(3, lambda: Master(coupled, 10.0, record=rec).run(STOP))
+            print(f"{h:11.1f} s {t_in:10.3f} {t_fmu:10.3f} {t_fmu / t_in:6.2f} {t_cpl:8.3f} "
+                  f"{t_cpl / t_in:6.2f}")
+
+
+if __name__ == "__main__":
+    main()
