@@ -74,8 +74,10 @@ def claims() -> list[dict]:
     # Sec. II: eigenvalues of A at 60 km, 500 kg.
     la60 = linear_analysis(case(60), atm)
     lib, ela = la60.libration.eigenvalue, la60.elastic.eigenvalue
-    note_re = ("tiny damping set by delta and lambda at 140 km; the paper's table interpolation "
-               "of US76 is unknown, our C2 fit differs there")
+    note_re = ("a near-cancellation of the drag damping (X_u, Y_v) against the density-gradient "
+               "term Y_x, so the most sensitive number to the density and lambda at 139 km; the "
+               "paper's interpolation of the US76 table is unknown. Ours is 8x smaller; a "
+               "paper value of -4.7e-6 (one digit lost in the OCR) would be within 20 %")
     add("60 km libration eigenvalue, real part", -4.7e-5, lib.real, "omega", note_re)
     add("60 km libration eigenvalue, imaginary part", 1.74, lib.imag, "omega",
         "sqrt(3) ~ 1.732 without drag")
