@@ -1,0 +1,50 @@
+"""The layering: the core knows no FMI library; only fmu_src/ imports pythonfmu and only
+tethersat.cosim imports fmpy."""
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+BLOCK = """
+import sys
+class Block:
+    def find_spec(self, name, path=None, target=None):
+        if name.split('.')[0] in ('fmpy', 'pythonfmu'):
+            raise ImportError('blocked: ' + name)
+sys.meta_path.insert(0, Block())
+"""
+
+
+def test_core_imports_and_runs_with_fmpy_and_pythonfmu_blocked():
+    code = BLOCK + """
+import tethersat, tethersat.params, tethersat.atmosphere, tethersat.earth, tethersat.dynamics
+import tethersat.stability, tethersat.perturbation, tethersat.integrate, tethersat.simulation
+import tethersat.analysis, tethersat.reproduce, tethersat.cli, tethersat.fmu.interface
+from tethersat.simulation import simulate
+from tethersat.params import SystemParams
+r = simulate(SystemParams(length_m=60e3), orbits=0.1)
+print(len(r.time_s))
+"""
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert int(r.stdout) == 55
+
+
+def fmi_imports(f: Path) -> set[str]:
+    names = set()
+    for node in ast.walk(ast.parse(f.read_text())):
+        if isinstance(node, ast.Import):
+            names |= {a.name.split(".")[0] for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            names.add(node.module.split(".")[0])
+    return names & {"fmpy", "pythonfmu"}
+
+
+def test_fmi_imports_stay_in_their_layer():
+    for f in (ROOT / "tethersat").rglob("*.py"):
+        found = fmi_imports(f)
+        assert not found or (found == {"fmpy"} and "cosim" in f.parts), f"{f}: {found}"
+    slaves = [f for f in (ROOT / "fmu_src").glob("*.py") if f.name != "__init__.py"]
+    assert len(slaves) == 4 and all(fmi_imports(f) == {"pythonfmu"} for f in slaves)
