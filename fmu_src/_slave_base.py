@@ -7,6 +7,8 @@ fmi2Discard and an exception to fmi2Fatal (there is no way to return fmi2Error f
 The FMU state is the model's whole state (integrator state, clocks, held inputs), not only the
 registered variables that pythonfmu saves by default.
 """
+import ctypes
+
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.enums import Fmi2Status
 
@@ -102,13 +104,11 @@ class SlaveBase(Fmi2Slave):
 
 
 # pythonfmu 0.7.0's fmi2Instantiate re-executes the slave script to find its class and then
-# Py_DECREFs the module's __dict__, a borrowed reference: every instantiation drops one
-# reference it never took, so the second instance in a process finds a freed namespace
-# ("module has no attribute ...", or a segfault). Each slave script calls this at module level,
-# which runs on every one of those re-executions, so each drop is paid for in advance.
+# Py_DECREFs the module's __dict__, a borrowed reference: every instantiation takes away one
+# reference that nobody gave, so the second instance in a process finds a freed namespace
+# ("module has no attribute ...", or a segfault), and interpreter shutdown double-frees it.
+# Each slave script calls this at module level, which runs on every one of those
+# re-executions: one owner-less reference, never released, for each one taken away.
 # Upstream fix: remove the Py_DECREF(pGlobals) in findClass (PySlaveInstance.cpp).
-_PINNED_NAMESPACES = []
-
-
 def pin_namespace(namespace: dict) -> None:
-    _PINNED_NAMESPACES.append(namespace)
+    ctypes.pythonapi.Py_IncRef(ctypes.py_object(namespace))

@@ -7,7 +7,9 @@ bindings and accumulates time (FMI-NOTES.md). This master:
     declared output dependencies (direct feedthrough), so every input holds its source's
     initial output;
   * steps at a fixed communication step, time t_k = t0 + k h from an integer counter, in
-    dependency order (Gauss-Seidel, the default) or all from the values at t_k (Jacobi);
+    dependency order, each component's inputs set just before it steps (Gauss-Seidel, the
+    default), or all inputs from the outputs as they stand at t_k, read before any is written
+    (Jacobi, the ordering of libcosim's fixed-step algorithm);
   * records chosen variables every ``output_every`` steps;
   * on an FMU error stops, names the instance, the FMI call and the time, and keeps the results.
 """
@@ -378,7 +380,9 @@ class Master:
                 self._exchange(stage, insts, t)
             times.append(t)
             rows.append(self._sample(insts, t))
-            plans = [_Plan(st, insts) for st in stages]
+            # Jacobi: every input from the outputs as they stand at t_k, all read before any is
+            # written (a direct-feedthrough output reflects the input it was last given)
+            jacobi_plan = _Plan(self.system.connections, insts)
             into = {name: _Plan([c for c in self.system.connections if c.dst == name], insts)
                     for name in order}
             sample = [(insts[i], insts[i].real_port(v)) for i, v in self._record_groups()]
@@ -388,8 +392,7 @@ class Master:
                 t = start_s + k * self.step_s
                 h = min(self.step_s, stop_s - t)
                 if jacobi:
-                    for plan in plans:
-                        plan.run(insts, t)
+                    jacobi_plan.run(insts, t)
                 for name, inst in zip(order, steppers):
                     if not jacobi:
                         into[name].run(insts, t)

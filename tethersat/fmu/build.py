@@ -41,7 +41,11 @@ class BuildError(TetherSatError):
 
 
 def sources_dir() -> Path:
-    """Folder with the slave scripts (fmu_src/, installed as tethersat.fmu_src)."""
+    """Folder with the slave scripts: fmu_src/ beside the package in a source tree, installed
+    as tethersat.fmu_src."""
+    beside = package_dir().parent / "fmu_src"
+    if (beside / "_slave_base.py").exists():
+        return beside
     return Path(str(resources.files("tethersat.fmu_src")))
 
 
@@ -109,14 +113,55 @@ def complete_model_description(xml: bytes, name: str) -> bytes:
     return etree.tostring(root, pretty_print=True, xml_declaration=True, encoding="UTF-8")
 
 
-def _rewrite(fmu: Path, name: str) -> None:
+SHIM = "libtethersat_pyshim.so"
+
+
+def python_shim(tmp: Path) -> Path:
+    """Compile the libpython shim (pyshim.c) against this interpreter's libpython."""
+    import sysconfig
+    if not sysconfig.get_config_var("Py_ENABLE_SHARED"):
+        raise BuildError("this Python has no shared libpython (built without --enable-shared): "
+                         "the FMUs would load only in Python hosts")
+    soname = sysconfig.get_config_var("INSTSONAME")            # libpython3.X.so.1.0
+    libdir = sysconfig.get_config_var("LIBDIR")
+    cc = shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
+    if cc is None:
+        raise BuildError("no C compiler (gcc or $CC) to build the libpython shim")
+    src = Path(str(resources.files("tethersat.fmu").joinpath("pyshim.c")))
+    out = tmp / SHIM
+    cmd = [cc, "-shared", "-fPIC", "-O2", f'-DTETHERSAT_LIBPYTHON="{soname}"', str(src), "-o",
+           str(out), f"-L{libdir}", "-Wl,--no-as-needed", f"-l:{soname}", f"-Wl,-rpath,{libdir}",
+           "-ldl"]   # --no-as-needed: the shim uses no libpython symbol, yet must pull it in
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    if r.returncode != 0:
+        raise BuildError(f"compiling the libpython shim failed: {' '.join(cmd)}\n{r.stderr}")
+    return out
+
+
+def _patchelf(*args) -> None:
+    exe = shutil.which("patchelf") or str(Path(sys.executable).parent / "patchelf")
+    r = subprocess.run([exe, *args], capture_output=True, text=True)
+    if r.returncode != 0:
+        raise BuildError(f"patchelf {' '.join(args)} failed: {r.stderr}")
+
+
+def _rewrite(fmu: Path, name: str, shim: Path | None) -> None:
     tmp = fmu.with_suffix(".tmp")
+    binary = f"binaries/linux64/{name}.so"
     with zipfile.ZipFile(fmu) as zin, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zout:
         for item in zin.infolist():
             data = zin.read(item.filename)
             if item.filename == "modelDescription.xml":
                 data = complete_model_description(data, name)
+            elif item.filename == binary and shim is not None:
+                so = fmu.parent / f"{name}.so"
+                so.write_bytes(data)
+                _patchelf("--add-needed", SHIM, str(so))
+                _patchelf("--set-rpath", "$ORIGIN", str(so))
+                data = so.read_bytes()
             zout.writestr(item, data)
+        if shim is not None:
+            zout.write(shim, f"binaries/linux64/{SHIM}")
         zout.writestr("documentation/index.html", docs.index_html(name))
     tmp.replace(fmu)
 
@@ -138,7 +183,8 @@ def build_fmu(name: str, out_dir: Path) -> Path:
         built = dest / f"{name}.fmu"
         if r.returncode != 0 or not built.exists():
             raise BuildError(f"pythonfmu build of {name} failed:\n{r.stdout}{r.stderr}")
-        _rewrite(built, name)
+        shim = python_shim(tmp) if sys.platform.startswith("linux") else None
+        _rewrite(built, name, shim)
         target = out_dir / f"{name}.fmu"
         shutil.move(str(built), target)
     return target

@@ -1,0 +1,80 @@
+/* A minimal FMI 2.0 co-simulation host in plain C: no Python, no FMI library.
+ *
+ *   host FMU_DIR MODEL_IDENTIFIER STOP STEP [--set VR=VALUE]... [--get VR,VR,...]
+ *
+ * Loads FMU_DIR/binaries/linux64/MODEL_IDENTIFIER.so, instantiates with logging on, sets the
+ * Real values in initialization mode, steps from 0 to STOP (t_k = k * STEP) and prints one CSV
+ * line per communication point: time and the requested Reals (%.17g). Log messages go to
+ * stderr as "[LOG status] message". Exit codes: 0 ok, 2 usage, 3 an FMI call failed.
+ */
+#include <dlfcn.h>
+#include <limits.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+
+static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
+                   fmi2String category, fmi2String message, ...) {
+    va_list ap;
+    (void)env; (void)instance; (void)category;
+    fprintf(stderr, "[LOG %d] ", (int)status);
+    va_start(ap, message);
+    vfprintf(stderr, message, ap);
+    va_end(ap);
+    fputc('\n', stderr);
+}
+
+#define LOAD(name) fmi2##name##TYPE *name = (fmi2##name##TYPE *)dlsym(lib, "fmi2" #name); \
+    if (!name) { fprintf(stderr, "missing fmi2" #name "\n"); return 3; }
+#define CHECK(call, what) do { fmi2Status s_ = (call); if (s_ > fmi2Warning) { \
+    fprintf(stderr, "%s failed with status %d\n", what, (int)s_); return 3; } } while (0)
+
+int main(int argc, char **argv) {
+    if (argc < 5) { fprintf(stderr, "usage: host FMU_DIR ID STOP STEP [--set VR=V] [--get VRS]\n"); return 2; }
+    const char *dir = argv[1], *id = argv[2];
+    double stop = atof(argv[3]), step = atof(argv[4]);
+    fmi2ValueReference set_vr[64], get_vr[64];
+    fmi2Real set_val[64], get_val[64];
+    size_t nset = 0, nget = 0;
+    for (int a = 5; a < argc; a++) {
+        if (!strcmp(argv[a], "--set") && a + 1 < argc) {
+            char *eq = strchr(argv[++a], '=');
+            if (!eq || nset == 64) return 2;
+            set_vr[nset] = (fmi2ValueReference)strtoul(argv[a], NULL, 10);
+            set_val[nset++] = strtod(eq + 1, NULL);
+        } else if (!strcmp(argv[a], "--get") && a + 1 < argc) {
+            for (char *tok = strtok(argv[++a], ","); tok && nget < 64; tok = strtok(NULL, ","))
+                get_vr[nget++] = (fmi2ValueReference)strtoul(tok, NULL, 10);
+        } else return 2;
+    }
+    char path[PATH_MAX], resources[PATH_MAX + 16];
+    snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", dir, id);
+    void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (!lib) { fprintf(stderr, "dlopen failed: %s\n", dlerror()); return 3; }
+    LOAD(Instantiate) LOAD(SetupExperiment) LOAD(EnterInitializationMode)
+    LOAD(ExitInitializationMode) LOAD(SetReal) LOAD(GetReal) LOAD(DoStep) LOAD(Terminate)
+    LOAD(FreeInstance)
+    snprintf(resources, sizeof resources, "file://%s/resources", dir);
+    fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
+    fmi2Component c = Instantiate("host", fmi2CoSimulation, "", resources, &cb, fmi2False, fmi2True);
+    if (!c) { fprintf(stderr, "fmi2Instantiate returned NULL\n"); return 3; }
+    CHECK(SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2True, stop), "fmi2SetupExperiment");
+    CHECK(EnterInitializationMode(c), "fmi2EnterInitializationMode");
+    if (nset) CHECK(SetReal(c, set_vr, nset, set_val), "fmi2SetReal");
+    CHECK(ExitInitializationMode(c), "fmi2ExitInitializationMode");
+    long n = (long)(stop / step + 0.5);
+    for (long k = 0; k <= n; k++) {
+        double t = k * step;                       /* time from the step counter */
+        if (k > 0) CHECK(DoStep(c, (k - 1) * step, step, fmi2True), "fmi2DoStep");
+        if (nget) CHECK(GetReal(c, get_vr, nget, get_val), "fmi2GetReal");
+        printf("%.17g", t);
+        for (size_t j = 0; j < nget; j++) printf(",%.17g", get_val[j]);
+        printf("\n");
+    }
+    CHECK(Terminate(c), "fmi2Terminate");
+    FreeInstance(c);
+    return 0;
+}

@@ -1,0 +1,155 @@
+"""The same FMUs in a plain C host (no Python in the process), in libcosim and in fmpy's CLI."""
+import math
+import os
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import fmpy
+import numpy as np
+import pytest
+from fmpy import read_model_description, simulate_fmu
+
+from tethersat.cosim.run import simulate_scenario
+from tethersat.cosim.scenario import load
+from tethersat.cosim.ssp import export_ssp, load_ssp
+
+ROOT = Path(__file__).resolve().parents[1]
+HOST_SRC = ROOT / "tests" / "c_host" / "host.c"
+
+
+@pytest.fixture(scope="module")
+def fmus(tmp_path_factory):
+    from tethersat.fmu.build import build_fmus
+    return {p.stem: p for p in build_fmus(tmp_path_factory.mktemp("fmus"))}
+
+
+def host_env():
+    """The documented setup for a non-Python host: the Python that has numpy and scipy (here
+    the one running the tests) first on PATH. Nothing else: no LD_PRELOAD, no PYTHONHOME."""
+    env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONHOME",
+                                                             "PYTHONPATH")}
+    env["PATH"] = str(Path(sys.executable).parent) + os.pathsep + env.get("PATH", "")
+    return env
+
+
+@pytest.fixture(scope="module")
+def c_host(tmp_path_factory):
+    cc = shutil.which("gcc") or shutil.which("cc")
+    if cc is None:
+        pytest.fail("the cross-tool test needs gcc")
+    out = tmp_path_factory.mktemp("host") / "host"
+    headers = Path(fmpy.__file__).parent / "c-code"
+    subprocess.run([cc, "-O2", "-Wall", "-Werror", f"-I{headers}", str(HOST_SRC), "-o", str(out),
+                    "-ldl"], check=True)
+    return out
+
+
+def unzip(fmu, dest):
+    with zipfile.ZipFile(fmu) as z:
+        z.extractall(dest)
+    return dest
+
+
+def vrs(fmu):
+    return {v.name: v.valueReference for v in read_model_description(str(fmu)).modelVariables}
+
+
+START = {"l_u": 100e3, "e": 1.5e-4, "i": math.pi / 2, "dy0": 0.0}
+OUTS = ["pitch", "roll", "tension", "altitude"]
+
+
+def test_c_host_runs_tethersat_one_orbit_like_fmpy(fmus, c_host, tmp_path):
+    fmu = fmus["TetherSat"]
+    vr = vrs(fmu)
+    d = unzip(fmu, tmp_path / "TetherSat")
+    sets = [a for k, v in START.items() for a in ("--set", f"{vr[k]}={v!r}")]
+    r = subprocess.run([str(c_host), str(d), "TetherSat", "5310", "10", *sets, "--get",
+                        ",".join(str(vr[o]) for o in OUTS)], capture_output=True, text=True,
+                       env=host_env(), timeout=300)
+    assert r.returncode == 0, r.stderr
+    host = np.loadtxt(r.stdout.splitlines(), delimiter=",")
+    ref = simulate_fmu(str(fmu), stop_time=5310.0, output_interval=10.0, start_values=START,
+                       output=OUTS)
+    assert host.shape == (532, 5)
+    np.testing.assert_array_equal(host[:, 0], ref["time"])
+    for j, o in enumerate(OUTS, start=1):
+        scale = np.abs(ref[o]).max()
+        assert np.abs(host[:, j] - ref[o]).max() <= 1e-12 * scale, o
+    assert np.ptp(host[:, 2]) > 1e-4                     # a real roll, not a constant
+
+
+def test_c_host_sees_the_logged_error_of_a_bad_parameter(fmus, c_host, tmp_path):
+    fmu = fmus["TetherSat"]
+    d = unzip(fmu, tmp_path / "TetherSat")
+    r = subprocess.run([str(c_host), str(d), "TetherSat", "100", "10", "--set",
+                        f"{vrs(fmu)['m']}=-1"], capture_output=True, text=True, env=host_env(),
+                       timeout=300)
+    assert r.returncode == 3                              # the host's own clean failure exit
+    assert "m must be in (0, 1e+06] kg, got -1.0" in r.stderr
+    assert "fmi2ExitInitializationMode failed" in r.stderr
+
+
+def test_libcosim_runs_the_exported_default_ssp_like_our_master(fmus, tmp_path):
+    libcosim = pytest.importorskip("libcosimpy")
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+    log_output_level(CosimLogLevel.ERROR)
+    sc = load(ROOT / "scenarios" / "default.toml", fmus["TetherSat"].parent)
+    ssp = export_ssp(sc, tmp_path / "default.ssp")
+    n = 1500
+    ex = CosimExecution.from_ssp_file(ssp_path=str(ssp), step_size=int(sc.step_s * 1e9))
+    idx = ex.slave_index_from_instance_name("tether")
+    ref = {v.name.decode(): v.reference for v in ex.slave_variables(idx)}
+    obs = CosimObserver.create_time_series(buffer_size=n + 10)
+    ex.add_observer(obs)
+    for o in ("pitch", "tension", "rho"):
+        obs.start_time_series(idx, value_reference=ref[o], variable_type=CosimVariableType.REAL)
+    assert ex.simulate_until(target_time=int(n * sc.step_s * 1e9))
+    theirs = {o: np.array(obs.time_series_real_samples(slave_index=idx, value_reference=ref[o],
+                                                       from_step=0, sample_count=n + 1)[2])
+              for o in ("pitch", "tension", "rho")}
+    times = np.array(obs.time_series_real_samples(slave_index=idx, value_reference=ref["pitch"],
+                                                  from_step=0, sample_count=n + 1)[0]) * 1e-9
+    del ex
+    mine = load_ssp(ssp, tmp_path / "unpacked")
+    mine.stop_s, mine.algorithm, mine.record = n * sc.step_s, "jacobi", ["tether.rho"]
+    res = simulate_scenario(mine)
+    m = min(len(times), len(res.time_s))
+    assert m >= n
+    np.testing.assert_allclose(res.time_s[:m], times[:m], rtol=0, atol=1e-6)
+    for o in ("pitch", "tension", "rho"):
+        a, b = res[f"tether.{o}"][:m], theirs[o][:m]
+        assert np.abs(a - b).max() <= 1e-9 * np.abs(b).max(), o
+    assert np.ptp(theirs["pitch"]) > 1e-3
+
+
+def test_fmpy_command_line_simulates_tethersat(fmus, tmp_path):
+    out = tmp_path / "out.csv"
+    r = subprocess.run([sys.executable, "-m", "fmpy.cli", "simulate", str(fmus["TetherSat"]),
+                        "--stop-time", "600", "--output-interval", "10", "--start-values",
+                        "l_u", "60000", "--output-variables", "pitch", "tension",
+                        "--output-file", str(out)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    data = np.genfromtxt(out, delimiter=",", names=True)
+    ref = simulate_fmu(str(fmus["TetherSat"]), stop_time=600.0, output_interval=10.0,
+                       start_values={"l_u": 60e3}, output=["pitch", "tension"])
+    np.testing.assert_allclose(data["pitch"], ref["pitch"], rtol=1e-12)
+    assert len(data) == 61
+
+
+def test_fmu_binary_needs_its_shim_and_finds_it_next_to_itself(fmus, tmp_path):
+    d = unzip(fmus["TetherSat"], tmp_path / "T")
+    readelf = shutil.which("readelf")
+    if readelf is None:
+        pytest.skip("no readelf")
+    dyn = subprocess.run([readelf, "-d", str(d / "binaries/linux64/TetherSat.so")],
+                         capture_output=True, text=True, check=True).stdout
+    assert "[libtethersat_pyshim.so]" in dyn and "[$ORIGIN]" in dyn
+    shim = subprocess.run([readelf, "-d", str(d / "binaries/linux64/libtethersat_pyshim.so")],
+                          capture_output=True, text=True, check=True).stdout
+    assert "libpython3." in shim
