@@ -71,6 +71,8 @@ def test_fmu_validates_with_no_problem_and_is_self_describing(fmus, name):
         assert "resources/tethersat/dynamics.py" in z.namelist()
     for var in SPECS[name]:
         assert f"<code>{var.name}</code>" in doc
+    # the host setup that tests/test_cross_tool.py uses
+    assert "first on\n<code>PATH</code>" in doc and "requirements.txt" in doc
     assert len(xml.findall("ModelStructure/InitialUnknowns/Unknown")) == len(md.outputs)
 
 

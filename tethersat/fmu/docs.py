@@ -71,11 +71,18 @@ res = simulate_fmu("{name}.fmu", stop_time={stop}, output_interval=10.0,
 </pre>
 <h3>What a host needs</h3>
 <p>This is a pythonfmu FMU: its binary embeds the CPython interpreter it was built with
-(Python 3.{minor}) and runs the Python model frozen in <code>resources/</code>. That interpreter
-must find numpy and scipy (<code>resources/requirements.txt</code>): install them with
+(Python 3.{minor}, whose shared libpython the binary finds by itself through
+<code>binaries/linux64/libtethersat_pyshim.so</code>) and runs the Python model frozen in
+<code>resources/</code>. That interpreter must find numpy and scipy
+(<code>resources/requirements.txt</code>):</p>
+<ol><li>install them into that Python or a virtual environment made from it:
 <code>python3 -m pip install -r resources/requirements.txt</code> (or <code>pythonfmu deploy -f
-{name}.fmu</code>) and put that Python's <code>python3</code> (or a virtual environment's
-<code>bin/</code>) first on PATH before starting the host.</p>
+{name}.fmu</code>);</li>
+<li>put that Python's <code>python3</code> (a virtual environment's <code>bin/</code>) first on
+<code>PATH</code> before starting the host. Do not set <code>PYTHONHOME</code>; no
+<code>LD_PRELOAD</code> is needed.</li></ol>
+<p>This works in Python hosts (fmpy, libcosimpy) and in hosts that are not Python (a C
+master, the FMI Compliance Checker, commercial tools).</p>
 """
 
 
