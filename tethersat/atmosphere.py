@@ -67,6 +67,7 @@ class US76(_RangeChecked):
         c[:, 3] -= _LN_RHO_L
         self._coef = c
         self._coef_rows = [tuple(map(float, row)) for row in c]
+        self._cols = tuple(np.ascontiguousarray(c[:, j]) for j in range(4))
         self._inv_dh = 1.0 / self._dh
         self._last = len(self._coef_rows) - 1
 
@@ -74,10 +75,11 @@ class US76(_RangeChecked):
         """rho(h)/rho_L [-] for one altitude h [m] (the scalar integrator's hot path)."""
         if not (self.h_min_m <= h <= self.h_max_m):
             raise self._out_of_range(h)
-        k = int((h - self.h_min_m) * self._inv_dh)
+        q = (h - self.h_min_m) * self._inv_dh      # position on the 1-km grid
+        k = int(q)
         if k > self._last:
             k = self._last
-        s = h - (self.h_min_m + k * self._dh)
+        s = (q - k) * self._dh
         c0, c1, c2, c3 = self._coef_rows[k]
         return math.exp(((c0 * s + c1) * s + c2) * s + c3)
 
@@ -85,10 +87,11 @@ class US76(_RangeChecked):
         """(rho [kg/m^3], d rho/dh [kg/m^4]) at one altitude h [m], from the same polynomials."""
         if not (self.h_min_m <= h <= self.h_max_m):
             raise self._out_of_range(h)
-        k = int((h - self.h_min_m) * self._inv_dh)
+        q = (h - self.h_min_m) * self._inv_dh
+        k = int(q)
         if k > self._last:
             k = self._last
-        s = h - (self.h_min_m + k * self._dh)
+        s = (q - k) * self._dh
         c0, c1, c2, c3 = self._coef_rows[k]
         rho = RHO_SEA_LEVEL_KG_M3 * math.exp(((c0 * s + c1) * s + c2) * s + c3)
         return rho, rho * ((3.0 * c0 * s + 2.0 * c1) * s + c2)
@@ -96,10 +99,11 @@ class US76(_RangeChecked):
     def delta_array(self, h: np.ndarray) -> np.ndarray:
         """rho(h)/rho_L [-] for an array of altitudes h [m]."""
         self._check_array(h)
-        k = np.minimum(((h - self.h_min_m) * self._inv_dh).astype(np.intp), self._last)
-        s = h - (self.h_min_m + k * self._dh)
-        c = self._coef[k]
-        return np.exp(((c[..., 0] * s + c[..., 1]) * s + c[..., 2]) * s + c[..., 3])
+        q = (h - self.h_min_m) * self._inv_dh
+        k = np.minimum(q.astype(np.intp), self._last)
+        s = (q - k) * self._dh
+        c0, c1, c2, c3 = (col.take(k) for col in self._cols)
+        return np.exp(((c0 * s + c1) * s + c2) * s + c3)
 
     def density(self, h):
         """rho(h) [kg/m^3]."""

@@ -185,6 +185,37 @@ def cmd_export_ssp(a) -> int:
     return 0
 
 
+def cmd_sweep(a) -> int:
+    from .cosim.run import _Progress
+    from .cosim.sweep import load_sweep, run_batched, run_fmu, write_outputs
+    from .errors import ScenarioError
+    try:
+        sw = load_sweep(a.file, a.build_dir)
+        if a.mode:
+            sw.mode = a.mode
+        if (a.scheduler or a.workers) and sw.mode != "fmu":
+            raise ScenarioError([f"{a.file}: --scheduler and --workers need mode fmu "
+                                 f"(sweep.mode or --mode fmu)"])
+        if a.workers is not None and a.workers < 1:
+            raise ScenarioError([f"--workers must be >= 1, got {a.workers}"])
+        bar = _Progress(not a.json)
+        if sw.mode == "batched":
+            records = run_batched(sw, progress=bar)
+        else:
+            records = run_fmu(sw, a.scheduler, a.workers or 2, progress=bar)
+    except ScenarioError as exc:
+        for p in exc.problems:
+            print(p, file=sys.stderr)
+        return 2
+    out = Path(a.out or Path("results") / f"sweep_{sw.scenario.name}")
+    files = write_outputs(sw, records, out)
+    if a.json:
+        print(json.dumps(records, indent=1))
+    else:
+        print(f"{len(records)} grid points ({sw.mode}) -> " + ", ".join(str(f) for f in files))
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="tethersat", description="Tethered subsatellite dynamics "
                                  "(de Matteis & de Socio) and its FMUs.")
@@ -224,6 +255,17 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, help="target .ssp file")
     p.add_argument("--build-dir", default="build", help="where our FMUs are built (build)")
     p.set_defaults(func=cmd_export_ssp)
+    p = sub.add_parser("sweep", help="a scenario over a parameter grid (batched or FMU on Dask)")
+    p.add_argument("file")
+    p.add_argument("--mode", choices=("batched", "fmu"), default=None,
+                   help="override the file's sweep.mode")
+    p.add_argument("--scheduler", default=None, help="Dask scheduler address (fmu mode)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="workers of the LocalCluster (fmu mode, default 2)")
+    p.add_argument("--out", default=None, help="output folder (results/sweep_<name>)")
+    p.add_argument("--json", action="store_true", help="print one record per grid point")
+    p.add_argument("--build-dir", default="build", help="where our FMUs are built (build)")
+    p.set_defaults(func=cmd_sweep)
     return ap
 
 

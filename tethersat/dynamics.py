@@ -20,12 +20,13 @@ from typing import Callable, NamedTuple
 import numpy as np
 
 from .constants import WGS84_A_M
-from .earth import radius_from_sin_latitude_m
+from .earth import radius_from_sin2_latitude_m
 from .params import SystemParams
 
 
 class Coefficients(NamedTuple):
-    """The groups the kernel needs, as floats or as arrays over a batch [-] (l_u, R0 in m)."""
+    """The groups the kernel needs, as floats or as arrays over a batch [-] (l_u, R0 in m),
+    with the combinations the kernel would otherwise recompute at every call."""
 
     Pi_l: float
     Pi_s: float
@@ -36,12 +37,17 @@ class Coefficients(NamedTuple):
     cos_i: float
     l_u: float      # [m], turns x into an altitude
     R0: float       # [m]
+    e_Pi_l: float   # e Pi_l: the orbiter's offset amplitude, Eq. (4)
+    wind_y: float   # 1 - Pi_Omega cos i, Eq. (21)
+    wind_z: float   # Pi_Omega sin i, Eq. (22)
+    sin2_i: float   # sin^2 i, for the latitude under the orbit
 
     @classmethod
     def of(cls, p: SystemParams) -> "Coefficients":
-        return cls(p.Pi_l, p.Pi_s, p.Pi_A, p.Pi_Omega, p.eccentricity,
-                   math.sin(p.inclination_rad), math.cos(p.inclination_rad),
-                   p.length_m, p.orbit_radius_m)
+        si, ci = math.sin(p.inclination_rad), math.cos(p.inclination_rad)
+        return cls(p.Pi_l, p.Pi_s, p.Pi_A, p.Pi_Omega, p.eccentricity, si, ci, p.length_m,
+                   p.orbit_radius_m, p.eccentricity * p.Pi_l, 1.0 - p.Pi_Omega * ci,
+                   p.Pi_Omega * si, si * si)
 
     @classmethod
     def stack(cls, params: list[SystemParams]) -> "Coefficients":
@@ -70,21 +76,24 @@ def derivatives(t: float, x, y, z, u, v, w, k: Coefficients, delta: Callable):
 
     ``delta(h)`` maps the subsatellite's geometric altitude h [m] to rho/rho_L (Eqs. 8, 24).
     """
-    Pi_l, Pi_s, Pi_A, Pi_Omega, e, sin_i, cos_i, l_u, R0 = k
     cos_t = math.cos(t)
     sin_t = math.sin(t)
-    dx = x - e * Pi_l * cos_t                          # Eq. (4): x_B = e Pi_l cos t
-    dy = y + 2.0 * e * Pi_l * sin_t                    # Eq. (4): y_B = -2 e Pi_l sin t
+    dx = x - k.e_Pi_l * cos_t                          # Eq. (4): x_B = e Pi_l cos t
+    dy = y + k.e_Pi_l * (2.0 * sin_t)                  # Eq. (4): y_B = -2 e Pi_l sin t
     l = (dx * dx + dy * dy + z * z) ** 0.5             # Eqs. (3), (20)
     stretch = l - 1.0
-    # Pi_s eps / l with eps = max(l - 1, 0): a slack tether pulls, it never pushes.
-    t_l = Pi_s * (0.5 * (stretch + abs(stretch))) / l
-    r = Pi_l - x
-    h = R0 - radius_from_sin_latitude_m(sin_i * sin_t) - x * l_u   # (Pi_l - Pi_R(i,t) - x) l_u, Eq. (24)
+    # eps = max(l - 1, 0): a slack tether pulls, it never pushes.
+    if type(stretch) is float:
+        eps = stretch if stretch > 0.0 else 0.0
+    else:
+        eps = stretch.clip(0.0)
+    t_l = k.Pi_s * eps / l                             # Pi_s eps / l
+    r = k.Pi_l - x
+    h = (k.R0 - radius_from_sin2_latitude_m(k.sin2_i * (sin_t * sin_t))) - x * k.l_u  # Eq. (24)
     d = delta(h)
-    wy = v - r * (1.0 - Pi_Omega * cos_i)              # Eq. (21) (Eq. 6 at i = 0)
-    wz = w + r * Pi_Omega * sin_i * cos_t              # Eq. (22)
-    drag = d * Pi_A * (u * u + wy * wy + wz * wz) ** 0.5   # delta Pi_A V, Eq. (23)
+    wy = v - r * k.wind_y                              # Eq. (21) (Eq. 6 at i = 0)
+    wz = w + r * k.wind_z * cos_t                      # Eq. (22)
+    drag = (d * k.Pi_A) * (u * u + wy * wy + wz * wz) ** 0.5   # delta Pi_A V, Eq. (23)
     du = 2.0 * v + 3.0 * x - t_l * dx - drag * u       # Eqs. (17), (5)
     dv = -2.0 * u - t_l * dy - drag * wy               # Eq. (18)
     dw = -z - t_l * z - drag * wz                      # Eq. (19)

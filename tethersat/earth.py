@@ -22,6 +22,11 @@ def radius_from_sin_latitude_m(sin_phi):
     return _AB / (WGS84_B_M ** 2 + _A2_MINUS_B2 * sin_phi * sin_phi) ** 0.5
 
 
+def radius_from_sin2_latitude_m(sin2_phi):
+    """The same radius from sin^2(phi) [m]: sin^2(phi) = sin^2(i) sin^2(t) under an orbit."""
+    return _AB / (WGS84_B_M ** 2 + _A2_MINUS_B2 * sin2_phi) ** 0.5
+
+
 def latitude_rad(inclination_rad, t):
     """Geocentric latitude under a circular orbit [rad]: sin(phi) = sin(i) sin(t), with t the
     dimensionless time (argument of latitude), t = 0 at the ascending node (Sec. III)."""

@@ -44,3 +44,4 @@ def dop853(t_span, state0, k, delta, t_eval=None, rtol=1e-10, atol=1e-13):
         from .errors import SimulationError
         raise SimulationError(f"DOP853 failed: {sol.message}")
     return sol
+

@@ -46,55 +46,122 @@ class Equilibrium:
         return (self.x, self.y, self.z, 0.0, 0.0, 0.0)
 
 
-def equilibrium(p: SystemParams, atmosphere) -> Equilibrium:
-    """Solve the static equilibrium by a root finder on x (Eq. 1 gives Pi_s eps/l = 3)."""
-    k = Coefficients.of(p.with_(eccentricity=0.0))
-    l_s = p.stretched_length
-    delta = atmosphere.delta if p.aero else (lambda h: 0.0)
+@dataclass(frozen=True)
+class Equilibria:
+    """Stationary equilibria of a batch of parameter points: arrays of shape (N,) [-]."""
 
-    def lateral(x):
+    x: np.ndarray
+    y: np.ndarray
+    z: np.ndarray
+    l: np.ndarray
+    delta: np.ndarray
+    lambda_l: np.ndarray
+    params: list
+
+    def __len__(self):
+        return len(self.params)
+
+    def __getitem__(self, j) -> Equilibrium:
+        return Equilibrium(float(self.x[j]), float(self.y[j]), float(self.z[j]), float(self.l[j]),
+                           float(self.delta[j]), float(self.lambda_l[j]), self.params[j])
+
+
+def equilibria(ps: list[SystemParams], atmosphere) -> Equilibria:
+    """Static equilibria of many parameter points at once, by bisection on x in
+    [l_s/2, l_s] (Eq. 1 at rest gives Pi_s eps/l = 3, so l = l_s and only x is unknown)."""
+    k = Coefficients.stack([p.with_(eccentricity=0.0) if p.eccentricity else p for p in ps])
+    l_s = np.array([p.stretched_length for p in ps])
+    aero = any(p.aero for p in ps)
+    lo_h, hi_h = (atmosphere.h_min_m, atmosphere.h_max_m) if aero else (0.0, 0.0)
+
+    def search_delta(h):   # inside the search, probes may leave the table: hold its ends
+        return atmosphere.delta_array(np.clip(h, lo_h, hi_h)) if aero else 0.0 * h
+
+    def lateral(x, delta):
         # y and z from Eqs. (18)-(19) at rest with Pi_s eps/l = 3: -3y + Y = 0, -4z + Z = 0.
-        _, _, _, _, dv, dw = derivatives(0.0, x, 0.0, 0.0, 0.0, 0.0, 0.0, k, delta)
+        zero = np.zeros_like(x)
+        _, _, _, _, dv, dw = derivatives(0.0, x, zero, zero, zero, zero, zero, k, delta)
         return dv / 3.0, dw / 4.0
 
     def residual(x):
-        y, z = lateral(x)
+        y, z = lateral(x, search_delta)
         return x * x + y * y + z * z - l_s * l_s
 
-    lo = 0.5 * l_s
-    try:
-        if residual(lo) > 0.0:
-            raise SimulationError(f"no stationary equilibrium: drag exceeds the gravity gradient "
-                                  f"for length_m={p.length_m!r}, mass_kg={p.mass_kg!r}")
-        x = brentq(residual, lo, l_s, xtol=1e-15, rtol=4 * np.finfo(float).eps, maxiter=200)
-    except ValueError as exc:   # an altitude out of the atmosphere's range during the search
-        raise ParameterError(str(exc)) from exc
-    y, z = lateral(x)
-    h = p.orbit_radius_m - WGS84_A_M - x * p.length_m
-    lam = -p.length_m * atmosphere.log_gradient(h) if p.aero else 0.0
-    return Equilibrium(x, y, z, l_s, delta(h), lam, p)
+    lo, hi = 0.5 * l_s, l_s.copy()
+    bad = residual(lo) > 0.0
+    if bad.any():
+        p = ps[int(np.flatnonzero(bad)[0])]
+        raise SimulationError(f"no stationary equilibrium: drag exceeds the gravity gradient "
+                              f"for length_m={p.length_m!r}, mass_kg={p.mass_kg!r}")
+    for _ in range(64):   # 2^-64 of the bracket: to the last bit
+        mid = 0.5 * (lo + hi)
+        neg = residual(mid) <= 0.0
+        lo = np.where(neg, mid, lo)
+        hi = np.where(neg, hi, mid)
+    x = 0.5 * (lo + hi)
+    h = k.R0 - WGS84_A_M - x * k.l_u
+    if aero:
+        delta = atmosphere.delta_array(h) * (k.Pi_A > 0.0)   # out of range here: an error
+        lam = -k.l_u * np.asarray(atmosphere.log_gradient(h)) * (k.Pi_A > 0.0)
+    else:
+        delta = lam = np.zeros_like(x)
+    y, z = lateral(x, lambda hh: delta)
+    return Equilibria(x, y, z, l_s, delta, lam, list(ps))
 
 
-def state_matrix(eq: Equilibrium) -> np.ndarray:
-    """J with xi' = J xi about the equilibrium: A(s) = s I - J, Eq. (12) with Eqs. (13a-c)."""
-    p = eq.params
-    Pi_s, Pi_A, Pi_omega, Pi_l = p.Pi_s, p.Pi_A, p.Pi_omega, p.Pi_l
+def equilibrium(p: SystemParams, atmosphere) -> Equilibrium:
+    """The static equilibrium of one parameter point."""
+    return equilibria([p], atmosphere)[0]
+
+
+def state_matrices(eq: Equilibria) -> np.ndarray:
+    """J (N, 4, 4) with xi' = J xi about each equilibrium: A(s) = s I - J, Eq. (12) with
+    Eqs. (13a-c)."""
+    k = Coefficients.stack(eq.params)
+    Pi_s, Pi_A, Pi_l = k.Pi_s, k.Pi_A, k.Pi_l
+    Pi_omega = 1.0 - k.Pi_Omega
     x, y, l, d = eq.x, eq.y, eq.l, eq.delta
     eps = l - 1.0
     X_u = -d * Pi_A * Pi_omega * (Pi_l - x)                                    # Eq. (13a)
     Y_v = -2.0 * d * Pi_A * Pi_omega * (Pi_l - x)                              # Eq. (13b)
     Y_x = d * Pi_A * Pi_omega ** 2 * (Pi_l - x) * (-2.0 + eq.lambda_l * (Pi_l - x))  # Eq. (13c)
-    return np.array([
-        [0.0, 0.0, 1.0, 0.0],
-        [0.0, 0.0, 0.0, 1.0],
-        [-Pi_s * x * x / l ** 3, -Pi_s * x * y / l ** 3, X_u, 2.0],
-        [-Pi_s * x * y / l ** 3 + Y_x, -Pi_s * (y * y / l ** 3 + eps / l), -2.0, Y_v],
-    ])
+    J = np.zeros((len(x), 4, 4))
+    J[:, 0, 2] = J[:, 1, 3] = 1.0
+    J[:, 2, 0] = -Pi_s * x * x / l ** 3
+    J[:, 2, 1] = -Pi_s * x * y / l ** 3
+    J[:, 2, 2] = X_u
+    J[:, 2, 3] = 2.0
+    J[:, 3, 0] = -Pi_s * x * y / l ** 3 + Y_x
+    J[:, 3, 1] = -Pi_s * (y * y / l ** 3 + eps / l)
+    J[:, 3, 2] = -2.0
+    J[:, 3, 3] = Y_v
+    return J
+
+
+def state_matrix(eq: Equilibrium) -> np.ndarray:
+    """J (4, 4) of one equilibrium."""
+    one = Equilibria(*(np.array([v]) for v in (eq.x, eq.y, eq.z, eq.l, eq.delta, eq.lambda_l)),
+                     [eq.params])
+    return state_matrices(one)[0]
 
 
 def characteristic_matrix(eq: Equilibrium, s: complex) -> np.ndarray:
     """A(s) of Eq. (12)."""
     return s * np.eye(4) - state_matrix(eq)
+
+
+def characteristic_polynomials(J: np.ndarray) -> np.ndarray:
+    """[1, a1, a2, a3, a4] of det(s I - J) for J (N, 4, 4), by Faddeev-LeVerrier."""
+    n = J.shape[-1]
+    eye = np.broadcast_to(np.eye(n), J.shape)
+    coeffs = [np.ones(J.shape[0])]
+    M = eye
+    for k in range(1, n + 1):
+        JM = J @ M
+        a = -np.trace(JM, axis1=-2, axis2=-1) / k
+        coeffs.append(a)
+        M = JM + a[:, None, None] * eye
+    return np.stack(coeffs, axis=-1)
 
 
 def routh_discriminant(coeffs) -> float:
@@ -151,18 +218,63 @@ def _mode(sigma: complex, omega: float) -> Mode:
     return Mode(complex(sigma), abs(sigma.imag) * omega, -sigma.real / abs(sigma))
 
 
+@dataclass(frozen=True)
+class LinearAnalyses:
+    """Linear analyses of a batch (arrays over N points)."""
+
+    equilibria: Equilibria
+    J: np.ndarray              # (N, 4, 4)
+    coefficients: np.ndarray   # (N, 5)
+    eigenvalues: np.ndarray    # (N, 4), dimensionless
+    libration: np.ndarray      # (N,) upper eigenvalue of the slow pair (NaN if not oscillatory)
+    elastic: np.ndarray        # (N,) upper eigenvalue of the fast pair
+    routh: np.ndarray          # (N,)
+    omega: np.ndarray          # (N,) [rad/s]
+
+    @property
+    def stable(self) -> np.ndarray:
+        return np.all(self.coefficients[:, 1:] > 0.0, axis=1) & (self.routh > 0.0)
+
+    @property
+    def growth_rate_1_s(self) -> np.ndarray:
+        """Largest real part of the eigenvalues times omega [1/s] (> 0: divergent)."""
+        return self.eigenvalues.real.max(axis=1) * self.omega
+
+    def __getitem__(self, j) -> LinearAnalysis:
+        if np.isnan(self.libration[j]):
+            raise SimulationError(f"expected two oscillatory modes, got eigenvalues "
+                                  f"{self.eigenvalues[j]}")
+        w = float(self.omega[j])
+        return LinearAnalysis(self.equilibria[j], self.J[j], self.coefficients[j],
+                              self.eigenvalues[j], _mode(self.libration[j], w),
+                              _mode(self.elastic[j], w), float(self.routh[j]))
+
+
+def linear_analyses(ps: list[SystemParams], atmosphere) -> LinearAnalyses:
+    """Equilibria, eigenvalues, modes and Routh discriminants of many circular equatorial
+    cases at once."""
+    ps0 = [p.with_(eccentricity=0.0, inclination_rad=0.0)
+           if (p.eccentricity or p.inclination_rad) else p for p in ps]
+    eq = equilibria(ps0, atmosphere)
+    J = state_matrices(eq)
+    coeffs = characteristic_polynomials(J)
+    sig = np.linalg.eigvals(J)
+    # the two eigenvalues with the largest imaginary parts are the upper halves of the pairs
+    order = np.argsort(-sig.imag, axis=1)
+    top = np.take_along_axis(sig, order[:, :2], axis=1)
+    oscillatory = np.all(top.imag > 0.0, axis=1)
+    slow_first = np.argsort(np.abs(top.imag), axis=1)
+    top = np.take_along_axis(top, slow_first, axis=1)
+    nan = complex(np.nan, np.nan)
+    lib = np.where(oscillatory, top[:, 0], nan)
+    ela = np.where(oscillatory, top[:, 1], nan)
+    return LinearAnalyses(eq, J, coeffs, sig, lib, ela, routh_discriminant(coeffs.T),
+                          np.array([p.omega for p in ps]))
+
+
 def linear_analysis(p: SystemParams, atmosphere) -> LinearAnalysis:
     """Equilibrium, eigenvalues, modes and Routh discriminant of the circular equatorial case."""
-    p0 = p.with_(eccentricity=0.0, inclination_rad=0.0)
-    eq = equilibrium(p0, atmosphere)
-    J = state_matrix(eq)
-    coeffs = np.real(np.poly(J))
-    sig = np.linalg.eigvals(J)
-    upper = sorted((s for s in sig if s.imag >= 0.0), key=lambda s: abs(s.imag))
-    if len(upper) != 2:
-        raise SimulationError(f"expected two oscillatory modes, got eigenvalues {sig}")
-    return LinearAnalysis(eq, J, coeffs, sig, _mode(upper[0], p.omega), _mode(upper[1], p.omega),
-                          float(routh_discriminant(coeffs)))
+    return linear_analyses([p], atmosphere)[0]
 
 
 def critical_length_m(p: SystemParams, atmosphere, lo_m: float = 20e3, hi_m: float | None = None,
@@ -174,7 +286,7 @@ def critical_length_m(p: SystemParams, atmosphere, lo_m: float = 20e3, hi_m: flo
     def R(L):
         return linear_analysis(p.with_(length_m=float(L)), atmosphere).routh
 
-    vals = [R(L) for L in grid]
+    vals = linear_analyses([p.with_(length_m=float(L)) for L in grid], atmosphere).routh
     for a, b, ra, rb in zip(grid[:-1], grid[1:], vals[:-1], vals[1:]):
         if ra > 0.0 >= rb:
             return float(brentq(R, a, b, xtol=1e-3))

@@ -107,18 +107,29 @@ def _var_ref(problems, where, ref):
     return inst, var
 
 
+def read_toml(path) -> tuple[dict, str]:
+    """The parsed TOML file and its text; ScenarioError naming the file when it cannot be."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+        return tomllib.loads(text), text
+    except FileNotFoundError:
+        raise ScenarioError([f"{path}: no such file"])
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError([f"{path}: not valid TOML: {exc}"])
+
+
 def load(path, build_dir="build", build=True) -> Scenario:
     """Read and check a scenario; raises ScenarioError listing every problem."""
+    data, text = read_toml(path)
+    return from_data(data, text, path, build_dir, build)
+
+
+def from_data(data: dict, text: str, path, build_dir="build", build=True) -> Scenario:
+    """Check a parsed scenario (see :func:`load`)."""
     path = Path(path)
     f = str(path)
     problems: list[str] = []
-    try:
-        text = path.read_text()
-        data = tomllib.loads(text)
-    except FileNotFoundError:
-        raise ScenarioError([f"{f}: no such file"])
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError([f"{f}: not valid TOML: {exc}"])
     _typed(problems, f, data, TOP_KEYS, required=("experiment", "components"))
     exp = data.get("experiment", {}) if isinstance(data.get("experiment"), dict) else {}
     _typed(problems, f"{f}: experiment", exp, EXPERIMENT_KEYS, required=("step_s",))

@@ -1,0 +1,339 @@
+"""Sweeps: a scenario plus a grid over any of its parameters.
+
+A sweep file is a scenario file with one more table:
+
+    [sweep]
+    mode = "batched"          # batched: the core, every grid point in one array pass
+                              # fmu: one co-simulation per point, spread over a Dask cluster
+    metrics = ["delta_y_ratio"]
+    [sweep.grid]
+    "tether.l_u" = { start = 55e3, stop = 105e3, num = 11 }    # or a list of values
+    "tether.m" = [500.0, 1000.0]
+
+The grid is the product of its axes, in file order. Figures of merit: ``delta_z_m`` (max
+|z - z(0)| over the run [m], Fig. 9), ``delta_y_ratio`` (Delta y_e with the point's e over
+Delta y with e = 0, Fig. 5), ``routh_discriminant`` and ``growth_rate_1_s`` (the linear
+analysis of the circular equatorial case, Eq. 12).
+
+In batched mode the scenario's TetherSat component (with the e and i it receives from an Orbit
+component) defines the physics, integrated by the core with the embedded atmosphere; in fmu mode
+the scenario runs as it is, FMUs and couplings included.
+"""
+from __future__ import annotations
+
+import csv
+import hashlib
+import itertools
+import json
+import math
+import tempfile
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from ..atmosphere import default_us76
+from ..errors import ScenarioError, SimulationError
+from .master import Component, System
+from .scenario import Scenario, from_data, read_toml, tether_params
+
+METRICS = ("delta_z_m", "delta_y_ratio", "routh_discriminant", "growth_rate_1_s")
+MODES = ("batched", "fmu")
+SWEEP_KEYS = {"mode": str, "metrics": list, "grid": dict, "plot": str}
+
+
+class Sweep:
+    def __init__(self, scenario: Scenario, grid: dict, metrics: list, mode: str, path: Path,
+                 plot: str | None = None):
+        self.scenario, self.grid, self.metrics, self.mode = scenario, grid, metrics, mode
+        self.path, self.plot = path, plot
+
+    def points(self) -> list[dict]:
+        keys = list(self.grid)
+        return [dict(zip(keys, vals)) for vals in itertools.product(*self.grid.values())]
+
+    def scenario_at(self, point: dict) -> Scenario:
+        comps = []
+        for c in self.scenario.system.components:
+            params = dict(c.parameters)
+            params.update({k.partition(".")[2]: v for k, v in point.items()
+                           if k.partition(".")[0] == c.name})
+            comps.append(Component(c.name, c.fmu, params))
+        return replace(self.scenario, system=System(comps, self.scenario.system.connections))
+
+
+def _axis(where, spec):
+    if isinstance(spec, list) and spec and all(isinstance(v, (int, float)) and
+                                                not isinstance(v, bool) for v in spec):
+        return [float(v) for v in spec], None
+    if isinstance(spec, dict) and set(spec) == {"start", "stop", "num"}:
+        n = spec["num"]
+        if not (isinstance(n, int) and n >= 1):
+            return None, f"{where}.num: must be an integer >= 1, got {n!r}"
+        return [float(v) for v in np.linspace(spec["start"], spec["stop"], n)], None
+    return None, (f"{where}: expected a list of numbers or {{start, stop, num}}, got {spec!r}")
+
+
+def load_sweep(path, build_dir="build", build=True) -> Sweep:
+    """Read a sweep file; ScenarioError lists every problem with file and key."""
+    path = Path(path)
+    data, text = read_toml(path)
+    f = str(path)
+    if not isinstance(data.get("sweep"), dict):
+        raise ScenarioError([f"{f}: a sweep file needs a [sweep] table"])
+    sw = data.pop("sweep")
+    problems = []
+    for k, v in sw.items():
+        if k not in SWEEP_KEYS:
+            problems.append(f"{f}: sweep: unknown key {k!r} (allowed: {', '.join(sorted(SWEEP_KEYS))})")
+        elif not isinstance(v, SWEEP_KEYS[k]):
+            problems.append(f"{f}: sweep.{k}: expected {SWEEP_KEYS[k].__name__}, got {v!r}")
+    mode = sw.get("mode", "batched")
+    if mode not in MODES:
+        problems.append(f"{f}: sweep.mode: must be one of {', '.join(MODES)}, got {mode!r}")
+    metrics = sw.get("metrics", list(METRICS)) if isinstance(sw.get("metrics", []), list) else []
+    for m in metrics:
+        if m not in METRICS:
+            problems.append(f"{f}: sweep.metrics: unknown {m!r} (known: {', '.join(METRICS)})")
+    grid = {}
+    raw = sw.get("grid", {}) if isinstance(sw.get("grid", {}), dict) else {}
+    if not raw:
+        problems.append(f"{f}: sweep.grid: at least one axis is needed")
+    try:
+        sc = from_data(data, text, path, build_dir, build)
+    except ScenarioError as exc:
+        raise ScenarioError(problems + exc.problems)
+    names = {c.name: c for c in sc.system.components}
+    for key, spec in raw.items():
+        where = f"{f}: sweep.grid.{key}"
+        inst, _, var = key.partition(".")
+        if inst not in names or not var:
+            problems.append(f"{where}: expected \"component.parameter\" of this scenario")
+            continue
+        from .master import describe
+        v = next((v for v in describe(names[inst].fmu).modelVariables if v.name == var), None)
+        if v is None or v.causality not in ("parameter", "input"):
+            problems.append(f"{where}: {inst} has no parameter {var!r}")
+            continue
+        values, err = _axis(where, spec)
+        if err:
+            problems.append(err)
+        else:
+            grid[key] = values
+    if mode == "batched" and sc.tether is None:
+        problems.append(f"{f}: sweep.mode: batched needs a TetherSat component")
+    if problems:
+        raise ScenarioError(problems)
+    return Sweep(sc, grid, metrics, mode, path, sw.get("plot"))
+
+
+# --- batched: the core -----------------------------------------------------------------------
+
+def _params_of(sweep: Sweep, points):
+    from ..errors import TetherSatError
+    out = []
+    for pt in points:
+        try:
+            out.append(tether_params(sweep.scenario_at(pt)))
+        except TetherSatError as exc:
+            raise ScenarioError([f"{sweep.path}: grid point {pt}: {exc}"])
+    return out
+
+
+def run_batched(sweep: Sweep, progress=None) -> list[dict]:
+    """Every grid point in one array pass of the core (see the module docstring)."""
+    from ..batch import simulate_batch
+    from ..stability import linear_analyses
+    points = sweep.points()
+    pd = _params_of(sweep, points)
+    ps = [p for p, _ in pd]
+    dy0 = {d for _, d in pd}
+    if len(dy0) != 1:
+        raise ScenarioError([f"{sweep.path}: batched mode needs one dy0 for all points"])
+    dy0 = dy0.pop()
+    sc = sweep.scenario
+    internal = float(sc.component(sc.tether).parameters.get("internal_step", 5.0))
+    out = {}
+    if {"delta_z_m", "delta_y_ratio"} & set(sweep.metrics):
+        kw = dict(duration_s=sc.stop_s, output_step_s=sc.step_s, internal_step_s=internal,
+                  perturbation_m=dy0)
+        try:
+            run = simulate_batch(ps, progress=progress, **kw)
+        except SimulationError as exc:    # name the grid point, not only its index
+            j = int(str(exc).split()[1]) if str(exc).startswith("point ") else None
+            where = f"grid point {points[j]}" if j is not None else "a grid point"
+            raise ScenarioError([f"{sweep.path}: {where}: {exc}"])
+        out["delta_z_m"] = run.delta_z_m
+        if "delta_y_ratio" in sweep.metrics:
+            circ = simulate_batch([p.with_(eccentricity=0.0) for p in ps], **kw)
+            out["delta_y_ratio"] = run.delta_y_e / circ.delta_y_e
+        out["_trajectory_steps"] = run.trajectory_steps
+    if {"routh_discriminant", "growth_rate_1_s"} & set(sweep.metrics):
+        la = linear_analyses(ps, default_us76())
+        out["routh_discriminant"] = la.routh
+        out["growth_rate_1_s"] = la.growth_rate_1_s
+    return [dict(pt, **{m: float(out[m][j]) for m in sweep.metrics})
+            for j, pt in enumerate(points)]
+
+
+# --- fmu: co-simulations on Dask --------------------------------------------------------------
+
+_LOCAL_FMUS: dict = {}
+
+
+def _materialise(blobs: dict) -> dict:
+    """On a worker: the FMU files of this sweep, written once per worker process."""
+    paths = {}
+    for name, data in blobs.items():
+        digest = hashlib.sha256(data).hexdigest()[:16]
+        if digest not in _LOCAL_FMUS:
+            d = Path(tempfile.mkdtemp(prefix="tethersat_worker_"))
+            (d / name).write_bytes(data)
+            _LOCAL_FMUS[digest] = d / name
+        paths[name] = _LOCAL_FMUS[digest]
+    return paths
+
+
+def fmu_point_metrics(sc: Scenario, metrics, blobs) -> dict:
+    """One grid point as co-simulations (with a circular twin for delta_y_ratio)."""
+    from ..analysis import delta_y_e
+    from .run import simulate_scenario, tether_run
+    if blobs is not None:
+        paths = _materialise(blobs)
+        comps = [Component(c.name, paths[Path(c.fmu).name], c.parameters)
+                 for c in sc.system.components]
+        sc = replace(sc, system=System(comps, sc.system.connections))
+    res = simulate_scenario(sc)
+    if res.error:
+        return {"error": res.error}
+    run = tether_run(sc, res)
+    out = {}
+    if "delta_z_m" in metrics:
+        out["delta_z_m"] = float(np.abs(run.states[:, 2] - run.states[0, 2]).max()
+                                 * run.params.length_m)
+    if "delta_y_ratio" in metrics:
+        twin = _circular(sc)
+        res0 = simulate_scenario(twin)
+        if res0.error:
+            return {"error": res0.error}
+        out["delta_y_ratio"] = delta_y_e(run) / delta_y_e(tether_run(twin, res0))
+    return out
+
+
+def _circular(sc: Scenario) -> Scenario:
+    comps = []
+    for c in sc.system.components:
+        params = dict(c.parameters)
+        if sc.fmu_names.get(c.name) == "Orbit":
+            params["e0"] = 0.0
+        if sc.fmu_names.get(c.name) == "TetherSat":
+            params["e"] = 0.0
+        comps.append(Component(c.name, c.fmu, params))
+    return replace(sc, system=System(comps, sc.system.connections))
+
+
+def run_fmu(sweep: Sweep, scheduler: str | None = None, workers: int = 2,
+            progress=None) -> list[dict]:
+    """Every grid point as FMU co-simulations on a Dask cluster (LocalCluster by default)."""
+    from dask.distributed import Client, LocalCluster, as_completed
+    from ..stability import linear_analyses
+    points = sweep.points()
+    sim_metrics = [m for m in sweep.metrics if m in ("delta_z_m", "delta_y_ratio")]
+    fmus = {Path(c.fmu).name: Path(c.fmu).read_bytes() for c in sweep.scenario.system.components}
+    cluster = None
+    if scheduler:
+        client = Client(scheduler)
+    else:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+        client = Client(cluster)
+    try:
+        results = [None] * len(points)
+        if sim_metrics:
+            blobs = client.scatter(fmus, broadcast=True)
+            futures = {client.submit(fmu_point_metrics, sweep.scenario_at(pt), sim_metrics,
+                                     blobs, pure=False): j for j, pt in enumerate(points)}
+            for done, fut in enumerate(as_completed(futures), start=1):
+                results[futures[fut]] = fut.result()
+                if progress is not None:
+                    progress(done, len(points))
+        else:
+            results = [{} for _ in points]
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    errors = [f"grid point {pt}: {r['error']}" for pt, r in zip(points, results) if "error" in r]
+    if errors:
+        raise ScenarioError(errors)
+    lin = [m for m in sweep.metrics if m in ("routh_discriminant", "growth_rate_1_s")]
+    if lin:
+        la = linear_analyses([p for p, _ in _params_of(sweep, points)], default_us76())
+        vals = {"routh_discriminant": la.routh, "growth_rate_1_s": la.growth_rate_1_s}
+        for j, r in enumerate(results):
+            r.update({m: float(vals[m][j]) for m in lin})
+    return [dict(pt, **{m: r[m] for m in sweep.metrics}) for pt, r in zip(points, results)]
+
+
+# --- output -----------------------------------------------------------------------------------
+
+def write_outputs(sweep: Sweep, records: list[dict], out: Path) -> list[Path]:
+    out.mkdir(parents=True, exist_ok=True)
+    keys = list(sweep.grid) + list(sweep.metrics)
+    with open(out / "sweep.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(keys)
+        for r in records:
+            w.writerow([repr(r[k]) for k in keys])
+    (out / "sweep.json").write_text(json.dumps(records, indent=1) + "\n")
+    return [out / "sweep.csv"] + plot_sweep(sweep, records, out)
+
+
+def plot_sweep(sweep: Sweep, records: list[dict], out: Path) -> list[Path]:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    axes = list(sweep.grid)
+    kind = sweep.plot or ("map" if len(axes) == 2 and all(len(v) >= 10 for v in sweep.grid.values())
+                          else "lines")
+    paths = []
+    for m in sweep.metrics:
+        fig, ax = plt.subplots(figsize=(8, 5), dpi=100)
+        if kind == "map" and len(axes) == 2:
+            xs, ys = sweep.grid[axes[0]], sweep.grid[axes[1]]
+            Z = np.array([r[m] for r in records]).reshape(len(xs), len(ys)).T
+            both = np.nanmin(Z) < 0.0 < np.nanmax(Z)
+            norm = matplotlib.colors.TwoSlopeNorm(vcenter=0.0) if both else None
+            im = ax.pcolormesh(xs, ys, Z, shading="auto", norm=norm,
+                               cmap="RdBu_r" if both else "viridis")
+            fig.colorbar(im, ax=ax, label=m)
+            if "routh_discriminant" in sweep.metrics:
+                R = np.array([r["routh_discriminant"] for r in records]).reshape(len(xs), len(ys)).T
+                cs = ax.contour(xs, ys, R, levels=[0.0], colors="k", linewidths=1.5)
+                ax.clabel(cs, fmt={0.0: "R = 0"}, fontsize=8)
+            ax.set_xlabel(axes[0])
+            ax.set_ylabel(axes[1])
+        else:
+            x = axes[0]
+            others = axes[1:]
+            groups = {}
+            for r in records:
+                groups.setdefault(tuple(r[o] for o in others), []).append((r[x], r[m]))
+            for g, pts in groups.items():
+                pts.sort()
+                label = ", ".join(f"{o} = {v:g}" for o, v in zip(others, g)) or None
+                ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=3, label=label)
+            if any(r[m] > 0 for r in records) and m == "delta_z_m":
+                ax.set_yscale("log")
+            ax.set_xlabel(x)
+            ax.set_ylabel(m)
+            if others:
+                ax.legend(fontsize=7)
+            ax.grid(alpha=0.3)
+        ax.set_title(f"{sweep.scenario.name}: {m}", fontsize=9)
+        fig.tight_layout()
+        p = out / f"sweep_{m}.png"
+        fig.savefig(p)
+        plt.close(fig)
+        paths.append(p)
+    return paths
