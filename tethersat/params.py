@@ -8,6 +8,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
+import numpy as np
+
 from .constants import (MU_EARTH_M3_S2, PAPER_CDS_M2, PAPER_EA_N, PAPER_EARTH_RATE_RAD_S,
                         PAPER_R0_M, RHO_SEA_LEVEL_KG_M3, WGS84_A_M, WGS84_B_M)
 from .errors import ParameterError
@@ -43,6 +45,14 @@ class SystemParams:
     aero: bool = True                               # aerodynamic drag on the subsatellite
 
     def __post_init__(self):
+        # numpy scalars pass the checks but make every later operation on them slow: keep floats
+        for name in ("mass_kg", "length_m", "ea_N", "cds_m2", "orbit_radius_m",
+                     "earth_rate_rad_s", "eccentricity", "inclination_rad"):
+            value = getattr(self, name)
+            if isinstance(value, np.floating) or (isinstance(value, np.integer)):
+                object.__setattr__(self, name, float(value))
+        if isinstance(self.aero, np.bool_):
+            object.__setattr__(self, "aero", bool(self.aero))
         _check("mass_kg", self.mass_kg, 0.0, 1e6, low_open=True, unit="kg")
         _check("length_m", self.length_m, 0.0, 1e6, low_open=True, unit="m")
         _check("ea_N", self.ea_N, 0.0, 1e12, low_open=True, unit="N")

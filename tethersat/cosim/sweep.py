@@ -233,15 +233,18 @@ def _circular(sc: Scenario) -> Scenario:
 
 
 def run_fmu(sweep: Sweep, scheduler: str | None = None, workers: int = 2,
-            progress=None) -> list[dict]:
-    """Every grid point as FMU co-simulations on a Dask cluster (LocalCluster by default)."""
+            progress=None, client=None) -> list[dict]:
+    """Every grid point as FMU co-simulations on a Dask cluster: ``client`` if given, else a
+    scheduler at ``scheduler``, else a LocalCluster of ``workers`` processes."""
     from dask.distributed import Client, LocalCluster, as_completed
     from ..stability import linear_analyses
     points = sweep.points()
     sim_metrics = [m for m in sweep.metrics if m in ("delta_z_m", "delta_y_ratio")]
     fmus = {Path(c.fmu).name: Path(c.fmu).read_bytes() for c in sweep.scenario.system.components}
-    cluster = None
-    if scheduler:
+    cluster, own = None, client is None
+    if client is not None:
+        pass
+    elif scheduler:
         client = Client(scheduler)
     else:
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
@@ -250,9 +253,11 @@ def run_fmu(sweep: Sweep, scheduler: str | None = None, workers: int = 2,
     try:
         results = [None] * len(points)
         if sim_metrics:
-            blobs = client.scatter(fmus, broadcast=True)
+            # the FMU files travel with the tasks (a worker writes them once): no shared disk
+            # needed. (Scattered data was lost between two sweeps on one client, seen with
+            # distributed 2026.11.)
             futures = {client.submit(fmu_point_metrics, sweep.scenario_at(pt), sim_metrics,
-                                     blobs, pure=False): j for j, pt in enumerate(points)}
+                                     fmus, pure=False): j for j, pt in enumerate(points)}
             for done, fut in enumerate(as_completed(futures), start=1):
                 results[futures[fut]] = fut.result()
                 if progress is not None:
@@ -260,7 +265,8 @@ def run_fmu(sweep: Sweep, scheduler: str | None = None, workers: int = 2,
         else:
             results = [{} for _ in points]
     finally:
-        client.close()
+        if own:
+            client.close()
         if cluster is not None:
             cluster.close()
     errors = [f"grid point {pt}: {r['error']}" for pt, r in zip(points, results) if "error" in r]

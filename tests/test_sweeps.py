@@ -1,0 +1,144 @@
+"""Sweeps: batched equals single, Dask equals in-process, the curves of Figs. 5 and 9."""
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tethersat import analysis
+from tethersat.batch import simulate_batch
+from tethersat.cosim.sweep import load_sweep, run_batched, run_fmu
+from tethersat.errors import ScenarioError
+from tethersat.params import SystemParams
+from tethersat.simulation import simulate
+from tethersat.stability import linear_analyses, linear_analysis
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def build_dir(tmp_path_factory):
+    from tethersat.fmu.build import build_fmus
+    d = tmp_path_factory.mktemp("build")
+    build_fmus(d)
+    return d
+
+
+def test_batched_integration_equals_one_point_at_a_time():
+    ps = [SystemParams(length_m=L, mass_kg=m, eccentricity=e, inclination_rad=i)
+          for L in (60e3, 95e3) for m in (500.0, 1000.0) for e in (0.0, 1.5e-4)
+          for i in (0.0, 1.2)]
+    T = 2 * math.pi * 11 / ps[0].omega
+    b = simulate_batch(ps, duration_s=T, keep_states=True)
+    for j, p in enumerate(ps):
+        r = simulate(p, duration_s=T)
+        scale = np.abs(r.states).max()
+        assert np.abs(r.states - b.states[:, j, :]).max() <= 1e-12 * scale
+        # the figures of merit agree to 1e-12 of the state they are taken from
+        assert abs(analysis.delta_z(r) - b.delta_z[j]) <= 1e-12 * scale
+        assert abs(analysis.delta_y_e(r) - b.delta_y_e[j]) <= 1e-12 * scale
+    assert b.delta_z[np.array([p.inclination_rad > 0 for p in ps])].min() > 1e-6
+
+
+def test_batched_linear_analyses_equal_one_at_a_time(us76):
+    ps = [SystemParams(length_m=L, mass_kg=m) for L in (30e3, 63e3, 100e3) for m in (200.0, 900.0)]
+    la = linear_analyses(ps, us76)
+    for j, p in enumerate(ps):
+        one = linear_analysis(p, us76)
+        assert la.routh[j] == pytest.approx(one.routh, rel=1e-12, abs=1e-18)
+        np.testing.assert_allclose(np.sort_complex(la.eigenvalues[j]),
+                                   np.sort_complex(np.linalg.eigvals(one.J)), rtol=1e-10)
+        np.testing.assert_allclose(la.coefficients[j], np.real(np.poly(one.J)), rtol=1e-10)
+
+
+SMALL_SWEEP = """
+name = "small"
+[sweep]
+mode = "fmu"
+metrics = ["delta_z_m", "delta_y_ratio", "routh_discriminant"]
+[sweep.grid]
+"tether.l_u" = [70e3, 90e3]
+"tether.m" = [500.0, 1000.0]
+[experiment]
+stop_s = 6000.0
+step_s = 10.0
+[components.tether]
+fmu = "TetherSat"
+parameters = { e = 1.5e-4, i = 1.0, dy0 = 100.0 }
+"""
+
+
+def test_two_worker_dask_sweep_of_fmus_equals_the_batched_core(build_dir, tmp_path):
+    f = tmp_path / "small.toml"
+    f.write_text(SMALL_SWEEP)
+    sw = load_sweep(f, build_dir)
+    on_dask = run_fmu(sw, workers=2)
+    sw.mode = "batched"
+    in_process = run_batched(sw)
+    assert len(on_dask) == len(in_process) == 4
+    for a, b in zip(on_dask, in_process):
+        assert a["tether.l_u"] == b["tether.l_u"] and a["tether.m"] == b["tether.m"]
+        for m in sw.metrics:
+            assert a[m] == pytest.approx(b[m], rel=1e-9), m
+    assert all(r["delta_z_m"] > 0.1 for r in in_process)
+
+
+def test_fig5_ratio_is_one_below_75_km_and_clearly_above_at_90_km(build_dir):
+    sw = load_sweep(ROOT / "sweeps" / "fig5.toml", build_dir)
+    sw.grid = {"tether.l_u": [60e3, 70e3, 90e3], "tether.m": [500.0, 1000.0]}
+    rec = {(r["tether.l_u"], r["tether.m"]): r["delta_y_ratio"] for r in run_batched(sw)}
+    assert rec[(60e3, 500.0)] == pytest.approx(1.0, abs=0.02)
+    assert rec[(70e3, 500.0)] == pytest.approx(1.0, abs=0.02)
+    assert rec[(90e3, 500.0)] > 3.0
+    assert 1.5 < rec[(90e3, 1000.0)] < rec[(90e3, 500.0)]     # smaller for the heavier one
+
+
+def test_fig9_delta_z_grows_with_length_above_80_km_and_is_smaller_for_1000_kg(build_dir):
+    sw = load_sweep(ROOT / "sweeps" / "fig9.toml", build_dir)
+    sw.grid = {"tether.l_u": [80e3, 85e3, 90e3, 95e3], "tether.m": [500.0, 1000.0],
+               "tether.i": [math.pi / 2]}
+    rec = {(r["tether.l_u"], r["tether.m"]): r["delta_z_m"] for r in run_batched(sw)}
+    for m in (500.0, 1000.0):
+        z = [rec[(L, m)] for L in (80e3, 85e3, 90e3, 95e3)]
+        assert all(b > a for a, b in zip(z, z[1:]))
+    assert all(rec[(L, 1000.0)] < rec[(L, 500.0)] for L in (80e3, 85e3, 90e3, 95e3))
+
+
+def test_stability_map_boundary_is_the_critical_length(build_dir, us76):
+    sw = load_sweep(ROOT / "sweeps" / "stability_map.toml", build_dir)
+    sw.grid = {"tether.l_u": list(np.linspace(55e3, 70e3, 16)), "tether.m": [500.0]}
+    rec = run_batched(sw)
+    R = np.array([r["routh_discriminant"] for r in rec])
+    L = np.array([r["tether.l_u"] for r in rec])
+    crossing = L[np.flatnonzero(np.diff(np.sign(R)))[0]]
+    assert 62e3 <= crossing <= 64e3                        # R = 0 at 63.24 km for 500 kg
+    g = np.array([r["growth_rate_1_s"] for r in rec])
+    assert np.all((g > 0) == (R < 0))
+
+
+def test_sweep_cli_json_and_files(build_dir, tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text(SMALL_SWEEP.replace('mode = "fmu"', 'mode = "batched"'))
+    r = subprocess.run([sys.executable, "-m", "tethersat", "sweep", str(f), "--json", "--out",
+                        str(tmp_path / "o"), "--build-dir", str(build_dir)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    recs = json.loads(r.stdout)
+    assert len(recs) == 4 and set(recs[0]) == {"tether.l_u", "tether.m", "delta_z_m",
+                                               "delta_y_ratio", "routh_discriminant"}
+    assert (tmp_path / "o" / "sweep.csv").exists()
+    assert len(list((tmp_path / "o").glob("sweep_*.png"))) == 3
+
+
+def test_bad_sweep_files_name_the_key(build_dir, tmp_path):
+    f = tmp_path / "bad.toml"
+    f.write_text(SMALL_SWEEP.replace('"tether.m" = [500.0, 1000.0]', '"tether.mass" = [1.0]')
+                 .replace('metrics = ["delta_z_m"', 'metrics = ["speed", "delta_z_m"'))
+    with pytest.raises(ScenarioError) as exc:
+        load_sweep(f, build_dir)
+    text = "\n".join(exc.value.problems)
+    assert "sweep.grid.tether.mass: tether has no parameter 'mass'" in text
+    assert "sweep.metrics: unknown 'speed'" in text
