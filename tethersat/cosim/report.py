@@ -46,6 +46,7 @@ def plots(sc, res, run, lin, out: Path) -> list[tuple[str, str]]:
                 a.set_ylabel(v, fontsize=8)
                 a.grid(alpha=0.3)
             axes[-1].set_xlabel("time [h]")
+            ax = axes[0]
             caption = "time histories: " + ", ".join(vars_)
         elif kind == "phase":
             theta = run.out["pitch_rad"] - run.eq.pitch_rad
@@ -57,22 +58,28 @@ def plots(sc, res, run, lin, out: Path) -> list[tuple[str, str]]:
         else:
             omega = run.params.omega if run is not None else None
             t = res.time_s * omega if omega else res.time_s
-            for v in spec.get("variables", []):
-                f, a = spectrum(t, res[v] - res[v][0])
-                ax.semilogy(f, a + 1e-30, lw=0.8, label=v)
+            vars_ = spec.get("variables", [])
             marks = {"orbital 1": 1.0, "roll 2": 2.0}
             if lin is not None:
                 marks["libration"] = lin["modes"]["libration"]["eigenvalue"][1]
                 marks["elastic"] = lin["modes"]["elastic"]["eigenvalue"][1]
-            for label, fm in marks.items():
-                ax.axvline(fm, color="k", ls=":", lw=0.8)
-                ax.text(fm, ax.get_ylim()[1], f" {label}", rotation=90, va="top", fontsize=7)
-            ax.set_xlim(0, 1.3 * max(marks.values()))
-            ax.set_xlabel("frequency [omega]" if omega else "frequency [rad/s]")
-            ax.set_ylabel("amplitude")
-            ax.legend(fontsize=8)
+            fig.clf()
+            axes = fig.subplots(len(vars_), 1, sharex=True, squeeze=False)[:, 0]
+            for a, v in zip(axes, vars_):
+                f, amp = spectrum(t, res[v] - res[v][0])
+                a.semilogy(f, amp + 1e-30, lw=0.8)
+                a.set_ylabel(f"|FFT| {v}", fontsize=8)
+                a.grid(alpha=0.3)
+                for label, fm in marks.items():
+                    a.axvline(fm, color="k", ls=":", lw=0.8)
+            for label, fm in marks.items():   # labels once, on the top panel
+                axes[0].text(fm, 1.02, label, rotation=90, va="bottom", fontsize=7,
+                             transform=axes[0].get_xaxis_transform())
+            axes[-1].set_xlim(0, 1.3 * max(marks.values()))
+            axes[-1].set_xlabel("frequency [omega]" if omega else "frequency [rad/s]")
+            ax = axes[0]
             caption = "spectra with the libration, elastic, orbital (and roll) frequencies"
-        ax.set_title(spec.get("title", f"{sc.name}: {caption}"), fontsize=9)
+        fig.suptitle(spec.get("title", f"{sc.name}: {caption}"), fontsize=9)
         fig.tight_layout()
         fig.savefig(out / name)
         plt.close(fig)
