@@ -75,7 +75,7 @@ def main():
                 t0 = time.perf_counter()
                 run_fmu(sw, client=client)
                 times[w] = time.perf_counter() - t0
-        print(f"FMU sweep on a LocalCluster, 16 points x 6 orbits (warm workers)")
+        print("FMU sweep on a LocalCluster, 16 points x 6 orbits (warm workers)")
         print(f"  1 worker: {times[1]:6.2f} s   2 workers: {times[2]:6.2f} s   "
               f"speed-up {times[1] / times[2]:4.2f} x")
 

@@ -1,14 +1,12 @@
 """US76 against the standard's published table (MODEL.md), smoothness of lambda, ranges."""
 import importlib.util
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from tethersat.atmosphere import Exponential, US76
+from tethersat.atmosphere import Exponential
 from tethersat.errors import AtmosphereRangeError
 
 # U.S. Standard Atmosphere 1976, Table I, as listed in MODEL.md [km -> kg/m^3].

@@ -93,7 +93,7 @@ def test_c_host_sees_the_logged_error_of_a_bad_parameter(fmus, c_host, tmp_path)
 
 
 def test_libcosim_runs_the_exported_default_ssp_like_our_master(fmus, tmp_path):
-    libcosim = pytest.importorskip("libcosimpy")
+    pytest.importorskip("libcosimpy")
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level

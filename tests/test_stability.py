@@ -4,7 +4,8 @@ import pytest
 
 from tethersat.dynamics import rhs_inplane
 from tethersat.perturbation import jacobians
-from tethersat.stability import equilibrium, linear_analysis, routh_discriminant, state_matrix
+from tethersat.stability import (characteristic_matrix, equilibrium, linear_analysis,
+                                 routh_discriminant, state_matrix)
 
 from conftest import case
 
@@ -70,3 +71,11 @@ def test_perturbation_jacobians_B_and_C_match_finite_differences(us76, L, e, t):
     fdC = fd_jacobian(lambda b: rhs_inplane(t, xi, p, us76, x_B=b[0], y_B=b[1]), [0.0, 0.0])
     np.testing.assert_allclose(B, fdB, rtol=1e-5, atol=1e-6)
     np.testing.assert_allclose(C, fdC, rtol=1e-5, atol=1e-6)
+
+
+def test_characteristic_matrix_is_singular_at_the_eigenvalues(us76):
+    la = linear_analysis(case(100), us76)
+    for sigma in la.eigenvalues:
+        A = characteristic_matrix(la.equilibrium, sigma)
+        assert abs(np.linalg.det(A)) < 1e-9 * abs(np.linalg.det(characteristic_matrix(
+            la.equilibrium, sigma + 0.1)))

@@ -65,7 +65,6 @@ class US76(_RangeChecked):
         # Polynomial per interval in s = h - h_k, the constant term shifted to give rho/rho_L.
         c = self._spline.c.T.copy()
         c[:, 3] -= _LN_RHO_L
-        self._coef = c
         self._coef_rows = [tuple(map(float, row)) for row in c]
         self._cols = tuple(np.ascontiguousarray(c[:, j]) for j in range(4))
         self._inv_dh = 1.0 / self._dh
@@ -189,15 +188,6 @@ class HeldDensity(_RangeChecked):
 
     def log_gradient(self, h):
         return self.drho / self.density(h)
-
-
-def make_atmosphere(model: str = "us76", **kw):
-    """An atmosphere by name: 'us76' or 'exponential' (keywords of :class:`Exponential`)."""
-    if model == "us76":
-        return default_us76()
-    if model == "exponential":
-        return Exponential(**kw)
-    raise ParameterError(f"atmosphere model must be one of 'us76', 'exponential', got {model!r}")
 
 
 _US76 = None

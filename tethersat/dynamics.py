@@ -123,11 +123,6 @@ def rhs_inplane(t: float, xi: np.ndarray, p: SystemParams, atmosphere, *, x_B=No
     return np.stack([u, v, du, dv], axis=-1)
 
 
-def tension_N(l, ea_N):
-    """Tether tension EA max(l - 1, 0) [N] from the dimensionless length l."""
-    return ea_N * np.maximum(np.asarray(l) - 1.0, 0.0)
-
-
 def jacobi_integral(state, Pi_s):
     """Jacobi integral of the drag-free circular case [-], conserved with aero off and e = 0:
     J = (u^2 + v^2 + w^2)/2 - 3 x^2/2 + z^2/2 + Pi_s eps^2/2 (from Eqs. 17-19)."""

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .constants import WGS84_A_M
+from .constants import RHO_SEA_LEVEL_KG_M3, WGS84_A_M
 from .params import SystemParams
 from .stability import equilibrium, state_matrix
 
@@ -31,7 +31,7 @@ def jacobians(t, xi, p: SystemParams, atmosphere, x_B=0.0, y_B=0.0):
     Txx, Txy, Tyy = T + k3 * dx * dx, k3 * dx * dy, T + k3 * dy * dy
     h = (Pi_l - WGS84_A_M / p.length_m - x) * p.length_m
     if p.aero:
-        d = atmosphere.density(h) / 1.225
+        d = atmosphere.density(h) / RHO_SEA_LEVEL_KG_M3
         d_x = -p.length_m * atmosphere.log_gradient(h) * d    # d delta / dx
     else:
         d = d_x = np.zeros_like(x)

@@ -12,7 +12,6 @@ from typing import Callable, NamedTuple
 import numpy as np
 
 from .atmosphere import HeldDensity, default_us76
-from .constants import WGS84_A_M
 from .dynamics import Coefficients, no_air, orbiter_offset, orbiter_velocity
 from .earth import radius_from_sin_latitude_m
 from .errors import ParameterError, SimulationError

@@ -13,7 +13,7 @@ from scipy.optimize import brentq
 
 from .constants import WGS84_A_M
 from .dynamics import Coefficients, derivatives
-from .errors import ParameterError, SimulationError
+from .errors import SimulationError
 from .params import SystemParams
 
 

@@ -5,7 +5,6 @@ import html
 import json
 from pathlib import Path
 
-import numpy as np
 
 from ..analysis import spectrum
 from ..simulation import pitch_rate

@@ -267,9 +267,10 @@ def tether_params(sc: Scenario):
         return None
     model = TetherSatModel()
     model.values.update(sc.component(name).parameters)
+    orbit_param = {"e": "e0", "i": "i0"}    # Orbit output -> the parameter it repeats
     for con in sc.system.connections:
-        if con.dst == name and con.dst_var in ("e", "i") and sc.fmu_names.get(con.src) == "Orbit":
-            src = sc.component(con.src).parameters
-            model.values[con.dst_var] = src.get({"e": "e0", "i": "i0"}[con.src_var]
-                                                if con.src_var in ("e", "i") else con.src_var, 0.0)
+        if (con.dst == name and con.dst_var in orbit_param and con.src_var == con.dst_var
+                and sc.fmu_names.get(con.src) == "Orbit"):
+            model.values[con.dst_var] = sc.component(con.src).parameters.get(
+                orbit_param[con.src_var], 0.0)
     return model.params(), float(model.values["dy0"])

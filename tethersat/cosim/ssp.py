@@ -8,7 +8,6 @@ plots) travels in an ``ssc:Annotation`` of type ``org.tethersat.experiment`` (JS
 from __future__ import annotations
 
 import json
-import shutil
 import tempfile
 import zipfile
 from pathlib import Path

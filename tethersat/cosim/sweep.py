@@ -25,7 +25,6 @@ import csv
 import hashlib
 import itertools
 import json
-import math
 import tempfile
 from dataclasses import replace
 from pathlib import Path

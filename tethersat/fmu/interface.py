@@ -31,14 +31,15 @@ class Var:
     min: float | None = None
     max: float | None = None
     depends: tuple[str, ...] = ()   # outputs: the inputs they depend on directly
+    min_open: bool = False          # the lower bound itself is not allowed (a mass > 0)
 
     @property
     def variability(self) -> str:
         return "fixed" if self.causality == "parameter" else "continuous"
 
 
-def P(name, unit, desc, start, lo=None, hi=None, type="Real"):
-    return Var(name, type, "parameter", unit, desc, start, lo, hi)
+def P(name, unit, desc, start, lo=None, hi=None, type="Real", min_open=False):
+    return Var(name, type, "parameter", unit, desc, start, lo, hi, min_open=min_open)
 
 
 def In(name, unit, desc, start, lo=None, hi=None):
@@ -52,16 +53,17 @@ def Out(name, unit, desc, depends=()):
 R0_MIN, R0_MAX = WGS84_A_M + 80e3, WGS84_A_M + MAX_ALTITUDE_M + 1e6
 
 TETHERSAT_VARS = (
-    P("m", "kg", "subsatellite mass", 500.0, 0.0, 1e6),
-    P("l_u", "m", "unstretched tether length", 100e3, 0.0, 1e6),
-    P("EA", "N", "tether axial stiffness (Young's modulus times cross section)", PAPER_EA_N, 0.0, 1e12),
+    P("m", "kg", "subsatellite mass", 500.0, 0.0, 1e6, min_open=True),
+    P("l_u", "m", "unstretched tether length", 100e3, 0.0, 1e6, min_open=True),
+    P("EA", "N", "tether axial stiffness (Young's modulus times cross section)", PAPER_EA_N, 0.0,
+      1e12, min_open=True),
     P("CdS", "m2", "drag coefficient times reference area of the subsatellite", PAPER_CDS_M2, 0.0, 1e4),
     P("R0", "m", "radius of the reference circular orbit (semi-major axis)", PAPER_R0_M, R0_MIN, R0_MAX),
     P("Omega_E", "rad/s", "Earth (and atmosphere) rotation rate", PAPER_EARTH_RATE_RAD_S, 0.0, 1e-3),
     P("dy0", "m", "initial lateral offset from the equilibrium (along y)", 100.0, -5e5, 5e5),
     P("aero", None, "aerodynamic drag on the subsatellite on/off", True, type="Boolean"),
     P("internal_step", "s", "fixed RK4 step; a communication step is cut into equal steps no "
-      "longer than this", DEFAULT_INTERNAL_STEP_S, 0.0, 600.0),
+      "longer than this", DEFAULT_INTERNAL_STEP_S, 0.0, 600.0, min_open=True),
     P("external_atmosphere", None, "read rho and drho_dh from the inputs instead of the "
       "embedded US76", False, type="Boolean"),
     In("e", "1", "orbit eccentricity (first order, Eq. 4)", 0.0, 0.0, MAX_ECCENTRICITY),
@@ -101,32 +103,31 @@ ORBIT_VARS = (
 ATMOSPHERE_VARS = (
     P("model", None, "density model: 1 = US Standard Atmosphere 1976 (80-1000 km), "
       "2 = exponential rho0 exp(-(h - h0)/H)", 1, 1, 2, type="Integer"),
-    P("rho0", "kg/m3", "exponential model: density at h0", 5.604e-7, 0.0, 1e3),
+    P("rho0", "kg/m3", "exponential model: density at h0", 5.604e-7, 0.0, 1e3, min_open=True),
     P("h0", "m", "exponential model: reference altitude", 100e3, -1e6, 1e7),
-    P("H", "m", "exponential model: scale height", 6e3, 0.0, 1e7),
+    P("H", "m", "exponential model: scale height", 6e3, 0.0, 1e7, min_open=True),
     In("altitude", "m", "geometric altitude", 100e3),
     Out("rho", "kg/m3", "density", ["altitude"]),
     Out("drho_dh", "kg/m4", "density gradient with altitude", ["altitude"]),
 )
 
 
-def _validate_against(spec, values) -> None:
-    """Range checks of the table, with name, value and range in the message."""
+def _validate_against(spec, values, inputs=()) -> None:
+    """Range checks of the table (Real parameters, and the named inputs), with name, value and
+    range in the message."""
     for v in spec:
-        if v.type == "Real" and v.causality == "parameter" and v.min is not None:
-            _check(v.name, values[v.name], v.min, v.max, low_open=v.min == 0.0 and v.name in
-                   ("m", "l_u", "EA", "internal_step", "H", "rho0"), unit=v.unit or "")
+        if v.type == "Real" and v.min is not None and (v.causality == "parameter"
+                                                        or v.name in inputs):
+            _check(v.name, values[v.name], v.min, v.max, low_open=v.min_open, unit=v.unit or "")
 
 
 class _Model:
     spec: tuple = ()
 
     def __init__(self):
-        self.values = {v.name: v.start for v in self.spec}
-        if any(v.causality == "output" for v in self.spec):
-            for v in self.spec:
-                if v.causality == "output":
-                    self.values[v.name] = math.nan
+        # outputs are NaN until the model has computed them
+        self.values = {v.name: math.nan if v.causality == "output" else v.start
+                       for v in self.spec}
 
     def get_state(self) -> dict:
         return {"values": dict(self.values)}
@@ -147,10 +148,7 @@ class TetherSatModel(_Model):
 
     def params(self) -> SystemParams:
         v = self.values
-        _validate_against(self.spec, v)
-        for name in ("e", "i"):
-            var = next(x for x in self.spec if x.name == name)
-            _check(name, v[name], var.min, var.max, unit=var.unit)
+        _validate_against(self.spec, v, inputs=("e", "i"))   # the orbit the physics needs
         return SystemParams(mass_kg=float(v["m"]), length_m=float(v["l_u"]), ea_N=float(v["EA"]),
                             cds_m2=float(v["CdS"]), orbit_radius_m=float(v["R0"]),
                             earth_rate_rad_s=float(v["Omega_E"]), eccentricity=float(v["e"]),
@@ -219,8 +217,6 @@ class OrbitModel(_Model):
 
     def initialize(self, start_time_s: float = 0.0) -> None:
         _validate_against(self.spec, self.values)
-        _check("e0", self.values["e0"], 0.0, MAX_ECCENTRICITY)
-        _check("i0", self.values["i0"], 0.0, math.pi, unit="rad")
         self._publish(start_time_s)
 
     def step(self, t_s: float, dt_s: float) -> None:
