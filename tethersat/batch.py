@@ -17,8 +17,7 @@ from .dynamics import Coefficients, no_air, orbiter_offset
 from .constants import WGS84_B_M
 from .errors import AtmosphereRangeError, ParameterError, SimulationError
 from .integrate import rk4
-from .simulation import DEFAULT_INTERNAL_STEP_S, DEFAULT_OUTPUT_STEP_S, default_perturbation_m
-from .stability import equilibria
+from .simulation import DEFAULT_INTERNAL_STEP_S, DEFAULT_OUTPUT_STEP_S, initial_states
 
 
 @dataclass
@@ -33,17 +32,6 @@ class BatchRun:
     @property
     def delta_z_m(self) -> np.ndarray:
         return self.delta_z * np.array([p.length_m for p in self.params])
-
-
-def initial_states(ps, atmosphere, perturbation_m=None) -> np.ndarray:
-    """The MODEL.md initial state of every point (N, 6): equilibrium, lateral offset, e xi_1(0)."""
-    eq = equilibria(ps, atmosphere)
-    dy = np.array([default_perturbation_m(p) if perturbation_m is None else perturbation_m
-                   for p in ps])
-    L = np.array([p.length_m for p in ps])
-    ePl = np.array([p.eccentricity * p.Pi_l for p in ps])
-    zero = np.zeros(len(ps))
-    return np.stack([eq.x + ePl, eq.y + dy / L, eq.z, zero, -2.0 * ePl, zero], axis=1)
 
 
 def simulate_batch(ps, *, duration_s: float, output_step_s: float = DEFAULT_OUTPUT_STEP_S,
@@ -65,7 +53,7 @@ def simulate_batch(ps, *, duration_s: float, output_step_s: float = DEFAULT_OUTP
     omega = omegas.pop()
     k = Coefficients.stack(ps)
     delta = atmosphere.delta_array if any(p.aero for p in ps) else no_air
-    s0 = initial_states(ps, atmosphere, perturbation_m)
+    s0, _ = initial_states(ps, atmosphere, perturbation_m)
     state = tuple(s0[:, j].copy() for j in range(6))
     y0, z0 = s0[:, 1].copy(), s0[:, 2].copy()
     dz = np.zeros(len(ps))

@@ -11,12 +11,9 @@ from pathlib import Path
 
 
 def _range(name: str, value: float, low: float, high: float, unit: str = "", *, low_open=False):
-    ok = math.isfinite(value) and (value > low if low_open else value >= low) and value <= high
-    if not ok:
-        from .errors import ParameterError
-        left = "(" if low_open else "["
-        raise ParameterError(f"{name} must be in {left}{low:g}, {high:g}]{' ' + unit if unit else ''}"
-                             f", got {value!r}")
+    """Validate an option by the same rule and message as the parameters themselves."""
+    from .params import check_range
+    check_range(name, value, low, high, low_open=low_open, unit=unit)
 
 
 def _system_args(ap: argparse.ArgumentParser, orbit: bool) -> None:

@@ -19,7 +19,7 @@ MAX_ALTITUDE_M = 1000e3   # upper end of the atmosphere model
 MAX_ECCENTRICITY = 0.01   # the orbiter motion of Eq. (4) is first order in e
 
 
-def _check(name: str, value, low: float, high: float, *, low_open=False, unit="") -> None:
+def check_range(name: str, value, low: float, high: float, *, low_open=False, unit="") -> None:
     """Raise ParameterError unless low (<|<=) value <= high; the message names all three."""
     ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
     if ok:
@@ -53,15 +53,15 @@ class SystemParams:
                 object.__setattr__(self, name, float(value))
         if isinstance(self.aero, np.bool_):
             object.__setattr__(self, "aero", bool(self.aero))
-        _check("mass_kg", self.mass_kg, 0.0, 1e6, low_open=True, unit="kg")
-        _check("length_m", self.length_m, 0.0, 1e6, low_open=True, unit="m")
-        _check("ea_N", self.ea_N, 0.0, 1e12, low_open=True, unit="N")
-        _check("cds_m2", self.cds_m2, 0.0, 1e4, unit="m^2")
-        _check("orbit_radius_m", self.orbit_radius_m, WGS84_A_M + MIN_ALTITUDE_M,
+        check_range("mass_kg", self.mass_kg, 0.0, 1e6, low_open=True, unit="kg")
+        check_range("length_m", self.length_m, 0.0, 1e6, low_open=True, unit="m")
+        check_range("ea_N", self.ea_N, 0.0, 1e12, low_open=True, unit="N")
+        check_range("cds_m2", self.cds_m2, 0.0, 1e4, unit="m^2")
+        check_range("orbit_radius_m", self.orbit_radius_m, WGS84_A_M + MIN_ALTITUDE_M,
                WGS84_A_M + MAX_ALTITUDE_M + 1e6, unit="m")
-        _check("earth_rate_rad_s", self.earth_rate_rad_s, 0.0, 1e-3, unit="rad/s")
-        _check("eccentricity", self.eccentricity, 0.0, MAX_ECCENTRICITY)
-        _check("inclination_rad", self.inclination_rad, 0.0, math.pi, unit="rad")
+        check_range("earth_rate_rad_s", self.earth_rate_rad_s, 0.0, 1e-3, unit="rad/s")
+        check_range("eccentricity", self.eccentricity, 0.0, MAX_ECCENTRICITY)
+        check_range("inclination_rad", self.inclination_rad, 0.0, math.pi, unit="rad")
         if not isinstance(self.aero, bool):
             raise ParameterError(f"aero must be a bool, got {self.aero!r}")
         if self.Pi_s <= 3.0:

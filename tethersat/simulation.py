@@ -17,7 +17,7 @@ from .earth import radius_from_sin_latitude_m
 from .errors import ParameterError, SimulationError
 from .integrate import rk4
 from .params import SystemParams
-from .stability import equilibrium
+from .stability import equilibria
 
 DEFAULT_INTERNAL_STEP_S = 5.0    # converged RK4 step [s] (benchmarks/convergence.py)
 DEFAULT_OUTPUT_STEP_S = 10.0     # result sampling [s]
@@ -34,14 +34,30 @@ def default_perturbation_m(p: SystemParams) -> float:
     return PAPER_PERTURBATION_M if p.inclination_rad == 0.0 else 0.0
 
 
+def initial_states(ps, atmosphere=None, perturbation_m=None):
+    """The MODEL.md initial state of each point, (N, 6) [-]: equilibrium, lateral offset
+    (``perturbation_m`` [m], default :func:`default_perturbation_m`), and the orbiter's relative
+    ellipse e xi_1(0) = e (Pi_l, 0, 0, -2 Pi_l); with the Equilibria."""
+    ps = list(ps)
+    dy = np.array([default_perturbation_m(p) if perturbation_m is None else perturbation_m
+                   for p in ps], dtype=float)
+    L = np.array([p.length_m for p in ps])
+    bad = ~(np.abs(dy) <= 0.5 * L)           # NaN fails too
+    if bad.any():
+        j = int(np.flatnonzero(bad)[0])
+        raise ParameterError(f"perturbation_m must be in [-{0.5 * L[j]:g}, {0.5 * L[j]:g}] m, "
+                             f"got {dy[j]!r}")
+    eq = equilibria(ps, atmosphere or default_us76())
+    e_Pi_l = np.array([p.eccentricity * p.Pi_l for p in ps])
+    zero = np.zeros(len(ps))
+    states = np.stack([eq.x + e_Pi_l, eq.y + dy / L, eq.z, zero, -2.0 * e_Pi_l, zero], axis=1)
+    return states, eq
+
+
 def initial_state(p: SystemParams, atmosphere=None, perturbation_m: float = 0.0):
-    """Equilibrium + lateral offset + the orbiter's relative ellipse e xi_1(0) (MODEL.md) [-]."""
-    if not math.isfinite(perturbation_m) or abs(perturbation_m) > 0.5 * p.length_m:
-        raise ParameterError(f"perturbation_m must be in [-{0.5 * p.length_m:g}, "
-                             f"{0.5 * p.length_m:g}] m, got {perturbation_m!r}")
-    eq = equilibrium(p, atmosphere or default_us76())
-    e_Pi_l = p.eccentricity * p.Pi_l
-    return (eq.x + e_Pi_l, eq.y + perturbation_m / p.length_m, eq.z, 0.0, -2.0 * e_Pi_l, 0.0), eq
+    """:func:`initial_states` of one point: six floats [-] and its Equilibrium."""
+    states, eq = initial_states([p], atmosphere, perturbation_m)
+    return tuple(float(c) for c in states[0]), eq[0]
 
 
 class _Ops(NamedTuple):

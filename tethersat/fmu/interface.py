@@ -11,12 +11,12 @@ import math
 from dataclasses import dataclass
 
 from ..atmosphere import Exponential, default_us76
-from ..constants import (PAPER_CDS_M2, PAPER_EA_N, PAPER_EARTH_RATE_RAD_S, PAPER_R0_M,
+from ..constants import (MU_EARTH_M3_S2, PAPER_CDS_M2, PAPER_EA_N, PAPER_EARTH_RATE_RAD_S, PAPER_R0_M,
                          WGS84_A_M)
 from ..dynamics import orbiter_offset
 from ..earth import radius_from_sin_latitude_m
 from ..errors import ParameterError, TetherSatError
-from ..params import MAX_ALTITUDE_M, MAX_ECCENTRICITY, SystemParams, _check
+from ..params import MAX_ALTITUDE_M, MAX_ECCENTRICITY, SystemParams, check_range
 from ..simulation import DEFAULT_INTERNAL_STEP_S, Propagator, initial_state
 
 
@@ -118,7 +118,7 @@ def _validate_against(spec, values, inputs=()) -> None:
     for v in spec:
         if v.type == "Real" and v.min is not None and (v.causality == "parameter"
                                                         or v.name in inputs):
-            _check(v.name, values[v.name], v.min, v.max, low_open=v.min_open, unit=v.unit or "")
+            check_range(v.name, values[v.name], v.min, v.max, low_open=v.min_open, unit=v.unit or "")
 
 
 class _Model:
@@ -144,7 +144,6 @@ class TetherSatModel(_Model):
     def __init__(self):
         super().__init__()
         self.prop: Propagator | None = None
-        self._key = None
 
     def params(self) -> SystemParams:
         v = self.values
@@ -161,15 +160,12 @@ class TetherSatModel(_Model):
         s0, _ = initial_state(p, default_us76(), float(self.values["dy0"]))
         self.prop = Propagator(p, s0, start_time_s, default_us76(),
                                float(self.values["internal_step"]))
-        self._key = (p.eccentricity, p.inclination_rad)
         self._publish()
 
     def step(self, t_s: float, dt_s: float) -> None:
-        v = self.values
-        if (v["e"], v["i"]) != self._key:     # the orbit changed: rebuild the coefficients
-            p = self.params()
-            self.prop.set_params(p)
-            self._key = (p.eccentricity, p.inclination_rad)
+        v, p = self.values, self.prop.params
+        if (v["e"], v["i"]) != (p.eccentricity, p.inclination_rad):   # the orbit changed
+            self.prop.set_params(self.params())
         if v["external_atmosphere"]:
             self.prop.hold_density(float(v["rho"]), float(v["drho_dh"]), float(v["altitude"]))
         self.prop.advance(t_s, dt_s)
@@ -186,12 +182,10 @@ class TetherSatModel(_Model):
     def get_state(self) -> dict:
         d = super().get_state()
         d["prop"] = None if self.prop is None else self.prop.get_state()
-        d["key"] = self._key
         return d
 
     def set_state(self, d: dict) -> None:
         super().set_state(d)
-        self._key = None if d["key"] is None else tuple(d["key"])
         self.prop = None
         if d["prop"] is not None:   # rebuilt from the restored values: step, parameters, inputs
             self.prop = Propagator(self.params(), d["prop"]["state"], d["prop"]["time_s"],
@@ -201,7 +195,7 @@ class TetherSatModel(_Model):
 
 def orbit_outputs(R0_m: float, e: float, i_rad: float, t_s: float) -> dict:
     """The Orbit FMU's outputs at time t_s [s]: Eq. (4) in SI and the orbiter altitude."""
-    omega = math.sqrt(3.986004418e14 / R0_m ** 3)
+    omega = math.sqrt(MU_EARTH_M3_S2 / R0_m ** 3)
     t = omega * t_s
     x_B, y_B = (float(c) for c in orbiter_offset(e, 1.0, t))
     sin_phi = math.sin(i_rad) * math.sin(t)
