@@ -1,18 +1,24 @@
 """Generic pythonfmu glue shared by the three slaves; it never knows the equations.
 
-Variables are registered from the tables in ``tethersat.fmu.interface``; every FMI call is
-forwarded to the model object. Failures are logged first (with the parameter, value and range
-the core reports), then signalled: pythonfmu 0.7.0 maps ``do_step`` returning False to
-fmi2Discard and an exception to fmi2Fatal (there is no way to return fmi2Error from Python).
-The FMU state is the model's whole state (integrator state, clocks, held inputs), not only the
-registered variables that pythonfmu saves by default.
+Variables are registered from the tables in ``tethersat.fmu.tables``; every FMI call is forwarded
+to the model object (``tethersat.fmu.models``). No Python exception ever leaves this class: in
+pythonfmu 0.7.0 an exception becomes fmi2Fatal and frees the instance's Python objects while
+keeping pointers to them (a later call crashes the host, docs/fmi-notes.md). A failure is instead
+reported to the FMU's C front (``tethersat/fmu/front.c``) through :func:`report`, and the call
+returns normally; the front logs the message and returns fmi2Error or fmi2Discard. The front also
+refuses, before they reach Python, the calls and values that the FMI state machine and the
+variable tables forbid.
+
+The FMU state is the model's whole state (integrator state, clocks, held inputs, parameters),
+not only the registered variables that pythonfmu saves by default.
 """
 import ctypes
+import json
+import math
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
-from pythonfmu.enums import Fmi2Status
 
-from tethersat.errors import TetherSatError
+from tethersat.errors import ParameterError, TetherSatError
 
 _CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,
               "output": Fmi2Causality.output}
@@ -20,41 +26,69 @@ _VARIABILITY = {"fixed": Fmi2Variability.fixed, "continuous": Fmi2Variability.co
 _TYPES = {"Real": Real, "Boolean": Boolean, "Integer": Integer}
 _CAST = {"Real": float, "Boolean": bool, "Integer": int}
 
+# FMI 2.0 statuses as the front reads them
+ERROR, DISCARD = 3, 2
+# The key of the per-thread dict (PyThreadState_GetDict) through which a failure reaches the
+# front: the front holds the GIL across the whole call, so the entry it reads after the call is
+# the one this call wrote. (A C entry point called through ctypes would reach the wrong copy of
+# the front when one FMU is loaded from two folders in one process.)
+REPORT_KEY = "tethersat.fmu.report"
+# PyThreadState_GetDict returns a borrowed reference: read as an address and cast, since a
+# py_object restype would be taken as a new reference and released once per call.
+_get_dict = ctypes.pythonapi.PyThreadState_GetDict
+_get_dict.restype = ctypes.c_void_p
+_get_dict.argtypes = []
+
+
+def _thread_dict() -> dict:
+    return ctypes.cast(_get_dict(), ctypes.py_object).value
+
+STATE_FORMAT = "tethersat-fmu-state/1"
+
+
+def report(status: int, message: str) -> None:
+    """Tell the C front that the current FMI call failed (fmi2Error or fmi2Discard) and why."""
+    _thread_dict()[REPORT_KEY] = (int(status), str(message))
+
+
+def _internal(where: str, exc: BaseException) -> None:
+    report(ERROR, f"{where}: internal error {type(exc).__name__}: {exc} (please report it)")
+
 
 class SlaveBase(Fmi2Slave):
     """Registers the variables of ``model_class.spec`` and forwards the FMI calls."""
 
     model_class = None
-    author = "tethersat"
-    license = "MIT"
-    version = "0.1.0"
+    fmu_name = ""      # (the build writes description, author, license and DefaultExperiment
+                       # into modelDescription.xml from tethersat.fmu.tables)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.model = self.model_class()
-        self.initialized = False
         self._dirty = True
         self.start_time = 0.0
         for var in self.model.spec:
             self.register_variable(_TYPES[var.type](
                 var.name, causality=_CAUSALITY[var.causality],
                 variability=_VARIABILITY[var.variability], description=var.description,
-                getter=self._getter(var.name), setter=self._setter(var)))
+                getter=self._getter(var), setter=self._setter(var)))
 
-    def _getter(self, name):
-        if not any(v.name == name and v.causality == "output" for v in self.model.spec):
+    def _getter(self, var):
+        name = var.name
+        if var.causality != "output":
             return lambda: self.model.values[name]
 
         def get():
             # In initialization mode the host may ask for outputs (to propagate them to connected
             # inputs): compute them from the values set so far; errors surface at exit.
-            if not self.initialized and self._dirty:
+            if not self.model.ready and self._dirty:
                 self._dirty = False
                 try:
                     self.model.initialize(self.start_time)
-                except (TetherSatError, ValueError):
-                    pass
-            return self.model.values[name]
+                except Exception:      # the front never sees it: exit reports the reason
+                    self.model.ready = False
+            value = self.model.values[name]
+            return value if isinstance(value, float) else math.nan
         return get
 
     def _setter(self, var):
@@ -63,6 +97,7 @@ class SlaveBase(Fmi2Slave):
         cast = _CAST[var.type]
 
         def set_(value):
+            # The front has checked type, causality, state and range: nothing here can fail.
             self.model.values[var.name] = cast(value)
             self._dirty = True
             self.on_set(var.name)
@@ -71,36 +106,68 @@ class SlaveBase(Fmi2Slave):
     def on_set(self, name):
         """Hook: a variable was set by the host."""
 
-    def setup_experiment(self, start_time, stop_time, tolerance):
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         self.start_time = float(start_time)
 
     def exit_initialization_mode(self):
         try:
             self.model.initialize(self.start_time)
-        except (TetherSatError, ValueError) as exc:
-            self.log(f"initialization failed: {exc}", Fmi2Status.error)
-            raise
-        self.initialized = True
+        except TetherSatError as exc:
+            self.model.ready = False
+            report(ERROR, f"fmi2ExitInitializationMode: {exc}")
+        except Exception as exc:
+            self.model.ready = False
+            _internal("fmi2ExitInitializationMode", exc)
 
     def do_step(self, current_time, step_size):
-        if not self.initialized:
-            self.log("do_step before exitInitializationMode", Fmi2Status.error)
-            return False
+        # pythonfmu maps False to fmi2Discard and a "terminated" flag: always True, the front
+        # returns the status reported
         try:
             self.model.step(float(current_time), float(step_size))
-        except (TetherSatError, ValueError) as exc:
-            self.log(f"step from t={current_time!r} s failed: {exc}", Fmi2Status.error)
-            return False
+        except ParameterError as exc:          # a request the model refuses
+            report(ERROR, f"fmi2DoStep from t = {current_time!r} s: {exc}")
+        except TetherSatError as exc:          # the physics cannot go on from here
+            report(DISCARD, f"fmi2DoStep from t = {current_time!r} s: {exc}; the state stays "
+                            f"at t = {current_time!r} s")
+        except Exception as exc:
+            _internal(f"fmi2DoStep from t = {current_time!r} s", exc)
         return True
 
     def _get_fmu_state(self):
-        return {"model": self.model.get_state(), "initialized": self.initialized,
-                "start_time": self.start_time}
+        try:
+            return {"format": STATE_FORMAT, "model": self.model.get_state(),
+                    "start_time": self.start_time}
+        except Exception as exc:
+            _internal("fmi2GetFMUstate", exc)
+            return None
 
     def _set_fmu_state(self, state):
-        self.model.set_state(state["model"])
-        self.initialized = bool(state["initialized"])
-        self.start_time = float(state["start_time"])
+        # Restore into a fresh model first: a state that is not one of ours changes nothing.
+        try:
+            if not (isinstance(state, dict) and state.get("format") == STATE_FORMAT):
+                raise ParameterError(f"not a {self.fmu_name} FMU state")
+            model = self.model_class()
+            model.set_state(state["model"])
+            start_time = float(state["start_time"])
+        except (KeyError, TypeError, ValueError) as exc:
+            report(ERROR, f"fmi2SetFMUstate: not a state of this FMU ({exc})")
+            return
+        except Exception as exc:
+            _internal("fmi2SetFMUstate", exc)
+            return
+        self.model, self.start_time, self._dirty = model, start_time, False
+
+    @staticmethod
+    def _fmu_state_to_bytes(state):
+        return json.dumps(state, allow_nan=True).encode("utf-8")
+
+    @staticmethod
+    def _fmu_state_from_bytes(data):
+        try:
+            return json.loads(bytes(data).decode("utf-8"))
+        except Exception as exc:     # the front checked the checksum: this is not our format
+            report(ERROR, f"fmi2DeSerializeFMUstate: not a serialized state of this FMU ({exc})")
+            return None
 
 
 # pythonfmu 0.7.0's fmi2Instantiate re-executes the slave script to find its class and then

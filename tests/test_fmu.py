@@ -12,7 +12,7 @@ from fmpy.validation import validate_fmu
 from lxml import etree
 
 from tethersat.cosim.master import Component, Connection, Master, System
-from tethersat.fmu.interface import SPECS
+from tethersat.fmu.tables import SPECS
 
 W = math.sqrt(3.986004418e14 / 6.5779e6 ** 3)
 ELEVEN_ORBITS_S = 2 * math.pi * 11 / W

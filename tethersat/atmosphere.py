@@ -53,7 +53,8 @@ class US76(_RangeChecked):
     def __init__(self):
         from scipy.interpolate import CubicSpline
 
-        with resources.files("tethersat").joinpath("data/us76_density.csv").open() as f:
+        # by this package's own name: inside an FMU it is frozen under a private one
+        with resources.files(__package__).joinpath("data/us76_density.csv").open() as f:
             tab = np.loadtxt(f, delimiter=",", comments="#", skiprows=2)
         h, ln_rho = tab[:, 0], tab[:, 1]
         self.h_min_m, self.h_max_m = float(h[0]), float(h[-1])

@@ -118,7 +118,8 @@ def cmd_reproduce(a) -> int:
 
 
 def cmd_build(a) -> int:
-    from .fmu.build import FMU_NAMES, build_fmus
+    from .fmu.build import build_fmus
+    from .fmu.tables import FMU_NAMES
     names = a.names or list(FMU_NAMES)
     for path in build_fmus(Path(a.out), names):
         print(f"built {path}")

@@ -16,7 +16,8 @@ from .dynamics import Coefficients, no_air, orbiter_offset, orbiter_velocity
 from .earth import radius_from_sin_latitude_m
 from .errors import ParameterError, SimulationError
 from .integrate import rk4
-from .params import SystemParams
+from .limits import MAX_INTERNAL_STEP_S, MAX_POINTS_PER_RUN, MAX_STEPS_PER_ADVANCE, MIN_INTERNAL_STEP_S
+from .params import SystemParams, check_range
 from .stability import equilibria
 
 DEFAULT_INTERNAL_STEP_S = 5.0    # converged RK4 step [s] (benchmarks/convergence.py)
@@ -121,8 +122,8 @@ class Propagator:
 
     def __init__(self, p: SystemParams, state, time_s: float = 0.0, atmosphere=None,
                  internal_step_s: float = DEFAULT_INTERNAL_STEP_S):
-        if not (isinstance(internal_step_s, (int, float)) and 0.0 < internal_step_s <= 600.0):
-            raise ParameterError(f"internal_step_s must be in (0, 600] s, got {internal_step_s!r}")
+        check_range("internal_step_s", internal_step_s, MIN_INTERNAL_STEP_S, MAX_INTERNAL_STEP_S,
+                    unit="s")
         self.params = p
         self.k = Coefficients.of(p)
         self.internal_step_s = float(internal_step_s)
@@ -152,10 +153,23 @@ class Propagator:
             return HeldDensity(*self.held).delta
         return self.atmosphere.delta
 
+    def steps_for(self, dt_s: float) -> int:
+        """RK4 steps of an advance over dt_s [s], ceil(dt/internal_step); ParameterError when dt
+        is not finite and positive or needs more than MAX_STEPS_PER_ADVANCE (bounded work)."""
+        if not (isinstance(dt_s, (int, float)) and 0.0 < dt_s < math.inf):
+            raise ParameterError(f"the step must be a finite number > 0 s, got {dt_s!r}")
+        n = max(1, math.ceil(dt_s / self.internal_step_s - 1e-9))
+        if n > MAX_STEPS_PER_ADVANCE:
+            raise ParameterError(
+                f"a step of {dt_s:g} s at internal_step = {self.internal_step_s:g} s needs "
+                f"{float(n):.3g} RK4 steps, more than the {MAX_STEPS_PER_ADVANCE} one step may "
+                f"take: make the step at most {MAX_STEPS_PER_ADVANCE * self.internal_step_s:g} s")
+        return n
+
     def advance(self, t_start_s: float, dt_s: float) -> None:
         """Integrate from t_start_s over dt_s [s] in n = ceil(dt/internal_step) equal steps.
         On failure the state stays at t_start_s and the error says why."""
-        n = max(1, math.ceil(dt_s / self.internal_step_s - 1e-9))
+        n = self.steps_for(dt_s)
         omega = self.params.omega
         new = rk4(omega * t_start_s, self.state, omega * dt_s / n, n, self.k, self._delta())
         self.rhs_evaluations += 4 * n
@@ -221,7 +235,12 @@ def simulate(p: SystemParams, *, orbits: float = 11.0, duration_s: float | None 
     if not (isinstance(output_step_s, (int, float)) and 0.0 < output_step_s <= duration_s):
         raise ParameterError(f"output_step_s must be in (0, {duration_s:g}] s, got {output_step_s!r}")
     n_out = math.ceil(duration_s / output_step_s - 1e-9)
+    if n_out > MAX_POINTS_PER_RUN:
+        raise ParameterError(f"output_step_s = {output_step_s!r} s gives {n_out} output points "
+                             f"over {duration_s:g} s, more than {MAX_POINTS_PER_RUN}: make it at "
+                             f"least {duration_s / MAX_POINTS_PER_RUN:g} s")
     prop = Propagator(p, s0, 0.0, atmosphere, internal_step_s)
+    prop.steps_for(min(output_step_s, duration_s))     # refuse an unbounded step before running
     times, states = [0.0], [prop.state]
     error = None
     for k in range(n_out):

@@ -243,7 +243,7 @@ def _stop(problems, f, exp, components) -> float:
 
 def _physics(f, system, fmu_names) -> list[str]:
     """Our FMUs' own validation of their parameters (the same as the CLI and the FMU)."""
-    from ..fmu.interface import MODELS
+    from ..fmu.models import MODELS
     problems = []
     for c in system.components:
         name = fmu_names.get(c.name)
@@ -261,7 +261,7 @@ def _physics(f, system, fmu_names) -> list[str]:
 def tether_params(sc: Scenario):
     """SystemParams of the scenario's TetherSat component: its parameters (FMU defaults where
     not set) and the e, i it receives (from a connected Orbit's e0, i0, or its own)."""
-    from ..fmu.interface import TetherSatModel
+    from ..fmu.models import TetherSatModel
     name = sc.tether
     if name is None:
         return None

@@ -15,7 +15,7 @@ from pathlib import Path
 from lxml import etree
 
 from ..errors import ScenarioError
-from ..fmu.build import UNITS
+from ..fmu.tables import UNITS
 from .master import Component, Connection, System, describe
 from .scenario import Scenario
 

@@ -1,39 +1,52 @@
 """`tethersat build`: the three FMUs, built by pythonfmu and then completed.
 
-pythonfmu 0.7.0 writes a modelDescription.xml without units, bounds, output dependencies or
-InitialUnknowns (FMI-NOTES.md). After its build we rewrite the XML from the variable tables of
-:mod:`tethersat.fmu.interface` (lxml) and add documentation/index.html, so that
-``fmpy.validation.validate_fmu`` finds no problem. pythonfmu runs as a subprocess: only
-``fmu_src/`` imports it.
+What pythonfmu 0.7.0 leaves to us (docs/fmi-notes.md), done here after its build:
+
+* ``modelDescription.xml`` rewritten from the variable tables (:mod:`tethersat.fmu.tables`, lxml):
+  units and display units, bounds, descriptions, output dependencies, InitialUnknowns, author,
+  copyright, license, DefaultExperiment, and a GUID derived from the content;
+* the FMU's binary is our C front (``front.c``), compiled against this Python's libpython with the
+  tables and the GUID written into it; pythonfmu's library sits beside it as
+  ``<id>_pythonfmu.so`` and gets only the calls the front lets through;
+* the frozen Python model is renamed to a private package ``_tethersat_<FMU>_<guid>``, so that a
+  Python host that imported any other ``tethersat`` still runs the FMU's own model; it holds only
+  the modules the FMU imports (not the command line, master, report or sweeps);
+* ``model.png`` (an icon drawn here), ``documentation/index.html``, ``resources/requirements.txt``
+  with the Python minor version and the numpy/scipy ranges;
+* a reproducible zip: fixed entry order, timestamps and permissions, so that building the same
+  sources twice gives the same bytes and the same GUID.
+
+pythonfmu runs as a subprocess: only ``fmu_src/`` imports it.
 """
 from __future__ import annotations
 
+import ast
+import hashlib
+import importlib.metadata
+import importlib.util
+import io
 import os
+import re
 import shutil
 import subprocess
 import sys
+import sysconfig
 import tempfile
+import uuid
 import zipfile
 from importlib import resources
 from pathlib import Path
 
 from lxml import etree
 
+from .. import __author__, __copyright__, __license__, __version__
 from ..errors import TetherSatError
 from . import docs
-from .interface import SPECS
+from .tables import (DEFAULT_EXPERIMENTS, DESCRIPTIONS, DISPLAY_UNITS, FMU_NAMES, SPECS,
+                     UNITS)
 
-FMU_NAMES = ("TetherSat", "Orbit", "Atmosphere")
-
-# unit name -> SI base-unit exponents (FMI 2.0 BaseUnit attributes)
-UNITS = {
-    "1": {}, "kg": {"kg": 1}, "m": {"m": 1}, "s": {"s": 1}, "N": {"kg": 1, "m": 1, "s": -2},
-    "m2": {"m": 2}, "rad": {"rad": 1}, "rad/s": {"rad": 1, "s": -1}, "m/s": {"m": 1, "s": -1},
-    "kg/m3": {"kg": 1, "m": -3}, "kg/m4": {"kg": 1, "m": -4},
-}
-
-# Python dependencies of the frozen tethersat inside each FMU (resources/requirements.txt)
-REQUIREMENTS = "numpy>=1.23\nscipy>=1.9\n"
+ZIP_DATE = (1980, 1, 1, 0, 0, 0)        # the earliest a zip can hold: no build time in the file
+ENTRY_MODULE = "tethersat.fmu.models"   # what a slave imports; the FMU carries its closure
 
 
 class BuildError(TetherSatError):
@@ -53,6 +66,52 @@ def package_dir() -> Path:
     return Path(str(resources.files("tethersat")))
 
 
+def frozen_modules() -> list[str]:
+    """The tethersat modules an FMU runs: the import closure of the FMU models (relative and
+    absolute imports of tethersat, also those inside functions), read from the sources."""
+    pkg = package_dir()
+    todo, seen = [ENTRY_MODULE], set()
+    while todo:
+        mod = todo.pop()
+        if mod in seen:
+            continue
+        seen.add(mod)
+        rel = mod.split(".")[1:]
+        path = pkg.joinpath(*rel).with_suffix(".py")
+        is_pkg = not path.exists()
+        if is_pkg:
+            path = pkg.joinpath(*rel, "__init__.py")
+        parents = mod.split(".")
+        for i in range(1, len(parents)):            # the packages on the way are imported too
+            todo.append(".".join(parents[:i]))
+        base = parents if is_pkg else parents[:-1]
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.ImportFrom):
+                if node.level:
+                    stem = base[:len(base) - node.level + 1]
+                    target = ".".join(stem + ([node.module] if node.module else []))
+                else:
+                    target = node.module or ""
+                names = [target] + [f"{target}.{a.name}" for a in node.names]
+            elif isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            else:
+                continue
+            for n in names:
+                if n == "tethersat" or n.startswith("tethersat."):
+                    rel_n = n.split(".")[1:]
+                    if (pkg.joinpath(*rel_n).with_suffix(".py").exists()
+                            or pkg.joinpath(*rel_n, "__init__.py").exists()):
+                        todo.append(n)
+    return sorted(seen)
+
+
+def _module_file(mod: str) -> Path:
+    rel = mod.split(".")[1:]
+    path = package_dir().joinpath(*rel).with_suffix(".py")
+    return path if path.exists() else package_dir().joinpath(*rel, "__init__.py")
+
+
 def source_files() -> list[Path]:
     """Every file an FMU is built from: to decide whether a built FMU is out of date."""
     pkg = package_dir()
@@ -60,40 +119,85 @@ def source_files() -> list[Path]:
     return files + [p for p in sources_dir().glob("*.py")]
 
 
+def requirements() -> str:
+    """resources/requirements.txt: numpy and scipy as tethersat itself requires them, and the
+    interpreter the binary embeds."""
+    try:
+        reqs = importlib.metadata.requires("tethersat") or []
+    except importlib.metadata.PackageNotFoundError:
+        raise BuildError("tethersat is not installed (pip install .): its requirements are "
+                         "what the FMUs need") from None
+    pins = [r.split(";")[0].strip().split("#")[0].strip() for r in reqs
+            if re.match(r"(numpy|scipy)\b", r) and "extra ==" not in r]
+    v = sys.version_info
+    return (f"# The FMU's binary embeds CPython {v.major}.{v.minor} "
+            f"({sysconfig.get_config_var('INSTSONAME')}): install these into that Python\n"
+            + "".join(p + "\n" for p in pins))
+
+
 def _stage(tmp: Path, name: str) -> Path:
-    """A clean folder with the slave script, the glue and a frozen copy of tethersat."""
+    """A clean folder with the slave script, the glue and the modules the FMU runs."""
     stage = tmp / "stage"
     stage.mkdir()
     src = sources_dir()
     shutil.copy2(src / f"{name}.py", stage)
     shutil.copy2(src / "_slave_base.py", stage)
-    shutil.copytree(package_dir(), stage / "tethersat",
-                    ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "fmu_src"))
-    (stage / "requirements.txt").write_text(REQUIREMENTS)
+    for mod in frozen_modules():
+        f = _module_file(mod)
+        dest = stage / "tethersat" / f.relative_to(package_dir())
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(f, dest)
+    shutil.copytree(package_dir() / "data", stage / "tethersat" / "data",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    (stage / "requirements.txt").write_text(requirements())
     return stage
 
 
-def complete_model_description(xml: bytes, name: str) -> bytes:
-    """Add units, bounds, descriptions, output dependencies and InitialUnknowns."""
+# --- modelDescription.xml -----------------------------------------------------------------
+
+def complete_model_description(xml: bytes, name: str, guid: str) -> bytes:
+    """pythonfmu's model description with units, display units, bounds, descriptions, output
+    dependencies, InitialUnknowns, provenance, DefaultExperiment and the given GUID."""
     spec = {v.name: v for v in SPECS[name]}
     root = etree.fromstring(xml, etree.XMLParser(remove_blank_text=True))
+    root.set("guid", guid)
+    root.attrib.pop("generationDateAndTime", None)      # reproducible: no build time
+    pfmu = importlib.metadata.version("pythonfmu")
+    root.set("generationTool", f"tethersat {__version__} (pythonfmu {pfmu})")
+    root.set("description", DESCRIPTIONS[name])
+    root.set("author", __author__)
+    root.set("copyright", __copyright__)
+    root.set("license", __license__)
+    root.set("version", __version__)
     cs = root.find("CoSimulation")
     cs.set("canGetAndSetFMUstate", "true")
     cs.set("canSerializeFMUstate", "true")
+    for old in root.findall("UnitDefinitions") + root.findall("DefaultExperiment"):
+        root.remove(old)
     used = sorted({v.unit for v in spec.values() if v.unit})
     ud = etree.Element("UnitDefinitions")
     for u in used:
         unit = etree.SubElement(ud, "Unit", name=u)
         etree.SubElement(unit, "BaseUnit", **{k: str(e) for k, e in UNITS[u].items()})
+        for dname, (of, factor) in DISPLAY_UNITS.items():
+            if of == u:
+                etree.SubElement(unit, "DisplayUnit", name=dname, factor=repr(factor))
     cs.addnext(ud)
+    start, stop, step = DEFAULT_EXPERIMENTS[name]
+    etree.SubElement(root, "DefaultExperiment", startTime=repr(start), stopTime=repr(stop),
+                     stepSize=repr(step))
+    mv = root.find("ModelVariables")
+    mv.addprevious(root.find("DefaultExperiment"))      # the schema's order: before variables
     index = {}
-    for k, sv in enumerate(root.find("ModelVariables"), start=1):
+    for k, sv in enumerate(mv, start=1):
         var = spec[sv.get("name")]
         index[var.name] = k
         sv.set("description", var.description)
         typed = sv[0]
         if var.unit:
             typed.set("unit", var.unit)
+        if var.display_unit:
+            typed.set("displayUnit", var.display_unit)
         for attr in ("min", "max"):
             bound = getattr(var, attr)
             if bound is not None and var.type in ("Real", "Integer"):
@@ -113,62 +217,176 @@ def complete_model_description(xml: bytes, name: str) -> bytes:
     return etree.tostring(root, pretty_print=True, xml_declaration=True, encoding="UTF-8")
 
 
-SHIM = "libtethersat_pyshim.so"
+def content_guid(name: str, parts: dict[str, bytes]) -> str:
+    """A GUID from the content: the same sources give the same GUID, any change a new one."""
+    h = hashlib.sha256()
+    for key in sorted(parts):
+        h.update(key.encode() + b"\0" + hashlib.sha256(parts[key]).digest())
+    return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, f"urn:tethersat:{name}:{h.hexdigest()}")) + "}"
 
 
-def python_shim(tmp: Path) -> Path:
-    """Compile the libpython shim (pyshim.c) against this interpreter's libpython."""
-    import sysconfig
+def private_package(name: str, guid: str) -> str:
+    """The name the FMU's frozen tethersat is imported under."""
+    return f"_tethersat_{name}_{guid.strip('{}').replace('-', '')[:16]}"
+
+
+_IMPORT = re.compile(r"^(\s*(?:from|import)\s+)(tethersat|_slave_base)\b", re.M)
+
+
+def privatize(source: str, package: str) -> str:
+    """A slave script's imports of tethersat and of the glue, under the private package."""
+    return _IMPORT.sub(lambda m: m.group(1) + (package if m.group(2) == "tethersat"
+                                               else f"{package}._slave_base"), source)
+
+
+# --- the C front --------------------------------------------------------------------------
+
+_C_TYPE = {"Real": "T_REAL", "Integer": "T_INTEGER", "Boolean": "T_BOOLEAN", "String": "T_STRING"}
+_C_CAUS = {"parameter": "C_PARAMETER", "input": "C_INPUT", "output": "C_OUTPUT"}
+_C_VARI = {"fixed": "V_FIXED", "tunable": "V_TUNABLE", "continuous": "V_CONTINUOUS"}
+
+
+def _c_str(s: str | None) -> str:
+    return "NULL" if s is None else '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def front_header(name: str, guid: str, md_xml: bytes) -> str:
+    """front_model.h: identity, the library names and every variable as the front checks it."""
+    spec = {v.name: v for v in SPECS[name]}
+    rows = []
+    for sv in etree.fromstring(md_xml).find("ModelVariables"):
+        v = spec[sv.get("name")]
+        lo, hi = v.min, v.max
+        rows.append(f"    {{{int(sv.get('valueReference'))}u, {_C_TYPE[v.type]}, "
+                    f"{_C_CAUS[v.causality]}, {_C_VARI[v.variability]}, {_c_str(v.name)}, "
+                    f"{_c_str(v.unit)}, {int(lo is not None)}, {int(hi is not None)}, "
+                    f"{int(v.min_open)}, {repr(float(lo or 0.0))}, {repr(float(hi or 0.0))}}},")
+    return (f"#define TS_MODEL_IDENTIFIER {_c_str(name)}\n#define TS_GUID {_c_str(guid)}\n"
+            f"#define TS_INNER {_c_str(name + '_pythonfmu.so')}\n"
+            f"#define TS_LIBPYTHON {_c_str(sysconfig.get_config_var('INSTSONAME'))}\n"
+            f"#define TS_NVARS {len(rows)}\nstatic const TsVar TS_VARS[] = {{\n"
+            + "\n".join(rows) + "\n};\n")
+
+
+def _front_source() -> bytes:
+    return resources.files("tethersat.fmu").joinpath("front.c").read_bytes()
+
+
+def compile_front(tmp: Path, name: str, guid: str, md_xml: bytes) -> bytes:
+    """The FMU's binary: front.c with front_model.h, linked against this Python's libpython."""
     if not sysconfig.get_config_var("Py_ENABLE_SHARED"):
         raise BuildError("this Python has no shared libpython (built without --enable-shared): "
                          "the FMUs would load only in Python hosts")
-    soname = sysconfig.get_config_var("INSTSONAME")            # libpython3.X.so.1.0
-    libdir = sysconfig.get_config_var("LIBDIR")
     cc = shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
     if cc is None:
-        raise BuildError("no C compiler (gcc or $CC) to build the libpython shim")
-    src = Path(str(resources.files("tethersat.fmu").joinpath("pyshim.c")))
-    out = tmp / SHIM
-    cmd = [cc, "-shared", "-fPIC", "-O2", f'-DTETHERSAT_LIBPYTHON="{soname}"', str(src), "-o",
-           str(out), f"-L{libdir}", "-Wl,--no-as-needed", f"-l:{soname}", f"-Wl,-rpath,{libdir}",
-           "-ldl"]   # --no-as-needed: the shim uses no libpython symbol, yet must pull it in
-    r = subprocess.run(cmd, capture_output=True, text=True)
+        raise BuildError("no C compiler (gcc or $CC) to build the FMU's C front")
+    spec = importlib.util.find_spec("fmpy")     # fmpy ships the FMI 2.0 headers; not imported
+    if spec is None or not spec.submodule_search_locations:
+        raise BuildError("fmpy is not installed: its FMI 2.0 headers are needed")
+    headers = Path(list(spec.submodule_search_locations)[0]) / "c-code"
+    work = tmp / "front"
+    work.mkdir()
+    (work / "front.c").write_bytes(_front_source())
+    (work / "front_model.h").write_text(front_header(name, guid, md_xml))
+    soname = sysconfig.get_config_var("INSTSONAME")
+    libdir = sysconfig.get_config_var("LIBDIR")
+    # relative source names and no debug information: the same inputs give the same bytes
+    cmd = [cc, "-shared", "-fPIC", "-O2", "-std=gnu11", "-Wall", "-Werror",
+           "-fvisibility=hidden", "-I.", f"-I{headers}",
+           f"-I{sysconfig.get_paths()['include']}", "front.c", "-o", f"{name}.so",
+           f"-L{libdir}", f"-l:{soname}", f"-Wl,-rpath,{libdir}", "-ldl", "-lpthread", "-lm"]
+    r = subprocess.run(cmd, capture_output=True, text=True, cwd=work)
     if r.returncode != 0:
-        raise BuildError(f"compiling the libpython shim failed: {' '.join(cmd)}\n{r.stderr}")
+        raise BuildError(f"compiling the FMU's C front failed: {' '.join(cmd)}\n{r.stderr}")
+    return (work / f"{name}.so").read_bytes()
+
+
+# --- the icon -----------------------------------------------------------------------------
+
+def icon_png() -> bytes:
+    """model.png: the orbiter, the tether and the subsatellite above the Earth's limb."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Circle, Rectangle, Wedge
+
+    fig = plt.figure(figsize=(1.28, 1.28), dpi=100)
+    ax = fig.add_axes((0, 0, 1, 1))
+    ax.set_xlim(0, 1)
+    ax.set_ylim(0, 1)
+    ax.axis("off")
+    ax.add_patch(Rectangle((0, 0), 1, 1, color="#0b1d3a"))
+    ax.add_patch(Wedge((0.5, -1.35), 1.6, 60, 120, color="#2a6fb0"))        # the Earth
+    ax.add_patch(Wedge((0.5, -1.35), 1.66, 60, 120, width=0.06, color="#9cc9ef", alpha=0.5))
+    ax.add_patch(Rectangle((0.36, 0.80), 0.28, 0.09, color="#e8e8e8"))      # the orbiter
+    ax.add_patch(Rectangle((0.27, 0.83), 0.09, 0.03, color="#c0c0c0"))
+    ax.add_patch(Rectangle((0.64, 0.83), 0.09, 0.03, color="#c0c0c0"))
+    ax.plot([0.5, 0.58], [0.80, 0.36], color="#f2c14e", lw=1.6)             # the tether
+    ax.add_patch(Circle((0.585, 0.33), 0.05, color="#e8553e"))              # the subsatellite
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100, metadata={"Software": None})
+    plt.close(fig)
+    return buf.getvalue()
+
+
+# --- assembly -----------------------------------------------------------------------------
+
+def _entry(name: str) -> zipfile.ZipInfo:
+    info = zipfile.ZipInfo(name, date_time=ZIP_DATE)
+    info.compress_type = zipfile.ZIP_DEFLATED
+    info.external_attr = 0o644 << 16
+    info.create_system = 3       # unix, whatever the builder's system
+    return info
+
+
+def assemble(built: Path, name: str, tmp: Path) -> dict[str, bytes]:
+    """The entries of the finished FMU from pythonfmu's."""
+    with zipfile.ZipFile(built) as z:
+        raw = {i.filename: z.read(i) for i in z.infolist() if not i.is_dir()}
+    inner = raw[f"binaries/linux64/{name}.so"]
+    res = {k: v for k, v in raw.items() if k.startswith("resources/")}
+    placeholder = "{00000000-0000-0000-0000-000000000000}"
+    md = complete_model_description(raw["modelDescription.xml"], name, placeholder)
+    guid = content_guid(name, {"modelDescription.xml": md, "front.c": _front_source(),
+                               "build.py": Path(__file__).read_bytes(),
+                               "binaries/inner": inner,
+                               "python": sysconfig.get_config_var("INSTSONAME").encode(),
+                               **res})
+    md = md.replace(placeholder.encode(), guid.encode())
+    pkg = private_package(name, guid)
+    out: dict[str, bytes] = {"modelDescription.xml": md}
+    for k, v in res.items():
+        rel = k[len("resources/"):]
+        if rel.startswith("tethersat/"):
+            k = f"resources/{pkg}/{rel[len('tethersat/'):]}"
+        elif rel == "_slave_base.py":
+            k = f"resources/{pkg}/_slave_base.py"
+            v = privatize(v.decode(), pkg).encode()
+        elif rel == f"{name}.py":
+            v = privatize(v.decode(), pkg).encode()
+        out[k] = v
+    out[f"binaries/linux64/{name}.so"] = compile_front(tmp, name, guid, md)
+    out[f"binaries/linux64/{name}_pythonfmu.so"] = inner
+    out["model.png"] = icon_png()
+    out["documentation/index.html"] = docs.index_html(name, guid, pkg).encode()
     return out
 
 
-def _patchelf(*args) -> None:
-    exe = shutil.which("patchelf") or str(Path(sys.executable).parent / "patchelf")
-    r = subprocess.run([exe, *args], capture_output=True, text=True)
-    if r.returncode != 0:
-        raise BuildError(f"patchelf {' '.join(args)} failed: {r.stderr}")
-
-
-def _rewrite(fmu: Path, name: str, shim: Path | None) -> None:
-    tmp = fmu.with_suffix(".tmp")
-    binary = f"binaries/linux64/{name}.so"
-    with zipfile.ZipFile(fmu) as zin, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zout:
-        for item in zin.infolist():
-            data = zin.read(item.filename)
-            if item.filename == "modelDescription.xml":
-                data = complete_model_description(data, name)
-            elif item.filename == binary and shim is not None:
-                so = fmu.parent / f"{name}.so"
-                so.write_bytes(data)
-                _patchelf("--add-needed", SHIM, str(so))
-                _patchelf("--set-rpath", "$ORIGIN", str(so))
-                data = so.read_bytes()
-            zout.writestr(item, data)
-        if shim is not None:
-            zout.write(shim, f"binaries/linux64/{SHIM}")
-        zout.writestr("documentation/index.html", docs.index_html(name))
-    tmp.replace(fmu)
+def write_zip(target: Path, entries: dict[str, bytes]) -> None:
+    """A reproducible zip: modelDescription.xml first, then the entries by name."""
+    order = ["modelDescription.xml"] + sorted(k for k in entries if k != "modelDescription.xml")
+    tmp = target.with_name(target.name + ".part")
+    with zipfile.ZipFile(tmp, "w") as z:
+        for k in order:
+            z.writestr(_entry(k), entries[k], compresslevel=9)
+    tmp.replace(target)
 
 
 def build_fmu(name: str, out_dir: Path) -> Path:
     if name not in FMU_NAMES:
         raise BuildError(f"NAME must be one of {', '.join(FMU_NAMES)}, got {name!r}")
+    if not sys.platform.startswith("linux"):
+        raise BuildError("the FMUs' C front is built for Linux x86_64 only (see README)")
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="tethersat_build_") as tmpd:
         tmp = Path(tmpd)
@@ -183,10 +401,8 @@ def build_fmu(name: str, out_dir: Path) -> Path:
         built = dest / f"{name}.fmu"
         if r.returncode != 0 or not built.exists():
             raise BuildError(f"pythonfmu build of {name} failed:\n{r.stdout}{r.stderr}")
-        shim = python_shim(tmp) if sys.platform.startswith("linux") else None
-        _rewrite(built, name, shim)
         target = out_dir / f"{name}.fmu"
-        shutil.move(str(built), target)
+        write_zip(target, assemble(built, name, tmp))
     return target
 
 

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import html
 
-from .interface import SPECS
+from .tables import DEFAULT_EXPERIMENTS, SPECS
 
 OVERVIEW = {
     "TetherSat": """
@@ -44,22 +44,74 @@ Standard Atmosphere 1976, 80-1000 km: ln &rho; is a C2 cubic spline on a 1-km ta
 through the standard's published values, so the log-gradient d ln &rho;/dh that drives the
 tether's aerodynamic instability is continuous. Model 2 is &rho;0 exp(-(h - h0)/H), valid
 80-1000 km. Outputs follow the altitude input at once (direct feedthrough). An altitude outside
-the valid range sets the outputs to NaN and the next doStep returns fmi2Discard with the reason
-in the log.</p>
+80-1000 km is refused by fmi2SetReal (fmi2Error, the reason in the log).</p>
 """,
 }
 
+# What a host may and may not do, and what it gets: (the call, the status, what happens).
+# The README's "Use the FMUs in your tool" shows the same rows (a test checks it).
+HOST_RULES = (
+    ("fmi2Instantiate with another GUID, fmuType ModelExchange, or a resource location without "
+     "this FMU's resources", "NULL", "the reason is logged; nothing is created"),
+    ("any call on a freed or foreign instance pointer", "fmi2Error",
+     "nothing is dereferenced (fmi2FreeInstance twice is ignored)"),
+    ("a call the FMI 2.0 state machine forbids (fmi2DoStep before fmi2ExitInitializationMode "
+     "or after fmi2Terminate, a second fmi2EnterInitializationMode, fmi2Get* before "
+     "fmi2EnterInitializationMode)", "fmi2Error", "logged; the instance is unchanged"),
+    ("an unknown value reference, or one of another type", "fmi2Error",
+     "logged with the value reference; nothing is set"),
+    ("fmi2Set* on an output, or on a fixed parameter after fmi2ExitInitializationMode",
+     "fmi2Error", "logged with the variable's name; nothing is set (fmi2Reset to change it)"),
+    ("a value outside the variable's min/max, NaN or infinite; a Boolean other than 0 or 1",
+     "fmi2Error", "logged with the name, the value and the range; nothing is set"),
+    ("parameters that are in range one by one but not together (a tether too long for the "
+     "orbit, a tether too soft)", "fmi2Error from fmi2ExitInitializationMode",
+     "logged; still in initialization mode: correct them and exit again, or fmi2Reset"),
+    ("fmi2DoStep with currentCommunicationPoint other than the FMU's time, or a step that is "
+     "not finite and > 0", "fmi2Error", "logged; the state stays"),
+    ("fmi2DoStep that needs more than 1,000,000 internal steps (communication step over "
+     "internal_step)", "fmi2Error", "logged with the largest step allowed; the state stays"),
+    ("fmi2DoStep the physics cannot complete (the subsatellite leaves 80-1000 km, a negative "
+     "extrapolated density)", "fmi2Discard",
+     "logged; the state stays at the start of the step, the instance can be restored or reset"),
+    ("fmi2SetFMUstate or fmi2FreeFMUstate with a state that is not this FMU's",
+     "fmi2Error", "logged; nothing is restored or freed"),
+    ("fmi2DeSerializeFMUstate with bytes that are not a state of this FMU (format tag, GUID, "
+     "length or CRC-32 wrong)", "fmi2Error", "logged; no state is made"),
+    ("fmi2GetDirectionalDerivative, fmi2SetRealInputDerivatives, "
+     "fmi2GetRealOutputDerivatives, fmi2CancelStep", "fmi2Error", "logged: not provided"),
+)
+
+
+def host_rules_html() -> str:
+    rows = "".join(f"<tr><td>{html.escape(a)}</td><td>{html.escape(b)}</td>"
+                   f"<td>{html.escape(c)}</td></tr>\n" for a, b, c in HOST_RULES)
+    return ("<table><tr><th>the host does</th><th>it gets</th><th>and</th></tr>\n"
+            f"{rows}</table>")
+
+
+def host_rules_markdown() -> str:
+    rows = "".join(f"| {a} | {b} | {c} |\n" for a, b, c in HOST_RULES)
+    return "| the host does | it gets | and |\n|---|---|---|\n" + rows
+
+
 ERRORS = """
-<h3>Errors</h3>
-<p>A parameter out of range fails <code>fmi2ExitInitializationMode</code> with a logged message
-naming the parameter, its value and the allowed range. A failure while stepping (the subsatellite
-outside the atmosphere's valid range, a NaN input) makes <code>fmi2DoStep</code> return
-fmi2Discard with the reason logged; the state stays at the start of the failed step. Messages
-reach the host only with logging on (fmpy: <code>debug_logging=True</code>).
-pythonfmu reports errors during initialization as fmi2Fatal (it cannot return fmi2Error).</p>
+<h3>Calls, statuses and messages</h3>
+<p>The FMU's binary is a C front before pythonfmu's library: it keeps the FMI 2.0 state machine
+and the variables' causality, variability and bounds, and refuses what they forbid before it
+reaches Python. A refused call changes nothing, and the instance stays usable (the standard lets
+a host stop after fmi2Error; this FMU does not require it). No sequence of calls, however wrong,
+makes it return fmi2Fatal for a recoverable condition, crash or hang. Messages of status
+fmi2Discard and worse are always logged, others only with logging on.</p>
+"""
+
+STATE = """
 <h3>State</h3>
 <p><code>fmi2GetFMUstate</code>/<code>fmi2SetFMUstate</code> and serialization save the whole
-internal state (integrator state, time, held inputs): a restored instance replays bit for bit.</p>
+internal state (integrator state, time, held inputs, parameters, the model behind the
+outputs): a restored instance, or a fresh instance given the serialized state, replays bit for
+bit. A serialized state starts with the tag <code>tethersat-state</code>, the format number, the
+FMU's GUID and a CRC-32; anything else is refused.</p>
 """
 
 EXAMPLE = """
@@ -70,10 +122,10 @@ res = simulate_fmu("{name}.fmu", stop_time={stop}, output_interval=10.0,
                    start_values={start}, output={out})
 </pre>
 <h3>What a host needs</h3>
-<p>This is a pythonfmu FMU: its binary embeds the CPython interpreter it was built with
-(Python 3.{minor}, whose shared libpython the binary finds by itself through
-<code>binaries/linux64/libtethersat_pyshim.so</code>) and runs the Python model frozen in
-<code>resources/</code>. That interpreter must find numpy and scipy
+<p>This is a pythonfmu FMU: its binary (<code>binaries/linux64/{name}.so</code>, a C front)
+embeds the CPython interpreter it was built with (Python 3.{minor}, whose shared libpython it
+links) and runs the Python model frozen in <code>resources/</code> through pythonfmu's library
+(<code>binaries/linux64/{name}_pythonfmu.so</code>). That interpreter must find numpy and scipy
 (<code>resources/requirements.txt</code>):</p>
 <ol><li>install them into that Python or a virtual environment made from it:
 <code>python3 -m pip install -r resources/requirements.txt</code> (or <code>pythonfmu deploy -f
@@ -82,36 +134,50 @@ res = simulate_fmu("{name}.fmu", stop_time={stop}, output_interval=10.0,
 <code>PATH</code> before starting the host. Do not set <code>PYTHONHOME</code>; no
 <code>LD_PRELOAD</code> is needed.</li></ol>
 <p>This works in Python hosts (fmpy, libcosimpy) and in hosts that are not Python (a C
-master, the FMI Compliance Checker, commercial tools).</p>
+master, the FMI Compliance Checker, commercial tools), on Linux x86_64.</p>
 """
 
 
-def index_html(name: str) -> str:
+def index_html(name: str, guid: str, package: str) -> str:
     import sys
+    from .. import __version__
     spec = SPECS[name]
+
+    def cell(x):
+        return "" if x is None else html.escape(str(x))
+
     rows = "".join(
         f"<tr><td><code>{v.name}</code></td><td>{v.causality}</td><td>{v.type}</td>"
-        f"<td>{html.escape(v.unit or '')}</td><td>{'' if v.start is None else v.start}</td>"
-        f"<td>{'' if v.min is None else v.min}</td><td>{'' if v.max is None else v.max}</td>"
+        f"<td>{cell(v.unit)}</td><td>{cell(v.display_unit)}</td><td>{cell(v.start)}</td>"
+        f"<td>{cell(v.min)}{' (excluded)' if v.min_open else ''}</td><td>{cell(v.max)}</td>"
         f"<td>{html.escape(v.description)}</td></tr>\n" for v in spec)
     outs = [v.name for v in spec if v.causality == "output"][:3]
     start = {"TetherSat": "{'l_u': 60e3, 'm': 500.0}", "Orbit": "{'e0': 1.5e-4}",
              "Atmosphere": "{'model': 1}"}[name]
-    stop = {"TetherSat": "58402.92", "Orbit": "5309.36", "Atmosphere": "1.0"}[name]
+    stop = f"{DEFAULT_EXPERIMENTS[name][1]:.2f}"
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>{name} FMU</title>
-<style>body{{font-family:sans-serif;max-width:60em;margin:2em auto}}
-table{{border-collapse:collapse}}td,th{{border:1px solid #999;padding:2px 6px;vertical-align:top}}</style>
+<style>body{{font-family:sans-serif;max-width:60em;margin:2em auto;padding:0 1em}}
+table{{border-collapse:collapse;table-layout:fixed;width:100%}}
+td,th{{border:1px solid #999;padding:2px 6px;vertical-align:top;overflow-wrap:anywhere}}
+img{{float:right;margin-left:1em}}</style>
 </head><body>
+<img src="../model.png" alt="{name} icon" width="64" height="64">
 <h1>{name}</h1>
-<p>FMI 2.0 co-simulation FMU, part of tethersat. All quantities in SI units.</p>
+<p>FMI 2.0 co-simulation FMU, tethersat {__version__}. All quantities in SI units; the display
+units (deg, km) are what tools may show.</p>
+<p>GUID <code>{guid}</code>; the frozen model is the Python package <code>{package}</code> in
+<code>resources/</code>, imported under that private name so that a host's own tethersat
+never replaces it.</p>
 <h2>Model</h2>
 {OVERVIEW[name]}
 <h2>Variables</h2>
-<table><tr><th>name</th><th>causality</th><th>type</th><th>unit</th><th>start</th><th>min</th>
-<th>max</th><th>meaning</th></tr>
+<table><tr><th>name</th><th>causality</th><th>type</th><th>unit</th><th>display unit</th>
+<th>start</th><th>min</th><th>max</th><th>meaning</th></tr>
 {rows}</table>
 {ERRORS}
+{host_rules_html()}
+{STATE}
 {EXAMPLE.format(name=name, stop=stop, start=start, out=outs, minor=sys.version_info.minor)}
 </body></html>
 """

@@ -1,0 +1,925 @@
+/* The C front of a tethersat FMU: the FMU's binary, in front of pythonfmu's export library.
+ *
+ * pythonfmu 0.7.0 turns every Python exception into fmi2Fatal and then frees the instance's
+ * Python objects while keeping pointers to them: the next call on that instance is a
+ * use-after-free that crashes the host. It also accepts calls the FMI 2.0 state machine forbids
+ * and values the model description does not allow. This front (docs/fmi-notes.md):
+ *
+ *   - keeps the FMI 2.0 co-simulation state machine per instance (instantiated, initialization
+ *     mode, stepping, terminated) and the FMU's time;
+ *   - knows every variable's value reference, type, causality, variability and bounds (written
+ *     into front_model.h at build time from the variable tables) and refuses, with fmi2Error
+ *     and a logged message naming the variable, the value and the rule, every call that breaks
+ *     them, before it reaches Python: the instance is left as it was;
+ *   - checks the GUID at fmi2Instantiate, the instance pointer of every call (a registry: a
+ *     freed or foreign pointer is refused, never dereferenced), and every FMU state pointer and
+ *     serialized state (format tag, GUID, CRC-32);
+ *   - forwards what is valid to pythonfmu's library (binaries/linux64/<id>_pythonfmu.so),
+ *     holding the GIL across the call, and reads the failure that the Python slave reports
+ *     through the thread state's dict ("tethersat.fmu.report"): the slave never raises, so
+ *     pythonfmu never sees a Python exception, and the front returns fmi2Error or fmi2Discard;
+ *   - makes the binary loadable in any host: it links libpython, promotes it to the global
+ *     symbol scope (numpy's extensions need that) and, in a host that is not Python, starts the
+ *     interpreter itself so that pythonfmu never finalizes it (scipy does not survive an
+ *     embedded Py_Finalize).
+ *
+ * Messages of status fmi2Discard and worse are always logged; others only with logging on.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+
+#include <dlfcn.h>
+#include <float.h>
+#include <stddef.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdarg.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+
+enum { T_REAL, T_INTEGER, T_BOOLEAN, T_STRING };
+enum { C_PARAMETER, C_INPUT, C_OUTPUT };
+enum { V_FIXED, V_TUNABLE, V_CONTINUOUS };
+
+typedef struct {
+    unsigned vr;
+    int type, causality, variability;
+    const char *name, *unit;
+    int has_min, has_max, min_open;
+    double min, max;
+} TsVar;
+
+/* TS_MODEL_IDENTIFIER, TS_GUID, TS_INNER, TS_LIBPYTHON, TS_VARS[], TS_NVARS */
+#include "front_model.h"
+
+static const char *TYPE_NAME[] = {"Real", "Integer", "Boolean", "String"};
+
+/* ---------------------------------------------------------------------------------------- */
+/* Loading: libpython global, the interpreter started where the host has none                */
+
+__attribute__((constructor)) static void ts_load(void) {
+    if (!dlopen(TS_LIBPYTHON, RTLD_NOW | RTLD_NOLOAD | RTLD_GLOBAL))
+        fprintf(stderr, "%s FMU: %s not in the global scope: %s\n", TS_MODEL_IDENTIFIER,
+                TS_LIBPYTHON, dlerror());
+    if (!Py_IsInitialized()) {
+        Py_InitializeEx(0);
+        (void)PyEval_SaveThread();
+    }
+}
+
+static struct {
+    void *lib;
+    fmi2InstantiateTYPE *Instantiate;
+    fmi2FreeInstanceTYPE *FreeInstance;
+    fmi2SetDebugLoggingTYPE *SetDebugLogging;
+    fmi2SetupExperimentTYPE *SetupExperiment;
+    fmi2EnterInitializationModeTYPE *EnterInitializationMode;
+    fmi2ExitInitializationModeTYPE *ExitInitializationMode;
+    fmi2TerminateTYPE *Terminate;
+    fmi2ResetTYPE *Reset;
+    fmi2GetRealTYPE *GetReal;
+    fmi2GetIntegerTYPE *GetInteger;
+    fmi2GetBooleanTYPE *GetBoolean;
+    fmi2GetStringTYPE *GetString;
+    fmi2SetRealTYPE *SetReal;
+    fmi2SetIntegerTYPE *SetInteger;
+    fmi2SetBooleanTYPE *SetBoolean;
+    fmi2SetStringTYPE *SetString;
+    fmi2GetFMUstateTYPE *GetFMUstate;
+    fmi2SetFMUstateTYPE *SetFMUstate;
+    fmi2FreeFMUstateTYPE *FreeFMUstate;
+    fmi2SerializedFMUstateSizeTYPE *SerializedFMUstateSize;
+    fmi2SerializeFMUstateTYPE *SerializeFMUstate;
+    fmi2DeSerializeFMUstateTYPE *DeSerializeFMUstate;
+    fmi2DoStepTYPE *DoStep;
+} inner;
+
+static pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
+
+/* pythonfmu's library beside this one; NULL and the reason in *why when it cannot be loaded */
+static int load_inner(char *why, size_t n) {
+    pthread_mutex_lock(&lock);
+    int ok = inner.lib != NULL;
+    if (!ok) {
+        Dl_info info;
+        char path[4096];
+        if (!dladdr((void *)&load_inner, &info) || !info.dli_fname) {
+            snprintf(why, n, "cannot find where the FMU binary was loaded from");
+            goto done;
+        }
+        const char *slash = strrchr(info.dli_fname, '/');
+        int dir = slash ? (int)(slash - info.dli_fname) : 0;
+        snprintf(path, sizeof path, "%.*s%s%s", dir, info.dli_fname, slash ? "/" : "", TS_INNER);
+        void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+        if (!lib) {
+            snprintf(why, n, "cannot load %s: %s", path, dlerror());
+            goto done;
+        }
+#define SYM(f) if (!(inner.f = (fmi2##f##TYPE *)dlsym(lib, "fmi2" #f))) { \
+            snprintf(why, n, "%s has no fmi2" #f, path); dlclose(lib); goto done; }
+        SYM(Instantiate) SYM(FreeInstance) SYM(SetDebugLogging) SYM(SetupExperiment)
+        SYM(EnterInitializationMode) SYM(ExitInitializationMode) SYM(Terminate) SYM(Reset)
+        SYM(GetReal) SYM(GetInteger) SYM(GetBoolean) SYM(GetString) SYM(SetReal)
+        SYM(SetInteger) SYM(SetBoolean) SYM(SetString) SYM(GetFMUstate) SYM(SetFMUstate)
+        SYM(FreeFMUstate) SYM(SerializedFMUstateSize) SYM(SerializeFMUstate)
+        SYM(DeSerializeFMUstate) SYM(DoStep)
+#undef SYM
+        inner.lib = lib;
+        ok = 1;
+    }
+done:
+    pthread_mutex_unlock(&lock);
+    return ok;
+}
+
+/* ---------------------------------------------------------------------------------------- */
+/* Instances and states: registries, so that no pointer we did not hand out is dereferenced */
+
+typedef enum { S_INSTANTIATED, S_INIT, S_STEP, S_TERMINATED } Mode;
+static const char *MODE_NAME[] = {"instantiated", "initialization mode", "stepping", "terminated"};
+
+typedef struct Instance {
+    struct Instance *next;
+    fmi2Component inner;
+    char *name;
+    fmi2CallbackLogger logger;
+    fmi2ComponentEnvironment env;
+    int logging;
+    int broken;            /* pythonfmu answered fmi2Fatal: never call it again */
+    Mode mode;
+    double start, time;
+} Instance;
+
+typedef struct State {
+    struct State *next;
+    fmi2FMUstate inner;
+    Mode mode;
+    double start, time;
+} State;
+
+static Instance *instances;
+static State *states;
+
+static Instance *find_instance(fmi2Component c) {
+    pthread_mutex_lock(&lock);
+    Instance *in = instances;
+    while (in && (void *)in != c) in = in->next;
+    pthread_mutex_unlock(&lock);
+    return in;
+}
+
+static State *find_state(fmi2FMUstate s) {
+    pthread_mutex_lock(&lock);
+    State *st = states;
+    while (st && (void *)st != s) st = st->next;
+    pthread_mutex_unlock(&lock);
+    return st;
+}
+
+#define UNLINK(head, type, item) do { \
+        type **p_ = &(head); \
+        while (*p_ && *p_ != (item)) p_ = &(*p_)->next; \
+        if (*p_) *p_ = (item)->next; \
+    } while (0)
+
+/* ---------------------------------------------------------------------------------------- */
+/* Messages                                                                                  */
+
+static const char *category(fmi2Status st) {
+    switch (st) {
+    case fmi2Warning: return "logStatusWarning";
+    case fmi2Discard: return "logStatusDiscard";
+    case fmi2Error: return "logStatusError";
+    case fmi2Fatal: return "logStatusFatal";
+    default: return "logAll";
+    }
+}
+
+static void say(fmi2CallbackLogger logger, fmi2ComponentEnvironment env, const char *name,
+                int logging, fmi2Status st, const char *fmt, va_list ap) {
+    if (!logger || (!logging && st < fmi2Discard)) return;
+    char msg[4096];
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    logger(env, name ? name : "", st, category(st), "%s", msg);
+}
+
+static fmi2Status fail(Instance *in, fmi2Status st, const char *fmt, ...) {
+    va_list ap;
+    va_start(ap, fmt);
+    say(in->logger, in->env, in->name, in->logging, st, fmt, ap);
+    va_end(ap);
+    return st;
+}
+
+/* The shortest text that reads back as the same double, positional for exponents -4..15
+ * (as Python's repr, without its ".0") */
+static const char *real_text(double v, char buf[40]) {
+    if (!isfinite(v)) {
+        snprintf(buf, 40, "%s", isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf"));
+        return buf;
+    }
+    for (int p = 1; p <= 17; p++) {
+        snprintf(buf, 40, "%.*e", p - 1, v);
+        if (strtod(buf, NULL) != v) continue;
+        int x = atoi(strchr(buf, 'e') + 1);
+        if (x >= -4 && x < 16) snprintf(buf, 40, "%.*f", p - 1 - x > 0 ? p - 1 - x : 0, v);
+        break;
+    }
+    return buf;
+}
+
+/* ---------------------------------------------------------------------------------------- */
+/* Forwarding: the GIL held across the call, the slave's report read after it               */
+
+static const char REPORT_KEY[] = "tethersat.fmu.report";
+
+static void clear_report(void) {
+    PyObject *d = PyThreadState_GetDict();
+    if (d && PyDict_GetItemString(d, REPORT_KEY)) PyDict_DelItemString(d, REPORT_KEY);
+    PyErr_Clear();
+}
+
+static fmi2Status take_report(Instance *in, const char *fn, fmi2Status st) {
+    if (st == fmi2Fatal) {
+        in->broken = 1;
+        fail(in, fmi2Fatal, "%s: pythonfmu reported a fatal error; this instance cannot be "
+             "used any more (free it)", fn);
+        return fmi2Fatal;
+    }
+    char msg[4096] = "";
+    fmi2Status rs = fmi2OK;
+    PyObject *d = PyThreadState_GetDict();
+    PyObject *r = d ? PyDict_GetItemString(d, REPORT_KEY) : NULL;   /* borrowed */
+    if (r && PyTuple_Check(r) && PyTuple_Size(r) == 2) {
+        long code = PyLong_AsLong(PyTuple_GetItem(r, 0));
+        const char *text = PyUnicode_AsUTF8(PyTuple_GetItem(r, 1));
+        snprintf(msg, sizeof msg, "%s", text ? text : "(no message)");
+        rs = (code == fmi2Discard) ? fmi2Discard : fmi2Error;
+    }
+    if (r) PyDict_DelItemString(d, REPORT_KEY);
+    PyErr_Clear();                   /* before the host's logger runs (it may be Python) */
+    if (rs != fmi2OK) {
+        fail(in, rs, "%s", msg);
+        if (rs > st) st = rs;
+    }
+    return st;
+}
+
+#define FORWARD(in, fn, call) ({ \
+    PyGILState_STATE g_ = PyGILState_Ensure(); \
+    clear_report(); \
+    fmi2Status s_ = (call); \
+    s_ = take_report((in), (fn), s_); \
+    PyGILState_Release(g_); \
+    s_; })
+
+/* ---------------------------------------------------------------------------------------- */
+/* Checks                                                                                    */
+
+#define MASK(m) (1u << (m))
+#define M_ANY (MASK(S_INSTANTIATED) | MASK(S_INIT) | MASK(S_STEP) | MASK(S_TERMINATED))
+
+static Instance *enter(fmi2Component c, const char *fn, unsigned allowed, fmi2Status *st) {
+    Instance *in = find_instance(c);
+    if (!in) {
+        *st = fmi2Error;      /* not ours, or freed: nothing to log through */
+        return NULL;
+    }
+    if (in->broken) {
+        *st = fail(in, fmi2Error, "%s: this instance failed fatally before; free it", fn);
+        return NULL;
+    }
+    if (!(allowed & MASK(in->mode))) {
+        *st = fail(in, fmi2Error, "%s: not allowed while the instance is %s (FMI 2.0, "
+                   "section 4.2.4)", fn, MODE_NAME[in->mode]);
+        return NULL;
+    }
+    *st = fmi2OK;
+    return in;
+}
+
+static const TsVar *var_of(fmi2ValueReference vr) {
+    for (int k = 0; k < TS_NVARS; k++)
+        if (TS_VARS[k].vr == vr) return &TS_VARS[k];
+    return NULL;
+}
+
+/* every value reference known and of this type; 0 or the error already logged */
+static int check_refs(Instance *in, const char *fn, const fmi2ValueReference vr[], size_t nvr,
+                      const void *values, int type, fmi2Status *st) {
+    if (nvr > 0 && (!vr || !values)) {
+        *st = fail(in, fmi2Error, "%s: vr or value is NULL for %zu variables", fn, nvr);
+        return 0;
+    }
+    for (size_t k = 0; k < nvr; k++) {
+        const TsVar *v = var_of(vr[k]);
+        if (!v) {
+            *st = fail(in, fmi2Error, "%s: %s has no variable with value reference %u", fn,
+                       TS_MODEL_IDENTIFIER, vr[k]);
+            return 0;
+        }
+        if (v->type != type) {
+            *st = fail(in, fmi2Error, "%s: %s (value reference %u) is a %s, not a %s", fn,
+                       v->name, vr[k], TYPE_NAME[v->type], TYPE_NAME[type]);
+            return 0;
+        }
+    }
+    return 1;
+}
+
+static int check_settable(Instance *in, const char *fn, const TsVar *v, fmi2Status *st) {
+    if (v->causality == C_OUTPUT) {
+        *st = fail(in, fmi2Error, "%s: %s is an output: outputs cannot be set", fn, v->name);
+        return 0;
+    }
+    if (v->causality == C_PARAMETER && v->variability == V_FIXED && in->mode != S_INSTANTIATED
+        && in->mode != S_INIT) {
+        *st = fail(in, fmi2Error, "%s: %s is a fixed parameter: it can be set only before "
+                   "fmi2ExitInitializationMode (the instance is %s); fmi2Reset the instance to "
+                   "change it", fn, v->name, MODE_NAME[in->mode]);
+        return 0;
+    }
+    return 1;
+}
+
+static int check_range(Instance *in, const char *fn, const TsVar *v, double x, fmi2Status *st) {
+    char a[40], b[40], c[40];
+    int ok = isfinite(x);
+    if (ok && v->has_min) ok = v->min_open ? x > v->min : x >= v->min;
+    if (ok && v->has_max) ok = x <= v->max;
+    if (ok) return 1;
+    const char *unit = (v->unit && strcmp(v->unit, "1")) ? v->unit : "";
+    if (v->has_min || v->has_max)
+        *st = fail(in, fmi2Error, "%s: %s must be in %c%s, %s]%s%s, got %s", fn, v->name,
+                   v->min_open ? '(' : '[', v->has_min ? real_text(v->min, a) : "-inf",
+                   v->has_max ? real_text(v->max, b) : "inf", *unit ? " " : "", unit,
+                   real_text(x, c));
+    else
+        *st = fail(in, fmi2Error, "%s: %s must be a finite number, got %s", fn, v->name,
+                   real_text(x, c));
+    return 0;
+}
+
+/* ---------------------------------------------------------------------------------------- */
+/* The FMI 2.0 functions                                                                     */
+
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+static void say0(const fmi2CallbackFunctions *cb, fmi2String name, const char *fmt, ...) {
+    va_list ap;
+    va_start(ap, fmt);
+    if (cb) say(cb->logger, cb->componentEnvironment, name, 1, fmi2Error, fmt, ap);
+    va_end(ap);
+}
+
+/* the folder of a file: URI, and whether it has pythonfmu's slavemodule.txt */
+static int resources_ok(const char *uri) {
+    const char *p = uri;
+    if (!strncmp(p, "file://", 7)) p += 7;
+    else if (!strncmp(p, "file:", 5)) p += 5;
+    if (!strncmp(p, "localhost/", 10)) p += 9;
+    char path[4096];
+    snprintf(path, sizeof path, "%s%sslavemodule.txt", p,
+             (*p && p[strlen(p) - 1] == '/') ? "" : "/");
+    FILE *f = fopen(path, "r");
+    if (f) fclose(f);
+    return f != NULL;
+}
+
+fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
+                              fmi2String resources, const fmi2CallbackFunctions *cb,
+                              fmi2Boolean visible, fmi2Boolean loggingOn) {
+    char why[4200];
+    if (!cb || !cb->logger) return NULL;   /* FMI 2.0 requires a logger; nowhere to tell */
+    if (!name || !*name) {
+        say0(cb, name, "fmi2Instantiate: instanceName must be a non-empty string");
+        return NULL;
+    }
+    if (type != fmi2CoSimulation) {
+        say0(cb, name, "fmi2Instantiate: %s supports co-simulation only (fmuType = %d)",
+             TS_MODEL_IDENTIFIER, (int)type);
+        return NULL;
+    }
+    if (!guid || strcmp(guid, TS_GUID)) {
+        say0(cb, name, "fmi2Instantiate: GUID %s is not this FMU's %s: the model description "
+             "and the binary come from different builds", guid ? guid : "(NULL)", TS_GUID);
+        return NULL;
+    }
+    if (!resources || !resources_ok(resources)) {
+        say0(cb, name, "fmi2Instantiate: fmuResourceLocation %s is not this FMU's resources "
+             "folder (no slavemodule.txt there)", resources ? resources : "(NULL)");
+        return NULL;
+    }
+    if (!load_inner(why, sizeof why)) {
+        say0(cb, name, "fmi2Instantiate: %s", why);
+        return NULL;
+    }
+    Instance *in = calloc(1, sizeof *in);
+    if (!in || !(in->name = strdup(name))) {
+        free(in);
+        say0(cb, name, "fmi2Instantiate: out of memory");
+        return NULL;
+    }
+    in->logger = cb->logger;
+    in->env = cb->componentEnvironment;
+    in->logging = loggingOn != fmi2False;
+    in->mode = S_INSTANTIATED;
+    PyGILState_STATE g = PyGILState_Ensure();
+    clear_report();
+    in->inner = inner.Instantiate(name, type, guid, resources, cb, visible, loggingOn);
+    fmi2Status st = take_report(in, "fmi2Instantiate", fmi2OK);
+    PyGILState_Release(g);
+    if (!in->inner || st > fmi2Warning) {
+        if (!in->inner) say0(cb, name, "fmi2Instantiate: pythonfmu could not create the instance");
+        free(in->name);
+        free(in);
+        return NULL;
+    }
+    pthread_mutex_lock(&lock);
+    in->next = instances;
+    instances = in;
+    pthread_mutex_unlock(&lock);
+    return in;
+}
+
+void fmi2FreeInstance(fmi2Component c) {
+    Instance *in = find_instance(c);
+    if (!in) return;                  /* freed twice, or not ours: the host's bug, no harm */
+    pthread_mutex_lock(&lock);
+    UNLINK(instances, Instance, in);
+    pthread_mutex_unlock(&lock);
+    if (!in->broken) {
+        PyGILState_STATE g = PyGILState_Ensure();
+        inner.FreeInstance(in->inner);
+        clear_report();
+        PyGILState_Release(g);
+    }   /* a broken one is leaked: pythonfmu has freed its objects already */
+    free(in->name);
+    free(in);
+}
+
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cats[]) {
+    fmi2Status st;
+    Instance *in = enter(c, "fmi2SetDebugLogging", M_ANY, &st);
+    if (!in) return st;
+    if (n > 0 && !cats) return fail(in, fmi2Error, "fmi2SetDebugLogging: categories is NULL");
+    in->logging = on != fmi2False;
+    return FORWARD(in, "fmi2SetDebugLogging", inner.SetDebugLogging(in->inner, on, n, cats));
+}
+
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefined, fmi2Real tol,
+                               fmi2Real start, fmi2Boolean stopDefined, fmi2Real stop) {
+    char a[40], b[40];
+    fmi2Status st;
+    Instance *in = enter(c, "fmi2SetupExperiment", MASK(S_INSTANTIATED), &st);
+    if (!in) return st;
+    if (!isfinite(start))
+        return fail(in, fmi2Error, "fmi2SetupExperiment: startTime must be finite, got %s",
+                    real_text(start, a));
+    if (stopDefined && !(isfinite(stop) && stop >= start))
+        return fail(in, fmi2Error, "fmi2SetupExperiment: stopTime must be finite and >= "
+                    "startTime = %s s, got %s", real_text(start, a), real_text(stop, b));
+    st = FORWARD(in, "fmi2SetupExperiment",
+                 inner.SetupExperiment(in->inner, tolDefined, tol, start, stopDefined, stop));
+    if (st <= fmi2Warning) in->start = in->time = start;
+    return st;
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
+    fmi2Status st;
+    Instance *in = enter(c, "fmi2EnterInitializationMode", MASK(S_INSTANTIATED), &st);
+    if (!in) return st;
+    st = FORWARD(in, "fmi2EnterInitializationMode", inner.EnterInitializationMode(in->inner));
+    if (st <= fmi2Warning) in->mode = S_INIT;
+    return st;
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
+    fmi2Status st;
+    Instance *in = enter(c, "fmi2ExitInitializationMode", MASK(S_INIT), &st);
+    if (!in) return st;
+    st = FORWARD(in, "fmi2ExitInitializationMode", inner.ExitInitializationMode(in->inner));
+    if (st <= fmi2Warning) {      /* refused parameters: still in initialization mode */
+        in->mode = S_STEP;
+        in->time = in->start;
+    }
+    return st;
+}
+
+fmi2Status fmi2Terminate(fmi2Component c) {
+    fmi2Status st;
+    Instance *in = enter(c, "fmi2Terminate", MASK(S_STEP), &st);
+    if (!in) return st;
+    st = FORWARD(in, "fmi2Terminate", inner.Terminate(in->inner));
+    if (st <= fmi2Warning) in->mode = S_TERMINATED;
+    return st;
+}
+
+fmi2Status fmi2Reset(fmi2Component c) {
+    fmi2Status st;
+    Instance *in = enter(c, "fmi2Reset", M_ANY, &st);
+    if (!in) return st;
+    st = FORWARD(in, "fmi2Reset", inner.Reset(in->inner));
+    if (st <= fmi2Warning) {
+        in->mode = S_INSTANTIATED;
+        in->start = in->time = 0.0;
+    }
+    return st;
+}
+
+#define M_GET (MASK(S_INIT) | MASK(S_STEP) | MASK(S_TERMINATED))
+#define M_SET (MASK(S_INSTANTIATED) | MASK(S_INIT) | MASK(S_STEP))
+
+#define GETTER(Type, T, ctype) \
+fmi2Status fmi2Get##Type(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, ctype value[]) { \
+    fmi2Status st; \
+    Instance *in = enter(c, "fmi2Get" #Type, M_GET, &st); \
+    if (!in) return st; \
+    if (!check_refs(in, "fmi2Get" #Type, vr, nvr, value, T, &st)) return st; \
+    if (nvr == 0) return fmi2OK; \
+    return FORWARD(in, "fmi2Get" #Type, inner.Get##Type(in->inner, vr, nvr, value)); \
+}
+GETTER(Real, T_REAL, fmi2Real)
+GETTER(Integer, T_INTEGER, fmi2Integer)
+GETTER(Boolean, T_BOOLEAN, fmi2Boolean)
+GETTER(String, T_STRING, fmi2String)
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                       const fmi2Real value[]) {
+    fmi2Status st;
+    Instance *in = enter(c, "fmi2SetReal", M_SET, &st);
+    if (!in) return st;
+    if (!check_refs(in, "fmi2SetReal", vr, nvr, value, T_REAL, &st)) return st;
+    for (size_t k = 0; k < nvr; k++) {
+        const TsVar *v = var_of(vr[k]);
+        if (!check_settable(in, "fmi2SetReal", v, &st)) return st;
+        if (!check_range(in, "fmi2SetReal", v, value[k], &st)) return st;
+    }
+    if (nvr == 0) return fmi2OK;
+    return FORWARD(in, "fmi2SetReal", inner.SetReal(in->inner, vr, nvr, value));
+}
+
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                          const fmi2Integer value[]) {
+    fmi2Status st;
+    Instance *in = enter(c, "fmi2SetInteger", M_SET, &st);
+    if (!in) return st;
+    if (!check_refs(in, "fmi2SetInteger", vr, nvr, value, T_INTEGER, &st)) return st;
+    for (size_t k = 0; k < nvr; k++) {
+        const TsVar *v = var_of(vr[k]);
+        if (!check_settable(in, "fmi2SetInteger", v, &st)) return st;
+        if ((v->has_min && value[k] < v->min) || (v->has_max && value[k] > v->max))
+            return fail(in, fmi2Error, "fmi2SetInteger: %s must be in [%.0f, %.0f], got %d",
+                        v->name, v->min, v->max, (int)value[k]);
+    }
+    if (nvr == 0) return fmi2OK;
+    return FORWARD(in, "fmi2SetInteger", inner.SetInteger(in->inner, vr, nvr, value));
+}
+
+fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                          const fmi2Boolean value[]) {
+    fmi2Status st;
+    Instance *in = enter(c, "fmi2SetBoolean", M_SET, &st);
+    if (!in) return st;
+    if (!check_refs(in, "fmi2SetBoolean", vr, nvr, value, T_BOOLEAN, &st)) return st;
+    for (size_t k = 0; k < nvr; k++) {
+        const TsVar *v = var_of(vr[k]);
+        if (!check_settable(in, "fmi2SetBoolean", v, &st)) return st;
+        if (value[k] != fmi2True && value[k] != fmi2False)
+            return fail(in, fmi2Error, "fmi2SetBoolean: %s must be fmi2True (1) or fmi2False "
+                        "(0), got %d", v->name, (int)value[k]);
+    }
+    if (nvr == 0) return fmi2OK;
+    return FORWARD(in, "fmi2SetBoolean", inner.SetBoolean(in->inner, vr, nvr, value));
+}
+
+fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                         const fmi2String value[]) {
+    fmi2Status st;
+    Instance *in = enter(c, "fmi2SetString", M_SET, &st);
+    if (!in) return st;
+    if (!check_refs(in, "fmi2SetString", vr, nvr, value, T_STRING, &st)) return st;
+    for (size_t k = 0; k < nvr; k++) {
+        const TsVar *v = var_of(vr[k]);
+        if (!check_settable(in, "fmi2SetString", v, &st)) return st;
+        if (!value[k]) return fail(in, fmi2Error, "fmi2SetString: %s: value is NULL", v->name);
+    }
+    if (nvr == 0) return fmi2OK;
+    return FORWARD(in, "fmi2SetString", inner.SetString(in->inner, vr, nvr, value));
+}
+
+fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior) {
+    char a[40], b[40];
+    fmi2Status st;
+    Instance *in = enter(c, "fmi2DoStep", MASK(S_STEP), &st);
+    if (!in) return st;
+    if (!(isfinite(h) && h > 0.0))
+        return fail(in, fmi2Error, "fmi2DoStep: communicationStepSize must be a finite number "
+                    "> 0 s, got %s", real_text(h, a));
+    /* a host that computes t_k = t0 + k h differs from our t_(k-1) + h by a few ulps */
+    double tol = 1e-9 * h + 8.0 * DBL_EPSILON * fabs(in->time);
+    if (!(fabs(t - in->time) <= tol))
+        return fail(in, fmi2Error, "fmi2DoStep: currentCommunicationPoint must be the FMU's "
+                    "time %s s, got %s s", real_text(in->time, a), real_text(t, b));
+    if (!isfinite(t + h))
+        return fail(in, fmi2Error, "fmi2DoStep: t + h overflows");
+    st = FORWARD(in, "fmi2DoStep", inner.DoStep(in->inner, t, h, noSetPrior));
+    if (st <= fmi2Warning) in->time = t + h;    /* Discard or Error: the state stays at t */
+    return st;
+}
+
+fmi2Status fmi2CancelStep(fmi2Component c) {
+    fmi2Status st;
+    Instance *in = enter(c, "fmi2CancelStep", M_ANY, &st);
+    if (!in) return st;
+    return fail(in, fmi2Error, "fmi2CancelStep: doStep is synchronous here: no step to cancel");
+}
+
+/* FMU states: a wrapper with the front's own part (mode, time) around pythonfmu's */
+
+static State *new_state(Instance *in, fmi2FMUstate inner_state) {
+    State *s = calloc(1, sizeof *s);
+    if (!s) return NULL;
+    s->inner = inner_state;
+    s->mode = in->mode;
+    s->start = in->start;
+    s->time = in->time;
+    pthread_mutex_lock(&lock);
+    s->next = states;
+    states = s;
+    pthread_mutex_unlock(&lock);
+    return s;
+}
+
+static void drop_state(Instance *in, State *s) {
+    pthread_mutex_lock(&lock);
+    UNLINK(states, State, s);
+    pthread_mutex_unlock(&lock);
+    PyGILState_STATE g = PyGILState_Ensure();
+    inner.FreeFMUstate(in->inner, &s->inner);
+    clear_report();
+    PyGILState_Release(g);
+    free(s);
+}
+
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
+    fmi2Status st;
+    Instance *in = enter(c, "fmi2GetFMUstate", M_ANY, &st);
+    if (!in) return st;
+    if (!FMUstate) return fail(in, fmi2Error, "fmi2GetFMUstate: FMUstate is NULL");
+    State *old = *FMUstate ? find_state(*FMUstate) : NULL;
+    if (*FMUstate && !old)
+        return fail(in, fmi2Error, "fmi2GetFMUstate: *FMUstate is neither NULL nor a state "
+                    "of this FMU");
+    fmi2FMUstate got = NULL;
+    st = FORWARD(in, "fmi2GetFMUstate", inner.GetFMUstate(in->inner, &got));
+    if (st > fmi2Warning) {
+        if (got) {
+            PyGILState_STATE g = PyGILState_Ensure();
+            inner.FreeFMUstate(in->inner, &got);
+            PyGILState_Release(g);
+        }
+        return st;
+    }
+    if (old) drop_state(in, old);
+    State *s = new_state(in, got);
+    if (!s) return fail(in, fmi2Error, "fmi2GetFMUstate: out of memory");
+    *FMUstate = s;
+    return st;
+}
+
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
+    fmi2Status st;
+    Instance *in = enter(c, "fmi2SetFMUstate", M_ANY, &st);
+    if (!in) return st;
+    State *s = find_state(FMUstate);
+    if (!s)
+        return fail(in, fmi2Error, "fmi2SetFMUstate: not a state of this FMU (another FMU's, "
+                    "a freed one, or one made by another copy of this binary)");
+    st = FORWARD(in, "fmi2SetFMUstate", inner.SetFMUstate(in->inner, s->inner));
+    if (st <= fmi2Warning) {
+        in->mode = s->mode;
+        in->start = s->start;
+        in->time = s->time;
+    }
+    return st;
+}
+
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
+    fmi2Status st;
+    Instance *in = enter(c, "fmi2FreeFMUstate", M_ANY, &st);
+    if (!in) return st;
+    if (!FMUstate || !*FMUstate) return fmi2OK;
+    State *s = find_state(*FMUstate);
+    if (!s)
+        return fail(in, fmi2Error, "fmi2FreeFMUstate: not a state of this FMU (freed already?)");
+    drop_state(in, s);
+    *FMUstate = NULL;
+    return fmi2OK;
+}
+
+/* Serialized: a header (format tag, GUID, the front's part, length, CRC-32), then pythonfmu's
+ * bytes. The CRC covers the header before it and the inner bytes. */
+typedef struct {
+    char tag[16];
+    uint32_t format, mode;
+    char guid[40];
+    double start, time;
+    uint64_t inner_size;
+    uint32_t crc, reserved;
+} Header;
+_Static_assert(sizeof(Header) == 96, "serialized header layout");
+static const char TAG[16] = "tethersat-state";   /* 15 chars and the NUL */
+
+static uint32_t crc32(uint32_t crc, const void *data, size_t n) {
+    const unsigned char *p = data;
+    crc = ~crc;
+    while (n--) {
+        crc ^= *p++;
+        for (int k = 0; k < 8; k++) crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
+    }
+    return ~crc;
+}
+
+static uint32_t header_crc(const Header *h, const void *inner_bytes) {
+    return crc32(crc32(0, h, offsetof(Header, crc)), inner_bytes, (size_t)h->inner_size);
+}
+
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size) {
+    fmi2Status st;
+    Instance *in = enter(c, "fmi2SerializedFMUstateSize", M_ANY, &st);
+    if (!in) return st;
+    State *s = find_state(FMUstate);
+    if (!s) return fail(in, fmi2Error, "fmi2SerializedFMUstateSize: not a state of this FMU");
+    if (!size) return fail(in, fmi2Error, "fmi2SerializedFMUstateSize: size is NULL");
+    size_t n = 0;
+    st = FORWARD(in, "fmi2SerializedFMUstateSize",
+                 inner.SerializedFMUstateSize(in->inner, s->inner, &n));
+    if (st <= fmi2Warning) *size = sizeof(Header) + n;
+    return st;
+}
+
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte bytes[],
+                                 size_t size) {
+    fmi2Status st;
+    Instance *in = enter(c, "fmi2SerializeFMUstate", M_ANY, &st);
+    if (!in) return st;
+    State *s = find_state(FMUstate);
+    if (!s) return fail(in, fmi2Error, "fmi2SerializeFMUstate: not a state of this FMU");
+    size_t n = 0;
+    st = FORWARD(in, "fmi2SerializeFMUstate",
+                 inner.SerializedFMUstateSize(in->inner, s->inner, &n));
+    if (st > fmi2Warning) return st;
+    if (!bytes || size < sizeof(Header) + n)
+        return fail(in, fmi2Error, "fmi2SerializeFMUstate: a buffer of %zu bytes is too small "
+                    "for this state's %zu (ask fmi2SerializedFMUstateSize)", size,
+                    sizeof(Header) + n);
+    Header h;
+    memset(&h, 0, sizeof h);
+    memcpy(h.tag, TAG, sizeof TAG);
+    h.format = 1;
+    h.mode = (uint32_t)s->mode;
+    snprintf(h.guid, sizeof h.guid, "%s", TS_GUID);
+    h.start = s->start;
+    h.time = s->time;
+    h.inner_size = n;
+    st = FORWARD(in, "fmi2SerializeFMUstate",
+                 inner.SerializeFMUstate(in->inner, s->inner, bytes + sizeof h, n));
+    if (st > fmi2Warning) return st;
+    h.crc = header_crc(&h, bytes + sizeof h);
+    memcpy(bytes, &h, sizeof h);
+    return st;
+}
+
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size_t size,
+                                   fmi2FMUstate *FMUstate) {
+    fmi2Status st;
+    Instance *in = enter(c, "fmi2DeSerializeFMUstate", M_ANY, &st);
+    if (!in) return st;
+    if (!FMUstate) return fail(in, fmi2Error, "fmi2DeSerializeFMUstate: FMUstate is NULL");
+    Header h;
+    if (!bytes || size < sizeof h)
+        return fail(in, fmi2Error, "fmi2DeSerializeFMUstate: %zu bytes are not a serialized "
+                    "state of this FMU (too short)", size);
+    memcpy(&h, bytes, sizeof h);
+    if (memcmp(h.tag, TAG, sizeof TAG) || h.format != 1)
+        return fail(in, fmi2Error, "fmi2DeSerializeFMUstate: not a serialized tethersat FMU "
+                    "state (no \"%s\" format 1 tag)", TAG);
+    h.guid[sizeof h.guid - 1] = 0;
+    if (strcmp(h.guid, TS_GUID))
+        return fail(in, fmi2Error, "fmi2DeSerializeFMUstate: the state belongs to the FMU with "
+                    "GUID %s, this one is %s", h.guid, TS_GUID);
+    if (h.inner_size != size - sizeof h || h.mode > S_TERMINATED)
+        return fail(in, fmi2Error, "fmi2DeSerializeFMUstate: %zu bytes, but the header says "
+                    "%llu: truncated or padded", size,
+                    (unsigned long long)(h.inner_size + sizeof h));
+    if (header_crc(&h, bytes + sizeof h) != h.crc)
+        return fail(in, fmi2Error, "fmi2DeSerializeFMUstate: checksum mismatch: the state "
+                    "was changed or corrupted");
+    State *old = *FMUstate ? find_state(*FMUstate) : NULL;
+    fmi2FMUstate got = NULL;
+    st = FORWARD(in, "fmi2DeSerializeFMUstate",
+                 inner.DeSerializeFMUstate(in->inner, bytes + sizeof h, size - sizeof h, &got));
+    if (st > fmi2Warning) {
+        if (got) {
+            PyGILState_STATE g = PyGILState_Ensure();
+            inner.FreeFMUstate(in->inner, &got);
+            PyGILState_Release(g);
+        }
+        return st;
+    }
+    if (old) drop_state(in, old);
+    State *s = new_state(in, got);
+    if (!s) return fail(in, fmi2Error, "fmi2DeSerializeFMUstate: out of memory");
+    s->mode = (Mode)h.mode;
+    s->start = h.start;
+    s->time = h.time;
+    *FMUstate = s;
+    return st;
+}
+
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[],
+                                        size_t nu, const fmi2ValueReference z[], size_t nz,
+                                        const fmi2Real dv[], fmi2Real dz[]) {
+    (void)u; (void)nu; (void)z; (void)nz; (void)dv; (void)dz;
+    fmi2Status st;
+    Instance *in = enter(c, "fmi2GetDirectionalDerivative", M_ANY, &st);
+    if (!in) return st;
+    return fail(in, fmi2Error, "fmi2GetDirectionalDerivative: not provided "
+                "(providesDirectionalDerivative is false)");
+}
+
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
+                                       size_t nvr, const fmi2Integer order[],
+                                       const fmi2Real value[]) {
+    (void)vr; (void)nvr; (void)order; (void)value;
+    fmi2Status st;
+    Instance *in = enter(c, "fmi2SetRealInputDerivatives", M_ANY, &st);
+    if (!in) return st;
+    return fail(in, fmi2Error, "fmi2SetRealInputDerivatives: not supported "
+                "(canInterpolateInputs is false)");
+}
+
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
+                                        size_t nvr, const fmi2Integer order[], fmi2Real value[]) {
+    (void)vr; (void)nvr; (void)order; (void)value;
+    fmi2Status st;
+    Instance *in = enter(c, "fmi2GetRealOutputDerivatives", M_ANY, &st);
+    if (!in) return st;
+    return fail(in, fmi2Error, "fmi2GetRealOutputDerivatives: not supported "
+                "(maxOutputDerivativeOrder is 0)");
+}
+
+#define M_STATUS (MASK(S_STEP) | MASK(S_TERMINATED))
+
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
+    (void)value;
+    fmi2Status st;
+    Instance *in = enter(c, "fmi2GetStatus", M_STATUS, &st);
+    if (!in) return st;
+    return fail(in, fmi2Discard, "fmi2GetStatus: status kind %d is not available (doStep is "
+                "synchronous)", (int)s);
+}
+
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
+    fmi2Status st;
+    Instance *in = enter(c, "fmi2GetRealStatus", M_STATUS, &st);
+    if (!in) return st;
+    if (s != fmi2LastSuccessfulTime || !value)
+        return fail(in, fmi2Discard, "fmi2GetRealStatus: only fmi2LastSuccessfulTime is "
+                    "available");
+    *value = in->time;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
+    (void)value;
+    fmi2Status st;
+    Instance *in = enter(c, "fmi2GetIntegerStatus", M_STATUS, &st);
+    if (!in) return st;
+    return fail(in, fmi2Discard, "fmi2GetIntegerStatus: status kind %d is not available",
+                (int)s);
+}
+
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
+    fmi2Status st;
+    Instance *in = enter(c, "fmi2GetBooleanStatus", M_STATUS, &st);
+    if (!in) return st;
+    if (s != fmi2Terminated || !value)
+        return fail(in, fmi2Discard, "fmi2GetBooleanStatus: only fmi2Terminated is available");
+    *value = in->mode == S_TERMINATED ? fmi2True : fmi2False;   /* a Discard can be retried */
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
+    (void)value;
+    fmi2Status st;
+    Instance *in = enter(c, "fmi2GetStringStatus", M_STATUS, &st);
+    if (!in) return st;
+    return fail(in, fmi2Discard, "fmi2GetStringStatus: status kind %d is not available", (int)s);
+}

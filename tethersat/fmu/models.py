@@ -1,0 +1,234 @@
+"""The models behind the FMUs, free of any FMI library.
+
+Each model holds the values of its table (:mod:`tethersat.fmu.tables`), calls the core, and keeps
+everything that determines its future in :meth:`get_state` (FMU get/set/serialize state): a
+state restored into a fresh instance replays bit for bit. The contract the pythonfmu glue relies
+on is :class:`FMUModel`.
+
+Errors: :class:`~tethersat.errors.ParameterError` means "refused" (a parameter or a request out
+of its rule; the FMU answers fmi2Error and changes nothing); any other
+:class:`~tethersat.errors.TetherSatError` while stepping means "the physics cannot go on from
+here" (fmi2Discard, the state stays at the start of the step).
+"""
+from __future__ import annotations
+
+import math
+from typing import Protocol
+
+from ..atmosphere import Exponential, default_us76
+from ..constants import MU_EARTH_M3_S2
+from ..dynamics import orbiter_offset
+from ..earth import radius_from_sin_latitude_m
+from ..errors import ParameterError, TetherSatError
+from ..params import SystemParams, check_range
+from ..simulation import Propagator, initial_state
+from .tables import ATMOSPHERE_VARS, ORBIT_VARS, TETHERSAT_VARS, Var
+
+
+class FMUModel(Protocol):
+    """What the generic FMU glue needs of a model (in the spirit of the Reference FMUs'
+    ``model.h``): the table, the values by name, and four calls."""
+
+    spec: tuple[Var, ...]
+    values: dict
+
+    def initialize(self, start_time_s: float = 0.0) -> None:
+        """Check the parameters and compute the initial outputs; ParameterError if refused."""
+
+    def step(self, t_s: float, dt_s: float) -> None:
+        """Advance from t_s by dt_s [s]; on failure nothing changes."""
+
+    def get_state(self) -> dict:
+        """Everything that determines the future, as JSON-compatible data."""
+
+    def set_state(self, d: dict) -> None:
+        """Restore :meth:`get_state`; raise (and change nothing) when ``d`` is not such a state."""
+
+
+def validate_values(spec, values, inputs=()) -> None:
+    """Range checks of the table (Real parameters, and the named inputs), with name, value and
+    range in the message."""
+    for v in spec:
+        if v.type == "Real" and v.min is not None and (v.causality == "parameter"
+                                                        or v.name in inputs):
+            check_range(v.name, values[v.name], v.min, v.max, low_open=v.min_open,
+                        unit=v.unit or "")
+
+
+def tether_params(values: dict) -> SystemParams:
+    """SystemParams from TetherSat FMU values (parameters and the orbit inputs e, i), validated
+    by the table's ranges first, so that a message names the FMU's own variable."""
+    validate_values(TETHERSAT_VARS, values, inputs=("e", "i"))
+    return SystemParams(mass_kg=float(values["m"]), length_m=float(values["l_u"]),
+                        ea_N=float(values["EA"]), cds_m2=float(values["CdS"]),
+                        orbit_radius_m=float(values["R0"]),
+                        earth_rate_rad_s=float(values["Omega_E"]),
+                        eccentricity=float(values["e"]), inclination_rad=float(values["i"]),
+                        aero=bool(values["aero"]))
+
+
+def default_values(spec) -> dict:
+    """Start values of a table; outputs are NaN until the model has computed them."""
+    return {v.name: math.nan if v.causality == "output" else v.start for v in spec}
+
+
+class _Model:
+    spec: tuple[Var, ...] = ()
+
+    def __init__(self):
+        self.values = default_values(self.spec)
+        self.ready = False          # initialize() has succeeded
+
+    def get_state(self) -> dict:
+        return {"values": dict(self.values), "ready": self.ready}
+
+    def set_state(self, d: dict) -> None:
+        values = d["values"]
+        if set(values) != set(self.values):
+            raise ParameterError(f"the state holds the variables {sorted(values)}, this model "
+                                 f"has {sorted(self.values)}")
+        self.values = dict(values)
+        self.ready = bool(d["ready"])
+
+
+class TetherSatModel(_Model):
+    """The TetherSat FMU: the nonlinear 3-D model (Eqs. 17-24 with Eq. 4) in SI."""
+
+    spec = TETHERSAT_VARS
+
+    def __init__(self):
+        super().__init__()
+        self.prop: Propagator | None = None
+
+    def params(self) -> SystemParams:
+        return tether_params(self.values)
+
+    def initialize(self, start_time_s: float = 0.0) -> None:
+        """Start at the initial state of docs/model.md; the equilibrium is always found with the
+        embedded US76 (the external density is not known before the first output exists)."""
+        p = self.params()
+        s0, _ = initial_state(p, default_us76(), float(self.values["dy0"]))
+        self.prop = Propagator(p, s0, start_time_s, default_us76(),
+                               float(self.values["internal_step"]))
+        self.ready = True
+        self._publish()
+
+    def step(self, t_s: float, dt_s: float) -> None:
+        v, prop = self.values, self.prop
+        assert prop is not None, "step before initialize"   # the C front forbids it
+        p = prop.params
+        if (v["e"], v["i"]) != (p.eccentricity, p.inclination_rad):   # the orbit changed
+            prop.set_params(self.params())
+        if v["external_atmosphere"]:
+            prop.hold_density(float(v["rho"]), float(v["drho_dh"]), float(v["altitude"]))
+        prop.advance(t_s, dt_s)
+        self._publish()
+
+    def _publish(self) -> None:
+        assert self.prop is not None
+        out = self.prop.outputs()
+        v = self.values
+        v["pitch"], v["roll"], v["tension"] = out["pitch_rad"], out["roll_rad"], out["tension_N"]
+        v["x"], v["y"], v["z"] = out["x_m"], out["y_m"], out["z_m"]
+        v["u"], v["v"], v["w"] = out["u_m_s"], out["v_m_s"], out["w_m_s"]
+        v["altitude"], v["latitude"] = out["altitude_m"], out["latitude_rad"]
+
+    def get_state(self) -> dict:
+        d = super().get_state()
+        d["prop"] = None if self.prop is None else self.prop.get_state()
+        return d
+
+    def set_state(self, d: dict) -> None:
+        super().set_state(d)
+        self.prop = None
+        if d["prop"] is not None:   # rebuilt from the restored values: step, parameters, inputs
+            self.prop = Propagator(self.params(), d["prop"]["state"], d["prop"]["time_s"],
+                                   default_us76(), float(self.values["internal_step"]))
+            self.prop.set_state(d["prop"])
+
+
+def orbit_outputs(R0_m: float, e: float, i_rad: float, t_s: float) -> dict:
+    """The Orbit FMU's outputs at time t_s [s]: Eq. (4) in SI and the orbiter altitude."""
+    omega = math.sqrt(MU_EARTH_M3_S2 / R0_m ** 3)
+    t = omega * t_s
+    x_B, y_B = (float(c) for c in orbiter_offset(e, 1.0, t))
+    sin_phi = math.sin(i_rad) * math.sin(t)
+    return {"e": e, "i": i_rad, "arg_latitude": math.fmod(t, 2.0 * math.pi),
+            "x_B": x_B * R0_m, "y_B": y_B * R0_m,
+            "altitude": R0_m - radius_from_sin_latitude_m(sin_phi) - x_B * R0_m}
+
+
+class OrbitModel(_Model):
+    """The Orbit FMU: the reference orbit and the orbiter's first-order relative ellipse."""
+
+    spec = ORBIT_VARS
+
+    def initialize(self, start_time_s: float = 0.0) -> None:
+        validate_values(self.spec, self.values)
+        self.ready = True
+        self._publish(start_time_s)
+
+    def step(self, t_s: float, dt_s: float) -> None:
+        self._publish(t_s + dt_s)
+
+    def _publish(self, t_s: float) -> None:
+        v = self.values
+        v.update(orbit_outputs(float(v["R0"]), float(v["e0"]), float(v["i0"]), t_s))
+
+
+class AtmosphereModel(_Model):
+    """The Atmosphere FMU: rho(h) and drho/dh(h), direct feedthrough from the altitude input."""
+
+    spec = ATMOSPHERE_VARS
+
+    def __init__(self):
+        super().__init__()
+        self.atm: object | None = None
+        self.error: str | None = None
+        self._at: float | None = None          # the altitude the outputs belong to
+
+    def initialize(self, start_time_s: float = 0.0) -> None:
+        validate_values(self.spec, self.values)
+        self._build()
+        self.ready = True
+        self.evaluate()
+
+    def _build(self) -> None:
+        v = self.values
+        if v["model"] not in (1, 2):
+            raise ParameterError(f"model must be 1 (US76) or 2 (exponential), got {v['model']!r}")
+        self.atm = default_us76() if v["model"] == 1 else Exponential(
+            float(v["rho0"]), float(v["h0"]), float(v["H"]))
+        self._at = None
+
+    def evaluate(self) -> None:
+        """Outputs from the current altitude; on a bad altitude they become NaN and
+        ``error`` says why (do_step then reports it)."""
+        if self.atm is None:
+            return
+        v = self.values
+        h = float(v["altitude"])
+        if h == self._at:
+            return
+        self._at = h
+        try:
+            v["rho"], v["drho_dh"] = self.atm.density_and_gradient(h)
+            self.error = None
+        except TetherSatError as exc:
+            v["rho"] = v["drho_dh"] = math.nan
+            self.error = str(exc)
+
+    def step(self, t_s: float, dt_s: float) -> None:
+        self.evaluate()
+        if self.error:
+            raise TetherSatError(self.error)
+
+    def set_state(self, d: dict) -> None:
+        super().set_state(d)
+        self.atm, self.error, self._at = None, None, None
+        if self.ready:          # the model and its parameters as they were, then the outputs
+            self._build()       # for the restored altitude
+            self.evaluate()
+
+
+MODELS = {"TetherSat": TetherSatModel, "Orbit": OrbitModel, "Atmosphere": AtmosphereModel}

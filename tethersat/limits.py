@@ -1,0 +1,14 @@
+"""Bounds on the work one call may do: the same for `tethersat simulate`, scenario files, sweeps
+and the FMUs, so that no value inside a declared range can make a run hang.
+
+MIN_INTERNAL_STEP_S: the fastest motion of the model is the tether's elastic oscillation, with a
+period of about 240 s for the paper's tethers (omega_e ~ 21.8 omega at 60 km, Sec. II). RK4 at
+the default 5 s step is converged to ~1e-8 (benchmarks/bench_core.py). A step below 0.01 s would
+only matter for elastic periods under ~0.1 s, which a massless tether of kilometres does not
+describe (its own wave transit time is longer), so a smaller internal step is refused, not run.
+"""
+
+MIN_INTERNAL_STEP_S = 1e-2             # smallest RK4 step [s] (see above)
+MAX_INTERNAL_STEP_S = 600.0            # largest RK4 step [s]: ~1/9 of an orbit at 200 km
+MAX_STEPS_PER_ADVANCE = 1_000_000      # RK4 steps one FMU doStep (or one output step) may take
+MAX_POINTS_PER_RUN = 10_000_000        # communication or output points of one run
