@@ -65,6 +65,7 @@ class SlaveBase(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.model = self.model_class()
+        self.initialized = False     # fmi2ExitInitializationMode has succeeded
         self._dirty = True
         self.start_time = 0.0
         for var in self.model.spec:
@@ -81,11 +82,11 @@ class SlaveBase(Fmi2Slave):
         def get():
             # In initialization mode the host may ask for outputs (to propagate them to connected
             # inputs): compute them from the values set so far; errors surface at exit.
-            if not self.model.ready and self._dirty:
+            if not self.initialized and self._dirty:
                 self._dirty = False
                 try:
                     self.model.initialize(self.start_time)
-                except Exception:      # the front never sees it: exit reports the reason
+                except Exception:      # not reported here: exit reports the reason
                     self.model.ready = False
             value = self.model.values[name]
             return value if isinstance(value, float) else math.nan
@@ -112,6 +113,7 @@ class SlaveBase(Fmi2Slave):
     def exit_initialization_mode(self):
         try:
             self.model.initialize(self.start_time)
+            self.initialized = True
         except TetherSatError as exc:
             self.model.ready = False
             report(ERROR, f"fmi2ExitInitializationMode: {exc}")
@@ -136,7 +138,7 @@ class SlaveBase(Fmi2Slave):
     def _get_fmu_state(self):
         try:
             return {"format": STATE_FORMAT, "model": self.model.get_state(),
-                    "start_time": self.start_time}
+                    "start_time": self.start_time, "initialized": self.initialized}
         except Exception as exc:
             _internal("fmi2GetFMUstate", exc)
             return None
@@ -149,13 +151,15 @@ class SlaveBase(Fmi2Slave):
             model = self.model_class()
             model.set_state(state["model"])
             start_time = float(state["start_time"])
+            initialized = bool(state["initialized"])
         except (KeyError, TypeError, ValueError) as exc:
             report(ERROR, f"fmi2SetFMUstate: not a state of this FMU ({exc})")
             return
         except Exception as exc:
             _internal("fmi2SetFMUstate", exc)
             return
-        self.model, self.start_time, self._dirty = model, start_time, False
+        self.model, self.start_time, self.initialized = model, start_time, initialized
+        self._dirty = True
 
     @staticmethod
     def _fmu_state_to_bytes(state):

@@ -5,6 +5,20 @@ from tethersat.params import SystemParams
 
 
 @pytest.fixture(scope="session")
+def build_dir(tmp_path_factory):
+    """The three FMUs, built once for the whole test session."""
+    from tethersat.fmu.build import build_fmus
+    d = tmp_path_factory.mktemp("build")
+    build_fmus(d)
+    return d
+
+
+@pytest.fixture(scope="session")
+def fmus(build_dir):
+    return {p.stem: p for p in sorted(build_dir.glob("*.fmu"))}
+
+
+@pytest.fixture(scope="session")
 def us76():
     return default_us76()
 

@@ -18,12 +18,7 @@ from tethersat.cosim.ssp import export_ssp, load_ssp
 
 ROOT = Path(__file__).resolve().parents[1]
 HOST_SRC = ROOT / "tests" / "c_host" / "host.c"
-
-
-@pytest.fixture(scope="module")
-def fmus(tmp_path_factory):
-    from tethersat.fmu.build import build_fmus
-    return {p.stem: p for p in build_fmus(tmp_path_factory.mktemp("fmus"))}
+MISUSE_SRC = ROOT / "tests" / "c_host" / "misuse.c"
 
 
 def host_env():
@@ -35,16 +30,19 @@ def host_env():
     return env
 
 
-@pytest.fixture(scope="module")
-def c_host(tmp_path_factory):
+def compile_c(src, out):
     cc = shutil.which("gcc") or shutil.which("cc")
     if cc is None:
         pytest.fail("the cross-tool test needs gcc")
-    out = tmp_path_factory.mktemp("host") / "host"
     headers = Path(fmpy.__file__).parent / "c-code"
-    subprocess.run([cc, "-O2", "-Wall", "-Werror", f"-I{headers}", str(HOST_SRC), "-o", str(out),
-                    "-ldl"], check=True)
+    subprocess.run([cc, "-O2", "-Wall", "-Werror", f"-I{headers}", str(src), "-o", str(out),
+                    "-ldl", "-lm"], check=True)
     return out
+
+
+@pytest.fixture(scope="module")
+def c_host(tmp_path_factory):
+    return compile_c(HOST_SRC, tmp_path_factory.mktemp("host") / "host")
 
 
 def unzip(fmu, dest):
@@ -66,7 +64,9 @@ def test_c_host_runs_tethersat_one_orbit_like_fmpy(fmus, c_host, tmp_path):
     vr = vrs(fmu)
     d = unzip(fmu, tmp_path / "TetherSat")
     sets = [a for k, v in START.items() for a in ("--set", f"{vr[k]}={v!r}")]
-    r = subprocess.run([str(c_host), str(d), "TetherSat", "5310", "10", *sets, "--get",
+    guid = read_model_description(str(fmu)).guid
+    r = subprocess.run([str(c_host), str(d), "TetherSat", "5310", "10", "--guid", guid, *sets,
+                        "--get",
                         ",".join(str(vr[o]) for o in OUTS)], capture_output=True, text=True,
                        env=host_env(), timeout=300)
     assert r.returncode == 0, r.stderr
@@ -84,12 +84,50 @@ def test_c_host_runs_tethersat_one_orbit_like_fmpy(fmus, c_host, tmp_path):
 def test_c_host_sees_the_logged_error_of_a_bad_parameter(fmus, c_host, tmp_path):
     fmu = fmus["TetherSat"]
     d = unzip(fmu, tmp_path / "TetherSat")
-    r = subprocess.run([str(c_host), str(d), "TetherSat", "100", "10", "--set",
+    guid = read_model_description(str(fmu)).guid
+    r = subprocess.run([str(c_host), str(d), "TetherSat", "100", "10", "--guid", guid, "--set",
                         f"{vrs(fmu)['m']}=-1"], capture_output=True, text=True, env=host_env(),
                        timeout=300)
     assert r.returncode == 3                              # the host's own clean failure exit
-    assert "m must be in (0, 1e+06] kg, got -1.0" in r.stderr
-    assert "fmi2ExitInitializationMode failed" in r.stderr
+    assert "[LOG 3] fmi2SetReal: m must be in (0, 1000000] kg, got -1" in r.stderr
+    assert "fmi2SetReal failed with status 3" in r.stderr     # fmi2Error, not fmi2Fatal
+
+
+def test_c_host_without_the_guid_gets_no_instance_and_the_reason(fmus, c_host, tmp_path):
+    d = unzip(fmus["TetherSat"], tmp_path / "TetherSat")
+    r = subprocess.run([str(c_host), str(d), "TetherSat", "100", "10"], capture_output=True,
+                       text=True, env=host_env(), timeout=300)
+    assert r.returncode == 3 and "fmi2Instantiate returned NULL" in r.stderr
+    assert "GUID  is not this FMU's {" in r.stderr
+
+
+def test_c_host_sees_an_honest_status_for_every_misuse(fmus, tmp_path):
+    """The misuse sequence from plain C, as a C tool (Simulink, Dymola, the Compliance Checker)
+    sees it: no fmi2Fatal, no crash, and the instance works afterwards."""
+    exe = compile_c(MISUSE_SRC, tmp_path / "misuse")
+    fmu = fmus["TetherSat"]
+    d = unzip(fmu, tmp_path / "TetherSat")
+    vr = vrs(fmu)
+    r = subprocess.run([str(exe), str(d), read_model_description(str(fmu)).guid,
+                        str(vr["m"]), str(vr["l_u"]), str(vr["x"]), str(vr["pitch"])],
+                       capture_output=True, text=True, env=host_env(), timeout=300)
+    assert r.returncode == 0, r.stderr
+    got = dict(line.rsplit(" ", 1) for line in r.stdout.splitlines() if line.strip())
+    errors = ["doStep before initialization", "getReal before initialization", "enter again",
+              "setReal invalid value reference", "setReal an output", "setReal m = -1",
+              "exit with l_u = 200 km", "setReal a fixed parameter after initialization",
+              "doStep at the wrong time", "doStep h = -1", "doStep h = inf", "doStep h = 1e300",
+              "deserialize garbage", "setFMUstate with a foreign pointer",
+              "doStep after terminate", "getReal on the freed instance"]
+    oks = ["setup", "enter", "setReal l_u = 200 km", "setReal l_u = 60 km", "exit", "doStep",
+           "terminate", "reset", "setup after reset", "enter after reset", "exit after reset",
+           "ten good steps", "terminate at the end", "end"]
+    assert {k: got[k] for k in errors} == {k: "3" for k in errors}
+    assert {k: got[k] for k in oks} == {k: "0" for k in oks}
+    assert got["instantiate with a wrong GUID"] == got["instantiate as model exchange"] == "NULL"
+    assert 9e4 < float(got["x after them"]) < 1.1e5
+    assert "[LOG 4]" not in r.stderr and "fatal" not in r.stderr.lower()
+    assert "pitch is an output: outputs cannot be set" in r.stderr
 
 
 def test_libcosim_runs_the_exported_default_ssp_like_our_master(fmus, tmp_path):
@@ -142,14 +180,14 @@ def test_fmpy_command_line_simulates_tethersat(fmus, tmp_path):
     assert len(data) == 61
 
 
-def test_fmu_binary_needs_its_shim_and_finds_it_next_to_itself(fmus, tmp_path):
+def test_fmu_binary_is_the_front_that_links_libpython_and_loads_pythonfmu_beside_it(fmus,
+                                                                                     tmp_path):
     d = unzip(fmus["TetherSat"], tmp_path / "T")
     readelf = shutil.which("readelf")
     if readelf is None:
         pytest.skip("no readelf")
     dyn = subprocess.run([readelf, "-d", str(d / "binaries/linux64/TetherSat.so")],
                          capture_output=True, text=True, check=True).stdout
-    assert "[libtethersat_pyshim.so]" in dyn and "[$ORIGIN]" in dyn
-    shim = subprocess.run([readelf, "-d", str(d / "binaries/linux64/libtethersat_pyshim.so")],
-                          capture_output=True, text=True, check=True).stdout
-    assert "libpython3." in shim
+    assert "libpython3." in dyn
+    assert (d / "binaries/linux64/TetherSat_pythonfmu.so").exists()
+    assert not (d / "binaries/win64").exists()        # no binary without the front's checks

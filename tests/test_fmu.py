@@ -1,5 +1,6 @@
 """The FMUs: build, validate, match the core, state, errors, independence (FMI 2.0 CS)."""
 import math
+import re
 import subprocess
 import sys
 import zipfile
@@ -12,17 +13,11 @@ from fmpy.validation import validate_fmu
 from lxml import etree
 
 from tethersat.cosim.master import Component, Connection, Master, System
-from tethersat.fmu.tables import SPECS
+from tethersat.fmu.build import private_package
+from tethersat.fmu.tables import DEFAULT_EXPERIMENTS, SPECS
 
 W = math.sqrt(3.986004418e14 / 6.5779e6 ** 3)
 ELEVEN_ORBITS_S = 2 * math.pi * 11 / W
-
-
-@pytest.fixture(scope="session")
-def fmus(tmp_path_factory):
-    from tethersat.fmu.build import build_fmus
-    out = tmp_path_factory.mktemp("fmus")
-    return {p.stem: p for p in build_fmus(out)}
 
 
 class Slave:
@@ -66,8 +61,21 @@ def test_fmu_validates_with_no_problem_and_is_self_describing(fmus, name):
     with zipfile.ZipFile(fmus[name]) as z:
         doc = z.read("documentation/index.html").decode()
         xml = etree.fromstring(z.read("modelDescription.xml"))
-        assert "numpy" in z.read("resources/requirements.txt").decode()
-        assert "resources/tethersat/dynamics.py" in z.namelist()
+        names = z.namelist()
+        requirements = z.read("resources/requirements.txt").decode()
+        icon = z.read("model.png")
+    pkg = private_package(name, md.guid)
+    assert f"resources/{pkg}/dynamics.py" in names and f"resources/{pkg}/fmu/models.py" in names
+    # only what it runs: no command line, master, report or sweeps, no stray copy of tethersat
+    assert not any(n.startswith(("resources/tethersat/", f"resources/{pkg}/cosim/"))
+                   or n.endswith(("/cli.py", "/reproduce.py", "/fmu/build.py")) for n in names)
+    assert f"CPython {sys.version_info.major}.{sys.version_info.minor}" in requirements
+    for lib in ("numpy", "scipy"):       # a range: lower and upper bound
+        assert re.search(rf"^{lib}(?=.*>=\d)(?=.*<\d)", requirements, re.M), requirements
+    assert icon.startswith(b"\x89PNG\r\n") and 'src="../model.png"' in doc
+    assert md.author and md.license == "MIT" and "Copyright" in xml.get("copyright")
+    assert md.generationTool.startswith("tethersat ") and "pythonfmu 0.7.0" in md.generationTool
+    assert md.guid in doc and pkg in doc
     for var in SPECS[name]:
         assert f"<code>{var.name}</code>" in doc
     # the host setup that tests/test_cross_tool.py uses
@@ -81,6 +89,7 @@ def test_tethersat_declares_true_output_dependencies(fmus):
     assert deps["x"] == [] and deps["u"] == []
     assert deps["pitch"] == ["e"] and deps["altitude"] == ["i"]
     assert float(md.defaultExperiment.stopTime) == pytest.approx(ELEVEN_ORBITS_S, rel=1e-12)
+    assert float(md.defaultExperiment.stepSize) == 10.0
     m = {v.name: v for v in md.modelVariables}
     assert m["m"].unit == "kg" and m["tension"].unit == "N" and m["drho_dh"].unit == "kg/m4"
     assert float(m["i"].max) == pytest.approx(math.pi)
@@ -159,14 +168,15 @@ def test_restored_state_replays_bit_for_bit(fmus, serialize):
     assert run_steps(other, 900.0, 5) == sl2
 
 
-def test_bad_parameter_fails_initialization_with_its_name_value_and_range(fmus):
+def test_bad_parameter_is_refused_when_set_with_its_name_value_and_range(fmus):
     sl = Slave(fmus["TetherSat"])
     sl.s.setupExperiment(startTime=0.0)
     sl.s.enterInitializationMode()
-    sl.inst.set("m", -1.0, 0.0)
-    with pytest.raises(FMICallException):
-        sl.s.exitInitializationMode()
-    assert "m must be in (0, 1e+06] kg, got -1.0" in sl.messages()
+    with pytest.raises(FMICallException, match="error"):
+        sl.s.setReal([sl.vr("m")], [-1.0])
+    assert "m must be in (0, 1000000] kg, got -1" in sl.messages()
+    sl.s.exitInitializationMode()                          # the default m stays: still usable
+    assert sl.s.getReal([sl.vr("m")]) == [500.0]
 
 
 def test_too_long_tether_fails_initialization(fmus):
@@ -180,33 +190,57 @@ def test_too_long_tether_fails_initialization(fmus):
 
 
 @pytest.mark.parametrize("name, value, needle", [
-    ("rho", math.nan, "external density must be finite"),
-    ("i", 4.0, "i must be in [0, 3.14159] rad, got 4.0"),
+    ("rho", math.nan, "rho must be in [0, inf] kg/m3, got nan"),
+    ("i", 4.0, "i must be in [0, 3.141592653589793] rad, got 4"),
     ("e", math.nan, "e must be in [0, 0.01], got nan"),
+    ("drho_dh", math.inf, "drho_dh must be a finite number, got inf"),
 ])
-def test_failure_while_running_is_a_logged_discard_and_the_state_is_kept(fmus, name, value,
-                                                                        needle):
+def test_an_input_out_of_its_range_is_refused_and_nothing_changes(fmus, name, value, needle):
+    sl = Slave(fmus["TetherSat"])
+    sl.init(l_u=60e3, external_atmosphere=True, rho=3.26e-9 * 1.225, drho_dh=-5e-14)
+    run_steps(sl, 0.0, 3)
+    before = sl.real("x", "y", name)
+    with pytest.raises(FMICallException, match="error"):
+        sl.s.setReal([sl.vr(name)], [value])
+    assert needle in sl.messages()
+    assert sl.real("x", "y", name) == before              # nothing computed is lost
+    ref = Slave(fmus["TetherSat"], "ref")
+    ref.init(l_u=60e3, external_atmosphere=True, rho=3.26e-9 * 1.225, drho_dh=-5e-14)
+    assert run_steps(sl, 30.0, 2) == run_steps(ref, 0.0, 5)[3:]   # and it runs on as if never
+    sl.s.terminate()
+
+
+def test_a_step_the_physics_cannot_take_is_a_logged_discard_and_the_state_is_kept(fmus):
     sl = Slave(fmus["TetherSat"])
     sl.init(l_u=60e3, external_atmosphere=True, rho=3.26e-9 * 1.225, drho_dh=-5e-14)
     run_steps(sl, 0.0, 3)
     before = sl.real("x", "y")
-    sl.inst.set(name, value, 30.0)
-    with pytest.raises(FMICallException, match="discard"):
-        sl.s.doStep(30.0, 10.0)
-    assert needle in sl.messages()
-    assert sl.real("x", "y") == before                    # nothing computed is lost
-    sl.s.terminate()
+    saved = sl.s.getFMUstate()
+    discarded = False
+    for sign in (1.0, -1.0):     # rho + drho_dh (h - h_k) < 0 on one side of h_k
+        sl.inst.set("drho_dh", sign, 30.0)
+        try:
+            sl.s.doStep(30.0, 10.0)
+        except FMICallException as exc:
+            assert "discard" in str(exc)
+            discarded = True
+            break
+        sl.s.setFMUstate(saved)
+    assert discarded
+    assert "must be >= 0; the state stays at t = 30.0 s" in sl.messages()
+    assert sl.real("x", "y") == before
+    assert sl.s.getRealStatus(2) == 30.0                   # fmi2LastSuccessfulTime
 
 
-def test_atmosphere_below_its_range_discards_with_reason(fmus):
+def test_atmosphere_refuses_an_altitude_outside_its_range(fmus):
     sl = Slave(fmus["Atmosphere"])
     sl.init(altitude=120e3)
     assert sl.real("rho")[0] == pytest.approx(2.222e-8, rel=1e-3)
-    sl.inst.set("altitude", 50e3, 0.0)
-    assert math.isnan(sl.real("rho")[0])
-    with pytest.raises(FMICallException, match="discard"):
-        sl.s.doStep(0.0, 1.0)
-    assert "altitude_m must be in [80000, 1e+06] m" in sl.messages()
+    with pytest.raises(FMICallException, match="error"):
+        sl.s.setReal([sl.vr("altitude")], [50e3])
+    assert "altitude must be in [80000, 1000000] m, got 50000" in sl.messages()
+    assert sl.real("rho")[0] == pytest.approx(2.222e-8, rel=1e-3)
+    sl.s.doStep(0.0, 1.0)
 
 
 def test_two_instances_in_one_process_are_independent(fmus):

@@ -46,5 +46,8 @@ def test_fmi_imports_stay_in_their_layer():
     for f in (ROOT / "tethersat").rglob("*.py"):
         found = fmi_imports(f)
         assert not found or (found == {"fmpy"} and "cosim" in f.parts), f"{f}: {found}"
-    slaves = [f for f in (ROOT / "fmu_src").glob("*.py") if f.name != "__init__.py"]
-    assert len(slaves) == 4 and all(fmi_imports(f) == {"pythonfmu"} for f in slaves)
+    # pythonfmu only in the glue; the slave scripts only name their model
+    assert fmi_imports(ROOT / "fmu_src" / "_slave_base.py") == {"pythonfmu"}
+    slaves = [f for f in (ROOT / "fmu_src").glob("*.py")
+              if f.name not in ("__init__.py", "_slave_base.py")]
+    assert len(slaves) == 3 and not any(fmi_imports(f) for f in slaves)

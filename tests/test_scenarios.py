@@ -17,14 +17,6 @@ ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
 
 
-@pytest.fixture(scope="session")
-def build_dir(tmp_path_factory):
-    from tethersat.fmu.build import build_fmus
-    d = tmp_path_factory.mktemp("build")
-    build_fmus(d)
-    return d
-
-
 def tethersat(*args, cwd=None):
     return subprocess.run([sys.executable, "-m", "tethersat", *args], capture_output=True,
                           text=True, cwd=cwd)
@@ -124,7 +116,7 @@ def test_bad_scenario_files_name_file_key_and_problem(case, build_dir, tmp_path)
 
 def test_fmu_failing_mid_run_keeps_partial_results_and_says_where(build_dir, tmp_path):
     # the argument of latitude (0 .. 2 pi) fed into the inclination input (0 .. pi) becomes
-    # invalid half an orbit in: TetherSat refuses the step
+    # invalid half an orbit in: TetherSat refuses the input (fmi2Error from fmi2SetReal)
     f = tmp_path / "fails.toml"
     f.write_text('connections = [["o.arg_latitude", "t.i"]]\n[experiment]\nstop_orbits = 1\n'
                  'step_s = 10\n[components.o]\nfmu = "Orbit"\n[components.t]\n'
@@ -134,10 +126,11 @@ def test_fmu_failing_mid_run_keeps_partial_results_and_says_where(build_dir, tmp
     # Gauss-Seidel: the orbit steps first, so the step from 2650 s sees i = omega * 2660 s > pi
     w = math.sqrt(3.986004418e14 / 6.5779e6 ** 3)
     assert w * 2650 < math.pi < w * 2660
-    assert "t: fmi2DoStep failed at t = 2650.0 s" in r.stderr
-    assert "i must be in [0, 3.14159] rad" in r.stderr
+    assert "t: fmi2SetReal failed at t = 2650.0 s" in r.stderr
+    assert "status 3 (error)" in r.stderr
+    assert "i must be in [0, 3.141592653589793] rad, got 3.147890552628" in r.stderr
     data = np.genfromtxt(tmp_path / "o" / "results.csv", delimiter=",", names=True)
     assert data["time_s"][-1] == 2650.0 and len(data) == 266
     summ = json.loads((tmp_path / "o" / "summary.json").read_text())
-    assert "fmi2DoStep" in summ["error"]
+    assert "fmi2SetReal" in summ["error"]
     assert "stopped early" in (tmp_path / "o" / "report.html").read_text()

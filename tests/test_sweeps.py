@@ -19,14 +19,6 @@ from tethersat.stability import linear_analyses, linear_analysis
 ROOT = Path(__file__).resolve().parents[1]
 
 
-@pytest.fixture(scope="module")
-def build_dir(tmp_path_factory):
-    from tethersat.fmu.build import build_fmus
-    d = tmp_path_factory.mktemp("build")
-    build_fmus(d)
-    return d
-
-
 def test_batched_integration_equals_one_point_at_a_time():
     ps = [SystemParams(length_m=L, mass_kg=m, eccentricity=e, inclination_rad=i)
           for L in (60e3, 95e3) for m in (500.0, 1000.0) for e in (0.0, 1.5e-4)

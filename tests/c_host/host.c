@@ -1,6 +1,6 @@
 /* A minimal FMI 2.0 co-simulation host in plain C: no Python, no FMI library.
  *
- *   host FMU_DIR MODEL_IDENTIFIER STOP STEP [--set VR=VALUE]... [--get VR,VR,...]
+ *   host FMU_DIR MODEL_IDENTIFIER STOP STEP [--guid GUID] [--set VR=VALUE]... [--get VR,...]
  *
  * Loads FMU_DIR/binaries/linux64/MODEL_IDENTIFIER.so, instantiates with logging on, sets the
  * Real values in initialization mode, steps from 0 to STOP (t_k = k * STEP) and prints one CSV
@@ -33,14 +33,16 @@ static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status
     fprintf(stderr, "%s failed with status %d\n", what, (int)s_); return 3; } } while (0)
 
 int main(int argc, char **argv) {
-    if (argc < 5) { fprintf(stderr, "usage: host FMU_DIR ID STOP STEP [--set VR=V] [--get VRS]\n"); return 2; }
-    const char *dir = argv[1], *id = argv[2];
+    if (argc < 5) { fprintf(stderr, "usage: host FMU_DIR ID STOP STEP [--guid G] [--set VR=V] [--get VRS]\n"); return 2; }
+    const char *dir = argv[1], *id = argv[2], *guid = "";
     double stop = atof(argv[3]), step = atof(argv[4]);
     fmi2ValueReference set_vr[64], get_vr[64];
     fmi2Real set_val[64], get_val[64];
     size_t nset = 0, nget = 0;
     for (int a = 5; a < argc; a++) {
-        if (!strcmp(argv[a], "--set") && a + 1 < argc) {
+        if (!strcmp(argv[a], "--guid") && a + 1 < argc) {
+            guid = argv[++a];
+        } else if (!strcmp(argv[a], "--set") && a + 1 < argc) {
             char *eq = strchr(argv[++a], '=');
             if (!eq || nset == 64) return 2;
             set_vr[nset] = (fmi2ValueReference)strtoul(argv[a], NULL, 10);
@@ -59,7 +61,7 @@ int main(int argc, char **argv) {
     LOAD(FreeInstance)
     snprintf(resources, sizeof resources, "file://%s/resources", dir);
     fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
-    fmi2Component c = Instantiate("host", fmi2CoSimulation, "", resources, &cb, fmi2False, fmi2True);
+    fmi2Component c = Instantiate("host", fmi2CoSimulation, guid, resources, &cb, fmi2False, fmi2True);
     if (!c) { fprintf(stderr, "fmi2Instantiate returned NULL\n"); return 3; }
     CHECK(SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2True, stop), "fmi2SetupExperiment");
     CHECK(EnterInitializationMode(c), "fmi2EnterInitializationMode");
