@@ -14,7 +14,7 @@ from conftest import case
 
 
 def test_jacobi_integral_is_conserved_without_drag_at_e_zero():
-    # Default RK4 step, 11 orbits, drag off, e = 0, 100 m lateral offset (MODEL.md).
+    # Default RK4 step, 11 orbits, drag off, e = 0, 100 m lateral offset (docs/model.md).
     p = case(100, aero=False)
     run = simulate(p, orbits=11)
     J = jacobi_integral(run.states, p.Pi_s)

@@ -104,7 +104,7 @@ def test_tethersat_alone_matches_tethersat_simulate(fmus, tmp_path, length_km, e
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     cli = np.genfromtxt(out / "results.csv", delimiter=",", names=True)
-    dy0 = 100.0 if inc_deg == 0 else 0.0            # the CLI's MODEL.md default
+    dy0 = 100.0 if inc_deg == 0 else 0.0            # the CLI's docs/model.md default
     res = simulate_fmu(str(fmus["TetherSat"]), stop_time=cli["time_s"][-1], output_interval=10.0,
                        start_values={"l_u": length_km * 1e3, "e": e, "i": math.radians(inc_deg),
                                      "dy0": dy0}, output=["pitch", "roll", "tension"])
@@ -278,3 +278,45 @@ def test_orbit_fmu_gives_the_relative_ellipse_and_the_oblate_earth(fmus):
     polar = simulate_fmu(str(fmus["Orbit"]), stop_time=T, output_interval=10.0,
                          start_values={"i0": math.pi / 2})
     assert np.ptp(polar["altitude"]) == pytest.approx(6378137.0 - 6356752.3, rel=1e-4)  # a - b
+
+
+def test_a_message_is_filed_under_the_instance_that_logged_it(fmus):
+    """fmpy's logger proxy calls the last-registered logger for every FMU: the master files
+    each message under the instance name the FMU passes, so the reason reaches the right one."""
+    system = System([Component("atm", fmus["Atmosphere"], {}),
+                     Component("orbit", fmus["Orbit"], {})],          # orbit created last
+                    [Connection("orbit", "arg_latitude", "atm", "altitude")])
+    res = Master(system, 10.0, record=["atm.rho"]).run(100.0)
+    assert res.error.startswith("atm: fmi2SetReal(altitude) failed at t = 0.0 s")
+    assert "FMU log: fmi2SetReal: altitude must be in [80000, 1000000] m, got 0" in res.error
+    assert [m for inst, _, m in res.log if inst == "orbit"] == []
+
+
+@pytest.mark.parametrize("name", ["TetherSat", "Orbit", "Atmosphere"])
+def test_angles_show_in_degrees_lengths_in_km_with_a_default_experiment_of_its_own(fmus, name):
+    md = read_model_description(str(fmus[name]))
+    disp = {u.name: {d.name: float(d.factor) for d in u.displayUnits} for u in md.unitDefinitions}
+    if "rad" in disp:
+        assert disp["rad"]["deg"] == pytest.approx(180.0 / math.pi, rel=1e-15)
+    assert disp["m"]["km"] == 1e-3
+    for v in md.modelVariables:
+        if v.unit == "rad":
+            assert v.displayUnit == "deg", v.name
+        if v.name in ("altitude", "l_u", "R0"):
+            assert v.displayUnit == "km", v.name
+    start, stop, step = DEFAULT_EXPERIMENTS[name]
+    orbit = 2 * math.pi / W                              # one orbit at 200 km, independently
+    assert float(md.defaultExperiment.stopTime) == pytest.approx(
+        (11 if name == "TetherSat" else 1) * orbit, rel=1e-12)
+    assert float(md.defaultExperiment.stepSize) == step == 10.0
+
+
+def test_the_readme_states_the_host_rules_of_the_fmu_documentation(fmus):
+    from pathlib import Path
+
+    from tethersat.fmu.docs import HOST_RULES, host_rules_markdown
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    assert host_rules_markdown() in readme
+    with zipfile.ZipFile(fmus["TetherSat"]) as z:
+        doc = z.read("documentation/index.html").decode()
+    assert len(HOST_RULES) >= 12 and all(r[1] in doc for r in HOST_RULES)

@@ -1,6 +1,7 @@
 """The layering: the core knows no FMI library; only fmu_src/ imports pythonfmu and only
 tethersat.cosim imports fmpy."""
 import ast
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -51,3 +52,28 @@ def test_fmi_imports_stay_in_their_layer():
     slaves = [f for f in (ROOT / "fmu_src").glob("*.py")
               if f.name not in ("__init__.py", "_slave_base.py")]
     assert len(slaves) == 3 and not any(fmi_imports(f) for f in slaves)
+
+
+# a document with its folder (docs/model.md), a capitalised one (README.md), a benchmark; in
+# markdown also a bare sibling (reproduction.md)
+REFERENCE = re.compile(r"(?<![\w/.-])((?:[\w-]+/)+[\w-]+\.md|[A-Z][\w-]*\.md|"
+                       r"benchmarks/[\w-]+\.py)\b")
+SIBLING = re.compile(r"\]\(([\w-]+\.md)\)")
+
+
+def test_every_document_and_benchmark_the_sources_name_is_in_the_repository():
+    files = [ROOT / "README.md", *ROOT.glob("docs/*.md"), *ROOT.glob("tethersat/**/*.py"),
+             *ROOT.glob("fmu_src/*.py"), *ROOT.glob("tests/*.py"), *ROOT.glob("tools/*.py"),
+             *ROOT.glob("benchmarks/*.py"), *ROOT.glob("scenarios/*.toml"),
+             *ROOT.glob("sweeps/*.toml"), ROOT / "pyproject.toml"]
+    missing, seen = [], 0
+    for f in files:
+        text = f.read_text()
+        assert "shared" + "/" not in text, f"{f} points at notes outside the repository"
+        refs = REFERENCE.findall(text) + (SIBLING.findall(text) if f.suffix == ".md" else [])
+        for ref in refs:
+            seen += 1
+            if not any((base / ref).exists() for base in (ROOT, f.parent, ROOT / "docs")):
+                missing.append(f"{f.relative_to(ROOT)}: {ref}")
+    assert not missing
+    assert seen > 20          # the pattern finds the references (docs/model.md, README.md, ...)

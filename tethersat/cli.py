@@ -77,11 +77,14 @@ def write_results_csv(path: Path, run) -> None:
 
 def cmd_simulate(a) -> int:
     from .analysis import summary
-    from .simulation import simulate
+    from .limits import MAX_INTERNAL_STEP_S, MAX_POINTS_PER_RUN, MIN_INTERNAL_STEP_S
+    from .simulation import orbit_duration_s, simulate
     p = _params(a)
     _range("--orbits", a.orbits, 0.0, 1000.0, low_open=True)
-    _range("--step-s", a.step_s, 0.0, 600.0, "s", low_open=True)
-    _range("--output-step-s", a.output_step_s, 0.0, 1e6, "s", low_open=True)
+    _range("--step-s", a.step_s, MIN_INTERNAL_STEP_S, MAX_INTERNAL_STEP_S, "s")
+    duration = orbit_duration_s(p, a.orbits)
+    # bounded work: at most MAX_POINTS_PER_RUN output points
+    _range("--output-step-s", a.output_step_s, duration / MAX_POINTS_PER_RUN, duration, "s")
     run = simulate(p, orbits=a.orbits, output_step_s=a.output_step_s, internal_step_s=a.step_s,
                    perturbation_m=a.perturbation_m)
     s = summary(run)

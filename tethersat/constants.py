@@ -2,7 +2,7 @@
 
 MU_EARTH_M3_S2 = 3.986004418e14      # geocentric gravitational constant [m^3/s^2], IERS/WGS-84
 WGS84_A_M = 6378137.0                # WGS-84 equatorial radius a [m]
-WGS84_B_M = 6356752.3                # WGS-84 polar radius b [m] (MODEL.md)
+WGS84_B_M = 6356752.3                # WGS-84 polar radius b [m] (docs/model.md)
 RHO_SEA_LEVEL_KG_M3 = 1.225          # sea-level density rho_L [kg/m^3], US76 (paper Sec. II)
 
 # The paper's "practical design conditions" (Sec. II, after Eq. 16).

@@ -1,6 +1,6 @@
 """Equations of motion, dimensionless (time in 1/omega, lengths in l_u), Secs. II and III.
 
-Frame (MODEL.md): rotating on the circular reference orbit of radius R0; x toward the Earth's
+Frame (docs/model.md): rotating on the circular reference orbit of radius R0; x toward the Earth's
 centre, y opposite to the orbital velocity, z = x cross y. The orbiter moves on its relative
 ellipse (x_B, y_B) of Eq. (4), z_B = 0.
 

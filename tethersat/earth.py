@@ -10,7 +10,7 @@ _AB = WGS84_A_M * WGS84_B_M
 
 
 def wgs84_radius_m(latitude_rad):
-    """Radius of the WGS-84 ellipsoid at geocentric latitude phi [m] (MODEL.md):
+    """Radius of the WGS-84 ellipsoid at geocentric latitude phi [m] (docs/model.md):
     r = a b / sqrt((b cos phi)^2 + (a sin phi)^2)."""
     s = np.sin(latitude_rad)
     return _AB / np.sqrt(WGS84_B_M ** 2 + _A2_MINUS_B2 * s * s)

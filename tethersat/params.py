@@ -80,7 +80,7 @@ class SystemParams:
     # --- the paper's groups (Sec. II, Nomenclature) -------------------------------------------
     @property
     def omega(self) -> float:
-        """Reference angular velocity omega = sqrt(mu/R0^3) [rad/s]; (1-e^2)^3 dropped (MODEL.md)."""
+        """Reference angular velocity omega = sqrt(mu/R0^3) [rad/s]; (1-e^2)^3 dropped (docs/model.md)."""
         return math.sqrt(MU_EARTH_M3_S2 / self.orbit_radius_m ** 3)
 
     @property
@@ -108,7 +108,7 @@ class SystemParams:
 
     @property
     def Pi_R(self) -> float:
-        """Equatorial Earth radius over l_u [-] (spherical case, MODEL.md)."""
+        """Equatorial Earth radius over l_u [-] (spherical case, docs/model.md)."""
         return WGS84_A_M / self.length_m
 
     @property

@@ -3,7 +3,7 @@
 xi(t) = xi_0(t) + e xi_1(t) (Eq. 9). xi_0 is the linear e = 0 motion about the equilibrium,
 xi_0s + Phi(t) xi_0'(0) (Eqs. 10-11), with Phi the state transition matrix of Eq. (12). xi_1 solves
 xi_1' = B(t) xi_1 + C(t) eta(t) (Eq. 14), eta = (Pi_l cos t, -2 Pi_l sin t), from
-xi_1(0) = (Pi_l, 0, 0, -2 Pi_l). The OCR of Eqs. (15)-(16) is unusable (MODEL.md): B and C below
+xi_1(0) = (Pi_l, 0, 0, -2 Pi_l). The OCR of Eqs. (15)-(16) is unusable (docs/model.md): B and C below
 are derived from Eqs. (1)-(8), B = d f/d xi and C = d f/d(x_B, y_B) along xi_0(t), and the tests
 check them against finite differences of :func:`tethersat.dynamics.rhs_inplane`.
 """
@@ -84,7 +84,7 @@ def zero_order(t, p: SystemParams, atmosphere, dxi0):
 def first_order_solution(p: SystemParams, atmosphere, t_end: float, h: float = 0.005,
                          perturbation_m: float = 100.0) -> PerturbationSolution:
     """Integrate Eq. (14) by RK4 (the paper's method) at step h [-] to t_end [-]; xi_0'(0) is the
-    lateral offset (0, perturbation_m/l_u, 0, 0) of MODEL.md."""
+    lateral offset (0, perturbation_m/l_u, 0, 0) of docs/model.md."""
     n = int(round(t_end / h))
     tt = np.arange(2 * n + 1) * (0.5 * h)        # every RK4 stage time, t_k = k h / 2
     dxi0 = (0.0, perturbation_m / p.length_m, 0.0, 0.0)

@@ -20,7 +20,7 @@ from .limits import MAX_INTERNAL_STEP_S, MAX_POINTS_PER_RUN, MAX_STEPS_PER_ADVAN
 from .params import SystemParams, check_range
 from .stability import equilibria
 
-DEFAULT_INTERNAL_STEP_S = 5.0    # converged RK4 step [s] (benchmarks/convergence.py)
+DEFAULT_INTERNAL_STEP_S = 5.0    # converged RK4 step [s] (benchmarks/bench_core.py)
 DEFAULT_OUTPUT_STEP_S = 10.0     # result sampling [s]
 PAPER_PERTURBATION_M = 100.0     # lateral offset of the phase-plane runs, Figs. 3-5 [m]
 
@@ -31,12 +31,12 @@ def orbit_duration_s(p: SystemParams, orbits: float) -> float:
 
 
 def default_perturbation_m(p: SystemParams) -> float:
-    """MODEL.md: phase-plane (equatorial) runs start 100 m off; inclined runs unperturbed."""
+    """docs/model.md: phase-plane (equatorial) runs start 100 m off; inclined runs unperturbed."""
     return PAPER_PERTURBATION_M if p.inclination_rad == 0.0 else 0.0
 
 
 def initial_states(ps, atmosphere=None, perturbation_m=None):
-    """The MODEL.md initial state of each point, (N, 6) [-]: equilibrium, lateral offset
+    """The docs/model.md initial state of each point, (N, 6) [-]: equilibrium, lateral offset
     (``perturbation_m`` [m], default :func:`default_perturbation_m`), and the orbiter's relative
     ellipse e xi_1(0) = e (Pi_l, 0, 0, -2 Pi_l); with the Equilibria."""
     ps = list(ps)
@@ -94,7 +94,7 @@ def outputs(p: SystemParams, t, state, ops: _Ops = ARRAY) -> dict:
     sin_phi = math.sin(p.inclination_rad) * ops.sin(t)
     L, vL = p.length_m, p.length_m * p.omega
     return {
-        "pitch_rad": ops.atan2(dy, dx),                        # MODEL.md: seen from the orbiter
+        "pitch_rad": ops.atan2(dy, dx),                        # docs/model.md: seen from the orbiter
         "roll_rad": ops.asin(ops.unit(z / l)),
         "tension_N": p.ea_N * ops.pos(l - 1.0),
         "x_m": x * L, "y_m": y * L, "z_m": z * L,
@@ -216,7 +216,7 @@ def simulate(p: SystemParams, *, orbits: float = 11.0, duration_s: float | None 
              output_step_s: float = DEFAULT_OUTPUT_STEP_S,
              internal_step_s: float = DEFAULT_INTERNAL_STEP_S, perturbation_m: float | None = None,
              atmosphere=None, state0=None) -> Run:
-    """Run the nonlinear model in-process from the MODEL.md initial state (or ``state0``).
+    """Run the nonlinear model in-process from the docs/model.md initial state (or ``state0``).
 
     The output grid is t_k = k output_step_s; the last step is shortened to end at the duration.
     A failure mid-run (e.g. the subsatellite leaving the atmosphere table) ends the run early:

@@ -166,7 +166,7 @@ def characteristic_polynomials(J: np.ndarray) -> np.ndarray:
 
 def routh_discriminant(coeffs) -> float:
     """R = (a1 a2 a3 - a1^2 a4 - a3^2) / (a2^2 - 4 a4) for s^4 + a1 s^3 + a2 s^2 + a3 s + a4
-    (the normalisation fixed in MODEL.md)."""
+    (the normalisation fixed in docs/model.md)."""
     _, a1, a2, a3, a4 = coeffs
     return (a1 * a2 * a3 - a1 ** 2 * a4 - a3 ** 2) / (a2 ** 2 - 4.0 * a4)
 

@@ -18,7 +18,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 # U.S. Standard Atmosphere 1976 (NOAA-S/T 76-1562), Table I, geometric altitude [km] -> [kg/m^3].
-# 86-500 km as listed in MODEL.md; 160, 190 and 600-1000 km from the same table.
+# 86-500 km as listed in docs/model.md; 160, 190 and 600-1000 km from the same table.
 PUBLISHED_KG_M3 = {
     86: 6.958e-6, 90: 3.416e-6, 100: 5.604e-7, 110: 9.708e-8, 120: 2.222e-8, 130: 8.152e-9,
     140: 3.831e-9, 150: 2.076e-9, 160: 1.233e-9, 180: 5.194e-10, 190: 3.581e-10,

@@ -1,7 +1,7 @@
 """A fixed-step co-simulation master on fmpy's low-level FMU2Slave.
 
 Why not ``fmpy.ssp.simulate_ssp``: it starts every connector at 0.0, ignores SSD parameter
-bindings and accumulates time (FMI-NOTES.md). This master:
+bindings and accumulates time (docs/fmi-notes.md). This master:
   * instantiates the components, applies parameters in initialization mode;
   * propagates connected outputs before the first step, in an order that follows the FMUs'
     declared output dependencies (direct feedthrough), so every input holds its source's
@@ -154,8 +154,11 @@ class _Instance:
         self.vars = {v.name: v for v in self.md.modelVariables}
         self.log = log
 
+        # fmpy's logger proxy keeps one Python logger, the last one registered
+        # (docs/fmi-notes.md): file each message under the instance name it carries
         def logger(component, instance_name, status, category, message):
-            self.log.append((self.name, int(status), message.decode("utf-8", "replace")))
+            self.log.append((instance_name.decode("utf-8", "replace"), int(status),
+                             message.decode("utf-8", "replace")))
 
         # The callbacks live as long as the instance (a dangling pointer crashes pythonfmu).
         self._logger = fmi2CallbackLoggerTYPE(logger)
@@ -168,6 +171,7 @@ class _Instance:
                                modelIdentifier=self.md.coSimulation.modelIdentifier,
                                instanceName=comp.name)
         self.alive = False
+        self.stepping = False       # fmi2ExitInitializationMode succeeded
 
     def call(self, what: str, t: float, fn, *args):
         try:
@@ -376,6 +380,7 @@ class Master:
             for c in self.system.components:
                 inst = insts[c.name]
                 inst.call("fmi2ExitInitializationMode", t, inst.slave.exitInitializationMode)
+                inst.stepping = True
             for stage in stages:
                 self._exchange(stage, insts, t)
             times.append(t)
@@ -411,10 +416,11 @@ class Master:
         finally:
             for inst in insts.values():
                 if inst.alive:
-                    try:
-                        inst.slave.terminate()
-                    except Exception:   # an FMU that failed may refuse; free it anyway
-                        pass
+                    if inst.stepping:       # fmi2Terminate is for an initialized instance
+                        try:
+                            inst.slave.terminate()
+                        except Exception:   # an FMU that failed may refuse; free it anyway
+                            pass
                     try:
                         inst.slave.freeInstance()
                     except Exception:

@@ -27,6 +27,7 @@ from pathlib import Path
 
 from ..constants import MU_EARTH_M3_S2, PAPER_R0_M
 from ..errors import ScenarioError, TetherSatError
+from ..limits import MAX_POINTS_PER_RUN
 from .master import Component, Connection, System, check_system
 
 if sys.version_info >= (3, 11):
@@ -199,6 +200,12 @@ def from_data(data: dict, text: str, path, build_dir="build", build=True) -> Sce
     step_s = exp.get("step_s", 10.0)
     if isinstance(step_s, (int, float)) and not (0 < step_s and math.isfinite(step_s)):
         problems.append(f"{f}: experiment.step_s: must be > 0 s, got {step_s!r}")
+    elif isinstance(step_s, (int, float)) and stop_s > 0 and stop_s / step_s > MAX_POINTS_PER_RUN:
+        problems.append(f"{f}: experiment.step_s: {step_s!r} s gives {stop_s / step_s:.3g} "
+                        f"communication steps to {stop_s:g} s, more than {MAX_POINTS_PER_RUN}: "
+                        f"must be >= {stop_s / MAX_POINTS_PER_RUN:g} s")
+    elif isinstance(step_s, (int, float)) and not problems:
+        problems += _step_bounds(f, system, fmu_names, float(step_s))
     algorithm = exp.get("algorithm", "gauss-seidel")
     if algorithm not in ("gauss-seidel", "jacobi"):
         problems.append(f"{f}: experiment.algorithm: must be gauss-seidel or jacobi, got "
@@ -226,12 +233,14 @@ def _stop(problems, f, exp, components) -> float:
         return 0.0
     if has_s:
         v = exp["stop_s"]
-        if isinstance(v, (int, float)) and not v > 0:
-            problems.append(f"{f}: experiment.stop_s: must be > 0 s, got {v!r}")
+        if isinstance(v, (int, float)) and not (v > 0 and math.isfinite(v)):
+            problems.append(f"{f}: experiment.stop_s: must be a finite number > 0 s, got {v!r}")
+            return 0.0
         return float(v) if isinstance(v, (int, float)) else 0.0
     v = exp["stop_orbits"]
-    if isinstance(v, (int, float)) and not v > 0:
-        problems.append(f"{f}: experiment.stop_orbits: must be > 0, got {v!r}")
+    if isinstance(v, (int, float)) and not (v > 0 and math.isfinite(v)):
+        problems.append(f"{f}: experiment.stop_orbits: must be a finite number > 0, got {v!r}")
+        return 0.0
     r0s = {c.parameters["R0"] for c in components if "R0" in c.parameters}
     r0 = exp.get("orbit_radius_m", r0s.pop() if len(r0s) == 1 else PAPER_R0_M)
     if len(r0s) > 1 and "orbit_radius_m" not in exp:
@@ -255,6 +264,25 @@ def _physics(f, system, fmu_names) -> list[str]:
             model.initialize()
         except (TetherSatError, ValueError) as exc:
             problems.append(f"{f}: components.{c.name}.parameters: {exc}")
+    return problems
+
+
+def _step_bounds(f, system, fmu_names, step_s) -> list[str]:
+    """The communication step against each TetherSat's internal step, by the FMU's own rule
+    (at most MAX_STEPS_PER_ADVANCE RK4 steps per doStep)."""
+    from ..fmu.models import TetherSatModel
+    problems = []
+    for c in system.components:
+        if fmu_names.get(c.name) != "TetherSat":
+            continue
+        model = TetherSatModel()
+        model.values.update(c.parameters)
+        try:
+            model.initialize()
+            assert model.prop is not None
+            model.prop.steps_for(step_s)
+        except (TetherSatError, ValueError) as exc:
+            problems.append(f"{f}: experiment.step_s with components.{c.name}: {exc}")
     return problems
 
 

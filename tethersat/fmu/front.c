@@ -99,6 +99,17 @@ static struct {
 } inner;
 
 static pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
+static struct Instance *instances;
+
+/* When the host unloads the FMU with no instance alive, unload pythonfmu's library too, while
+ * the interpreter still runs: its static destructors then run at the time they would have run
+ * had it been the FMU's binary itself, not at process exit after Py_Finalize. */
+__attribute__((destructor)) static void ts_unload(void) {
+    if (inner.lib && !instances) {
+        dlclose(inner.lib);
+        inner.lib = NULL;
+    }
+}
 
 /* pythonfmu's library beside this one; NULL and the reason in *why when it cannot be loaded */
 static int load_inner(char *why, size_t n) {
@@ -161,7 +172,6 @@ typedef struct State {
     double start, time;
 } State;
 
-static Instance *instances;
 static State *states;
 
 static Instance *find_instance(fmi2Component c) {
