@@ -6,6 +6,7 @@ Prints wall time, right-hand-side evaluations and the error of each against a ti
 reference (rtol 1e-12). Case: l_u = 100 km, m = 500 kg, e = 1.5e-4, i = 90 deg (3-D, orbiter
 offset, oblate Earth, US76).
 """
+
 import math
 import time
 
@@ -38,17 +39,21 @@ def main():
     print(f"case: l_u = 100 km, m = 500 kg, e = 1.5e-4, i = 90 deg, 11 orbits (t = {T:.3f})")
     print(f"{'method':34s} {'wall [s]':>9s} {'RHS evals':>10s} {'max pos err / |r|':>18s}")
     for h_s in (10.0, DEFAULT_INTERNAL_STEP_S, 2.5):
-        wall, run = best_of(5, lambda: simulate(p, orbits=11, output_step_s=600.0,
-                                                internal_step_s=h_s, perturbation_m=0.0))
+        wall, run = best_of(
+            5,
+            lambda h_s=h_s: simulate(
+                p, orbits=11, output_step_s=600.0, internal_step_s=h_s, perturbation_m=0.0
+            ),
+        )
         err = np.abs(run.states[-1][:3] - ref[:3]).max() / scale
         tag = " (default)" if h_s == DEFAULT_INTERNAL_STEP_S else ""
-        print(f"{'RK4 h = %g s%s' % (h_s, tag):34s} {wall:9.3f} {run.rhs_evaluations:10d} "
-              f"{err:18.2e}")
+        print(f"{f'RK4 h = {h_s:g} s{tag}':34s} {wall:9.3f} {run.rhs_evaluations:10d} {err:18.2e}")
     for rtol in (1e-8, 1e-10):
-        wall, sol = best_of(3, lambda: dop853((0.0, T), s0, k, atm.delta, rtol=rtol,
-                                              atol=rtol * 1e-3))
+        wall, sol = best_of(
+            3, lambda rtol=rtol: dop853((0.0, T), s0, k, atm.delta, rtol=rtol, atol=rtol * 1e-3)
+        )
         err = np.abs(sol.y[:3, -1] - ref[:3]).max() / scale
-        print(f"{'DOP853 rtol = %g' % rtol:34s} {wall:9.3f} {sol.nfev:10d} {err:18.2e}")
+        print(f"{f'DOP853 rtol = {rtol:g}':34s} {wall:9.3f} {sol.nfev:10d} {err:18.2e}")
 
 
 if __name__ == "__main__":

@@ -9,6 +9,7 @@ communication step, for several internal RK4 steps:
   * TetherSat alone through fmpy (our master on FMU2Slave, recording pitch and tension);
   * Orbit + TetherSat (external atmosphere) + Atmosphere coupled (Gauss-Seidel).
 """
+
 import math
 import tempfile
 import time
@@ -19,7 +20,7 @@ from tethersat.fmu.build import build_fmus
 from tethersat.params import SystemParams
 from tethersat.simulation import simulate
 
-W = math.sqrt(3.986004418e14 / 6.5779e6 ** 3)
+W = math.sqrt(3.986004418e14 / 6.5779e6**3)
 STOP = 2 * math.pi * 11 / W
 
 
@@ -38,26 +39,47 @@ def main():
         fmus = {p.stem: p for p in build_fmus(Path(d))}
         rec = ["tether.pitch", "tether.tension"]
         print("11 orbits, communication step 10 s; times in s (best of 3)")
-        print(f"{'internal step':>13s} {'in-process':>10s} {'TetherSat':>10s} {'ratio':>6s} "
-              f"{'coupled':>8s} {'ratio':>6s}")
+        print(
+            f"{'internal step':>13s} {'in-process':>10s} {'TetherSat':>10s} {'ratio':>6s} "
+            f"{'coupled':>8s} {'ratio':>6s}"
+        )
         for h in (5.0, 2.0, 1.0):
             p = SystemParams(length_m=100e3, eccentricity=1.5e-4)
-            t_in = best(3, lambda: simulate(p, orbits=11, output_step_s=10.0, internal_step_s=h))
-            alone = System([Component("tether", fmus["TetherSat"],
-                                      {"l_u": 100e3, "e": 1.5e-4, "internal_step": h})], [])
-            t_fmu = best(3, lambda: Master(alone, 10.0, record=rec).run(STOP))
+            t_in = best(
+                3, lambda p=p, h=h: simulate(p, orbits=11, output_step_s=10.0, internal_step_s=h)
+            )
+            alone = System(
+                [
+                    Component(
+                        "tether", fmus["TetherSat"], {"l_u": 100e3, "e": 1.5e-4, "internal_step": h}
+                    )
+                ],
+                [],
+            )
+            t_fmu = best(3, lambda alone=alone: Master(alone, 10.0, record=rec).run(STOP))
             coupled = System(
-                [Component("orbit", fmus["Orbit"], {"e0": 1.5e-4}),
-                 Component("tether", fmus["TetherSat"], {"l_u": 100e3, "internal_step": h,
-                                                        "external_atmosphere": True}),
-                 Component("atm", fmus["Atmosphere"], {})],
-                [Connection("orbit", "e", "tether", "e"), Connection("orbit", "i", "tether", "i"),
-                 Connection("tether", "altitude", "atm", "altitude"),
-                 Connection("atm", "rho", "tether", "rho"),
-                 Connection("atm", "drho_dh", "tether", "drho_dh")])
-            t_cpl = best(3, lambda: Master(coupled, 10.0, record=rec).run(STOP))
-            print(f"{h:11.1f} s {t_in:10.3f} {t_fmu:10.3f} {t_fmu / t_in:6.2f} {t_cpl:8.3f} "
-                  f"{t_cpl / t_in:6.2f}")
+                [
+                    Component("orbit", fmus["Orbit"], {"e0": 1.5e-4}),
+                    Component(
+                        "tether",
+                        fmus["TetherSat"],
+                        {"l_u": 100e3, "internal_step": h, "external_atmosphere": True},
+                    ),
+                    Component("atm", fmus["Atmosphere"], {}),
+                ],
+                [
+                    Connection("orbit", "e", "tether", "e"),
+                    Connection("orbit", "i", "tether", "i"),
+                    Connection("tether", "altitude", "atm", "altitude"),
+                    Connection("atm", "rho", "tether", "rho"),
+                    Connection("atm", "drho_dh", "tether", "drho_dh"),
+                ],
+            )
+            t_cpl = best(3, lambda coupled=coupled: Master(coupled, 10.0, record=rec).run(STOP))
+            print(
+                f"{h:11.1f} s {t_in:10.3f} {t_fmu:10.3f} {t_fmu / t_in:6.2f} {t_cpl:8.3f} "
+                f"{t_cpl / t_in:6.2f}"
+            )
 
 
 if __name__ == "__main__":

@@ -7,6 +7,7 @@ Both as a user runs them (a fresh process each, FMUs already built), best of 3:
   tethersat simulate --length-km 100 --mass-kg 500 --inclination-deg 90   (one process)
 and the master's share of the first (the co-simulation alone, in-process).
 """
+
 import subprocess
 import sys
 import tempfile
@@ -31,12 +32,27 @@ def main():
     with tempfile.TemporaryDirectory() as d:
         tether = [sys.executable, "-m", "tethersat"]
         subprocess.run(tether + ["build", "--out", f"{d}/build"], check=True, capture_output=True)
-        t_run = wall(tether + ["run", "scenarios/default.toml", "--out", f"{d}/run",
-                               "--build-dir", f"{d}/build"])
-        t_sim = wall(tether + ["simulate", "--length-km", "100", "--mass-kg", "500",
-                               "--inclination-deg", "90", "--out", f"{d}/sim"])
+        t_run = wall(
+            tether
+            + ["run", "scenarios/default.toml", "--out", f"{d}/run", "--build-dir", f"{d}/build"]
+        )
+        t_sim = wall(
+            tether
+            + [
+                "simulate",
+                "--length-km",
+                "100",
+                "--mass-kg",
+                "500",
+                "--inclination-deg",
+                "90",
+                "--out",
+                f"{d}/sim",
+            ]
+        )
         from tethersat.cosim.run import simulate_scenario
         from tethersat.cosim.scenario import load
+
         sc = load(ROOT / "scenarios" / "default.toml", f"{d}/build")
         simulate_scenario(sc)
         t0 = time.perf_counter()

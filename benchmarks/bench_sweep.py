@@ -9,6 +9,7 @@
    workers, timed after a warm-up sweep on the same workers.
 3. The 200 x 200 stability map (sweeps/stability_map.toml), in-process.
 """
+
 import math
 import tempfile
 import time
@@ -41,9 +42,12 @@ parameters = { i = 1.0, dy0 = 0.0 }
 
 
 def main():
-    ps = [SystemParams(length_m=L, mass_kg=m, inclination_rad=i)
-          for L in np.linspace(60e3, 100e3, 25) for m in np.linspace(500, 1000, 8)
-          for i in np.linspace(0.3, math.pi / 2, 5)]
+    ps = [
+        SystemParams(length_m=L, mass_kg=m, inclination_rad=i)
+        for L in np.linspace(60e3, 100e3, 25)
+        for m in np.linspace(500, 1000, 8)
+        for i in np.linspace(0.3, math.pi / 2, 5)
+    ]
     T = 2 * math.pi * 6 / ps[0].omega
     simulate_batch(ps[:10], duration_s=600.0)
     t0 = time.perf_counter()
@@ -54,30 +58,42 @@ def main():
         simulate(p, duration_s=T)
     t_single = (time.perf_counter() - t0) * len(ps) / 100
     print(f"Fig. 9, {len(ps)} points, six orbits, US76 ({b.trajectory_steps:,} trajectory-steps)")
-    print(f"  batched:          {t_batch:7.2f} s  {t_batch / b.trajectory_steps * 1e9:6.0f} ns "
-          f"per trajectory-step")
-    print(f"  one at a time:    {t_single:7.2f} s  {t_single / b.trajectory_steps * 1e9:6.0f} ns "
-          f"per trajectory-step (100 points measured, scaled to {len(ps)})")
+    print(
+        f"  batched:          {t_batch:7.2f} s  {t_batch / b.trajectory_steps * 1e9:6.0f} ns "
+        f"per trajectory-step"
+    )
+    print(
+        f"  one at a time:    {t_single:7.2f} s  {t_single / b.trajectory_steps * 1e9:6.0f} ns "
+        f"per trajectory-step (100 points measured, scaled to {len(ps)})"
+    )
     print(f"  speed-up:         {t_single / t_batch:7.1f} x")
 
     with tempfile.TemporaryDirectory() as d:
         from tethersat.fmu.build import build_fmus
+
         build_fmus(Path(d), ["TetherSat"])
         f = Path(d) / "bench.toml"
         f.write_text(FMU_SWEEP)
         sw = load_sweep(f, d)
         from dask.distributed import Client, LocalCluster
+
         times = {}
         for w in (1, 2):
-            with LocalCluster(n_workers=w, threads_per_worker=1, processes=True,
-                              dashboard_address=None) as cluster, Client(cluster) as client:
-                run_fmu(sw, client=client)            # warm-up: imports, FMU files
+            with (
+                LocalCluster(
+                    n_workers=w, threads_per_worker=1, processes=True, dashboard_address=None
+                ) as cluster,
+                Client(cluster) as client,
+            ):
+                run_fmu(sw, client=client)  # warm-up: imports, FMU files
                 t0 = time.perf_counter()
                 run_fmu(sw, client=client)
                 times[w] = time.perf_counter() - t0
         print("FMU sweep on a LocalCluster, 16 points x 6 orbits (warm workers)")
-        print(f"  1 worker: {times[1]:6.2f} s   2 workers: {times[2]:6.2f} s   "
-              f"speed-up {times[1] / times[2]:4.2f} x")
+        print(
+            f"  1 worker: {times[1]:6.2f} s   2 workers: {times[2]:6.2f} s   "
+            f"speed-up {times[1] / times[2]:4.2f} x"
+        )
 
         sw = load_sweep(ROOT / "sweeps" / "stability_map.toml", d)
         run_batched(sw)

@@ -1,8 +1,10 @@
 """Atmosphere FMU: density and its gradient at a geometric altitude."""
+
 from _slave_base import SlaveBase, pin_namespace
+
 from tethersat.fmu.models import AtmosphereModel
 
-pin_namespace(globals())   # see _slave_base.pin_namespace: pythonfmu 0.7.0 workaround
+pin_namespace(globals())  # see _slave_base.pin_namespace: pythonfmu 0.7.0 workaround
 
 
 class Atmosphere(SlaveBase):
@@ -10,4 +12,4 @@ class Atmosphere(SlaveBase):
     fmu_name = "Atmosphere"
 
     def on_set(self, name):
-        self.model.evaluate()      # outputs follow the altitude input at once
+        self.model.evaluate()  # outputs follow the altitude input at once

@@ -1,8 +1,10 @@
 """Orbit FMU: the reference circular orbit and the orbiter's first-order relative ellipse."""
+
 from _slave_base import SlaveBase, pin_namespace
+
 from tethersat.fmu.models import OrbitModel
 
-pin_namespace(globals())   # see _slave_base.pin_namespace: pythonfmu 0.7.0 workaround
+pin_namespace(globals())  # see _slave_base.pin_namespace: pythonfmu 0.7.0 workaround
 
 
 class Orbit(SlaveBase):

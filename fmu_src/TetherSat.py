@@ -1,8 +1,10 @@
 """TetherSat FMU: a tethered subsatellite below an orbiter (de Matteis & de Socio)."""
+
 from _slave_base import SlaveBase, pin_namespace
+
 from tethersat.fmu.models import TetherSatModel
 
-pin_namespace(globals())   # see _slave_base.pin_namespace: pythonfmu 0.7.0 workaround
+pin_namespace(globals())  # see _slave_base.pin_namespace: pythonfmu 0.7.0 workaround
 
 
 class TetherSat(SlaveBase):

@@ -12,16 +12,22 @@ variable tables forbid.
 The FMU state is the model's whole state (integrator state, clocks, held inputs, parameters),
 not only the registered variables that pythonfmu saves by default.
 """
+
 import ctypes
 import json
 import math
+from collections.abc import Callable
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 
 from tethersat.errors import ParameterError, TetherSatError
+from tethersat.fmu.models import FMUModel
 
-_CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,
-              "output": Fmi2Causality.output}
+_CAUSALITY = {
+    "parameter": Fmi2Causality.parameter,
+    "input": Fmi2Causality.input,
+    "output": Fmi2Causality.output,
+}
 _VARIABILITY = {"fixed": Fmi2Variability.fixed, "continuous": Fmi2Variability.continuous}
 _TYPES = {"Real": Real, "Boolean": Boolean, "Integer": Integer}
 _CAST = {"Real": float, "Boolean": bool, "Integer": int}
@@ -43,6 +49,7 @@ _get_dict.argtypes = []
 def _thread_dict() -> dict:
     return ctypes.cast(_get_dict(), ctypes.py_object).value
 
+
 STATE_FORMAT = "tethersat-fmu-state/1"
 
 
@@ -58,21 +65,27 @@ def _internal(where: str, exc: BaseException) -> None:
 class SlaveBase(Fmi2Slave):
     """Registers the variables of ``model_class.spec`` and forwards the FMI calls."""
 
-    model_class = None
-    fmu_name = ""      # (the build writes description, author, license and DefaultExperiment
-                       # into modelDescription.xml from tethersat.fmu.tables)
+    model_class: Callable[[], FMUModel]  # each slave's model
+    fmu_name = ""  # (the build writes description, author, license and DefaultExperiment
+    # into modelDescription.xml from tethersat.fmu.tables)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.model = self.model_class()
-        self.initialized = False     # fmi2ExitInitializationMode has succeeded
+        self.initialized = False  # fmi2ExitInitializationMode has succeeded
         self._dirty = True
         self.start_time = 0.0
         for var in self.model.spec:
-            self.register_variable(_TYPES[var.type](
-                var.name, causality=_CAUSALITY[var.causality],
-                variability=_VARIABILITY[var.variability], description=var.description,
-                getter=self._getter(var), setter=self._setter(var)))
+            self.register_variable(
+                _TYPES[var.type](
+                    var.name,
+                    causality=_CAUSALITY[var.causality],
+                    variability=_VARIABILITY[var.variability],
+                    description=var.description,
+                    getter=self._getter(var),
+                    setter=self._setter(var),
+                )
+            )
 
     def _getter(self, var):
         name = var.name
@@ -86,10 +99,11 @@ class SlaveBase(Fmi2Slave):
                 self._dirty = False
                 try:
                     self.model.initialize(self.start_time)
-                except Exception:      # not reported here: exit reports the reason
+                except Exception:  # not reported here: exit reports the reason
                     self.model.ready = False
             value = self.model.values[name]
             return value if isinstance(value, float) else math.nan
+
         return get
 
     def _setter(self, var):
@@ -102,6 +116,7 @@ class SlaveBase(Fmi2Slave):
             self.model.values[var.name] = cast(value)
             self._dirty = True
             self.on_set(var.name)
+
         return set_
 
     def on_set(self, name):
@@ -126,19 +141,26 @@ class SlaveBase(Fmi2Slave):
         # returns the status reported
         try:
             self.model.step(float(current_time), float(step_size))
-        except ParameterError as exc:          # a request the model refuses
+        except ParameterError as exc:  # a request the model refuses
             report(ERROR, f"fmi2DoStep from t = {current_time!r} s: {exc}")
-        except TetherSatError as exc:          # the physics cannot go on from here
-            report(DISCARD, f"fmi2DoStep from t = {current_time!r} s: {exc}; the state stays "
-                            f"at t = {current_time!r} s")
+        except TetherSatError as exc:  # the physics cannot go on from here
+            report(
+                DISCARD,
+                f"fmi2DoStep from t = {current_time!r} s: {exc}; the state stays "
+                f"at t = {current_time!r} s",
+            )
         except Exception as exc:
             _internal(f"fmi2DoStep from t = {current_time!r} s", exc)
         return True
 
     def _get_fmu_state(self):
         try:
-            return {"format": STATE_FORMAT, "model": self.model.get_state(),
-                    "start_time": self.start_time, "initialized": self.initialized}
+            return {
+                "format": STATE_FORMAT,
+                "model": self.model.get_state(),
+                "start_time": self.start_time,
+                "initialized": self.initialized,
+            }
         except Exception as exc:
             _internal("fmi2GetFMUstate", exc)
             return None
@@ -169,7 +191,7 @@ class SlaveBase(Fmi2Slave):
     def _fmu_state_from_bytes(data):
         try:
             return json.loads(bytes(data).decode("utf-8"))
-        except Exception as exc:     # the front checked the checksum: this is not our format
+        except Exception as exc:  # the front checked the checksum: this is not our format
             report(ERROR, f"fmi2DeSerializeFMUstate: not a serialized state of this FMU ({exc})")
             return None
 

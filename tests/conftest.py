@@ -8,6 +8,7 @@ from tethersat.params import SystemParams
 def build_dir(tmp_path_factory):
     """The three FMUs, built once for the whole test session."""
     from tethersat.fmu.build import build_fmus
+
     d = tmp_path_factory.mktemp("build")
     build_fmus(d)
     return d
@@ -24,5 +25,6 @@ def us76():
 
 
 def case(length_km, mass_kg=500.0, e=0.0, i_rad=0.0, aero=True):
-    return SystemParams(mass_kg=mass_kg, length_m=length_km * 1e3, eccentricity=e,
-                        inclination_rad=i_rad, aero=aero)
+    return SystemParams(
+        mass_kg=mass_kg, length_m=length_km * 1e3, eccentricity=e, inclination_rad=i_rad, aero=aero
+    )

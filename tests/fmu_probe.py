@@ -6,6 +6,7 @@ FMU_DIR holds TetherSat.fmu, Orbit.fmu and Atmosphere.fmu. Prints one JSON objec
 every call the case made (0 OK ... 4 fatal), the log messages and the values read. A crash shows
 as a negative return code to the test (tests/test_fmu_misuse.py), a hang as its timeout.
 """
+
 import ctypes
 import json
 import math
@@ -15,8 +16,13 @@ from pathlib import Path
 
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException, calloc, free
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
 from fmpy.logging import addLoggerProxy
 
 OUT = {"status": {}, "log": [], "values": {}}
@@ -44,8 +50,12 @@ class FMU:
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
 
     def slave(self, name="a", guid=None, instantiate=True):
-        s = FMU2Slave(guid=guid or self.md.guid, unzipDirectory=self.dir,
-                      modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+        s = FMU2Slave(
+            guid=guid or self.md.guid,
+            unzipDirectory=self.dir,
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=name,
+        )
         if instantiate:
             s.instantiate(callbacks=CALLBACKS, loggingOn=True)
         return s
@@ -90,6 +100,7 @@ def good_run(fmus, n=30):
 
 
 # --- the cases ----------------------------------------------------------------------------
+
 
 def case_invalid_value_reference(f):
     t = f["TetherSat"]
@@ -238,7 +249,7 @@ def case_wrong_guid(f):
         s.instantiate(callbacks=CALLBACKS, loggingOn=False)
         OUT["status"]["instantiate"] = 0
     except Exception:
-        OUT["status"]["instantiate"] = -1         # fmpy: "Failed to instantiate FMU" (NULL)
+        OUT["status"]["instantiate"] = -1  # fmpy: "Failed to instantiate FMU" (NULL)
     good = t.slave("right guid")
     init(t, good)
     call("step", good.doStep, 0.0, 10.0)
@@ -251,17 +262,17 @@ def case_freed_instance_pointer(f):
     comp = s.component
     # a handle of our own keeps the binary loaded after fmpy's freeInstance unloads its one
     dll = ctypes.CDLL(str(Path(t.dir) / "binaries" / "linux64" / "TetherSat.so"))
-    dll.fmi2GetReal.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t,
-                                ctypes.c_void_p]
+    dll.fmi2GetReal.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p]
     dll.fmi2DoStep.argtypes = [ctypes.c_void_p, c_double, c_double, ctypes.c_int]
     dll.fmi2FreeInstance.argtypes = [ctypes.c_void_p]
     call("free", s.freeInstance)
     vr, val = (c_uint * 1)(t.vr["x"]), (c_double * 1)()
     OUT["status"]["getReal on freed"] = dll.fmi2GetReal(comp, vr, 1, val)
     OUT["status"]["doStep on freed"] = dll.fmi2DoStep(comp, c_double(0.0), c_double(10.0), 1)
-    OUT["status"]["getReal on a foreign pointer"] = dll.fmi2GetReal(ctypes.c_void_p(12345), vr,
-                                                                     1, val)
-    dll.fmi2FreeInstance(comp)                     # freeing twice: the host's bug, no harm
+    OUT["status"]["getReal on a foreign pointer"] = dll.fmi2GetReal(
+        ctypes.c_void_p(12345), vr, 1, val
+    )
+    dll.fmi2FreeInstance(comp)  # freeing twice: the host's bug, no harm
     OUT["status"]["free twice"] = 0
     call("a new instance after", good_run, f)
 
@@ -274,6 +285,7 @@ def case_fifty_failed_initializations(f):
         OUT["status"][f"exit {k}"] = OUT["status"].pop("exit")
         s.freeInstance()
     import gc
+
     gc.collect()
     OUT["values"]["good"] = good_run(f)
 
@@ -330,12 +342,12 @@ def case_discard_keeps_the_state(f):
             break
         call("restore", s.setFMUstate, saved)
     OUT["values"]["same"] = s.getReal([t.vr["x"], t.vr["y"]]) == before
-    OUT["values"]["time"] = s.getRealStatus(2)        # fmi2LastSuccessfulTime
+    OUT["values"]["time"] = s.getRealStatus(2)  # fmi2LastSuccessfulTime
     call("restore", s.setFMUstate, saved)
     call("doStep after restore", s.doStep, 30.0, 10.0)
 
 
-CASES = {k[len("case_"):]: v for k, v in globals().items() if k.startswith("case_")}
+CASES = {k[len("case_") :]: v for k, v in globals().items() if k.startswith("case_")}
 
 if __name__ == "__main__":
     name, fmu_dir = sys.argv[1], Path(sys.argv[2])

@@ -1,5 +1,6 @@
 """Numbers of the paper, each tagged with its place. Tolerances are stated; where the model as
 written does not reproduce the paper, the test pins our value and docs/reproduction.md explains."""
+
 import math
 
 import pytest
@@ -27,7 +28,8 @@ def test_routh_and_damping_at_100_km(us76):
     assert not la.stable
     assert la.libration.damping_ratio == pytest.approx(-1.1e-2, rel=0.06)
     assert linear_analysis(case(100, 1000.0), us76).libration.damping_ratio == pytest.approx(
-        -1.9e-2, rel=0.06)
+        -1.9e-2, rel=0.06
+    )
 
 
 def test_tether_length_of_neutral_stability(us76):
@@ -57,9 +59,10 @@ def test_fig4_eccentricity_makes_the_pitch_several_times_larger():
     b = run_t(case(100, e=1.5e-4), 70.0)
     dev = abs(a.out["pitch_rad"] - a.eq.pitch_rad)
     n = len(dev) // 11
-    assert dev[-n:].max() > 2.0 * dev[:n].max()        # grows over 11 orbits
-    ratio = (analysis.summary(b)["max_abs_pitch_dev_rad"]
-             / analysis.summary(a)["max_abs_pitch_dev_rad"])
+    assert dev[-n:].max() > 2.0 * dev[:n].max()  # grows over 11 orbits
+    ratio = (
+        analysis.summary(b)["max_abs_pitch_dev_rad"] / analysis.summary(a)["max_abs_pitch_dev_rad"]
+    )
     assert ratio > 3.0
 
 
@@ -75,20 +78,25 @@ def test_fig9_delta_z_grows_with_length_and_falls_with_mass():
     # Fig. 9: Delta z small below 80 km, exponential increase above; smaller for 1000 kg
     z = [delta_z(L, 500.0, math.pi / 2) for L in (60, 80, 90, 95)]
     assert z[0] < z[1] < z[2] < z[3]
-    assert z[3] / z[2] > 1.5 and z[2] / z[1] > 2.5        # faster than linear above 80 km
+    assert z[3] / z[2] > 1.5 and z[2] / z[1] > 2.5  # faster than linear above 80 km
     assert delta_z(90, 1000.0, math.pi / 2) < z[2]
 
 
 def test_fig6_and_fig7_spectral_peaks():
     # Sec. III: z spectrum peaks at 1, 2, 3 (Fig. 6); y spectrum at sqrt(3) and 2 (Fig. 7)
     from tethersat.reproduce import z_only_run
+
     p = case(60, i_rad=math.pi / 2)
     t, z = z_only_run(p, 70.0, 0.0025)
     fz = [f for f, _ in analysis.spectrum_peaks(t, z - z[0], n_peaks=3, min_freq=0.5)]
     assert fz == pytest.approx([1.0, 2.0, 3.0], abs=0.03)
     r = run_t(p, 70.0)
-    fy = [f for f, _ in analysis.spectrum_peaks(r.t, r.states[:, 1] - r.states[0, 1], n_peaks=2,
-                                                min_freq=1.2)]
+    fy = [
+        f
+        for f, _ in analysis.spectrum_peaks(
+            r.t, r.states[:, 1] - r.states[0, 1], n_peaks=2, min_freq=1.2
+        )
+    ]
     assert fy == pytest.approx([math.sqrt(3), 2.0], abs=0.03)
 
 

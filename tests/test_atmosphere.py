@@ -1,4 +1,5 @@
 """US76 against the standard's published table (docs/model.md), smoothness of lambda, ranges."""
+
 import importlib.util
 import math
 from pathlib import Path
@@ -10,9 +11,22 @@ from tethersat.atmosphere import Exponential
 from tethersat.errors import AtmosphereRangeError
 
 # U.S. Standard Atmosphere 1976, Table I, as listed in docs/model.md [km -> kg/m^3].
-PUBLISHED = {86: 6.958e-6, 90: 3.416e-6, 100: 5.604e-7, 110: 9.708e-8, 120: 2.222e-8,
-             130: 8.152e-9, 140: 3.831e-9, 150: 2.076e-9, 180: 5.194e-10, 200: 2.541e-10,
-             250: 6.073e-11, 300: 1.916e-11, 400: 2.803e-12, 500: 5.215e-13}
+PUBLISHED = {
+    86: 6.958e-6,
+    90: 3.416e-6,
+    100: 5.604e-7,
+    110: 9.708e-8,
+    120: 2.222e-8,
+    130: 8.152e-9,
+    140: 3.831e-9,
+    150: 2.076e-9,
+    180: 5.194e-10,
+    200: 2.541e-10,
+    250: 6.073e-11,
+    300: 1.916e-11,
+    400: 2.803e-12,
+    500: 5.215e-13,
+}
 
 
 @pytest.mark.parametrize("h_km, rho", sorted(PUBLISHED.items()))
@@ -78,6 +92,7 @@ def test_committed_table_regenerates_from_its_script(tmp_path):
     mk = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mk)
     fresh = mk.table()
-    committed = np.loadtxt(root / "tethersat" / "data" / "us76_density.csv", delimiter=",",
-                           skiprows=2)
+    committed = np.loadtxt(
+        root / "tethersat" / "data" / "us76_density.csv", delimiter=",", skiprows=2
+    )
     np.testing.assert_allclose(committed, fresh, rtol=1e-12, atol=0)

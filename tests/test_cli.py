@@ -1,4 +1,5 @@
 """The command line: JSON keys, files, bad input exits 2 with name, value and range."""
+
 import json
 import subprocess
 import sys
@@ -8,8 +9,9 @@ import pytest
 
 
 def tethersat(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "tethersat", *args], capture_output=True,
-                          text=True, cwd=cwd)
+    return subprocess.run(
+        [sys.executable, "-m", "tethersat", *args], capture_output=True, text=True, cwd=cwd
+    )
 
 
 def test_linear_json_has_the_documented_keys():
@@ -25,32 +27,62 @@ def test_linear_json_has_the_documented_keys():
 
 
 def test_simulate_writes_results_and_summary(tmp_path):
-    r = tethersat("simulate", "--length-km", "60", "--mass-kg", "500", "--orbits", "2",
-                  "--out", str(tmp_path), "--json")
+    r = tethersat(
+        "simulate",
+        "--length-km",
+        "60",
+        "--mass-kg",
+        "500",
+        "--orbits",
+        "2",
+        "--out",
+        str(tmp_path),
+        "--json",
+    )
     assert r.returncode == 0, r.stderr
     s = json.loads(r.stdout)
-    assert set(s) >= {"max_abs_pitch_dev_rad", "max_abs_roll_rad", "max_abs_z_dev_m",
-                      "tension_N", "pitch_semi_axes"}
+    assert set(s) >= {
+        "max_abs_pitch_dev_rad",
+        "max_abs_roll_rad",
+        "max_abs_z_dev_m",
+        "tension_N",
+        "pitch_semi_axes",
+    }
     assert s["pitch_semi_axes"][0] == pytest.approx(100 / 60e3, rel=0.03)
     head = (tmp_path / "results.csv").read_text().splitlines()[0]
-    assert head == ("time_s,pitch_rad,roll_rad,tension_N,x_m,y_m,z_m,u_m_s,v_m_s,w_m_s,"
-                    "altitude_m")
+    assert head == ("time_s,pitch_rad,roll_rad,tension_N,x_m,y_m,z_m,u_m_s,v_m_s,w_m_s,altitude_m")
     data = np.loadtxt(tmp_path / "results.csv", delimiter=",", skiprows=1)
     assert data[0, 0] == 0.0 and data[1, 0] == 10.0
     assert json.loads((tmp_path / "summary.json").read_text()) == s
 
 
-@pytest.mark.parametrize("args, needle", [
-    (["--length-km", "60", "--mass-kg", "0"], "--mass-kg must be in (0, 1e+06] kg, got 0.0"),
-    (["--length-km", "-1", "--mass-kg", "500"], "--length-km must be in (0, 1000] km, got -1.0"),
-    (["--length-km", "60", "--mass-kg", "500", "--ea-n", "-2"], "--ea-n must be in (0, 1e+12] N"),
-    (["--length-km", "60", "--mass-kg", "500", "--eccentricity", "0.02"],
-     "--eccentricity must be in [0, 0.01], got 0.02"),
-    (["--length-km", "60", "--mass-kg", "500", "--inclination-deg", "181"],
-     "--inclination-deg must be in [0, 180] deg, got 181.0"),
-    (["--length-km", "130", "--mass-kg", "500"], "length_m must be in (0, 118"),
-    (["--length-km", "60", "--mass-kg", "500", "--orbits", "0"], "--orbits must be in (0, 1000]"),
-])
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["--length-km", "60", "--mass-kg", "0"], "--mass-kg must be in (0, 1e+06] kg, got 0.0"),
+        (
+            ["--length-km", "-1", "--mass-kg", "500"],
+            "--length-km must be in (0, 1000] km, got -1.0",
+        ),
+        (
+            ["--length-km", "60", "--mass-kg", "500", "--ea-n", "-2"],
+            "--ea-n must be in (0, 1e+12] N",
+        ),
+        (
+            ["--length-km", "60", "--mass-kg", "500", "--eccentricity", "0.02"],
+            "--eccentricity must be in [0, 0.01], got 0.02",
+        ),
+        (
+            ["--length-km", "60", "--mass-kg", "500", "--inclination-deg", "181"],
+            "--inclination-deg must be in [0, 180] deg, got 181.0",
+        ),
+        (["--length-km", "130", "--mass-kg", "500"], "length_m must be in (0, 118"),
+        (
+            ["--length-km", "60", "--mass-kg", "500", "--orbits", "0"],
+            "--orbits must be in (0, 1000]",
+        ),
+    ],
+)
 def test_bad_input_exits_2_with_name_value_and_range(args, needle, tmp_path):
     r = tethersat("simulate", *args, "--out", str(tmp_path))
     assert r.returncode == 2

@@ -1,4 +1,5 @@
 """The same FMUs in a plain C host (no Python in the process), in libcosim and in fmpy's CLI."""
+
 import math
 import os
 import shutil
@@ -24,8 +25,9 @@ MISUSE_SRC = ROOT / "tests" / "c_host" / "misuse.c"
 def host_env():
     """The documented setup for a non-Python host: the Python that has numpy and scipy (here
     the one running the tests) first on PATH. Nothing else: no LD_PRELOAD, no PYTHONHOME."""
-    env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONHOME",
-                                                             "PYTHONPATH")}
+    env = {
+        k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONHOME", "PYTHONPATH")
+    }
     env["PATH"] = str(Path(sys.executable).parent) + os.pathsep + env.get("PATH", "")
     return env
 
@@ -35,8 +37,10 @@ def compile_c(src, out):
     if cc is None:
         pytest.fail("the cross-tool test needs gcc")
     headers = Path(fmpy.__file__).parent / "c-code"
-    subprocess.run([cc, "-O2", "-Wall", "-Werror", f"-I{headers}", str(src), "-o", str(out),
-                    "-ldl", "-lm"], check=True)
+    subprocess.run(
+        [cc, "-O2", "-Wall", "-Werror", f"-I{headers}", str(src), "-o", str(out), "-ldl", "-lm"],
+        check=True,
+    )
     return out
 
 
@@ -65,38 +69,72 @@ def test_c_host_runs_tethersat_one_orbit_like_fmpy(fmus, c_host, tmp_path):
     d = unzip(fmu, tmp_path / "TetherSat")
     sets = [a for k, v in START.items() for a in ("--set", f"{vr[k]}={v!r}")]
     guid = read_model_description(str(fmu)).guid
-    r = subprocess.run([str(c_host), str(d), "TetherSat", "5310", "10", "--guid", guid, *sets,
-                        "--get",
-                        ",".join(str(vr[o]) for o in OUTS)], capture_output=True, text=True,
-                       env=host_env(), timeout=300)
+    r = subprocess.run(
+        [
+            str(c_host),
+            str(d),
+            "TetherSat",
+            "5310",
+            "10",
+            "--guid",
+            guid,
+            *sets,
+            "--get",
+            ",".join(str(vr[o]) for o in OUTS),
+        ],
+        capture_output=True,
+        text=True,
+        env=host_env(),
+        timeout=300,
+    )
     assert r.returncode == 0, r.stderr
     host = np.loadtxt(r.stdout.splitlines(), delimiter=",")
-    ref = simulate_fmu(str(fmu), stop_time=5310.0, output_interval=10.0, start_values=START,
-                       output=OUTS)
+    ref = simulate_fmu(
+        str(fmu), stop_time=5310.0, output_interval=10.0, start_values=START, output=OUTS
+    )
     assert host.shape == (532, 5)
     np.testing.assert_array_equal(host[:, 0], ref["time"])
     for j, o in enumerate(OUTS, start=1):
         scale = np.abs(ref[o]).max()
         assert np.abs(host[:, j] - ref[o]).max() <= 1e-12 * scale, o
-    assert np.ptp(host[:, 2]) > 1e-4                     # a real roll, not a constant
+    assert np.ptp(host[:, 2]) > 1e-4  # a real roll, not a constant
 
 
 def test_c_host_sees_the_logged_error_of_a_bad_parameter(fmus, c_host, tmp_path):
     fmu = fmus["TetherSat"]
     d = unzip(fmu, tmp_path / "TetherSat")
     guid = read_model_description(str(fmu)).guid
-    r = subprocess.run([str(c_host), str(d), "TetherSat", "100", "10", "--guid", guid, "--set",
-                        f"{vrs(fmu)['m']}=-1"], capture_output=True, text=True, env=host_env(),
-                       timeout=300)
-    assert r.returncode == 3                              # the host's own clean failure exit
+    r = subprocess.run(
+        [
+            str(c_host),
+            str(d),
+            "TetherSat",
+            "100",
+            "10",
+            "--guid",
+            guid,
+            "--set",
+            f"{vrs(fmu)['m']}=-1",
+        ],
+        capture_output=True,
+        text=True,
+        env=host_env(),
+        timeout=300,
+    )
+    assert r.returncode == 3  # the host's own clean failure exit
     assert "[LOG 3] fmi2SetReal: m must be in (0, 1000000] kg, got -1" in r.stderr
-    assert "fmi2SetReal failed with status 3" in r.stderr     # fmi2Error, not fmi2Fatal
+    assert "fmi2SetReal failed with status 3" in r.stderr  # fmi2Error, not fmi2Fatal
 
 
 def test_c_host_without_the_guid_gets_no_instance_and_the_reason(fmus, c_host, tmp_path):
     d = unzip(fmus["TetherSat"], tmp_path / "TetherSat")
-    r = subprocess.run([str(c_host), str(d), "TetherSat", "100", "10"], capture_output=True,
-                       text=True, env=host_env(), timeout=300)
+    r = subprocess.run(
+        [str(c_host), str(d), "TetherSat", "100", "10"],
+        capture_output=True,
+        text=True,
+        env=host_env(),
+        timeout=300,
+    )
     assert r.returncode == 3 and "fmi2Instantiate returned NULL" in r.stderr
     assert "GUID  is not this FMU's {" in r.stderr
 
@@ -108,20 +146,57 @@ def test_c_host_sees_an_honest_status_for_every_misuse(fmus, tmp_path):
     fmu = fmus["TetherSat"]
     d = unzip(fmu, tmp_path / "TetherSat")
     vr = vrs(fmu)
-    r = subprocess.run([str(exe), str(d), read_model_description(str(fmu)).guid,
-                        str(vr["m"]), str(vr["l_u"]), str(vr["x"]), str(vr["pitch"])],
-                       capture_output=True, text=True, env=host_env(), timeout=300)
+    r = subprocess.run(
+        [
+            str(exe),
+            str(d),
+            read_model_description(str(fmu)).guid,
+            str(vr["m"]),
+            str(vr["l_u"]),
+            str(vr["x"]),
+            str(vr["pitch"]),
+        ],
+        capture_output=True,
+        text=True,
+        env=host_env(),
+        timeout=300,
+    )
     assert r.returncode == 0, r.stderr
     got = dict(line.rsplit(" ", 1) for line in r.stdout.splitlines() if line.strip())
-    errors = ["doStep before initialization", "getReal before initialization", "enter again",
-              "setReal invalid value reference", "setReal an output", "setReal m = -1",
-              "exit with l_u = 200 km", "setReal a fixed parameter after initialization",
-              "doStep at the wrong time", "doStep h = -1", "doStep h = inf", "doStep h = 1e300",
-              "deserialize garbage", "setFMUstate with a foreign pointer",
-              "doStep after terminate", "getReal on the freed instance"]
-    oks = ["setup", "enter", "setReal l_u = 200 km", "setReal l_u = 60 km", "exit", "doStep",
-           "terminate", "reset", "setup after reset", "enter after reset", "exit after reset",
-           "ten good steps", "terminate at the end", "end"]
+    errors = [
+        "doStep before initialization",
+        "getReal before initialization",
+        "enter again",
+        "setReal invalid value reference",
+        "setReal an output",
+        "setReal m = -1",
+        "exit with l_u = 200 km",
+        "setReal a fixed parameter after initialization",
+        "doStep at the wrong time",
+        "doStep h = -1",
+        "doStep h = inf",
+        "doStep h = 1e300",
+        "deserialize garbage",
+        "setFMUstate with a foreign pointer",
+        "doStep after terminate",
+        "getReal on the freed instance",
+    ]
+    oks = [
+        "setup",
+        "enter",
+        "setReal l_u = 200 km",
+        "setReal l_u = 60 km",
+        "exit",
+        "doStep",
+        "terminate",
+        "reset",
+        "setup after reset",
+        "enter after reset",
+        "exit after reset",
+        "ten good steps",
+        "terminate at the end",
+        "end",
+    ]
     assert {k: got[k] for k in errors} == {k: "3" for k in errors}
     assert {k: got[k] for k in oks} == {k: "0" for k in oks}
     assert got["instantiate with a wrong GUID"] == got["instantiate as model exchange"] == "NULL"
@@ -136,6 +211,7 @@ def test_libcosim_runs_the_exported_default_ssp_like_our_master(fmus, tmp_path):
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
+
     log_output_level(CosimLogLevel.ERROR)
     sc = load(ROOT / "scenarios" / "default.toml", fmus["TetherSat"].parent)
     ssp = export_ssp(sc, tmp_path / "default.ssp")
@@ -148,11 +224,22 @@ def test_libcosim_runs_the_exported_default_ssp_like_our_master(fmus, tmp_path):
     for o in ("pitch", "tension", "rho"):
         obs.start_time_series(idx, value_reference=ref[o], variable_type=CosimVariableType.REAL)
     assert ex.simulate_until(target_time=int(n * sc.step_s * 1e9))
-    theirs = {o: np.array(obs.time_series_real_samples(slave_index=idx, value_reference=ref[o],
-                                                       from_step=0, sample_count=n + 1)[2])
-              for o in ("pitch", "tension", "rho")}
-    times = np.array(obs.time_series_real_samples(slave_index=idx, value_reference=ref["pitch"],
-                                                  from_step=0, sample_count=n + 1)[0]) * 1e-9
+    theirs = {
+        o: np.array(
+            obs.time_series_real_samples(
+                slave_index=idx, value_reference=ref[o], from_step=0, sample_count=n + 1
+            )[2]
+        )
+        for o in ("pitch", "tension", "rho")
+    }
+    times = (
+        np.array(
+            obs.time_series_real_samples(
+                slave_index=idx, value_reference=ref["pitch"], from_step=0, sample_count=n + 1
+            )[0]
+        )
+        * 1e-9
+    )
     del ex
     mine = load_ssp(ssp, tmp_path / "unpacked")
     mine.stop_s, mine.algorithm, mine.record = n * sc.step_s, "jacobi", ["tether.rho"]
@@ -168,26 +255,53 @@ def test_libcosim_runs_the_exported_default_ssp_like_our_master(fmus, tmp_path):
 
 def test_fmpy_command_line_simulates_tethersat(fmus, tmp_path):
     out = tmp_path / "out.csv"
-    r = subprocess.run([sys.executable, "-m", "fmpy.cli", "simulate", str(fmus["TetherSat"]),
-                        "--stop-time", "600", "--output-interval", "10", "--start-values",
-                        "l_u", "60000", "--output-variables", "pitch", "tension",
-                        "--output-file", str(out)], capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "fmpy.cli",
+            "simulate",
+            str(fmus["TetherSat"]),
+            "--stop-time",
+            "600",
+            "--output-interval",
+            "10",
+            "--start-values",
+            "l_u",
+            "60000",
+            "--output-variables",
+            "pitch",
+            "tension",
+            "--output-file",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     data = np.genfromtxt(out, delimiter=",", names=True)
-    ref = simulate_fmu(str(fmus["TetherSat"]), stop_time=600.0, output_interval=10.0,
-                       start_values={"l_u": 60e3}, output=["pitch", "tension"])
+    ref = simulate_fmu(
+        str(fmus["TetherSat"]),
+        stop_time=600.0,
+        output_interval=10.0,
+        start_values={"l_u": 60e3},
+        output=["pitch", "tension"],
+    )
     np.testing.assert_allclose(data["pitch"], ref["pitch"], rtol=1e-12)
     assert len(data) == 61
 
 
-def test_fmu_binary_is_the_front_that_links_libpython_and_loads_pythonfmu_beside_it(fmus,
-                                                                                     tmp_path):
+def test_fmu_binary_is_the_front_that_links_libpython_and_loads_pythonfmu_beside_it(fmus, tmp_path):
     d = unzip(fmus["TetherSat"], tmp_path / "T")
     readelf = shutil.which("readelf")
     if readelf is None:
         pytest.skip("no readelf")
-    dyn = subprocess.run([readelf, "-d", str(d / "binaries/linux64/TetherSat.so")],
-                         capture_output=True, text=True, check=True).stdout
+    dyn = subprocess.run(
+        [readelf, "-d", str(d / "binaries/linux64/TetherSat.so")],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
     assert "libpython3." in dyn
     assert (d / "binaries/linux64/TetherSat_pythonfmu.so").exists()
-    assert not (d / "binaries/win64").exists()        # no binary without the front's checks
+    assert not (d / "binaries/win64").exists()  # no binary without the front's checks

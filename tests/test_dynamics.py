@@ -1,16 +1,16 @@
 """Analytic limits, conservation laws and cross-checks of the equations of motion."""
+
 import math
 
 import numpy as np
 import pytest
+from conftest import case
 
 from tethersat.analysis import spectrum_peaks
 from tethersat.dynamics import Coefficients, derivatives, jacobi_integral, no_air, rhs, rhs_inplane
 from tethersat.integrate import dop853, rk4
 from tethersat.simulation import DEFAULT_INTERNAL_STEP_S, initial_state, simulate
 from tethersat.stability import equilibrium, linear_analysis
-
-from conftest import case
 
 
 def test_jacobi_integral_is_conserved_without_drag_at_e_zero():
@@ -20,22 +20,22 @@ def test_jacobi_integral_is_conserved_without_drag_at_e_zero():
     J = jacobi_integral(run.states, p.Pi_s)
     drift = np.abs(J - J[0]).max() / abs(J[0])
     assert drift < 1e-9
-    assert drift > 0.0   # a real integration, not a frozen state
+    assert drift > 0.0  # a real integration, not a frozen state
 
 
 def test_no_drag_libration_is_the_linear_mode_and_out_of_plane_mode_at_2(us76):
     p = case(60, aero=False)
     s0 = list(equilibrium(p, None).state)
-    s0[1] += 100.0 / p.length_m          # in-plane offset: libration
-    s0[2] += 100.0 / p.length_m          # out-of-plane offset: roll
+    s0[1] += 100.0 / p.length_m  # in-plane offset: libration
+    s0[2] += 100.0 / p.length_m  # out-of-plane offset: roll
     run = simulate(p, orbits=40, output_step_s=20.0, state0=s0)
-    (fy, _), = spectrum_peaks(run.t, run.states[:, 1], n_peaks=1, min_freq=0.5)
-    (fz, _), = spectrum_peaks(run.t, run.states[:, 2], n_peaks=1, min_freq=0.5)
+    ((fy, _),) = spectrum_peaks(run.t, run.states[:, 1], n_peaks=1, min_freq=0.5)
+    ((fz, _),) = spectrum_peaks(run.t, run.states[:, 2], n_peaks=1, min_freq=0.5)
     # sqrt(3) (Sec. II) lowered by the Coriolis coupling to the stretch mode, ~ 1 - 2/Pi_s
     lib = linear_analysis(p, us76).libration.eigenvalue.imag
     assert lib == pytest.approx(math.sqrt(3) * (1 - 2 / p.Pi_s), rel=5e-4)
     assert fy == pytest.approx(lib, rel=2e-3)
-    assert fz == pytest.approx(2.0, rel=2e-3)              # Sec. I: 2 omega
+    assert fz == pytest.approx(2.0, rel=2e-3)  # Sec. I: 2 omega
 
 
 def test_elastic_frequency_is_sqrt_of_pi_s_plus_3_without_drag():
@@ -43,9 +43,8 @@ def test_elastic_frequency_is_sqrt_of_pi_s_plus_3_without_drag():
     p = case(60, aero=False)
     eq = equilibrium(p, None)
     s0 = (eq.x * 1.0001, eq.y, 0.0, 0.0, 0.0, 0.0)
-    run = simulate(p, duration_s=3.0 / p.omega, output_step_s=0.5, internal_step_s=0.25,
-                   state0=s0)
-    (f, _), = spectrum_peaks(run.t, run.states[:, 0], n_peaks=1, min_freq=5.0, pad=32)
+    run = simulate(p, duration_s=3.0 / p.omega, output_step_s=0.5, internal_step_s=0.25, state0=s0)
+    ((f, _),) = spectrum_peaks(run.t, run.states[:, 0], n_peaks=1, min_freq=5.0, pad=32)
     assert f == pytest.approx(math.sqrt(p.Pi_s + 3.0), rel=3e-3)
 
 
@@ -64,8 +63,13 @@ def test_3d_model_at_zero_inclination_equals_the_inplane_model(us76):
 
 
 def test_batched_rhs_equals_one_point_at_a_time(us76):
-    ps = [case(L, m, e, i) for L in (60, 90) for m in (500.0, 1000.0) for e in (0, 1e-3)
-          for i in (0.0, 1.0)]
+    ps = [
+        case(L, m, e, i)
+        for L in (60, 90)
+        for m in (500.0, 1000.0)
+        for e in (0, 1e-3)
+        for i in (0.0, 1.0)
+    ]
     kb = Coefficients.stack(ps)
     states = np.array([equilibrium(p, us76).state for p in ps]) + 1e-4
     batched = rhs(1.3, states, kb, us76.delta_array)
@@ -76,21 +80,28 @@ def test_batched_rhs_equals_one_point_at_a_time(us76):
 def test_rk4_converges_at_fourth_order(us76):
     p = case(90, e=1.5e-4, i_rad=1.2)
     k = Coefficients.of(p)
-    s0, _ = initial_state(p, us76, 100.0)   # on the orbiter's ellipse: the tether stays taut
+    s0, _ = initial_state(p, us76, 100.0)  # on the orbiter's ellipse: the tether stays taut
     ref = dop853((0.0, 2.0), s0, k, us76.delta, rtol=1e-13, atol=1e-15).y[:, -1]
     errs = []
     for n in (40, 80, 160):
         out = np.array(rk4(0.0, s0, 2.0 / n, n, k, us76.delta))
         errs.append(np.abs(out - ref).max())
     orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
-    assert np.all(orders > 3.8) and np.all(orders < 4.6)   # 4, pre-asymptotic at these h
+    assert np.all(orders > 3.8) and np.all(orders < 4.6)  # 4, pre-asymptotic at these h
 
 
 def test_default_step_matches_dop853_over_eleven_orbits(us76):
     p = case(100, e=1.5e-4, i_rad=math.pi / 2)
     run = simulate(p, orbits=11, output_step_s=600.0)
-    ref = dop853((0.0, run.t[-1]), run.states[0], Coefficients.of(p), us76.delta,
-                 t_eval=run.t, rtol=1e-11, atol=1e-13)
+    ref = dop853(
+        (0.0, run.t[-1]),
+        run.states[0],
+        Coefficients.of(p),
+        us76.delta,
+        t_eval=run.t,
+        rtol=1e-11,
+        atol=1e-13,
+    )
     err = np.abs(run.states[:, :3] - ref.y.T[:, :3]).max()
     assert err < 1e-6 * np.abs(run.states[:, :3]).max()
     assert DEFAULT_INTERNAL_STEP_S == 5.0

@@ -1,4 +1,5 @@
 """The FMUs: build, validate, match the core, state, errors, independence (FMI 2.0 CS)."""
+
 import math
 import re
 import subprocess
@@ -16,7 +17,7 @@ from tethersat.cosim.master import Component, Connection, Master, System
 from tethersat.fmu.build import private_package
 from tethersat.fmu.tables import DEFAULT_EXPERIMENTS, SPECS
 
-W = math.sqrt(3.986004418e14 / 6.5779e6 ** 3)
+W = math.sqrt(3.986004418e14 / 6.5779e6**3)
 ELEVEN_ORBITS_S = 2 * math.pi * 11 / W
 
 
@@ -25,6 +26,7 @@ class Slave:
 
     def __init__(self, fmu, name="a"):
         from tethersat.cosim.master import _Instance
+
         self.log = []
         self.inst = _Instance(Component(name, fmu), extract(str(fmu)), self.log)
         self.s = self.inst.slave
@@ -67,10 +69,13 @@ def test_fmu_validates_with_no_problem_and_is_self_describing(fmus, name):
     pkg = private_package(name, md.guid)
     assert f"resources/{pkg}/dynamics.py" in names and f"resources/{pkg}/fmu/models.py" in names
     # only what it runs: no command line, master, report or sweeps, no stray copy of tethersat
-    assert not any(n.startswith(("resources/tethersat/", f"resources/{pkg}/cosim/"))
-                   or n.endswith(("/cli.py", "/reproduce.py", "/fmu/build.py")) for n in names)
+    assert not any(
+        n.startswith(("resources/tethersat/", f"resources/{pkg}/cosim/"))
+        or n.endswith(("/cli.py", "/reproduce.py", "/fmu/build.py"))
+        for n in names
+    )
     assert f"CPython {sys.version_info.major}.{sys.version_info.minor}" in requirements
-    for lib in ("numpy", "scipy"):       # a range: lower and upper bound
+    for lib in ("numpy", "scipy"):  # a range: lower and upper bound
         assert re.search(rf"^{lib}(?=.*>=\d)(?=.*<\d)", requirements, re.M), requirements
     assert icon.startswith(b"\x89PNG\r\n") and 'src="../model.png"' in doc
     assert md.author and md.license == "MIT" and "Copyright" in xml.get("copyright")
@@ -98,33 +103,59 @@ def test_tethersat_declares_true_output_dependencies(fmus):
 @pytest.mark.parametrize("length_km, e, inc_deg", [(60, 0.0, 0.0), (100, 1.5e-4, 90.0)])
 def test_tethersat_alone_matches_tethersat_simulate(fmus, tmp_path, length_km, e, inc_deg):
     out = tmp_path / "cli"
-    r = subprocess.run([sys.executable, "-m", "tethersat", "simulate", "--length-km",
-                        str(length_km), "--mass-kg", "500", "--eccentricity", str(e),
-                        "--inclination-deg", str(inc_deg), "--out", str(out)],
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "tethersat",
+            "simulate",
+            "--length-km",
+            str(length_km),
+            "--mass-kg",
+            "500",
+            "--eccentricity",
+            str(e),
+            "--inclination-deg",
+            str(inc_deg),
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     cli = np.genfromtxt(out / "results.csv", delimiter=",", names=True)
-    dy0 = 100.0 if inc_deg == 0 else 0.0            # the CLI's docs/model.md default
-    res = simulate_fmu(str(fmus["TetherSat"]), stop_time=cli["time_s"][-1], output_interval=10.0,
-                       start_values={"l_u": length_km * 1e3, "e": e, "i": math.radians(inc_deg),
-                                     "dy0": dy0}, output=["pitch", "roll", "tension"])
+    dy0 = 100.0 if inc_deg == 0 else 0.0  # the CLI's docs/model.md default
+    res = simulate_fmu(
+        str(fmus["TetherSat"]),
+        stop_time=cli["time_s"][-1],
+        output_interval=10.0,
+        start_values={"l_u": length_km * 1e3, "e": e, "i": math.radians(inc_deg), "dy0": dy0},
+        output=["pitch", "roll", "tension"],
+    )
     np.testing.assert_allclose(res["time"], cli["time_s"], rtol=0, atol=1e-9)
     for fmu_name, col in [("pitch", "pitch_rad"), ("roll", "roll_rad"), ("tension", "tension_N")]:
         scale = max(np.abs(cli[col]).max(), 1e-300)
         assert np.abs(res[fmu_name] - cli[col]).max() <= 1e-9 * scale, fmu_name
     if inc_deg:
-        assert np.abs(cli["roll_rad"]).max() > 1e-4     # the comparison covered a real roll
+        assert np.abs(cli["roll_rad"]).max() > 1e-4  # the comparison covered a real roll
 
 
 def coupled(fmus, e0=1.5e-4, l_u=100e3):
     return System(
-        [Component("orbit", fmus["Orbit"], {"e0": e0}),
-         Component("tether", fmus["TetherSat"], {"l_u": l_u, "external_atmosphere": True}),
-         Component("atm", fmus["Atmosphere"], {})],
-        [Connection("orbit", "e", "tether", "e"), Connection("orbit", "i", "tether", "i"),
-         Connection("tether", "altitude", "atm", "altitude"),
-         Connection("atm", "rho", "tether", "rho"),
-         Connection("atm", "drho_dh", "tether", "drho_dh")])
+        [
+            Component("orbit", fmus["Orbit"], {"e0": e0}),
+            Component("tether", fmus["TetherSat"], {"l_u": l_u, "external_atmosphere": True}),
+            Component("atm", fmus["Atmosphere"], {}),
+        ],
+        [
+            Connection("orbit", "e", "tether", "e"),
+            Connection("orbit", "i", "tether", "i"),
+            Connection("tether", "altitude", "atm", "altitude"),
+            Connection("atm", "rho", "tether", "rho"),
+            Connection("atm", "drho_dh", "tether", "drho_dh"),
+        ],
+    )
 
 
 def test_three_coupled_fmus_match_tethersat_alone(fmus):
@@ -134,8 +165,8 @@ def test_three_coupled_fmus_match_tethersat_alone(fmus):
     assert ra.error is None and rc.error is None
     amp_a, amp_c = np.ptp(ra["tether.pitch"]), np.ptp(rc["tether.pitch"])
     assert abs(amp_c / amp_a - 1.0) < 1e-4
-    assert amp_a > 0.1                                  # the unstable 100 km case: a real swing
-    assert not np.array_equal(ra["tether.pitch"], rc["tether.pitch"])   # two distinct paths
+    assert amp_a > 0.1  # the unstable 100 km case: a real swing
+    assert not np.array_equal(ra["tether.pitch"], rc["tether.pitch"])  # two distinct paths
     assert 1e-7 < rc["atm.rho"].min() < rc["atm.rho"].max() < 1e-6
 
 
@@ -175,7 +206,7 @@ def test_bad_parameter_is_refused_when_set_with_its_name_value_and_range(fmus):
     with pytest.raises(FMICallException, match="error"):
         sl.s.setReal([sl.vr("m")], [-1.0])
     assert "m must be in (0, 1000000] kg, got -1" in sl.messages()
-    sl.s.exitInitializationMode()                          # the default m stays: still usable
+    sl.s.exitInitializationMode()  # the default m stays: still usable
     assert sl.s.getReal([sl.vr("m")]) == [500.0]
 
 
@@ -189,12 +220,15 @@ def test_too_long_tether_fails_initialization(fmus):
     assert "length_m must be in (0, 118275] m" in sl.messages()
 
 
-@pytest.mark.parametrize("name, value, needle", [
-    ("rho", math.nan, "rho must be in [0, inf] kg/m3, got nan"),
-    ("i", 4.0, "i must be in [0, 3.141592653589793] rad, got 4"),
-    ("e", math.nan, "e must be in [0, 0.01], got nan"),
-    ("drho_dh", math.inf, "drho_dh must be a finite number, got inf"),
-])
+@pytest.mark.parametrize(
+    "name, value, needle",
+    [
+        ("rho", math.nan, "rho must be in [0, inf] kg/m3, got nan"),
+        ("i", 4.0, "i must be in [0, 3.141592653589793] rad, got 4"),
+        ("e", math.nan, "e must be in [0, 0.01], got nan"),
+        ("drho_dh", math.inf, "drho_dh must be a finite number, got inf"),
+    ],
+)
 def test_an_input_out_of_its_range_is_refused_and_nothing_changes(fmus, name, value, needle):
     sl = Slave(fmus["TetherSat"])
     sl.init(l_u=60e3, external_atmosphere=True, rho=3.26e-9 * 1.225, drho_dh=-5e-14)
@@ -203,10 +237,10 @@ def test_an_input_out_of_its_range_is_refused_and_nothing_changes(fmus, name, va
     with pytest.raises(FMICallException, match="error"):
         sl.s.setReal([sl.vr(name)], [value])
     assert needle in sl.messages()
-    assert sl.real("x", "y", name) == before              # nothing computed is lost
+    assert sl.real("x", "y", name) == before  # nothing computed is lost
     ref = Slave(fmus["TetherSat"], "ref")
     ref.init(l_u=60e3, external_atmosphere=True, rho=3.26e-9 * 1.225, drho_dh=-5e-14)
-    assert run_steps(sl, 30.0, 2) == run_steps(ref, 0.0, 5)[3:]   # and it runs on as if never
+    assert run_steps(sl, 30.0, 2) == run_steps(ref, 0.0, 5)[3:]  # and it runs on as if never
     sl.s.terminate()
 
 
@@ -217,7 +251,7 @@ def test_a_step_the_physics_cannot_take_is_a_logged_discard_and_the_state_is_kep
     before = sl.real("x", "y")
     saved = sl.s.getFMUstate()
     discarded = False
-    for sign in (1.0, -1.0):     # rho + drho_dh (h - h_k) < 0 on one side of h_k
+    for sign in (1.0, -1.0):  # rho + drho_dh (h - h_k) < 0 on one side of h_k
         sl.inst.set("drho_dh", sign, 30.0)
         try:
             sl.s.doStep(30.0, 10.0)
@@ -229,7 +263,7 @@ def test_a_step_the_physics_cannot_take_is_a_logged_discard_and_the_state_is_kep
     assert discarded
     assert "must be >= 0; the state stays at t = 30.0 s" in sl.messages()
     assert sl.real("x", "y") == before
-    assert sl.s.getRealStatus(2) == 30.0                   # fmi2LastSuccessfulTime
+    assert sl.s.getRealStatus(2) == 30.0  # fmi2LastSuccessfulTime
 
 
 def test_atmosphere_refuses_an_altitude_outside_its_range(fmus):
@@ -268,24 +302,30 @@ def test_reset_returns_to_a_fresh_instance(fmus):
 
 def test_orbit_fmu_gives_the_relative_ellipse_and_the_oblate_earth(fmus):
     R0, T = 6.5779e6, 5309.35642064867
-    res = simulate_fmu(str(fmus["Orbit"]), stop_time=T, output_interval=10.0,
-                       start_values={"e0": 1e-3})
-    assert res["x_B"][0] == pytest.approx(1e-3 * R0, rel=1e-12)          # perigee at t = 0
-    assert res["y_B"].min() == pytest.approx(-2e-3 * R0, rel=1e-4)       # Eq. (4)
+    res = simulate_fmu(
+        str(fmus["Orbit"]), stop_time=T, output_interval=10.0, start_values={"e0": 1e-3}
+    )
+    assert res["x_B"][0] == pytest.approx(1e-3 * R0, rel=1e-12)  # perigee at t = 0
+    assert res["y_B"].min() == pytest.approx(-2e-3 * R0, rel=1e-4)  # Eq. (4)
     assert np.ptp(res["altitude"]) == pytest.approx(2e-3 * R0, rel=1e-4)  # 2 e R0, equatorial
-    assert res["arg_latitude"][-1] == pytest.approx(0.0, abs=1e-9)          # mod 2 pi
-    assert res["arg_latitude"][-2] == pytest.approx(W * 5300.0, rel=1e-12)   # last grid point
-    polar = simulate_fmu(str(fmus["Orbit"]), stop_time=T, output_interval=10.0,
-                         start_values={"i0": math.pi / 2})
+    assert res["arg_latitude"][-1] == pytest.approx(0.0, abs=1e-9)  # mod 2 pi
+    assert res["arg_latitude"][-2] == pytest.approx(W * 5300.0, rel=1e-12)  # last grid point
+    polar = simulate_fmu(
+        str(fmus["Orbit"]), stop_time=T, output_interval=10.0, start_values={"i0": math.pi / 2}
+    )
     assert np.ptp(polar["altitude"]) == pytest.approx(6378137.0 - 6356752.3, rel=1e-4)  # a - b
 
 
 def test_a_message_is_filed_under_the_instance_that_logged_it(fmus):
     """fmpy's logger proxy calls the last-registered logger for every FMU: the master files
     each message under the instance name the FMU passes, so the reason reaches the right one."""
-    system = System([Component("atm", fmus["Atmosphere"], {}),
-                     Component("orbit", fmus["Orbit"], {})],          # orbit created last
-                    [Connection("orbit", "arg_latitude", "atm", "altitude")])
+    system = System(
+        [
+            Component("atm", fmus["Atmosphere"], {}),
+            Component("orbit", fmus["Orbit"], {}),
+        ],  # orbit created last
+        [Connection("orbit", "arg_latitude", "atm", "altitude")],
+    )
     res = Master(system, 10.0, record=["atm.rho"]).run(100.0)
     assert res.error.startswith("atm: fmi2SetReal(altitude) failed at t = 0.0 s")
     assert "FMU log: fmi2SetReal: altitude must be in [80000, 1000000] m, got 0" in res.error
@@ -305,9 +345,10 @@ def test_angles_show_in_degrees_lengths_in_km_with_a_default_experiment_of_its_o
         if v.name in ("altitude", "l_u", "R0"):
             assert v.displayUnit == "km", v.name
     start, stop, step = DEFAULT_EXPERIMENTS[name]
-    orbit = 2 * math.pi / W                              # one orbit at 200 km, independently
+    orbit = 2 * math.pi / W  # one orbit at 200 km, independently
     assert float(md.defaultExperiment.stopTime) == pytest.approx(
-        (11 if name == "TetherSat" else 1) * orbit, rel=1e-12)
+        (11 if name == "TetherSat" else 1) * orbit, rel=1e-12
+    )
     assert float(md.defaultExperiment.stepSize) == step == 10.0
 
 
@@ -315,6 +356,7 @@ def test_the_readme_states_the_host_rules_of_the_fmu_documentation(fmus):
     from pathlib import Path
 
     from tethersat.fmu.docs import HOST_RULES, host_rules_markdown
+
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
     assert host_rules_markdown() in readme
     with zipfile.ZipFile(fmus["TetherSat"]) as z:

@@ -4,6 +4,7 @@ a hang or a silently wrong number (FMI 2.0, sections 2.1.3 and 4.2.4).
 Each case runs in a process of its own (tests/fmu_probe.py, through fmpy's FMU2Slave), since a
 crash is what is tested for: a negative return code is a failure, and so is the timeout.
 """
+
 import json
 import math
 import subprocess
@@ -21,8 +22,12 @@ OK, DISCARD, ERROR = 0, 2, 3
 
 
 def probe(case, build_dir, timeout=300):
-    r = subprocess.run([sys.executable, str(PROBE), case, str(build_dir)], capture_output=True,
-                       text=True, timeout=timeout)
+    r = subprocess.run(
+        [sys.executable, str(PROBE), case, str(build_dir)],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
     assert r.returncode == 0, f"{case}: exit {r.returncode} (negative: a crash)\n{r.stderr[-3000:]}"
     assert "Traceback" not in r.stderr, r.stderr[-3000:]
     out = json.loads(r.stdout)
@@ -37,7 +42,7 @@ def test_invalid_value_references_and_types_are_errors_and_the_instance_goes_on(
     assert "TetherSat has no variable with value reference 999" in p["text"]
     assert "m (value reference 0) is a Real, not a Boolean" in p["text"]
     assert st["getReal x"] == st["reset"] == st["step after reset"] == OK
-    assert 9e4 < p["values"]["x"][0] < 1.1e5                     # a real position, not NaN
+    assert 9e4 < p["values"]["x"][0] < 1.1e5  # a real position, not NaN
 
 
 def test_setting_an_output_is_an_error_and_the_output_stays_computed(build_dir):
@@ -50,8 +55,14 @@ def test_setting_an_output_is_an_error_and_the_output_stays_computed(build_dir):
 def test_steps_that_are_not_finite_positive_or_at_the_fmu_time_are_errors(build_dir):
     p = probe("step_not_finite_or_negative", build_dir)
     st = p["status"]
-    for k in ("doStep h=inf", "doStep h=nan", "doStep h=-1", "doStep h=0",
-              "doStep t=5 (FMU at 0)", "doStep h=1e300"):
+    for k in (
+        "doStep h=inf",
+        "doStep h=nan",
+        "doStep h=-1",
+        "doStep h=0",
+        "doStep t=5 (FMU at 0)",
+        "doStep h=1e300",
+    ):
         assert st[k] == ERROR, k
     assert "communicationStepSize must be a finite number > 0 s, got inf" in p["text"]
     assert "currentCommunicationPoint must be the FMU's time 0 s, got 5 s" in p["text"]
@@ -66,7 +77,7 @@ def test_work_per_step_is_bounded(build_dir):
     assert st["set internal_step 1e-300"] == ERROR
     assert "internal_step must be in [0.01, 600] s, got 1e-300" in p["text"]
     assert st["set internal_step 0.01"] == st["exit"] == OK
-    assert st["doStep 1e5 s at 0.01 s"] == ERROR                 # 1e7 RK4 steps: refused
+    assert st["doStep 1e5 s at 0.01 s"] == ERROR  # 1e7 RK4 steps: refused
     assert "make the step at most 10000 s" in p["text"]
     assert st["doStep 10 s"] == OK
 
@@ -74,12 +85,16 @@ def test_work_per_step_is_bounded(build_dir):
 def test_state_bytes_and_pointers_that_are_not_ours_are_refused(build_dir):
     p = probe("garbage_state_bytes", build_dir)
     st = p["status"]
-    for k in ("garbage", "empty", "one bit flipped", "truncated", "Orbit's bytes",
-              "Orbit's state"):
+    for k in ("garbage", "empty", "one bit flipped", "truncated", "Orbit's bytes", "Orbit's state"):
         assert st[k] == ERROR, k
-    for needle in ("no \"tethersat-state\" format 1 tag", "too short", "checksum mismatch",
-                   "truncated or padded", "the state belongs to the FMU with GUID",
-                   "fmi2SetFMUstate: not a state of this FMU"):
+    for needle in (
+        'no "tethersat-state" format 1 tag',
+        "too short",
+        "checksum mismatch",
+        "truncated or padded",
+        "the state belongs to the FMU with GUID",
+        "fmi2SetFMUstate: not a state of this FMU",
+    ):
         assert needle in p["text"], needle
     assert st["own bytes"] == st["set own"] == OK
     assert len(p["values"]["after"]) == 2
@@ -89,28 +104,43 @@ def test_fixed_parameters_after_initialization_are_errors_and_change_nothing(bui
     p = probe("fixed_parameter_after_initialization", build_dir)
     st = p["status"]
     assert st["set l_u after init"] == st["set aero after init"] == ERROR
-    assert "l_u is a fixed parameter: it can be set only before fmi2ExitInitializationMode" \
+    assert (
+        "l_u is a fixed parameter: it can be set only before fmi2ExitInitializationMode"
         in p["text"]
+    )
     assert p["values"]["l_u"] == [60e3]
-    assert st["set input e after init"] == OK                    # inputs may change
+    assert st["set input e after init"] == OK  # inputs may change
     assert st["set Orbit e0 = nan after init"] == ERROR and st["Orbit step"] == OK
-    assert all(math.isfinite(v) for v in p["values"]["orbit"])   # no NaN under fmi2OK
+    assert all(math.isfinite(v) for v in p["values"]["orbit"])  # no NaN under fmi2OK
     assert p["values"]["orbit"][0] == 0.0
 
 
 def test_out_of_range_values_are_errors_naming_the_variable_value_and_range(build_dir):
     p = probe("out_of_range_values", build_dir)
     st, text = p["status"], p["text"]
-    for k in ("set m -1", "set m 0", "set i 4", "set rho nan", "set drho_dh inf", "set aero 5",
-              "exit with l_u 200 km", "atm set model 7", "atm set altitude 50 km"):
+    for k in (
+        "set m -1",
+        "set m 0",
+        "set i 4",
+        "set rho nan",
+        "set drho_dh inf",
+        "set aero 5",
+        "exit with l_u 200 km",
+        "atm set model 7",
+        "atm set altitude 50 km",
+    ):
         assert st[k] == ERROR, k
-    for needle in ("m must be in (0, 1000000] kg, got -1", "m must be in (0, 1000000] kg, got 0",
-                   "i must be in [0, 3.141592653589793] rad, got 4",
-                   "rho must be in [0, inf] kg/m3, got nan",
-                   "drho_dh must be a finite number, got inf",
-                   "aero must be fmi2True (1) or fmi2False (0), got 5",
-                   "length_m must be in (0, 118275] m", "model must be in [1, 2], got 7",
-                   "altitude must be in [80000, 1000000] m, got 50000"):
+    for needle in (
+        "m must be in (0, 1000000] kg, got -1",
+        "m must be in (0, 1000000] kg, got 0",
+        "i must be in [0, 3.141592653589793] rad, got 4",
+        "rho must be in [0, inf] kg/m3, got nan",
+        "drho_dh must be a finite number, got inf",
+        "aero must be fmi2True (1) or fmi2False (0), got 5",
+        "length_m must be in (0, 118275] m",
+        "model must be in [1, 2], got 7",
+        "altitude must be in [80000, 1000000] m, got 50000",
+    ):
         assert needle in text, needle
     # refused at exit, the instance is still in initialization mode: corrected, it starts
     assert st["set l_u 60 km"] == st["exit with l_u 60 km"] == OK
@@ -121,14 +151,32 @@ def test_out_of_range_values_are_errors_naming_the_variable_value_and_range(buil
 def test_calls_in_the_wrong_state_are_errors_and_reset_recovers(build_dir):
     p = probe("wrong_call_sequence", build_dir)
     st = p["status"]
-    for k in ("getReal before enter", "doStep before init", "exit before enter",
-              "terminate before init", "enter again", "setup in init mode",
-              "doStep in init mode", "exit again", "doStep after terminate", "terminate again",
-              "cancelStep"):
+    for k in (
+        "getReal before enter",
+        "doStep before init",
+        "exit before enter",
+        "terminate before init",
+        "enter again",
+        "setup in init mode",
+        "doStep in init mode",
+        "exit again",
+        "doStep after terminate",
+        "terminate again",
+        "cancelStep",
+    ):
         assert st[k] == ERROR, k
     assert "fmi2DoStep: not allowed while the instance is terminated" in p["text"]
-    for k in ("setup", "enter", "exit", "step", "terminate", "getReal after terminate", "reset",
-              "step after reset", "free"):
+    for k in (
+        "setup",
+        "enter",
+        "exit",
+        "step",
+        "terminate",
+        "getReal after terminate",
+        "reset",
+        "step after reset",
+        "free",
+    ):
         assert st[k] == OK, k
 
 
@@ -150,7 +198,7 @@ def test_fifty_failed_initializations_then_a_run_equal_to_a_clean_process(build_
     failed = probe("fifty_failed_initializations", build_dir)
     clean = probe("clean_good_run", build_dir)
     assert failed["text"].count("length_m must be in (0, 118275] m") == 50
-    assert failed["values"]["good"] == clean["values"]["good"]          # bit for bit
+    assert failed["values"]["good"] == clean["values"]["good"]  # bit for bit
     assert len(clean["values"]["good"]) == 30
 
 
@@ -167,8 +215,8 @@ def test_the_atmosphere_state_restored_into_a_fresh_instance_follows_its_input(b
     p = probe("atmosphere_state_into_fresh_instance", build_dir)
     v = p["values"]
     assert all(s == OK for s in p["status"].values()), p["status"]
-    assert v["rho restored"][0] == pytest.approx(5.604e-7, rel=1e-3)     # US76 at 100 km
-    assert v["rho at 300 km"][0] == pytest.approx(1.916e-11, rel=1e-3)   # not 100 km's
+    assert v["rho restored"][0] == pytest.approx(5.604e-7, rel=1e-3)  # US76 at 100 km
+    assert v["rho at 300 km"][0] == pytest.approx(1.916e-11, rel=1e-3)  # not 100 km's
     assert v["rho at 120 km"][0] == pytest.approx(2.222e-8, rel=1e-3)
 
 
@@ -176,8 +224,10 @@ def test_two_builds_of_the_same_sources_are_the_same_fmu(fmus, tmp_path):
     again = build_fmu("TetherSat", tmp_path)
     first = read_model_description(str(fmus["TetherSat"]))
     assert read_model_description(str(again)).guid == first.guid
-    assert again.read_bytes() == fmus["TetherSat"].read_bytes()          # byte for byte
-    assert "generationDateAndTime" not in zipfile.ZipFile(again).read("modelDescription.xml").decode()
+    assert again.read_bytes() == fmus["TetherSat"].read_bytes()  # byte for byte
+    assert (
+        "generationDateAndTime" not in zipfile.ZipFile(again).read("modelDescription.xml").decode()
+    )
     guids = {read_model_description(str(f)).guid for f in fmus.values()}
     assert len(guids) == 3
 
@@ -188,6 +238,7 @@ def test_a_changed_equation_gives_a_new_guid(tmp_path, monkeypatch):
     import shutil
 
     import tethersat.fmu.build as build
+
     src = build.package_dir()
     pkg = tmp_path / "tree" / "tethersat"
     shutil.copytree(src, pkg, ignore=shutil.ignore_patterns("__pycache__"))

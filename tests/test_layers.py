@@ -1,5 +1,6 @@
 """The layering: the core knows no FMI library; only fmu_src/ imports pythonfmu and only
 tethersat.cosim imports fmpy."""
+
 import ast
 import re
 import subprocess
@@ -19,7 +20,9 @@ sys.meta_path.insert(0, Block())
 
 
 def test_core_imports_and_runs_with_fmpy_and_pythonfmu_blocked():
-    code = BLOCK + """
+    code = (
+        BLOCK
+        + """
 import tethersat, tethersat.params, tethersat.atmosphere, tethersat.earth, tethersat.dynamics
 import tethersat.stability, tethersat.perturbation, tethersat.integrate, tethersat.simulation
 import tethersat.analysis, tethersat.reproduce, tethersat.cli, tethersat.fmu.models
@@ -28,6 +31,7 @@ from tethersat.params import SystemParams
 r = simulate(SystemParams(length_m=60e3), orbits=0.1)
 print(len(r.time_s))
 """
+    )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert int(r.stdout) == 55
@@ -49,23 +53,36 @@ def test_fmi_imports_stay_in_their_layer():
         assert not found or (found == {"fmpy"} and "cosim" in f.parts), f"{f}: {found}"
     # pythonfmu only in the glue; the slave scripts only name their model
     assert fmi_imports(ROOT / "fmu_src" / "_slave_base.py") == {"pythonfmu"}
-    slaves = [f for f in (ROOT / "fmu_src").glob("*.py")
-              if f.name not in ("__init__.py", "_slave_base.py")]
+    slaves = [
+        f
+        for f in (ROOT / "fmu_src").glob("*.py")
+        if f.name not in ("__init__.py", "_slave_base.py")
+    ]
     assert len(slaves) == 3 and not any(fmi_imports(f) for f in slaves)
 
 
 # a document with its folder (docs/model.md), a capitalised one (README.md), a benchmark; in
 # markdown also a bare sibling (reproduction.md)
-REFERENCE = re.compile(r"(?<![\w/.-])((?:[\w-]+/)+[\w-]+\.md|[A-Z][\w-]*\.md|"
-                       r"benchmarks/[\w-]+\.py)\b")
+REFERENCE = re.compile(
+    r"(?<![\w/.-])((?:[\w-]+/)+[\w-]+\.md|[A-Z][\w-]*\.md|"
+    r"benchmarks/[\w-]+\.py)\b"
+)
 SIBLING = re.compile(r"\]\(([\w-]+\.md)\)")
 
 
 def test_every_document_and_benchmark_the_sources_name_is_in_the_repository():
-    files = [ROOT / "README.md", *ROOT.glob("docs/*.md"), *ROOT.glob("tethersat/**/*.py"),
-             *ROOT.glob("fmu_src/*.py"), *ROOT.glob("tests/*.py"), *ROOT.glob("tools/*.py"),
-             *ROOT.glob("benchmarks/*.py"), *ROOT.glob("scenarios/*.toml"),
-             *ROOT.glob("sweeps/*.toml"), ROOT / "pyproject.toml"]
+    files = [
+        ROOT / "README.md",
+        *ROOT.glob("docs/*.md"),
+        *ROOT.glob("tethersat/**/*.py"),
+        *ROOT.glob("fmu_src/*.py"),
+        *ROOT.glob("tests/*.py"),
+        *ROOT.glob("tools/*.py"),
+        *ROOT.glob("benchmarks/*.py"),
+        *ROOT.glob("scenarios/*.toml"),
+        *ROOT.glob("sweeps/*.toml"),
+        ROOT / "pyproject.toml",
+    ]
     missing, seen = [], 0
     for f in files:
         text = f.read_text()
@@ -76,4 +93,4 @@ def test_every_document_and_benchmark_the_sources_name_is_in_the_repository():
             if not any((base / ref).exists() for base in (ROOT, f.parent, ROOT / "docs")):
                 missing.append(f"{f.relative_to(ROOT)}: {ref}")
     assert not missing
-    assert seen > 20          # the pattern finds the references (docs/model.md, README.md, ...)
+    assert seen > 20  # the pattern finds the references (docs/model.md, README.md, ...)

@@ -1,9 +1,11 @@
 """Hypothesis properties: parameter validation and the slack tether."""
+
 import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from tethersat.dynamics import Coefficients, derivatives, no_air
 from tethersat.errors import ParameterError
@@ -24,8 +26,12 @@ def test_eccentricity_outside_first_order_range_is_refused(e):
         SystemParams(eccentricity=e, length_m=50e3)
 
 
-@given(L=st.floats(1e3, 118e3), m=st.floats(50.0, 5000.0), e=st.floats(0.0, 0.01),
-       i=st.floats(0.0, math.pi))
+@given(
+    L=st.floats(1e3, 118e3),
+    m=st.floats(50.0, 5000.0),
+    e=st.floats(0.0, 0.01),
+    i=st.floats(0.0, math.pi),
+)
 def test_valid_parameters_keep_the_subsatellite_in_the_atmosphere_table(L, m, e, i):
     try:
         p = SystemParams(mass_kg=m, length_m=L, eccentricity=e, inclination_rad=i)
@@ -38,8 +44,7 @@ def test_valid_parameters_keep_the_subsatellite_in_the_atmosphere_table(L, m, e,
 
 
 @settings(max_examples=200)
-@given(x=st.floats(-1.5, 1.5), y=st.floats(-1.5, 1.5), z=st.floats(-1.5, 1.5),
-       t=st.floats(0, 70))
+@given(x=st.floats(-1.5, 1.5), y=st.floats(-1.5, 1.5), z=st.floats(-1.5, 1.5), t=st.floats(0, 70))
 def test_slack_tether_carries_no_tension_and_taut_tether_only_pulls(x, y, z, t):
     p = SystemParams(length_m=60e3, aero=False)
     k = Coefficients.of(p)
@@ -53,5 +58,5 @@ def test_slack_tether_carries_no_tension_and_taut_tether_only_pulls(x, y, z, t):
         assert fx == 0.0 and fy == 0.0 and fz == 0.0
     else:
         radial = (fx * x + fy * y + fz * z) / l
-        assert radial == pytest.approx(-p.Pi_s * (l - 1.0), rel=1e-9)   # toward the orbiter
+        assert radial == pytest.approx(-p.Pi_s * (l - 1.0), rel=1e-9)  # toward the orbiter
         assert np.hypot(np.hypot(fx, fy), fz) == pytest.approx(abs(radial), rel=1e-9)

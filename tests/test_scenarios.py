@@ -1,4 +1,5 @@
 """Scenario files, the master, SSP round trip, bad files and failures mid-run."""
+
 import json
 import math
 import subprocess
@@ -18,8 +19,9 @@ SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
 
 
 def tethersat(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "tethersat", *args], capture_output=True,
-                          text=True, cwd=cwd)
+    return subprocess.run(
+        [sys.executable, "-m", "tethersat", *args], capture_output=True, text=True, cwd=cwd
+    )
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
@@ -27,7 +29,7 @@ def test_every_scenario_checks_and_runs(path, build_dir, tmp_path):
     r = tethersat("check", str(path), "--build-dir", str(build_dir))
     assert r.returncode == 0, r.stderr
     sc = load(path, build_dir)
-    sc.stop_s = 1200.0                                       # shortened: 2 % of 11 orbits
+    sc.stop_s = 1200.0  # shortened: 2 % of 11 orbits
     summ = run_scenario(sc, tmp_path, progress=False)
     assert "error" not in summ
     for f in ("results.csv", "summary.json", "report.html"):
@@ -44,8 +46,8 @@ def test_fig4_pair_shows_growth_and_the_effect_of_eccentricity(build_dir):
         runs[name] = res["tether.pitch"] - res["tether.pitch"][0]
     a = np.abs(runs["fig4_circular"])
     n = len(a) // 11
-    assert a[-n:].max() > 2.0 * a[:n].max()                  # e = 0: grows over 11 orbits
-    assert np.abs(runs["fig4_eccentric"]).max() > 3.0 * a.max()   # "several times larger"
+    assert a[-n:].max() > 2.0 * a[:n].max()  # e = 0: grows over 11 orbits
+    assert np.abs(runs["fig4_eccentric"]).max() > 3.0 * a.max()  # "several times larger"
 
 
 def test_default_scenario_toml_and_exported_ssp_agree(build_dir, tmp_path):
@@ -64,12 +66,14 @@ def test_default_scenario_toml_and_exported_ssp_agree(build_dir, tmp_path):
 
 def test_run_cli_on_an_ssp_gives_the_toml_summary(build_dir, tmp_path):
     toml = ROOT / "scenarios" / "fig3_circular.toml"
-    r1 = tethersat("export-ssp", str(toml), "-o", str(tmp_path / "f3.ssp"), "--build-dir",
-                   str(build_dir))
+    r1 = tethersat(
+        "export-ssp", str(toml), "-o", str(tmp_path / "f3.ssp"), "--build-dir", str(build_dir)
+    )
     assert r1.returncode == 0, r1.stderr
     r2 = tethersat("run", str(tmp_path / "f3.ssp"), "--json", "--out", str(tmp_path / "a"))
-    r3 = tethersat("run", str(toml), "--json", "--out", str(tmp_path / "b"), "--build-dir",
-                   str(build_dir))
+    r3 = tethersat(
+        "run", str(toml), "--json", "--out", str(tmp_path / "b"), "--build-dir", str(build_dir)
+    )
     assert r2.returncode == 0 and r3.returncode == 0, r2.stderr + r3.stderr
     s2, s3 = json.loads(r2.stdout), json.loads(r3.stdout)
     assert s2 == s3
@@ -79,24 +83,41 @@ def test_run_cli_on_an_ssp_gives_the_toml_summary(build_dir, tmp_path):
 
 
 BAD = {
-    "unknown_key": ('[experiment]\nstop_s = 100\nstep_s = 10\nfoo = 1\n'
-                    '[components.t]\nfmu = "TetherSat"\n', "experiment: unknown key 'foo'"),
-    "wrong_type": ('[experiment]\nstop_s = "long"\nstep_s = 10\n'
-                   '[components.t]\nfmu = "TetherSat"\n', "experiment.stop_s: expected int/float"),
-    "unknown_variable": ('record = ["t.pitch"]\n[experiment]\nstop_s = 100\nstep_s = 10\n'
-                         '[components.t]\nfmu = "TetherSat"\nparameters = { mass = 3.0 }\n',
-                         "t.mass: no such variable in TetherSat.fmu"),
-    "connected_twice": ('connections = [["o.e", "t.e"], ["o.i", "t.e"]]\n'
-                        '[experiment]\nstop_s = 100\nstep_s = 10\n[components.t]\n'
-                        'fmu = "TetherSat"\n[components.o]\nfmu = "Orbit"\n',
-                        "input t.e is connected twice"),
-    "output_to_output": ('connections = [["o.e", "t.pitch"]]\n[experiment]\nstop_s = 100\n'
-                         'step_s = 10\n[components.t]\nfmu = "TetherSat"\n[components.o]\n'
-                         'fmu = "Orbit"\n', "t.pitch is an output, the connection needs an input"),
-    "out_of_range": ('[experiment]\nstop_s = 100\nstep_s = 10\n[components.o]\nfmu = "Orbit"\n'
-                     'parameters = { e0 = 0.5 }\n', "o.e0 = 0.5 is out of range [0, 0.01]"),
-    "physics": ('[experiment]\nstop_s = 100\nstep_s = 10\n[components.t]\nfmu = "TetherSat"\n'
-                'parameters = { l_u = 150e3 }\n', "components.t.parameters: length_m="),
+    "unknown_key": (
+        '[experiment]\nstop_s = 100\nstep_s = 10\nfoo = 1\n[components.t]\nfmu = "TetherSat"\n',
+        "experiment: unknown key 'foo'",
+    ),
+    "wrong_type": (
+        '[experiment]\nstop_s = "long"\nstep_s = 10\n[components.t]\nfmu = "TetherSat"\n',
+        "experiment.stop_s: expected int/float",
+    ),
+    "unknown_variable": (
+        'record = ["t.pitch"]\n[experiment]\nstop_s = 100\nstep_s = 10\n'
+        '[components.t]\nfmu = "TetherSat"\nparameters = { mass = 3.0 }\n',
+        "t.mass: no such variable in TetherSat.fmu",
+    ),
+    "connected_twice": (
+        'connections = [["o.e", "t.e"], ["o.i", "t.e"]]\n'
+        "[experiment]\nstop_s = 100\nstep_s = 10\n[components.t]\n"
+        'fmu = "TetherSat"\n[components.o]\nfmu = "Orbit"\n',
+        "input t.e is connected twice",
+    ),
+    "output_to_output": (
+        'connections = [["o.e", "t.pitch"]]\n[experiment]\nstop_s = 100\n'
+        'step_s = 10\n[components.t]\nfmu = "TetherSat"\n[components.o]\n'
+        'fmu = "Orbit"\n',
+        "t.pitch is an output, the connection needs an input",
+    ),
+    "out_of_range": (
+        '[experiment]\nstop_s = 100\nstep_s = 10\n[components.o]\nfmu = "Orbit"\n'
+        "parameters = { e0 = 0.5 }\n",
+        "o.e0 = 0.5 is out of range [0, 0.01]",
+    ),
+    "physics": (
+        '[experiment]\nstop_s = 100\nstep_s = 10\n[components.t]\nfmu = "TetherSat"\n'
+        "parameters = { l_u = 150e3 }\n",
+        "components.t.parameters: length_m=",
+    ),
 }
 
 
@@ -118,13 +139,15 @@ def test_fmu_failing_mid_run_keeps_partial_results_and_says_where(build_dir, tmp
     # the argument of latitude (0 .. 2 pi) fed into the inclination input (0 .. pi) becomes
     # invalid half an orbit in: TetherSat refuses the input (fmi2Error from fmi2SetReal)
     f = tmp_path / "fails.toml"
-    f.write_text('connections = [["o.arg_latitude", "t.i"]]\n[experiment]\nstop_orbits = 1\n'
-                 'step_s = 10\n[components.o]\nfmu = "Orbit"\n[components.t]\n'
-                 'fmu = "TetherSat"\nparameters = { l_u = 60e3 }\n')
+    f.write_text(
+        'connections = [["o.arg_latitude", "t.i"]]\n[experiment]\nstop_orbits = 1\n'
+        'step_s = 10\n[components.o]\nfmu = "Orbit"\n[components.t]\n'
+        'fmu = "TetherSat"\nparameters = { l_u = 60e3 }\n'
+    )
     r = tethersat("run", str(f), "--build-dir", str(build_dir), "--out", str(tmp_path / "o"))
     assert r.returncode == 1
     # Gauss-Seidel: the orbit steps first, so the step from 2650 s sees i = omega * 2660 s > pi
-    w = math.sqrt(3.986004418e14 / 6.5779e6 ** 3)
+    w = math.sqrt(3.986004418e14 / 6.5779e6**3)
     assert w * 2650 < math.pi < w * 2660
     assert "t: fmi2SetReal failed at t = 2650.0 s" in r.stderr
     assert "status 3 (error)" in r.stderr

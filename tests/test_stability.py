@@ -1,13 +1,18 @@
 """Eq. (12) against a finite-difference Jacobian; Routh discriminant; equilibrium."""
+
 import numpy as np
 import pytest
+from conftest import case
 
 from tethersat.dynamics import rhs_inplane
 from tethersat.perturbation import jacobians
-from tethersat.stability import (characteristic_matrix, equilibrium, linear_analysis,
-                                 routh_discriminant, state_matrix)
-
-from conftest import case
+from tethersat.stability import (
+    characteristic_matrix,
+    equilibrium,
+    linear_analysis,
+    routh_discriminant,
+    state_matrix,
+)
 
 
 def fd_jacobian(f, x0, h=1e-7):
@@ -35,8 +40,7 @@ def test_equilibrium_is_a_rest_point(us76):
     d = rhs_inplane(0.0, [eq.x, eq.y, 0, 0], p, us76)
     assert np.abs(d).max() < 1e-12 * p.Pi_s
     assert eq.l == pytest.approx(p.Pi_s / (p.Pi_s - 3.0), rel=1e-15)
-    assert eq.tension_N == pytest.approx(3 * p.mass_kg * p.omega ** 2 * p.length_m * eq.l,
-                                         rel=1e-12)
+    assert eq.tension_N == pytest.approx(3 * p.mass_kg * p.omega**2 * p.length_m * eq.l, rel=1e-12)
 
 
 def test_routh_discriminant_sign_follows_the_eigenvalues(us76):
@@ -50,14 +54,16 @@ def test_routh_discriminant_of_a_known_polynomial():
     assert routh_discriminant([1, 0, 5, 0, 4]) == 0.0
     # roots -1, -2, -3, -4: s^4 + 10 s^3 + 35 s^2 + 50 s + 24
     assert routh_discriminant([1, 10, 35, 50, 24]) == pytest.approx(
-        (10 * 35 * 50 - 100 * 24 - 2500) / (35 ** 2 - 96))
+        (10 * 35 * 50 - 100 * 24 - 2500) / (35**2 - 96)
+    )
 
 
 def test_no_drag_libration_tends_to_sqrt3_for_a_stiff_tether(us76):
     la = linear_analysis(case(60, aero=False).with_(ea_N=2e10), us76)
     assert la.libration.eigenvalue.imag == pytest.approx(np.sqrt(3), rel=1e-5)
-    assert la.elastic.eigenvalue.imag == pytest.approx(np.sqrt(la.equilibrium.params.Pi_s + 3),
-                                                       rel=1e-5)
+    assert la.elastic.eigenvalue.imag == pytest.approx(
+        np.sqrt(la.equilibrium.params.Pi_s + 3), rel=1e-5
+    )
     assert la.libration.damping_ratio == pytest.approx(0.0, abs=1e-12)
 
 
@@ -77,5 +83,6 @@ def test_characteristic_matrix_is_singular_at_the_eigenvalues(us76):
     la = linear_analysis(case(100), us76)
     for sigma in la.eigenvalues:
         A = characteristic_matrix(la.equilibrium, sigma)
-        assert abs(np.linalg.det(A)) < 1e-9 * abs(np.linalg.det(characteristic_matrix(
-            la.equilibrium, sigma + 0.1)))
+        assert abs(np.linalg.det(A)) < 1e-9 * abs(
+            np.linalg.det(characteristic_matrix(la.equilibrium, sigma + 0.1))
+        )

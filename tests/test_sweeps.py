@@ -1,4 +1,5 @@
 """Sweeps: batched equals single, Dask equals in-process, the curves of Figs. 5 and 9."""
+
 import json
 import math
 import subprocess
@@ -20,9 +21,13 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_batched_integration_equals_one_point_at_a_time():
-    ps = [SystemParams(length_m=L, mass_kg=m, eccentricity=e, inclination_rad=i)
-          for L in (60e3, 95e3) for m in (500.0, 1000.0) for e in (0.0, 1.5e-4)
-          for i in (0.0, 1.2)]
+    ps = [
+        SystemParams(length_m=L, mass_kg=m, eccentricity=e, inclination_rad=i)
+        for L in (60e3, 95e3)
+        for m in (500.0, 1000.0)
+        for e in (0.0, 1.5e-4)
+        for i in (0.0, 1.2)
+    ]
     T = 2 * math.pi * 11 / ps[0].omega
     b = simulate_batch(ps, duration_s=T, keep_states=True)
     for j, p in enumerate(ps):
@@ -41,8 +46,11 @@ def test_batched_linear_analyses_equal_one_at_a_time(us76):
     for j, p in enumerate(ps):
         one = linear_analysis(p, us76)
         assert la.routh[j] == pytest.approx(one.routh, rel=1e-12, abs=1e-18)
-        np.testing.assert_allclose(np.sort_complex(la.eigenvalues[j]),
-                                   np.sort_complex(np.linalg.eigvals(one.J)), rtol=1e-10)
+        np.testing.assert_allclose(
+            np.sort_complex(la.eigenvalues[j]),
+            np.sort_complex(np.linalg.eigvals(one.J)),
+            rtol=1e-10,
+        )
         np.testing.assert_allclose(la.coefficients[j], np.real(np.poly(one.J)), rtol=1e-10)
 
 
@@ -85,13 +93,16 @@ def test_fig5_ratio_is_one_below_75_km_and_clearly_above_at_90_km(build_dir):
     assert rec[(60e3, 500.0)] == pytest.approx(1.0, abs=0.02)
     assert rec[(70e3, 500.0)] == pytest.approx(1.0, abs=0.02)
     assert rec[(90e3, 500.0)] > 3.0
-    assert 1.5 < rec[(90e3, 1000.0)] < rec[(90e3, 500.0)]     # smaller for the heavier one
+    assert 1.5 < rec[(90e3, 1000.0)] < rec[(90e3, 500.0)]  # smaller for the heavier one
 
 
 def test_fig9_delta_z_grows_with_length_above_80_km_and_is_smaller_for_1000_kg(build_dir):
     sw = load_sweep(ROOT / "sweeps" / "fig9.toml", build_dir)
-    sw.grid = {"tether.l_u": [80e3, 85e3, 90e3, 95e3], "tether.m": [500.0, 1000.0],
-               "tether.i": [math.pi / 2]}
+    sw.grid = {
+        "tether.l_u": [80e3, 85e3, 90e3, 95e3],
+        "tether.m": [500.0, 1000.0],
+        "tether.i": [math.pi / 2],
+    }
     rec = {(r["tether.l_u"], r["tether.m"]): r["delta_z_m"] for r in run_batched(sw)}
     for m in (500.0, 1000.0):
         z = [rec[(L, m)] for L in (80e3, 85e3, 90e3, 95e3)]
@@ -106,7 +117,7 @@ def test_stability_map_boundary_is_the_critical_length(build_dir, us76):
     R = np.array([r["routh_discriminant"] for r in rec])
     L = np.array([r["tether.l_u"] for r in rec])
     crossing = L[np.flatnonzero(np.diff(np.sign(R)))[0]]
-    assert 62e3 <= crossing <= 64e3                        # R = 0 at 63.24 km for 500 kg
+    assert 62e3 <= crossing <= 64e3  # R = 0 at 63.24 km for 500 kg
     g = np.array([r["growth_rate_1_s"] for r in rec])
     assert np.all((g > 0) == (R < 0))
 
@@ -114,21 +125,42 @@ def test_stability_map_boundary_is_the_critical_length(build_dir, us76):
 def test_sweep_cli_json_and_files(build_dir, tmp_path):
     f = tmp_path / "s.toml"
     f.write_text(SMALL_SWEEP.replace('mode = "fmu"', 'mode = "batched"'))
-    r = subprocess.run([sys.executable, "-m", "tethersat", "sweep", str(f), "--json", "--out",
-                        str(tmp_path / "o"), "--build-dir", str(build_dir)],
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "tethersat",
+            "sweep",
+            str(f),
+            "--json",
+            "--out",
+            str(tmp_path / "o"),
+            "--build-dir",
+            str(build_dir),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     recs = json.loads(r.stdout)
-    assert len(recs) == 4 and set(recs[0]) == {"tether.l_u", "tether.m", "delta_z_m",
-                                               "delta_y_ratio", "routh_discriminant"}
+    assert len(recs) == 4 and set(recs[0]) == {
+        "tether.l_u",
+        "tether.m",
+        "delta_z_m",
+        "delta_y_ratio",
+        "routh_discriminant",
+    }
     assert (tmp_path / "o" / "sweep.csv").exists()
     assert len(list((tmp_path / "o").glob("sweep_*.png"))) == 3
 
 
 def test_bad_sweep_files_name_the_key(build_dir, tmp_path):
     f = tmp_path / "bad.toml"
-    f.write_text(SMALL_SWEEP.replace('"tether.m" = [500.0, 1000.0]', '"tether.mass" = [1.0]')
-                 .replace('metrics = ["delta_z_m"', 'metrics = ["speed", "delta_z_m"'))
+    f.write_text(
+        SMALL_SWEEP.replace('"tether.m" = [500.0, 1000.0]', '"tether.mass" = [1.0]').replace(
+            'metrics = ["delta_z_m"', 'metrics = ["speed", "delta_z_m"'
+        )
+    )
     with pytest.raises(ScenarioError) as exc:
         load_sweep(f, build_dir)
     text = "\n".join(exc.value.problems)

@@ -4,7 +4,7 @@
 from .errors import ParameterError, SimulationError, TetherSatError
 from .params import SystemParams
 
-__version__ = "0.1.0"          # the one place of the version (pyproject.toml reads it)
+__version__ = "0.1.0"  # the one place of the version (pyproject.toml reads it)
 __author__ = "the tethersat developers"
 __license__ = "MIT"
 __copyright__ = f"Copyright (c) 2026 {__author__}; {__license__} license"

@@ -1,4 +1,5 @@
 """Analysis of runs: pitch and roll figures, phase-plane semi-axes, spectra, Figs. 5 and 9."""
+
 from __future__ import annotations
 
 import math
@@ -50,7 +51,7 @@ def spectrum(t, signal, pad: int = 8):
     if len(t) < 8:
         raise ParameterError(f"spectrum needs at least 8 samples, got {len(t)}")
     dt = float(t[1] - t[0])
-    if not math.isclose(t[-1] - t[-2], dt, rel_tol=1e-6):   # a run's shortened last step
+    if not math.isclose(t[-1] - t[-2], dt, rel_tol=1e-6):  # a run's shortened last step
         t, sig = t[:-1], sig[:-1]
     if not np.allclose(np.diff(t), dt, rtol=1e-6, atol=1e-12 * abs(dt)):
         raise ParameterError("spectrum needs uniformly sampled t")
@@ -61,8 +62,14 @@ def spectrum(t, signal, pad: int = 8):
     return freq, amp
 
 
-def spectrum_peaks(t, signal, n_peaks: int = 3, min_freq: float = 0.3, pad: int = 8,
-                   min_separation: float | None = None):
+def spectrum_peaks(
+    t,
+    signal,
+    n_peaks: int = 3,
+    min_freq: float = 0.3,
+    pad: int = 8,
+    min_separation: float | None = None,
+):
     """The n largest local maxima of the spectrum above min_freq, as (frequency [-], amplitude)
     sorted by frequency. Peaks closer than ``min_separation`` (default: the window's main-lobe
     half-width) to a larger one are dropped."""
@@ -71,7 +78,7 @@ def spectrum_peaks(t, signal, n_peaks: int = 3, min_freq: float = 0.3, pad: int 
     sep = min_separation if min_separation is not None else 2.0 * 2.0 * np.pi / T
     i = np.flatnonzero((amp[1:-1] > amp[:-2]) & (amp[1:-1] >= amp[2:])) + 1
     i = i[freq[i] >= min_freq]
-    chosen = []
+    chosen: list[int] = []
     for j in i[np.argsort(amp[i])[::-1]]:
         if all(abs(freq[j] - freq[c]) >= sep for c in chosen):
             chosen.append(j)
@@ -79,8 +86,8 @@ def spectrum_peaks(t, signal, n_peaks: int = 3, min_freq: float = 0.3, pad: int 
             break
     chosen.sort()
     out = []
-    for j in chosen:   # parabolic interpolation of the peak on log amplitude
-        a, b, c = np.log(amp[j - 1: j + 2] + 1e-300)
+    for j in chosen:  # parabolic interpolation of the peak on log amplitude
+        a, b, c = np.log(amp[j - 1 : j + 2] + 1e-300)
         d = 0.5 * (a - c) / (a - 2 * b + c) if (a - 2 * b + c) != 0 else 0.0
         out.append((float(freq[j] + d * (freq[1] - freq[0])), float(amp[j])))
     return out

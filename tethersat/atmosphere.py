@@ -11,10 +11,12 @@ Each model offers the same interface:
   * ``delta(h)``: rho/rho_L [-], the paper's delta (Eq. 8), fast on a float;
   * ``delta_array(h)``: the same on an array (the batched path).
 """
+
 from __future__ import annotations
 
 import math
 from importlib import resources
+from typing import Protocol
 
 import numpy as np
 
@@ -25,19 +27,41 @@ from .params import MAX_ALTITUDE_M, MIN_ALTITUDE_M, check_range
 _LN_RHO_L = math.log(RHO_SEA_LEVEL_KG_M3)
 
 
-class _RangeChecked:
+class DensityModel(Protocol):
+    """What every atmosphere offers (US76, Exponential, HeldDensity)."""
+
+    name: str
     h_min_m: float
     h_max_m: float
+
+    def delta(self, h: float) -> float: ...
+    def delta_array(self, h: np.ndarray) -> np.ndarray: ...
+    def density(self, h): ...
+    def log_gradient(self, h): ...
+    def density_and_gradient(self, h: float) -> tuple[float, float]: ...
+
+
+class _RangeChecked:
+    name: str
+    h_min_m: float
+    h_max_m: float
+
+    def density(self, h):
+        raise NotImplementedError
+
+    def log_gradient(self, h):
+        raise NotImplementedError
 
     def _out_of_range(self, h) -> AtmosphereRangeError:
         h = np.asarray(h, dtype=float)
         bad = h[~((h >= self.h_min_m) & (h <= self.h_max_m))]
         return AtmosphereRangeError(
             f"altitude_m must be in [{self.h_min_m:g}, {self.h_max_m:g}] m for the {self.name} "
-            f"atmosphere, got {float(bad.flat[0])!r}")
+            f"atmosphere, got {float(bad.flat[0])!r}"
+        )
 
     def _check_array(self, h: np.ndarray) -> None:
-        if not (h.min() >= self.h_min_m and h.max() <= self.h_max_m):   # NaN fails too
+        if not (h.min() >= self.h_min_m and h.max() <= self.h_max_m):  # NaN fails too
             raise self._out_of_range(h)
 
     def density_gradient(self, h):
@@ -60,8 +84,8 @@ class US76(_RangeChecked):
         self.h_min_m, self.h_max_m = float(h[0]), float(h[-1])
         self._dh = float(h[1] - h[0])
         if not np.allclose(np.diff(h), self._dh):
-            raise ValueError("US76 table must be on a uniform grid")   # a packaging defect
-        self._spline = CubicSpline(h, ln_rho)              # not-a-knot: C2 everywhere
+            raise ValueError("US76 table must be on a uniform grid")  # a packaging defect
+        self._spline = CubicSpline(h, ln_rho)  # not-a-knot: C2 everywhere
         self._dspline = self._spline.derivative()
         # Polynomial per interval in s = h - h_k, the constant term shifted to give rho/rho_L.
         c = self._spline.c.T.copy()
@@ -75,7 +99,7 @@ class US76(_RangeChecked):
         """rho(h)/rho_L [-] for one altitude h [m] (the scalar integrator's hot path)."""
         if not (self.h_min_m <= h <= self.h_max_m):
             raise self._out_of_range(h)
-        q = (h - self.h_min_m) * self._inv_dh      # position on the 1-km grid
+        q = (h - self.h_min_m) * self._inv_dh  # position on the 1-km grid
         k = int(q)
         if k > self._last:
             k = self._last
@@ -125,8 +149,14 @@ class Exponential(_RangeChecked):
 
     name = "exponential"
 
-    def __init__(self, rho0_kg_m3: float = 5.604e-7, h0_m: float = 100e3, scale_height_m: float = 6e3,
-                 h_min_m: float = MIN_ALTITUDE_M, h_max_m: float = MAX_ALTITUDE_M):
+    def __init__(
+        self,
+        rho0_kg_m3: float = 5.604e-7,
+        h0_m: float = 100e3,
+        scale_height_m: float = 6e3,
+        h_min_m: float = MIN_ALTITUDE_M,
+        h_max_m: float = MAX_ALTITUDE_M,
+    ):
         check_range("rho0_kg_m3", rho0_kg_m3, 0.0, 1e3, low_open=True, unit="kg/m^3")
         check_range("h0_m", h0_m, -1e6, 1e7, unit="m")
         check_range("scale_height_m", scale_height_m, 0.0, 1e7, low_open=True, unit="m")
@@ -178,7 +208,8 @@ class HeldDensity(_RangeChecked):
         if not rho >= 0.0:
             raise AtmosphereRangeError(
                 f"rho extrapolated to altitude_m={h!r} from rho={self.rho!r} kg/m^3, "
-                f"drho_dh={self.drho!r} kg/m^4 at {self.h_ref!r} m is {rho!r}: must be >= 0")
+                f"drho_dh={self.drho!r} kg/m^4 at {self.h_ref!r} m is {rho!r}: must be >= 0"
+            )
         return rho / RHO_SEA_LEVEL_KG_M3
 
     def delta_array(self, h: np.ndarray) -> np.ndarray:

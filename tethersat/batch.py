@@ -5,6 +5,7 @@ output grid, the same cut of each output step into internal RK4 steps, the same 
 with every state component an array over the points: each point's result equals its own
 one-at-a-time run to rounding.
 """
+
 from __future__ import annotations
 
 import math
@@ -13,8 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .atmosphere import default_us76
-from .dynamics import Coefficients, no_air, orbiter_offset
 from .constants import WGS84_B_M
+from .dynamics import Coefficients, no_air, orbiter_offset
 from .errors import AtmosphereRangeError, ParameterError, SimulationError
 from .integrate import rk4
 from .simulation import DEFAULT_INTERNAL_STEP_S, DEFAULT_OUTPUT_STEP_S, initial_states
@@ -23,30 +24,42 @@ from .simulation import DEFAULT_INTERNAL_STEP_S, DEFAULT_OUTPUT_STEP_S, initial_
 @dataclass
 class BatchRun:
     params: list
-    time_s: np.ndarray          # output grid [s]
-    states: np.ndarray | None   # (n_t, N, 6) when kept
-    delta_z: np.ndarray         # (N,) max |z - z(0)| over the run [-] (Fig. 9)
-    delta_y_e: np.ndarray       # (N,) max |y - y(0) - y_B| over the run [-] (Fig. 5)
-    trajectory_steps: int       # N x internal RK4 steps
+    time_s: np.ndarray  # output grid [s]
+    states: np.ndarray | None  # (n_t, N, 6) when kept
+    delta_z: np.ndarray  # (N,) max |z - z(0)| over the run [-] (Fig. 9)
+    delta_y_e: np.ndarray  # (N,) max |y - y(0) - y_B| over the run [-] (Fig. 5)
+    trajectory_steps: int  # N x internal RK4 steps
 
     @property
     def delta_z_m(self) -> np.ndarray:
         return self.delta_z * np.array([p.length_m for p in self.params])
 
 
-def simulate_batch(ps, *, duration_s: float, output_step_s: float = DEFAULT_OUTPUT_STEP_S,
-                   internal_step_s: float = DEFAULT_INTERNAL_STEP_S, perturbation_m=None,
-                   atmosphere=None, keep_states: bool = False, progress=None) -> BatchRun:
+def simulate_batch(
+    ps,
+    *,
+    duration_s: float,
+    output_step_s: float = DEFAULT_OUTPUT_STEP_S,
+    internal_step_s: float = DEFAULT_INTERNAL_STEP_S,
+    perturbation_m=None,
+    atmosphere=None,
+    keep_states: bool = False,
+    progress=None,
+) -> BatchRun:
     """Integrate all points of ``ps`` (one orbit radius) together; see the module docstring."""
     ps = list(ps)
     if not ps:
         raise ParameterError("simulate_batch needs at least one parameter point, got none")
     omegas = {p.omega for p in ps}
     if len(omegas) != 1:
-        raise ParameterError(f"orbit_radius_m must be the same for every point of a batch, "
-                             f"got {sorted({p.orbit_radius_m for p in ps})}")
+        raise ParameterError(
+            f"orbit_radius_m must be the same for every point of a batch, "
+            f"got {sorted({p.orbit_radius_m for p in ps})}"
+        )
     if not (0.0 < output_step_s <= duration_s):
-        raise ParameterError(f"output_step_s must be in (0, {duration_s:g}] s, got {output_step_s!r}")
+        raise ParameterError(
+            f"output_step_s must be in (0, {duration_s:g}] s, got {output_step_s!r}"
+        )
     if not (0.0 < internal_step_s <= 600.0):
         raise ParameterError(f"internal_step_s must be in (0, 600] s, got {internal_step_s!r}")
     atmosphere = atmosphere or default_us76()
@@ -60,22 +73,24 @@ def simulate_batch(ps, *, duration_s: float, output_step_s: float = DEFAULT_OUTP
     dye = np.zeros(len(ps))
     n_out = math.ceil(duration_s / output_step_s - 1e-9)
     times = [0.0]
-    kept = [s0.copy()] if keep_states else None
+    kept: list[np.ndarray] = [s0.copy()]
     steps = 0
     for j in range(n_out):
         t0 = j * output_step_s
         dt = min(output_step_s, duration_s - t0)
-        n = max(1, math.ceil(dt / internal_step_s - 1e-9))   # as Propagator.advance
+        n = max(1, math.ceil(dt / internal_step_s - 1e-9))  # as Propagator.advance
         try:
             state = rk4(omega * t0, state, omega * dt / n, n, k, delta)
         except AtmosphereRangeError as exc:
-            h = k.R0 - WGS84_B_M - state[0] * k.l_u      # lowest possible, over a pole
+            h = k.R0 - WGS84_B_M - state[0] * k.l_u  # lowest possible, over a pole
             j_bad = int(np.argmin(h))
             p = ps[j_bad]
             raise SimulationError(
                 f"point {j_bad} (length_m={p.length_m!r}, mass_kg={p.mass_kg!r}, "
                 f"eccentricity={p.eccentricity!r}, inclination_rad={p.inclination_rad!r}) left "
-                f"the atmosphere's range in the step from t={t0!r} s: {exc}") from exc
+                f"the atmosphere's range in the step from t={t0!r} s: {exc}",
+                index=j_bad,
+            ) from exc
         steps += n
         t1 = t0 + dt
         times.append(t1)
@@ -88,5 +103,6 @@ def simulate_batch(ps, *, duration_s: float, output_step_s: float = DEFAULT_OUTP
             progress(j + 1, n_out)
     if not all(np.all(np.isfinite(c)) for c in state):
         raise ParameterError("a point's state became non-finite; check its parameters")
-    return BatchRun(ps, np.array(times), np.array(kept) if keep_states else None, dz, dye,
-                    steps * len(ps))
+    return BatchRun(
+        ps, np.array(times), np.array(kept) if keep_states else None, dz, dye, steps * len(ps)
+    )

@@ -12,10 +12,12 @@ integrator and the batched one run the same arithmetic. :func:`rhs_inplane` is t
 literal transcription of Eqs. (1)-(8) on a 4-state, the reference for the first-order
 perturbation analysis.
 """
+
 from __future__ import annotations
 
 import math
-from typing import Callable, NamedTuple
+from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
 
@@ -23,37 +25,49 @@ from .constants import WGS84_A_M
 from .earth import radius_from_sin2_latitude_m
 from .params import SystemParams
 
+# The kernel's one float-or-array scheme: every argument is a float (one trajectory, the
+# scalar integrator's fast path) or an array of one shape (a batch); the arithmetic is the same.
+Num = float | np.ndarray
+
 
 class Coefficients(NamedTuple):
     """The groups the kernel needs, as floats or as arrays over a batch [-] (l_u, R0 in m),
     with the combinations the kernel would otherwise recompute at every call."""
 
-    Pi_l: float
-    Pi_s: float
-    Pi_A: float
-    Pi_Omega: float
-    e: float
-    sin_i: float
-    cos_i: float
-    l_u: float      # [m], turns x into an altitude
-    R0: float       # [m]
-    e_Pi_l: float   # e Pi_l: the orbiter's offset amplitude, Eq. (4)
-    wind_y: float   # 1 - Pi_Omega cos i, Eq. (21)
-    wind_z: float   # Pi_Omega sin i, Eq. (22)
-    sin2_i: float   # sin^2 i, for the latitude under the orbit
+    Pi_l: Num
+    Pi_s: Num
+    Pi_A: Num
+    Pi_Omega: Num
+    e: Num
+    l_u: Num  # [m], turns x into an altitude
+    R0: Num  # [m]
+    e_Pi_l: Num  # e Pi_l: the orbiter's offset amplitude, Eq. (4)
+    wind_y: Num  # 1 - Pi_Omega cos i, Eq. (21)
+    wind_z: Num  # Pi_Omega sin i, Eq. (22)
+    sin2_i: Num  # sin^2 i, for the latitude under the orbit
 
     @classmethod
-    def of(cls, p: SystemParams) -> "Coefficients":
+    def of(cls, p: SystemParams) -> Coefficients:
         si, ci = math.sin(p.inclination_rad), math.cos(p.inclination_rad)
-        return cls(p.Pi_l, p.Pi_s, p.Pi_A, p.Pi_Omega, p.eccentricity, si, ci, p.length_m,
-                   p.orbit_radius_m, p.eccentricity * p.Pi_l, 1.0 - p.Pi_Omega * ci,
-                   p.Pi_Omega * si, si * si)
+        return cls(
+            p.Pi_l,
+            p.Pi_s,
+            p.Pi_A,
+            p.Pi_Omega,
+            p.eccentricity,
+            p.length_m,
+            p.orbit_radius_m,
+            p.eccentricity * p.Pi_l,
+            1.0 - p.Pi_Omega * ci,
+            p.Pi_Omega * si,
+            si * si,
+        )
 
     @classmethod
-    def stack(cls, params: list[SystemParams]) -> "Coefficients":
+    def stack(cls, params: list[SystemParams]) -> Coefficients:
         """Coefficients of a batch: each field an array of shape (N,)."""
         rows = [cls.of(p) for p in params]
-        return cls(*(np.array(col, dtype=float) for col in zip(*rows)))
+        return cls._make(np.array(col, dtype=float) for col in zip(*rows))
 
 
 def no_air(h):
@@ -71,39 +85,43 @@ def orbiter_velocity(e, Pi_l, t):
     return -e * Pi_l * np.sin(t), -2.0 * e * Pi_l * np.cos(t)
 
 
-def derivatives(t: float, x, y, z, u, v, w, k: Coefficients, delta: Callable):
+def derivatives(
+    t: float, x: Num, y: Num, z: Num, u: Num, v: Num, w: Num, k: Coefficients, delta: Callable
+) -> tuple[Num, Num, Num, Num, Num, Num]:
     """Time derivatives (u, v, w, du, dv, dw) of the 3-D model at dimensionless time t.
 
     ``delta(h)`` maps the subsatellite's geometric altitude h [m] to rho/rho_L (Eqs. 8, 24).
     """
     cos_t = math.cos(t)
     sin_t = math.sin(t)
-    dx = x - k.e_Pi_l * cos_t                          # Eq. (4): x_B = e Pi_l cos t
-    dy = y + k.e_Pi_l * (2.0 * sin_t)                  # Eq. (4): y_B = -2 e Pi_l sin t
-    l = (dx * dx + dy * dy + z * z) ** 0.5             # Eqs. (3), (20)
+    dx = x - k.e_Pi_l * cos_t  # Eq. (4): x_B = e Pi_l cos t
+    dy = y + k.e_Pi_l * (2.0 * sin_t)  # Eq. (4): y_B = -2 e Pi_l sin t
+    l = (dx * dx + dy * dy + z * z) ** 0.5  # Eqs. (3), (20)
     stretch = l - 1.0
     # eps = max(l - 1, 0): a slack tether pulls, it never pushes.
-    if type(stretch) is float:
+    eps: Num
+    if isinstance(stretch, float):
         eps = stretch if stretch > 0.0 else 0.0
     else:
         eps = stretch.clip(0.0)
-    t_l = k.Pi_s * eps / l                             # Pi_s eps / l
+    t_l = k.Pi_s * eps / l  # Pi_s eps / l
     r = k.Pi_l - x
     h = (k.R0 - radius_from_sin2_latitude_m(k.sin2_i * (sin_t * sin_t))) - x * k.l_u  # Eq. (24)
     d = delta(h)
-    wy = v - r * k.wind_y                              # Eq. (21) (Eq. 6 at i = 0)
-    wz = w + r * k.wind_z * cos_t                      # Eq. (22)
-    drag = (d * k.Pi_A) * (u * u + wy * wy + wz * wz) ** 0.5   # delta Pi_A V, Eq. (23)
-    du = 2.0 * v + 3.0 * x - t_l * dx - drag * u       # Eqs. (17), (5)
-    dv = -2.0 * u - t_l * dy - drag * wy               # Eq. (18)
-    dw = -z - t_l * z - drag * wz                      # Eq. (19)
+    wy = v - r * k.wind_y  # Eq. (21) (Eq. 6 at i = 0)
+    wz = w + r * k.wind_z * cos_t  # Eq. (22)
+    drag = (d * k.Pi_A) * (u * u + wy * wy + wz * wz) ** 0.5  # delta Pi_A V, Eq. (23)
+    du = 2.0 * v + 3.0 * x - t_l * dx - drag * u  # Eqs. (17), (5)
+    dv = -2.0 * u - t_l * dy - drag * wy  # Eq. (18)
+    dw = -z - t_l * z - drag * wz  # Eq. (19)
     return u, v, w, du, dv, dw
 
 
 def rhs(t: float, state: np.ndarray, k: Coefficients, delta: Callable) -> np.ndarray:
     """The 3-D right-hand side on a state of shape (..., 6) = (x, y, z, u, v, w)."""
     s = np.asarray(state, dtype=float)
-    return np.stack(derivatives(t, *(s[..., j] for j in range(6)), k, delta), axis=-1)
+    x, y, z, u, v, w = (s[..., j] for j in range(6))
+    return np.stack(derivatives(t, x, y, z, u, v, w, k, delta), axis=-1)
 
 
 def rhs_inplane(t: float, xi: np.ndarray, p: SystemParams, atmosphere, *, x_B=None, y_B=None):
@@ -112,14 +130,14 @@ def rhs_inplane(t: float, xi: np.ndarray, p: SystemParams, atmosphere, *, x_B=No
     if x_B is None:
         x_B, y_B = orbiter_offset(p.eccentricity, p.Pi_l, t)
     Pi_l, Pi_s, Pi_A, Pi_omega = p.Pi_l, p.Pi_s, p.Pi_A, p.Pi_omega
-    l = np.hypot(x - x_B, y - y_B)                                    # Eq. (3)
+    l = np.hypot(x - x_B, y - y_B)  # Eq. (3)
     eps = np.maximum(l - 1.0, 0.0)
     delta = atmosphere.delta_array(np.asarray((Pi_l - WGS84_A_M / p.length_m - x) * p.length_m))
-    V = np.sqrt(u ** 2 + (v - Pi_omega * (Pi_l - x)) ** 2)           # Eq. (7)
-    X = -delta * Pi_A * V * u                                         # Eq. (5)
-    Y = -delta * Pi_A * V * (v - Pi_omega * (Pi_l - x))               # Eq. (6)
-    du = 2.0 * v + 3.0 * x - Pi_s * eps * (x - x_B) / l + X           # Eq. (1)
-    dv = -2.0 * u - Pi_s * eps * (y - y_B) / l + Y                    # Eq. (2)
+    V = np.sqrt(u**2 + (v - Pi_omega * (Pi_l - x)) ** 2)  # Eq. (7)
+    X = -delta * Pi_A * V * u  # Eq. (5)
+    Y = -delta * Pi_A * V * (v - Pi_omega * (Pi_l - x))  # Eq. (6)
+    du = 2.0 * v + 3.0 * x - Pi_s * eps * (x - x_B) / l + X  # Eq. (1)
+    dv = -2.0 * u - Pi_s * eps * (y - y_B) / l + Y  # Eq. (2)
     return np.stack([u, v, du, dv], axis=-1)
 
 

@@ -18,7 +18,12 @@ class AtmosphereRangeError(TetherSatError, ValueError):
 
 
 class SimulationError(TetherSatError, RuntimeError):
-    """A run could not go on (non-finite state, invalid input while stepping)."""
+    """A run could not go on (non-finite state, invalid input while stepping); in a batch,
+    ``index`` is the failing point's position."""
+
+    def __init__(self, message: str, *, index: int | None = None):
+        super().__init__(message)
+        self.index = index
 
 
 class ScenarioError(TetherSatError, ValueError):

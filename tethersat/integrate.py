@@ -4,6 +4,7 @@
 trajectory (no array overhead) or arrays of shape (N,) for a batch: the same arithmetic either way.
 Time inside a run is ``t0 + j*h`` from the step counter, never accumulated.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -21,12 +22,31 @@ def rk4(t0: float, state, h: float, n: int, k, delta, f=derivatives):
         t = t0 + j * h
         a1, a2, a3, a4, a5, a6 = f(t, x, y, z, u, v, w, k, delta)
         tm = t + h2
-        b1, b2, b3, b4, b5, b6 = f(tm, x + h2 * a1, y + h2 * a2, z + h2 * a3,
-                                   u + h2 * a4, v + h2 * a5, w + h2 * a6, k, delta)
-        c1, c2, c3, c4, c5, c6 = f(tm, x + h2 * b1, y + h2 * b2, z + h2 * b3,
-                                   u + h2 * b4, v + h2 * b5, w + h2 * b6, k, delta)
-        d1, d2, d3, d4, d5, d6 = f(t + h, x + h * c1, y + h * c2, z + h * c3,
-                                   u + h * c4, v + h * c5, w + h * c6, k, delta)
+        b1, b2, b3, b4, b5, b6 = f(
+            tm,
+            x + h2 * a1,
+            y + h2 * a2,
+            z + h2 * a3,
+            u + h2 * a4,
+            v + h2 * a5,
+            w + h2 * a6,
+            k,
+            delta,
+        )
+        c1, c2, c3, c4, c5, c6 = f(
+            tm,
+            x + h2 * b1,
+            y + h2 * b2,
+            z + h2 * b3,
+            u + h2 * b4,
+            v + h2 * b5,
+            w + h2 * b6,
+            k,
+            delta,
+        )
+        d1, d2, d3, d4, d5, d6 = f(
+            t + h, x + h * c1, y + h * c2, z + h * c3, u + h * c4, v + h * c5, w + h * c6, k, delta
+        )
         x = x + h6 * (a1 + 2.0 * (b1 + c1) + d1)
         y = y + h6 * (a2 + 2.0 * (b2 + c2) + d2)
         z = z + h6 * (a3 + 2.0 * (b3 + c3) + d3)
@@ -38,10 +58,17 @@ def rk4(t0: float, state, h: float, n: int, k, delta, f=derivatives):
 
 def dop853(t_span, state0, k, delta, t_eval=None, rtol=1e-10, atol=1e-13):
     """The reference path: scipy solve_ivp DOP853 on the same right-hand side (one trajectory)."""
-    sol = solve_ivp(lambda t, s: rhs(t, s, k, delta), t_span, np.asarray(state0, dtype=float),
-                    method="DOP853", t_eval=t_eval, rtol=rtol, atol=atol)
+    sol = solve_ivp(
+        lambda t, s: rhs(t, s, k, delta),
+        t_span,
+        np.asarray(state0, dtype=float),
+        method="DOP853",
+        t_eval=t_eval,
+        rtol=rtol,
+        atol=atol,
+    )
     if not sol.success:
         from .errors import SimulationError
+
         raise SimulationError(f"DOP853 failed: {sol.message}")
     return sol
-

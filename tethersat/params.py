@@ -3,6 +3,7 @@
 SI at the edges (the fields), the paper's dimensionless groups inside (the properties, Sec. II
 and the Nomenclature).
 """
+
 from __future__ import annotations
 
 import math
@@ -10,13 +11,21 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .constants import (MU_EARTH_M3_S2, PAPER_CDS_M2, PAPER_EA_N, PAPER_EARTH_RATE_RAD_S,
-                        PAPER_R0_M, RHO_SEA_LEVEL_KG_M3, WGS84_A_M, WGS84_B_M)
+from .constants import (
+    MU_EARTH_M3_S2,
+    PAPER_CDS_M2,
+    PAPER_EA_N,
+    PAPER_EARTH_RATE_RAD_S,
+    PAPER_R0_M,
+    RHO_SEA_LEVEL_KG_M3,
+    WGS84_A_M,
+    WGS84_B_M,
+)
 from .errors import ParameterError
 
-MIN_ALTITUDE_M = 80e3     # lower end of the atmosphere model (US76 table starts here)
-MAX_ALTITUDE_M = 1000e3   # upper end of the atmosphere model
-MAX_ECCENTRICITY = 0.01   # the orbiter motion of Eq. (4) is first order in e
+MIN_ALTITUDE_M = 80e3  # lower end of the atmosphere model (US76 table starts here)
+MAX_ALTITUDE_M = 1000e3  # upper end of the atmosphere model
+MAX_ECCENTRICITY = 0.01  # the orbiter motion of Eq. (4) is first order in e
 
 
 def check_range(name: str, value, low: float, high: float, *, low_open=False, unit="") -> None:
@@ -26,7 +35,7 @@ def check_range(name: str, value, low: float, high: float, *, low_open=False, un
         ok = (value > low if low_open else value >= low) and value <= high
     if not ok:
         left = "(" if low_open else "["
-        unit_s = f" {unit}" if unit and unit != "1" else ""   # "1": dimensionless
+        unit_s = f" {unit}" if unit and unit != "1" else ""  # "1": dimensionless
         raise ParameterError(f"{name} must be in {left}{low:g}, {high:g}]{unit_s}, got {value!r}")
 
 
@@ -34,20 +43,28 @@ def check_range(name: str, value, low: float, high: float, *, low_open=False, un
 class SystemParams:
     """The tethered system and its orbit [SI]; defaults are the paper's (Sec. II)."""
 
-    mass_kg: float = 500.0                          # subsatellite mass m [kg]
-    length_m: float = 100e3                         # unstretched tether length l_u [m]
-    ea_N: float = PAPER_EA_N                        # tether axial stiffness EA [N]
-    cds_m2: float = PAPER_CDS_M2                    # C_D S of the subsatellite [m^2]
-    orbit_radius_m: float = PAPER_R0_M              # reference orbit radius R0 [m]
+    mass_kg: float = 500.0  # subsatellite mass m [kg]
+    length_m: float = 100e3  # unstretched tether length l_u [m]
+    ea_N: float = PAPER_EA_N  # tether axial stiffness EA [N]
+    cds_m2: float = PAPER_CDS_M2  # C_D S of the subsatellite [m^2]
+    orbit_radius_m: float = PAPER_R0_M  # reference orbit radius R0 [m]
     earth_rate_rad_s: float = PAPER_EARTH_RATE_RAD_S  # Earth (atmosphere) rotation Omega [rad/s]
-    eccentricity: float = 0.0                       # orbit eccentricity e [-]
-    inclination_rad: float = 0.0                    # orbit inclination i [rad]
-    aero: bool = True                               # aerodynamic drag on the subsatellite
+    eccentricity: float = 0.0  # orbit eccentricity e [-]
+    inclination_rad: float = 0.0  # orbit inclination i [rad]
+    aero: bool = True  # aerodynamic drag on the subsatellite
 
     def __post_init__(self):
         # numpy scalars pass the checks but make every later operation on them slow: keep floats
-        for name in ("mass_kg", "length_m", "ea_N", "cds_m2", "orbit_radius_m",
-                     "earth_rate_rad_s", "eccentricity", "inclination_rad"):
+        for name in (
+            "mass_kg",
+            "length_m",
+            "ea_N",
+            "cds_m2",
+            "orbit_radius_m",
+            "earth_rate_rad_s",
+            "eccentricity",
+            "inclination_rad",
+        ):
             value = getattr(self, name)
             if isinstance(value, np.floating) or (isinstance(value, np.integer)):
                 object.__setattr__(self, name, float(value))
@@ -57,8 +74,13 @@ class SystemParams:
         check_range("length_m", self.length_m, 0.0, 1e6, low_open=True, unit="m")
         check_range("ea_N", self.ea_N, 0.0, 1e12, low_open=True, unit="N")
         check_range("cds_m2", self.cds_m2, 0.0, 1e4, unit="m^2")
-        check_range("orbit_radius_m", self.orbit_radius_m, WGS84_A_M + MIN_ALTITUDE_M,
-               WGS84_A_M + MAX_ALTITUDE_M + 1e6, unit="m")
+        check_range(
+            "orbit_radius_m",
+            self.orbit_radius_m,
+            WGS84_A_M + MIN_ALTITUDE_M,
+            WGS84_A_M + MAX_ALTITUDE_M + 1e6,
+            unit="m",
+        )
         check_range("earth_rate_rad_s", self.earth_rate_rad_s, 0.0, 1e-3, unit="rad/s")
         check_range("eccentricity", self.eccentricity, 0.0, MAX_ECCENTRICITY)
         check_range("inclination_rad", self.inclination_rad, 0.0, math.pi, unit="rad")
@@ -66,22 +88,26 @@ class SystemParams:
             raise ParameterError(f"aero must be a bool, got {self.aero!r}")
         if self.Pi_s <= 3.0:
             # Pi_s eps / l = 3 at equilibrium (Eq. 1): a tether this soft stretches without bound.
-            ea_min = 3.0 * self.mass_kg * self.omega ** 2 * self.length_m
-            raise ParameterError(f"ea_N must be > {ea_min:g} N for mass_kg={self.mass_kg!r} and "
-                                 f"length_m={self.length_m!r} (Pi_s > 3), got {self.ea_N!r}")
+            ea_min = 3.0 * self.mass_kg * self.omega**2 * self.length_m
+            raise ParameterError(
+                f"ea_N must be > {ea_min:g} N for mass_kg={self.mass_kg!r} and "
+                f"length_m={self.length_m!r} (Pi_s > 3), got {self.ea_N!r}"
+            )
         low, high = self.subsatellite_altitude_range_m
         if low < MIN_ALTITUDE_M or high > MAX_ALTITUDE_M:
             raise ParameterError(
                 f"length_m={self.length_m!r} puts the subsatellite at {low / 1e3:.1f}-"
                 f"{high / 1e3:.1f} km altitude; the atmosphere model holds in "
                 f"[{MIN_ALTITUDE_M / 1e3:g}, {MAX_ALTITUDE_M / 1e3:g}] km, so length_m must be in "
-                f"(0, {self.max_length_m:.0f}] m for this orbit and tether")
+                f"(0, {self.max_length_m:.0f}] m for this orbit and tether"
+            )
 
     # --- the paper's groups (Sec. II, Nomenclature) -------------------------------------------
     @property
     def omega(self) -> float:
-        """Reference angular velocity omega = sqrt(mu/R0^3) [rad/s]; (1-e^2)^3 dropped (docs/model.md)."""
-        return math.sqrt(MU_EARTH_M3_S2 / self.orbit_radius_m ** 3)
+        """Reference angular velocity omega = sqrt(mu/R0^3) [rad/s]; the paper's (1-e^2)^3
+        factor is dropped (docs/model.md)."""
+        return math.sqrt(MU_EARTH_M3_S2 / self.orbit_radius_m**3)
 
     @property
     def Pi_l(self) -> float:
@@ -89,7 +115,7 @@ class SystemParams:
 
     @property
     def Pi_s(self) -> float:
-        return self.ea_N / (self.mass_kg * self.omega ** 2 * self.length_m)
+        return self.ea_N / (self.mass_kg * self.omega**2 * self.length_m)
 
     @property
     def Pi_A(self) -> float:
@@ -129,10 +155,10 @@ class SystemParams:
         """Longest tether whose subsatellite stays above MIN_ALTITUDE_M [m] (Pi_s > 3 assumed)."""
         # l_u l_s = l_u + 3 m omega^2 l_u^2 / (EA - 3 m omega^2 l_u) ~ solve l_u l_s = drop_max.
         drop_max = self.orbit_radius_m * (1 - self.eccentricity) - WGS84_A_M - MIN_ALTITUDE_M
-        k = 3.0 * self.mass_kg * self.omega ** 2 / self.ea_N
+        k = 3.0 * self.mass_kg * self.omega**2 / self.ea_N
         # l_u / (1 - k l_u) = drop_max  ->  l_u = drop_max / (1 + k drop_max)
         return drop_max / (1.0 + k * drop_max)
 
-    def with_(self, **changes) -> "SystemParams":
+    def with_(self, **changes) -> SystemParams:
         """A validated copy with some fields changed."""
         return replace(self, **changes)

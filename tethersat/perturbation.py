@@ -3,10 +3,11 @@
 xi(t) = xi_0(t) + e xi_1(t) (Eq. 9). xi_0 is the linear e = 0 motion about the equilibrium,
 xi_0s + Phi(t) xi_0'(0) (Eqs. 10-11), with Phi the state transition matrix of Eq. (12). xi_1 solves
 xi_1' = B(t) xi_1 + C(t) eta(t) (Eq. 14), eta = (Pi_l cos t, -2 Pi_l sin t), from
-xi_1(0) = (Pi_l, 0, 0, -2 Pi_l). The OCR of Eqs. (15)-(16) is unusable (docs/model.md): B and C below
-are derived from Eqs. (1)-(8), B = d f/d xi and C = d f/d(x_B, y_B) along xi_0(t), and the tests
-check them against finite differences of :func:`tethersat.dynamics.rhs_inplane`.
+xi_1(0) = (Pi_l, 0, 0, -2 Pi_l). The OCR of Eqs. (15)-(16) is unusable (docs/model.md): B and C
+below are derived from Eqs. (1)-(8), B = d f/d xi and C = d f/d(x_B, y_B) along xi_0(t), and the
+tests check them against finite differences of :func:`tethersat.dynamics.rhs_inplane`.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -19,23 +20,24 @@ from .stability import equilibrium, state_matrix
 
 
 def jacobians(t, xi, p: SystemParams, atmosphere, x_B=0.0, y_B=0.0):
-    """B = d f/d xi (..., 4, 4) and C = d f/d(x_B, y_B) (..., 4, 2) of Eqs. (1)-(8) at xi (..., 4)."""
+    """B = d f/d xi (..., 4, 4) and C = d f/d(x_B, y_B) (..., 4, 2) of Eqs. (1)-(8) at
+    xi (..., 4)."""
     xi = np.asarray(xi, dtype=float)
     x, y, u, v = (xi[..., j] for j in range(4))
     Pi_s, Pi_A, Pi_omega, Pi_l = p.Pi_s, p.Pi_A, p.Pi_omega, p.Pi_l
     dx, dy = x - x_B, y - y_B
     l = np.hypot(dx, dy)
     taut = l > 1.0
-    T = np.where(taut, Pi_s * (1.0 - 1.0 / l), 0.0)          # Pi_s eps / l
-    k3 = np.where(taut, Pi_s / l ** 3, 0.0)
+    T = np.where(taut, Pi_s * (1.0 - 1.0 / l), 0.0)  # Pi_s eps / l
+    k3 = np.where(taut, Pi_s / l**3, 0.0)
     Txx, Txy, Tyy = T + k3 * dx * dx, k3 * dx * dy, T + k3 * dy * dy
     h = (Pi_l - WGS84_A_M / p.length_m - x) * p.length_m
     if p.aero:
         d = atmosphere.density(h) / RHO_SEA_LEVEL_KG_M3
-        d_x = -p.length_m * atmosphere.log_gradient(h) * d    # d delta / dx
+        d_x = -p.length_m * atmosphere.log_gradient(h) * d  # d delta / dx
     else:
         d = d_x = np.zeros_like(x)
-    g = v - Pi_omega * (Pi_l - x)                             # gamma of Eq. (15)
+    g = v - Pi_omega * (Pi_l - x)  # gamma of Eq. (15)
     V = np.sqrt(u * u + g * g)
     X_x = -Pi_A * u * (d_x * V + d * g * Pi_omega / V)
     X_u = -d * Pi_A * (V + u * u / V)
@@ -43,26 +45,32 @@ def jacobians(t, xi, p: SystemParams, atmosphere, x_B=0.0, y_B=0.0):
     Y_x = -Pi_A * (d_x * V * g + d * Pi_omega * (g * g / V + V))
     Y_v = -d * Pi_A * (V + g * g / V)
     zero, one = np.zeros_like(x), np.ones_like(x)
-    B = np.stack([
-        np.stack([zero, zero, one, zero], -1),
-        np.stack([zero, zero, zero, one], -1),
-        np.stack([3.0 - Txx + X_x, -Txy, X_u, 2.0 + X_v], -1),
-        np.stack([-Txy + Y_x, -Tyy, -2.0 + X_v, Y_v], -1),   # dY/du = dX/dv
-    ], -2)
-    C = np.stack([
-        np.stack([zero, zero], -1),
-        np.stack([zero, zero], -1),
-        np.stack([Txx, Txy], -1),
-        np.stack([Txy, Tyy], -1),
-    ], -2)
+    B = np.stack(
+        [
+            np.stack([zero, zero, one, zero], -1),
+            np.stack([zero, zero, zero, one], -1),
+            np.stack([3.0 - Txx + X_x, -Txy, X_u, 2.0 + X_v], -1),
+            np.stack([-Txy + Y_x, -Tyy, -2.0 + X_v, Y_v], -1),  # dY/du = dX/dv
+        ],
+        -2,
+    )
+    C = np.stack(
+        [
+            np.stack([zero, zero], -1),
+            np.stack([zero, zero], -1),
+            np.stack([Txx, Txy], -1),
+            np.stack([Txy, Tyy], -1),
+        ],
+        -2,
+    )
     return B, C
 
 
 @dataclass(frozen=True)
 class PerturbationSolution:
-    t: np.ndarray        # dimensionless time [-]
-    xi0: np.ndarray      # (n, 4) zero-order solution [-]
-    xi1: np.ndarray      # (n, 4) first-order correction [-]
+    t: np.ndarray  # dimensionless time [-]
+    xi0: np.ndarray  # (n, 4) zero-order solution [-]
+    xi1: np.ndarray  # (n, 4) first-order correction [-]
     e: float
 
     @property
@@ -81,19 +89,20 @@ def zero_order(t, p: SystemParams, atmosphere, dxi0):
     return xi + np.array([eq.x, eq.y, 0.0, 0.0])
 
 
-def first_order_solution(p: SystemParams, atmosphere, t_end: float, h: float = 0.005,
-                         perturbation_m: float = 100.0) -> PerturbationSolution:
+def first_order_solution(
+    p: SystemParams, atmosphere, t_end: float, h: float = 0.005, perturbation_m: float = 100.0
+) -> PerturbationSolution:
     """Integrate Eq. (14) by RK4 (the paper's method) at step h [-] to t_end [-]; xi_0'(0) is the
     lateral offset (0, perturbation_m/l_u, 0, 0) of docs/model.md."""
     n = int(round(t_end / h))
-    tt = np.arange(2 * n + 1) * (0.5 * h)        # every RK4 stage time, t_k = k h / 2
+    tt = np.arange(2 * n + 1) * (0.5 * h)  # every RK4 stage time, t_k = k h / 2
     dxi0 = (0.0, perturbation_m / p.length_m, 0.0, 0.0)
     xi0 = zero_order(tt, p, atmosphere, dxi0)
     B, C = jacobians(tt, xi0, p, atmosphere)
     eta = np.stack([p.Pi_l * np.cos(tt), -2.0 * p.Pi_l * np.sin(tt)], -1)
     forcing = np.einsum("kij,kj->ki", C, eta)
 
-    def f(j, x1):    # Eq. (14) at stage index j
+    def f(j, x1):  # Eq. (14) at stage index j
         return B[j] @ x1 + forcing[j]
 
     xi1 = np.empty((n + 1, 4))

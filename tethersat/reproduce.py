@@ -1,8 +1,9 @@
 """Every quantitative claim of the paper next to tethersat's value (``tethersat reproduce``).
 
-Nothing here is tuned: each value comes from the model as docs/model.md fixes it, and where it differs
-from the paper the note says why we think it does.
+Nothing here is tuned: each value comes from the model as docs/model.md fixes it, and where it
+differs from the paper the note says why we think it does.
 """
+
 from __future__ import annotations
 
 import math
@@ -21,11 +22,13 @@ from .stability import critical_length_m, equilibrium, linear_analysis
 OUTPUT_STEP_S = 10.0
 
 
-def case(length_km: float, mass_kg: float = 500.0, e: float = 0.0, i_rad: float = 0.0,
-         aero: bool = True) -> SystemParams:
+def case(
+    length_km: float, mass_kg: float = 500.0, e: float = 0.0, i_rad: float = 0.0, aero: bool = True
+) -> SystemParams:
     """A case of the paper: its constants (Sec. II) with the given tether, mass, e and i."""
-    return SystemParams(mass_kg=mass_kg, length_m=length_km * 1e3, eccentricity=e,
-                        inclination_rad=i_rad, aero=aero)
+    return SystemParams(
+        mass_kg=mass_kg, length_m=length_km * 1e3, eccentricity=e, inclination_rad=i_rad, aero=aero
+    )
 
 
 def run_t(p: SystemParams, t_end: float, **kw):
@@ -74,103 +77,179 @@ def claims() -> list[dict]:
     # Sec. II: eigenvalues of A at 60 km, 500 kg.
     la60 = linear_analysis(case(60), atm)
     lib, ela = la60.libration.eigenvalue, la60.elastic.eigenvalue
-    note_re = ("a near-cancellation of the drag damping (X_u, Y_v) against the density-gradient "
-               "term Y_x, so the most sensitive number to the density and lambda at 139 km; the "
-               "paper's interpolation of the US76 table is unknown. Ours is 8x smaller; a "
-               "paper value of -4.7e-6 (one digit lost in the OCR) would be within 20 %")
+    note_re = (
+        "a near-cancellation of the drag damping (X_u, Y_v) against the density-gradient "
+        "term Y_x, so the most sensitive number to the density and lambda at 139 km; the "
+        "paper's interpolation of the US76 table is unknown. Ours is 8x smaller; a "
+        "paper value of -4.7e-6 (one digit lost in the OCR) would be within 20 %"
+    )
     add("60 km libration eigenvalue, real part", -4.7e-5, lib.real, "omega", note_re)
-    add("60 km libration eigenvalue, imaginary part", 1.74, lib.imag, "omega",
-        "sqrt(3) ~ 1.732 without drag")
+    add(
+        "60 km libration eigenvalue, imaginary part",
+        1.74,
+        lib.imag,
+        "omega",
+        "sqrt(3) ~ 1.732 without drag",
+    )
     add("60 km elastic eigenvalue, real part", -7e-5, ela.real, "omega", "")
-    add("60 km elastic eigenvalue, imaginary part", 21.7, ela.imag, "omega",
-        "~sqrt(Pi_s + 3)")
+    add("60 km elastic eigenvalue, imaginary part", 21.7, ela.imag, "omega", "~sqrt(Pi_s + 3)")
 
     # Sec. II: the three frequencies of the theta - theta(0) spectrum (Fig. 2 case).
     p2 = case(60, e=PAPER_ECCENTRICITY)
     r2 = run_t(p2, ORBITS_11)
     dtheta = r2.out["pitch_rad"] - r2.out["pitch_rad"][0]
 
-    def band_peak(lo, hi):   # the largest spectral peak in [lo, hi] [-]
+    def band_peak(lo, hi):  # the largest spectral peak in [lo, hi] [-]
         freq, amp = analysis.spectrum(r2.t, dtheta)
         sel = (freq >= lo) & (freq <= hi)
         return float(freq[sel][np.argmax(amp[sel])])
 
     w = p2.omega
     forcing, libr, elas = band_peak(0.5, 1.3), band_peak(1.3, 3.0), band_peak(10.0, 40.0)
-    note_fft = ("largest FFT peak of theta - theta(0) in its band (0.5-1.3, 1.3-3, 10-40 omega), "
-                "11 orbits sampled every 10 s")
+    note_fft = (
+        "largest FFT peak of theta - theta(0) in its band (0.5-1.3, 1.3-3, 10-40 omega), "
+        "11 orbits sampled every 10 s"
+    )
     add("libration frequency omega_l (Fig. 2 spectrum)", 2.1e-3, libr * w, "1/s", note_fft)
     add("elastic frequency omega_e (Fig. 2 spectrum)", 2.6e-2, elas * w, "1/s", note_fft)
     add("forcing (orbital) frequency omega", 1.2e-3, forcing * w, "1/s", note_fft)
 
     # Fig. 3: R = 0 length and the e = 0 ellipse at 61 km.
     Lc = critical_length_m(case(60), atm)
-    add("tether length where R = 0, m = 500 kg", 61e3, Lc, "m",
+    add(
+        "tether length where R = 0, m = 500 kg",
+        61e3,
+        Lc,
+        "m",
         "R crosses zero where lambda and delta balance; sensitive to the density fit near "
-        "137-140 km, a few km is a few percent in lambda")
+        "137-140 km, a few km is a few percent in lambda",
+    )
     r3 = run_t(case(61), ORBITS_11)
     th, thd = analysis.pitch_semi_axes(r3)
-    add("61 km, e = 0: phase-plane semi-axis theta", 1.6e-3, th, "rad",
-        "100 m lateral offset over 61 km is 1.64e-3")
+    add(
+        "61 km, e = 0: phase-plane semi-axis theta",
+        1.6e-3,
+        th,
+        "rad",
+        "100 m lateral offset over 61 km is 1.64e-3",
+    )
     add("61 km, e = 0: phase-plane semi-axis theta_dot", 2.8e-3, thd, "omega", "sqrt(3) theta")
     r3e = run_t(case(61, e=PAPER_ECCENTRICITY), ORBITS_11)
     th_e, _ = analysis.pitch_semi_axes(r3e)
-    add("61 km, e = 1.5e-4: bounded (semi-axis theta)", None, th_e, "rad",
-        "paper: bounded by two limit cycles; no divergence")
+    add(
+        "61 km, e = 1.5e-4: bounded (semi-axis theta)",
+        None,
+        th_e,
+        "rad",
+        "paper: bounded by two limit cycles; no divergence",
+    )
     r3x = run_t(case(61, e=1.5e-3), ORBITS_11)
-    add("61 km, e = 1.5e-3: bounded (semi-axis theta)", None, analysis.pitch_semi_axes(r3x)[0],
-        "rad", "paper: same non-divergent behaviour")
+    add(
+        "61 km, e = 1.5e-3: bounded (semi-axis theta)",
+        None,
+        analysis.pitch_semi_axes(r3x)[0],
+        "rad",
+        "paper: same non-divergent behaviour",
+    )
 
     # Fig. 4 and Sec. II text at 100 km.
     la100 = linear_analysis(case(100), atm)
     add("100 km, 500 kg: Routh discriminant R", -2.7e-3, la100.routh, "-", "unstable")
-    add("100 km, 500 kg: damping ratio zeta (libration)", -1.1e-2, la100.libration.damping_ratio,
-        "-", "")
+    add(
+        "100 km, 500 kg: damping ratio zeta (libration)",
+        -1.1e-2,
+        la100.libration.damping_ratio,
+        "-",
+        "",
+    )
     la100h = linear_analysis(case(100, 1000.0), atm)
-    add("100 km, 1000 kg: damping ratio zeta (libration)", -1.9e-2,
-        la100h.libration.damping_ratio, "-", "")
+    add(
+        "100 km, 1000 kg: damping ratio zeta (libration)",
+        -1.9e-2,
+        la100h.libration.damping_ratio,
+        "-",
+        "",
+    )
     r4a = run_t(case(100), ORBITS_11)
     r4b = run_t(case(100, e=PAPER_ECCENTRICITY), ORBITS_11)
     a4a = analysis.summary(r4a)["max_abs_pitch_dev_rad"]
     a4b = analysis.summary(r4b)["max_abs_pitch_dev_rad"]
-    add("100 km: max pitch deviation, e = 1.5e-4 over e = 0", "several times", a4b / a4a, "-",
-        "Fig. 4a vs 4b")
+    add(
+        "100 km: max pitch deviation, e = 1.5e-4 over e = 0",
+        "several times",
+        a4b / a4a,
+        "-",
+        "Fig. 4a vs 4b",
+    )
     r4n = run_t(case(100, e=PAPER_ECCENTRICITY, aero=False), ORBITS_11)
     th_n, thd_n = analysis.pitch_semi_axes(r4n)
-    add("100 km, e = 1.5e-4, no drag: semi-axis theta", 9.8e-4, th_n, "rad",
-        "100 m over 100 km is 1e-3")
+    add(
+        "100 km, e = 1.5e-4, no drag: semi-axis theta",
+        9.8e-4,
+        th_n,
+        "rad",
+        "100 m over 100 km is 1e-3",
+    )
     add("100 km, e = 1.5e-4, no drag: semi-axis theta_dot", 1.7e-3, thd_n, "omega", "")
-    add("orbiter altitude variation for e = 1.5e-4", 2e3, 2 * PAPER_ECCENTRICITY * case(60).orbit_radius_m,
-        "m", "2 e R0")
+    add(
+        "orbiter altitude variation for e = 1.5e-4",
+        2e3,
+        2 * PAPER_ECCENTRICITY * case(60).orbit_radius_m,
+        "m",
+        "2 e R0",
+    )
 
     # Fig. 5: Delta y_e / Delta y.
     for m in (500.0, 1000.0):
         for L in (60, 75, 90, 100):
-            add(f"Fig. 5: Delta y_e / Delta y, l_u = {L} km, m = {m:.0f} kg",
-                "~1" if L < 80 else "> 1", delta_y_ratio(L, m), "-",
-                "paper: no influence below 80 km, much larger above; smaller for 1000 kg")
+            add(
+                f"Fig. 5: Delta y_e / Delta y, l_u = {L} km, m = {m:.0f} kg",
+                "~1" if L < 80 else "> 1",
+                delta_y_ratio(L, m),
+                "-",
+                "paper: no influence below 80 km, much larger above; smaller for 1000 kg",
+            )
 
     # Sec. III: polar altitude variation, Fig. 6 and Fig. 7 peaks.
     pp = case(60, i_rad=math.pi / 2)
     rp = run_t(pp, 2 * math.pi)
     alt = rp.out["altitude_m"]
-    add("polar orbit: altitude variation of the subsatellite", 20e3, float(alt.max() - alt.min()),
-        "m", "WGS-84 a - b = 21.4 km")
+    add(
+        "polar orbit: altitude variation of the subsatellite",
+        20e3,
+        float(alt.max() - alt.min()),
+        "m",
+        "WGS-84 a - b = 21.4 km",
+    )
     tz, z = z_only_run(pp, ORBITS_11, 0.0025)
     pz = analysis.spectrum_peaks(tz, z - z[0], n_peaks=3, min_freq=0.5)
-    add("Fig. 6: z spectrum peaks (x, y frozen), i = 90 deg, 60 km", "1, 2, 3",
-        ", ".join(f"{f:.2f}" for f, _ in pz), "omega", "three largest peaks above 0.5")
+    add(
+        "Fig. 6: z spectrum peaks (x, y frozen), i = 90 deg, 60 km",
+        "1, 2, 3",
+        ", ".join(f"{f:.2f}" for f, _ in pz),
+        "omega",
+        "three largest peaks above 0.5",
+    )
     r7 = run_t(pp, ORBITS_11)
     py = analysis.spectrum_peaks(r7.t, r7.states[:, 1] - r7.states[0, 1], n_peaks=2, min_freq=1.2)
-    add("Fig. 7: y spectrum peaks, i = 90 deg, 60 km", "1.73, 2",
-        ", ".join(f"{f:.2f}" for f, _ in py), "omega", "two largest peaks above 1.2")
+    add(
+        "Fig. 7: y spectrum peaks, i = 90 deg, 60 km",
+        "1.73, 2",
+        ", ".join(f"{f:.2f}" for f, _ in py),
+        "omega",
+        "two largest peaks above 1.2",
+    )
 
     # Fig. 9: Delta z.
     for m in (500.0, 1000.0):
         for L in (60, 80, 90, 95):
-            add(f"Fig. 9: Delta z, l_u = {L} km, m = {m:.0f} kg, i = 90 deg",
-                "small" if L < 80 else "exponential increase", delta_z(L, m, math.pi / 2), "-",
-                "max |z - z(0)| over six orbits")
+            add(
+                f"Fig. 9: Delta z, l_u = {L} km, m = {m:.0f} kg, i = 90 deg",
+                "small" if L < 80 else "exponential increase",
+                delta_z(L, m, math.pi / 2),
+                "-",
+                "max |z - z(0)| over six orbits",
+            )
     return out
 
 
@@ -190,12 +269,19 @@ def ratio(c: dict):
 
 
 def markdown(cs: list[dict]) -> str:
-    lines = ["# Reproduction of the paper's numbers", "",
-             "Generated by `tethersat reproduce`. Paper: de Matteis & de Socio, *Dynamics of a "
-             "Tethered Satellite in Elliptical, Non-Equatorial Orbits*. Model choices: "
-             "[docs/model.md](model.md); nothing is tuned to match.", "",
-             "| claim | paper | tethersat | ratio | unit | note |", "|---|---|---|---|---|---|"]
+    lines = [
+        "# Reproduction of the paper's numbers",
+        "",
+        "Generated by `tethersat reproduce`. Paper: de Matteis & de Socio, *Dynamics of a "
+        "Tethered Satellite in Elliptical, Non-Equatorial Orbits*. Model choices: "
+        "[docs/model.md](model.md); nothing is tuned to match.",
+        "",
+        "| claim | paper | tethersat | ratio | unit | note |",
+        "|---|---|---|---|---|---|",
+    ]
     for c in cs:
-        lines.append(f"| {c['claim']} | {_fmt(c['paper'])} | {_fmt(c['tethersat'])} | "
-                     f"{_fmt(ratio(c))} | {c['unit']} | {c['note']} |")
+        lines.append(
+            f"| {c['claim']} | {_fmt(c['paper'])} | {_fmt(c['tethersat'])} | "
+            f"{_fmt(ratio(c))} | {c['unit']} | {c['note']} |"
+        )
     return "\n".join(lines) + "\n"

@@ -3,11 +3,13 @@
 The state inside is dimensionless (the paper's); time at this boundary is in seconds, t = 0 at
 perigee and at the ascending node.
 """
+
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 
@@ -16,13 +18,18 @@ from .dynamics import Coefficients, no_air, orbiter_offset, orbiter_velocity
 from .earth import radius_from_sin_latitude_m
 from .errors import ParameterError, SimulationError
 from .integrate import rk4
-from .limits import MAX_INTERNAL_STEP_S, MAX_POINTS_PER_RUN, MAX_STEPS_PER_ADVANCE, MIN_INTERNAL_STEP_S
+from .limits import (
+    MAX_INTERNAL_STEP_S,
+    MAX_POINTS_PER_RUN,
+    MAX_STEPS_PER_ADVANCE,
+    MIN_INTERNAL_STEP_S,
+)
 from .params import SystemParams, check_range
-from .stability import equilibria
+from .stability import Equilibrium, equilibria
 
-DEFAULT_INTERNAL_STEP_S = 5.0    # converged RK4 step [s] (benchmarks/bench_core.py)
-DEFAULT_OUTPUT_STEP_S = 10.0     # result sampling [s]
-PAPER_PERTURBATION_M = 100.0     # lateral offset of the phase-plane runs, Figs. 3-5 [m]
+DEFAULT_INTERNAL_STEP_S = 5.0  # converged RK4 step [s] (benchmarks/bench_core.py)
+DEFAULT_OUTPUT_STEP_S = 10.0  # result sampling [s]
+PAPER_PERTURBATION_M = 100.0  # lateral offset of the phase-plane runs, Figs. 3-5 [m]
 
 
 def orbit_duration_s(p: SystemParams, orbits: float) -> float:
@@ -40,14 +47,17 @@ def initial_states(ps, atmosphere=None, perturbation_m=None):
     (``perturbation_m`` [m], default :func:`default_perturbation_m`), and the orbiter's relative
     ellipse e xi_1(0) = e (Pi_l, 0, 0, -2 Pi_l); with the Equilibria."""
     ps = list(ps)
-    dy = np.array([default_perturbation_m(p) if perturbation_m is None else perturbation_m
-                   for p in ps], dtype=float)
+    dy = np.array(
+        [default_perturbation_m(p) if perturbation_m is None else perturbation_m for p in ps],
+        dtype=float,
+    )
     L = np.array([p.length_m for p in ps])
-    bad = ~(np.abs(dy) <= 0.5 * L)           # NaN fails too
+    bad = ~(np.abs(dy) <= 0.5 * L)  # NaN fails too
     if bad.any():
         j = int(np.flatnonzero(bad)[0])
-        raise ParameterError(f"perturbation_m must be in [-{0.5 * L[j]:g}, {0.5 * L[j]:g}] m, "
-                             f"got {dy[j]!r}")
+        raise ParameterError(
+            f"perturbation_m must be in [-{0.5 * L[j]:g}, {0.5 * L[j]:g}] m, got {dy[j]!r}"
+        )
     eq = equilibria(ps, atmosphere or default_us76())
     e_Pi_l = np.array([p.eccentricity * p.Pi_l for p in ps])
     zero = np.zeros(len(ps))
@@ -69,14 +79,28 @@ class _Ops(NamedTuple):
     sqrt: Callable
     atan2: Callable
     asin: Callable
-    pos: Callable       # max(v, 0)
-    unit: Callable      # clip to [-1, 1]
+    pos: Callable  # max(v, 0)
+    unit: Callable  # clip to [-1, 1]
 
 
-SCALAR = _Ops(math.sin, math.cos, math.sqrt, math.atan2, math.asin, lambda v: v if v > 0.0 else 0.0,
-              lambda v: -1.0 if v < -1.0 else (1.0 if v > 1.0 else v))
-ARRAY = _Ops(np.sin, np.cos, np.sqrt, np.arctan2, np.arcsin, lambda v: np.maximum(v, 0.0),
-             lambda v: np.clip(v, -1.0, 1.0))
+SCALAR = _Ops(
+    math.sin,
+    math.cos,
+    math.sqrt,
+    math.atan2,
+    math.asin,
+    lambda v: v if v > 0.0 else 0.0,
+    lambda v: -1.0 if v < -1.0 else (1.0 if v > 1.0 else v),
+)
+ARRAY = _Ops(
+    np.sin,
+    np.cos,
+    np.sqrt,
+    np.arctan2,
+    np.arcsin,
+    lambda v: np.maximum(v, 0.0),
+    lambda v: np.clip(v, -1.0, 1.0),
+)
 
 
 def outputs(p: SystemParams, t, state, ops: _Ops = ARRAY) -> dict:
@@ -88,17 +112,21 @@ def outputs(p: SystemParams, t, state, ops: _Ops = ARRAY) -> dict:
     else:
         x, y, z, u, v, w = state
     eP = p.eccentricity * p.Pi_l
-    dx = x - eP * ops.cos(t)                                   # Eq. (4)
+    dx = x - eP * ops.cos(t)  # Eq. (4)
     dy = y + 2.0 * eP * ops.sin(t)
     l = ops.sqrt(dx * dx + dy * dy + z * z)
     sin_phi = math.sin(p.inclination_rad) * ops.sin(t)
     L, vL = p.length_m, p.length_m * p.omega
     return {
-        "pitch_rad": ops.atan2(dy, dx),                        # docs/model.md: seen from the orbiter
+        "pitch_rad": ops.atan2(dy, dx),  # docs/model.md: seen from the orbiter
         "roll_rad": ops.asin(ops.unit(z / l)),
         "tension_N": p.ea_N * ops.pos(l - 1.0),
-        "x_m": x * L, "y_m": y * L, "z_m": z * L,
-        "u_m_s": u * vL, "v_m_s": v * vL, "w_m_s": w * vL,
+        "x_m": x * L,
+        "y_m": y * L,
+        "z_m": z * L,
+        "u_m_s": u * vL,
+        "v_m_s": v * vL,
+        "w_m_s": w * vL,
         "altitude_m": p.orbit_radius_m - radius_from_sin_latitude_m(sin_phi) - x * L,
         "latitude_rad": ops.asin(sin_phi),
     }
@@ -120,17 +148,25 @@ class Propagator:
     the held external density, so a restored propagator replays bit for bit.
     """
 
-    def __init__(self, p: SystemParams, state, time_s: float = 0.0, atmosphere=None,
-                 internal_step_s: float = DEFAULT_INTERNAL_STEP_S):
-        check_range("internal_step_s", internal_step_s, MIN_INTERNAL_STEP_S, MAX_INTERNAL_STEP_S,
-                    unit="s")
+    def __init__(
+        self,
+        p: SystemParams,
+        state,
+        time_s: float = 0.0,
+        atmosphere=None,
+        internal_step_s: float = DEFAULT_INTERNAL_STEP_S,
+    ):
+        check_range(
+            "internal_step_s", internal_step_s, MIN_INTERNAL_STEP_S, MAX_INTERNAL_STEP_S, unit="s"
+        )
         self.params = p
         self.k = Coefficients.of(p)
         self.internal_step_s = float(internal_step_s)
         self.state = tuple(float(c) for c in state)
         self.time_s = float(time_s)
         self.atmosphere = atmosphere or default_us76()
-        self.held = None           # (rho, drho_dh, h_ref) when the density comes from outside
+        # (rho, drho_dh, h_ref) when the density comes from outside
+        self.held: tuple[float, ...] | None = None
         self.rhs_evaluations = 0
 
     def set_params(self, p: SystemParams) -> None:
@@ -142,8 +178,10 @@ class Propagator:
         """Use an external density for the next steps: held at h_ref, linear in h (see docs)."""
         vals = (rho_kg_m3, drho_dh_kg_m4, h_ref_m)
         if not all(math.isfinite(v) for v in vals) or rho_kg_m3 < 0.0:
-            raise SimulationError(f"external density must be finite with rho >= 0, got rho="
-                                  f"{rho_kg_m3!r} kg/m^3, drho_dh={drho_dh_kg_m4!r} kg/m^4")
+            raise SimulationError(
+                f"external density must be finite with rho >= 0, got rho="
+                f"{rho_kg_m3!r} kg/m^3, drho_dh={drho_dh_kg_m4!r} kg/m^4"
+            )
         self.held = tuple(float(v) for v in vals)
 
     def _delta(self):
@@ -163,7 +201,8 @@ class Propagator:
             raise ParameterError(
                 f"a step of {dt_s:g} s at internal_step = {self.internal_step_s:g} s needs "
                 f"{float(n):.3g} RK4 steps, more than the {MAX_STEPS_PER_ADVANCE} one step may "
-                f"take: make the step at most {MAX_STEPS_PER_ADVANCE * self.internal_step_s:g} s")
+                f"take: make the step at most {MAX_STEPS_PER_ADVANCE * self.internal_step_s:g} s"
+            )
         return n
 
     def advance(self, t_start_s: float, dt_s: float) -> None:
@@ -182,8 +221,12 @@ class Propagator:
         return outputs(self.params, self.params.omega * self.time_s, self.state, SCALAR)
 
     def get_state(self) -> dict:
-        return {"state": list(self.state), "time_s": self.time_s, "held": self.held,
-                "rhs_evaluations": self.rhs_evaluations}
+        return {
+            "state": list(self.state),
+            "time_s": self.time_s,
+            "held": self.held,
+            "rhs_evaluations": self.rhs_evaluations,
+        }
 
     def set_state(self, d: dict) -> None:
         self.state = tuple(float(c) for c in d["state"])
@@ -199,9 +242,9 @@ class Run:
     params: SystemParams
     time_s: np.ndarray
     states: np.ndarray
-    eq: object
+    eq: Equilibrium
     rhs_evaluations: int = 0
-    error: str | None = None        # set when the run stopped early; the arrays hold what was done
+    error: str | None = None  # set when the run stopped early; the arrays hold what was done
     out: dict = field(default_factory=dict)
 
     def __post_init__(self):
@@ -212,10 +255,17 @@ class Run:
         return self.params.omega * self.time_s
 
 
-def simulate(p: SystemParams, *, orbits: float = 11.0, duration_s: float | None = None,
-             output_step_s: float = DEFAULT_OUTPUT_STEP_S,
-             internal_step_s: float = DEFAULT_INTERNAL_STEP_S, perturbation_m: float | None = None,
-             atmosphere=None, state0=None) -> Run:
+def simulate(
+    p: SystemParams,
+    *,
+    orbits: float = 11.0,
+    duration_s: float | None = None,
+    output_step_s: float = DEFAULT_OUTPUT_STEP_S,
+    internal_step_s: float = DEFAULT_INTERNAL_STEP_S,
+    perturbation_m: float | None = None,
+    atmosphere=None,
+    state0=None,
+) -> Run:
     """Run the nonlinear model in-process from the docs/model.md initial state (or ``state0``).
 
     The output grid is t_k = k output_step_s; the last step is shortened to end at the duration.
@@ -233,14 +283,18 @@ def simulate(p: SystemParams, *, orbits: float = 11.0, duration_s: float | None 
             raise ParameterError(f"orbits must be in (0, 1000], got {orbits!r}")
         duration_s = orbit_duration_s(p, orbits)
     if not (isinstance(output_step_s, (int, float)) and 0.0 < output_step_s <= duration_s):
-        raise ParameterError(f"output_step_s must be in (0, {duration_s:g}] s, got {output_step_s!r}")
+        raise ParameterError(
+            f"output_step_s must be in (0, {duration_s:g}] s, got {output_step_s!r}"
+        )
     n_out = math.ceil(duration_s / output_step_s - 1e-9)
     if n_out > MAX_POINTS_PER_RUN:
-        raise ParameterError(f"output_step_s = {output_step_s!r} s gives {n_out} output points "
-                             f"over {duration_s:g} s, more than {MAX_POINTS_PER_RUN}: make it at "
-                             f"least {duration_s / MAX_POINTS_PER_RUN:g} s")
+        raise ParameterError(
+            f"output_step_s = {output_step_s!r} s gives {n_out} output points "
+            f"over {duration_s:g} s, more than {MAX_POINTS_PER_RUN}: make it at "
+            f"least {duration_s / MAX_POINTS_PER_RUN:g} s"
+        )
     prop = Propagator(p, s0, 0.0, atmosphere, internal_step_s)
-    prop.steps_for(min(output_step_s, duration_s))     # refuse an unbounded step before running
+    prop.steps_for(min(output_step_s, duration_s))  # refuse an unbounded step before running
     times, states = [0.0], [prop.state]
     error = None
     for k in range(n_out):
@@ -250,7 +304,7 @@ def simulate(p: SystemParams, *, orbits: float = 11.0, duration_s: float | None 
         except SimulationError as exc:
             error = str(exc)
             break
-        except ValueError as exc:    # atmosphere range and friends: keep what was computed
+        except ValueError as exc:  # atmosphere range and friends: keep what was computed
             error = f"at t={t0!r} s: {exc}"
             break
         times.append(prop.time_s)

@@ -3,6 +3,7 @@
 The equilibrium is the static solution u = v = w = 0 of the 3-D model with the winds frozen at
 t = 0 (ascending node); at i = 0 it is the paper's (x_s, y_s) of Eq. (10) and z_s = 0.
 """
+
 from __future__ import annotations
 
 import math
@@ -24,9 +25,9 @@ class Equilibrium:
     x: float
     y: float
     z: float
-    l: float              # stretched length l_s [-]
-    delta: float          # rho/rho_L at the subsatellite [-]
-    lambda_l: float       # (1/delta) d delta/dx = -l_u d ln(rho)/dh [-], Eq. (13c)
+    l: float  # stretched length l_s [-]
+    delta: float  # rho/rho_L at the subsatellite [-]
+    lambda_l: float  # (1/delta) d delta/dx = -l_u d ln(rho)/dh [-], Eq. (13c)
     params: SystemParams
 
     @property
@@ -62,8 +63,15 @@ class Equilibria:
         return len(self.params)
 
     def __getitem__(self, j) -> Equilibrium:
-        return Equilibrium(float(self.x[j]), float(self.y[j]), float(self.z[j]), float(self.l[j]),
-                           float(self.delta[j]), float(self.lambda_l[j]), self.params[j])
+        return Equilibrium(
+            float(self.x[j]),
+            float(self.y[j]),
+            float(self.z[j]),
+            float(self.l[j]),
+            float(self.delta[j]),
+            float(self.lambda_l[j]),
+            self.params[j],
+        )
 
 
 def equilibria(ps: list[SystemParams], atmosphere) -> Equilibria:
@@ -74,7 +82,7 @@ def equilibria(ps: list[SystemParams], atmosphere) -> Equilibria:
     aero = any(p.aero for p in ps)
     lo_h, hi_h = (atmosphere.h_min_m, atmosphere.h_max_m) if aero else (0.0, 0.0)
 
-    def search_delta(h):   # inside the search, probes may leave the table: hold its ends
+    def search_delta(h):  # inside the search, probes may leave the table: hold its ends
         return atmosphere.delta_array(np.clip(h, lo_h, hi_h)) if aero else 0.0 * h
 
     def lateral(x, delta):
@@ -91,9 +99,11 @@ def equilibria(ps: list[SystemParams], atmosphere) -> Equilibria:
     bad = residual(lo) > 0.0
     if bad.any():
         p = ps[int(np.flatnonzero(bad)[0])]
-        raise SimulationError(f"no stationary equilibrium: drag exceeds the gravity gradient "
-                              f"for length_m={p.length_m!r}, mass_kg={p.mass_kg!r}")
-    for _ in range(64):   # 2^-64 of the bracket: to the last bit
+        raise SimulationError(
+            f"no stationary equilibrium: drag exceeds the gravity gradient "
+            f"for length_m={p.length_m!r}, mass_kg={p.mass_kg!r}"
+        )
+    for _ in range(64):  # 2^-64 of the bracket: to the last bit
         mid = 0.5 * (lo + hi)
         neg = residual(mid) <= 0.0
         lo = np.where(neg, mid, lo)
@@ -101,7 +111,7 @@ def equilibria(ps: list[SystemParams], atmosphere) -> Equilibria:
     x = 0.5 * (lo + hi)
     h = k.R0 - WGS84_A_M - x * k.l_u
     if aero:
-        delta = atmosphere.delta_array(h) * (k.Pi_A > 0.0)   # out of range here: an error
+        delta = atmosphere.delta_array(h) * (k.Pi_A > 0.0)  # out of range here: an error
         lam = -k.l_u * np.asarray(atmosphere.log_gradient(h)) * (k.Pi_A > 0.0)
     else:
         delta = lam = np.zeros_like(x)
@@ -122,17 +132,17 @@ def state_matrices(eq: Equilibria) -> np.ndarray:
     Pi_omega = 1.0 - k.Pi_Omega
     x, y, l, d = eq.x, eq.y, eq.l, eq.delta
     eps = l - 1.0
-    X_u = -d * Pi_A * Pi_omega * (Pi_l - x)                                    # Eq. (13a)
-    Y_v = -2.0 * d * Pi_A * Pi_omega * (Pi_l - x)                              # Eq. (13b)
-    Y_x = d * Pi_A * Pi_omega ** 2 * (Pi_l - x) * (-2.0 + eq.lambda_l * (Pi_l - x))  # Eq. (13c)
+    X_u = -d * Pi_A * Pi_omega * (Pi_l - x)  # Eq. (13a)
+    Y_v = -2.0 * d * Pi_A * Pi_omega * (Pi_l - x)  # Eq. (13b)
+    Y_x = d * Pi_A * Pi_omega**2 * (Pi_l - x) * (-2.0 + eq.lambda_l * (Pi_l - x))  # Eq. (13c)
     J = np.zeros((len(x), 4, 4))
     J[:, 0, 2] = J[:, 1, 3] = 1.0
-    J[:, 2, 0] = -Pi_s * x * x / l ** 3
-    J[:, 2, 1] = -Pi_s * x * y / l ** 3
+    J[:, 2, 0] = -Pi_s * x * x / l**3
+    J[:, 2, 1] = -Pi_s * x * y / l**3
     J[:, 2, 2] = X_u
     J[:, 2, 3] = 2.0
-    J[:, 3, 0] = -Pi_s * x * y / l ** 3 + Y_x
-    J[:, 3, 1] = -Pi_s * (y * y / l ** 3 + eps / l)
+    J[:, 3, 0] = -Pi_s * x * y / l**3 + Y_x
+    J[:, 3, 1] = -Pi_s * (y * y / l**3 + eps / l)
     J[:, 3, 2] = -2.0
     J[:, 3, 3] = Y_v
     return J
@@ -140,9 +150,14 @@ def state_matrices(eq: Equilibria) -> np.ndarray:
 
 def state_matrix(eq: Equilibrium) -> np.ndarray:
     """J (4, 4) of one equilibrium."""
-    one = Equilibria(*(np.array([v]) for v in (eq.x, eq.y, eq.z, eq.l, eq.delta, eq.lambda_l)),
-                     [eq.params])
-    return state_matrices(one)[0]
+
+    def one(v: float) -> np.ndarray:
+        return np.array([v])
+
+    batch = Equilibria(
+        one(eq.x), one(eq.y), one(eq.z), one(eq.l), one(eq.delta), one(eq.lambda_l), [eq.params]
+    )
+    return state_matrices(batch)[0]
 
 
 def characteristic_matrix(eq: Equilibrium, s: complex) -> np.ndarray:
@@ -164,29 +179,32 @@ def characteristic_polynomials(J: np.ndarray) -> np.ndarray:
     return np.stack(coeffs, axis=-1)
 
 
-def routh_discriminant(coeffs) -> float:
+def routh_discriminant(coeffs):
     """R = (a1 a2 a3 - a1^2 a4 - a3^2) / (a2^2 - 4 a4) for s^4 + a1 s^3 + a2 s^2 + a3 s + a4
-    (the normalisation fixed in docs/model.md)."""
+    (the normalisation fixed in docs/model.md); floats or arrays of coefficients alike."""
     _, a1, a2, a3, a4 = coeffs
-    return (a1 * a2 * a3 - a1 ** 2 * a4 - a3 ** 2) / (a2 ** 2 - 4.0 * a4)
+    return (a1 * a2 * a3 - a1**2 * a4 - a3**2) / (a2**2 - 4.0 * a4)
 
 
 @dataclass(frozen=True)
 class Mode:
-    eigenvalue: complex       # dimensionless, units of omega
-    frequency_rad_s: float    # |Im sigma| omega [rad/s]
-    damping_ratio: float      # -Re sigma / |sigma| [-]
+    eigenvalue: complex  # dimensionless, units of omega
+    frequency_rad_s: float  # |Im sigma| omega [rad/s]
+    damping_ratio: float  # -Re sigma / |sigma| [-]
 
     def as_dict(self) -> dict:
-        return {"eigenvalue": [self.eigenvalue.real, self.eigenvalue.imag],
-                "frequency_rad_s": self.frequency_rad_s, "damping_ratio": self.damping_ratio}
+        return {
+            "eigenvalue": [self.eigenvalue.real, self.eigenvalue.imag],
+            "frequency_rad_s": self.frequency_rad_s,
+            "damping_ratio": self.damping_ratio,
+        }
 
 
 @dataclass(frozen=True)
 class LinearAnalysis:
     equilibrium: Equilibrium
     J: np.ndarray
-    coefficients: np.ndarray     # [1, a1, a2, a3, a4] of det A(s)
+    coefficients: np.ndarray  # [1, a1, a2, a3, a4] of det A(s)
     eigenvalues: np.ndarray
     libration: Mode
     elastic: Mode
@@ -204,9 +222,13 @@ class LinearAnalysis:
     def as_dict(self) -> dict:
         eq = self.equilibrium
         return {
-            "equilibrium": {"x_m": eq.x * eq.params.length_m, "y_m": eq.y * eq.params.length_m,
-                            "pitch_rad": eq.pitch_rad, "tension_N": eq.tension_N,
-                            "altitude_m": eq.altitude_m},
+            "equilibrium": {
+                "x_m": eq.x * eq.params.length_m,
+                "y_m": eq.y * eq.params.length_m,
+                "pitch_rad": eq.pitch_rad,
+                "tension_N": eq.tension_N,
+                "altitude_m": eq.altitude_m,
+            },
             "modes": {"libration": self.libration.as_dict(), "elastic": self.elastic.as_dict()},
             "routh_discriminant": self.routh,
             "stable": self.stable,
@@ -223,13 +245,13 @@ class LinearAnalyses:
     """Linear analyses of a batch (arrays over N points)."""
 
     equilibria: Equilibria
-    J: np.ndarray              # (N, 4, 4)
-    coefficients: np.ndarray   # (N, 5)
-    eigenvalues: np.ndarray    # (N, 4), dimensionless
-    libration: np.ndarray      # (N,) upper eigenvalue of the slow pair (NaN if not oscillatory)
-    elastic: np.ndarray        # (N,) upper eigenvalue of the fast pair
-    routh: np.ndarray          # (N,)
-    omega: np.ndarray          # (N,) [rad/s]
+    J: np.ndarray  # (N, 4, 4)
+    coefficients: np.ndarray  # (N, 5)
+    eigenvalues: np.ndarray  # (N, 4), dimensionless
+    libration: np.ndarray  # (N,) upper eigenvalue of the slow pair (NaN if not oscillatory)
+    elastic: np.ndarray  # (N,) upper eigenvalue of the fast pair
+    routh: np.ndarray  # (N,)
+    omega: np.ndarray  # (N,) [rad/s]
 
     @property
     def stable(self) -> np.ndarray:
@@ -242,19 +264,30 @@ class LinearAnalyses:
 
     def __getitem__(self, j) -> LinearAnalysis:
         if np.isnan(self.libration[j]):
-            raise SimulationError(f"expected two oscillatory modes, got eigenvalues "
-                                  f"{self.eigenvalues[j]}")
+            raise SimulationError(
+                f"expected two oscillatory modes, got eigenvalues {self.eigenvalues[j]}"
+            )
         w = float(self.omega[j])
-        return LinearAnalysis(self.equilibria[j], self.J[j], self.coefficients[j],
-                              self.eigenvalues[j], _mode(self.libration[j], w),
-                              _mode(self.elastic[j], w), float(self.routh[j]))
+        return LinearAnalysis(
+            self.equilibria[j],
+            self.J[j],
+            self.coefficients[j],
+            self.eigenvalues[j],
+            _mode(self.libration[j], w),
+            _mode(self.elastic[j], w),
+            float(self.routh[j]),
+        )
 
 
 def linear_analyses(ps: list[SystemParams], atmosphere) -> LinearAnalyses:
     """Equilibria, eigenvalues, modes and Routh discriminants of many circular equatorial
     cases at once."""
-    ps0 = [p.with_(eccentricity=0.0, inclination_rad=0.0)
-           if (p.eccentricity or p.inclination_rad) else p for p in ps]
+    ps0 = [
+        p.with_(eccentricity=0.0, inclination_rad=0.0)
+        if (p.eccentricity or p.inclination_rad)
+        else p
+        for p in ps
+    ]
     eq = equilibria(ps0, atmosphere)
     J = state_matrices(eq)
     coeffs = characteristic_polynomials(J)
@@ -268,8 +301,9 @@ def linear_analyses(ps: list[SystemParams], atmosphere) -> LinearAnalyses:
     nan = complex(np.nan, np.nan)
     lib = np.where(oscillatory, top[:, 0], nan)
     ela = np.where(oscillatory, top[:, 1], nan)
-    return LinearAnalyses(eq, J, coeffs, sig, lib, ela, routh_discriminant(coeffs.T),
-                          np.array([p.omega for p in ps]))
+    return LinearAnalyses(
+        eq, J, coeffs, sig, lib, ela, routh_discriminant(coeffs.T), np.array([p.omega for p in ps])
+    )
 
 
 def linear_analysis(p: SystemParams, atmosphere) -> LinearAnalysis:
@@ -277,8 +311,9 @@ def linear_analysis(p: SystemParams, atmosphere) -> LinearAnalysis:
     return linear_analyses([p], atmosphere)[0]
 
 
-def critical_length_m(p: SystemParams, atmosphere, lo_m: float = 20e3, hi_m: float | None = None,
-                      n_scan: int = 60) -> float:
+def critical_length_m(
+    p: SystemParams, atmosphere, lo_m: float = 20e3, hi_m: float | None = None, n_scan: int = 60
+) -> float:
     """The shortest tether length [m] with R = 0 for p's mass (the stability limit of Fig. 3)."""
     hi_m = min(hi_m or p.max_length_m * 0.999, p.max_length_m * 0.999)
     grid = np.linspace(lo_m, hi_m, n_scan)
@@ -290,5 +325,6 @@ def critical_length_m(p: SystemParams, atmosphere, lo_m: float = 20e3, hi_m: flo
     for a, b, ra, rb in zip(grid[:-1], grid[1:], vals[:-1], vals[1:]):
         if ra > 0.0 >= rb:
             return float(brentq(R, a, b, xtol=1e-3))
-    raise SimulationError(f"R does not change sign in length_m [{lo_m:g}, {hi_m:g}] m "
-                          f"for mass_kg={p.mass_kg!r}")
+    raise SimulationError(
+        f"R does not change sign in length_m [{lo_m:g}, {hi_m:g}] m for mass_kg={p.mass_kg!r}"
+    )

@@ -13,6 +13,7 @@ bindings and accumulates time (docs/fmi-notes.md). This master:
   * records chosen variables every ``output_every`` steps;
   * on an FMU error stops, names the instance, the FMI call and the time, and keeps the results.
 """
+
 from __future__ import annotations
 
 import math
@@ -56,9 +57,9 @@ class System:
 @dataclass
 class Result:
     time_s: np.ndarray
-    data: dict                # "instance.variable" -> array
+    data: dict  # "instance.variable" -> array
     error: str | None = None
-    log: list = field(default_factory=list)   # (instance, status, message)
+    log: list = field(default_factory=list)  # (instance, status, message)
 
     def __getitem__(self, key):
         return self.data[key]
@@ -67,6 +68,7 @@ class Result:
 def describe(fmu: Path):
     """The FMU's model description (fmpy), cached per file and modification time."""
     from fmpy import read_model_description
+
     key = (str(fmu), Path(fmu).stat().st_mtime_ns)
     if key not in _MD_CACHE:
         _MD_CACHE[key] = read_model_description(str(fmu))
@@ -84,7 +86,7 @@ def check_system(system: System, where: str = "system") -> list[str]:
     for c in system.components:
         try:
             mds[c.name] = describe(c.fmu)
-        except Exception as exc:   # missing or broken FMU file
+        except Exception as exc:  # missing or broken FMU file
             problems.append(f"{where}: component {c.name!r}: cannot read FMU {c.fmu}: {exc}")
             continue
         vars_ = {v.name: v for v in mds[c.name].modelVariables}
@@ -96,9 +98,9 @@ def check_system(system: System, where: str = "system") -> list[str]:
                 problems.append(f"{where}: {c.name}.{pname}: is an {v.causality}, not a parameter")
             else:
                 problems += _check_value(where, c.name, v, c.parameters[pname])
-    seen = {}
+    seen: dict[tuple[str, str], Connection] = {}
     for con in system.connections:
-        ends = []
+        ends: list = []
         for inst, var, want in ((con.src, con.src_var, "output"), (con.dst, con.dst_var, "input")):
             if inst not in mds:
                 if not any(c.name == inst for c in system.components):
@@ -109,15 +111,18 @@ def check_system(system: System, where: str = "system") -> list[str]:
             if v is None:
                 problems.append(f"{where}: connection {con}: {inst} has no variable {var!r}")
             elif v.causality != want:
-                problems.append(f"{where}: connection {con}: {inst}.{var} is an {v.causality}, "
-                                f"the connection needs an {want} there")
+                problems.append(
+                    f"{where}: connection {con}: {inst}.{var} is an {v.causality}, "
+                    f"the connection needs an {want} there"
+                )
             ends.append(v)
         if all(ends) and ends[0].type != ends[1].type:
             problems.append(f"{where}: connection {con}: type {ends[0].type} to {ends[1].type}")
         key = (con.dst, con.dst_var)
         if key in seen:
-            problems.append(f"{where}: input {con.dst}.{con.dst_var} is connected twice "
-                            f"({seen[key]} and {con})")
+            problems.append(
+                f"{where}: input {con.dst}.{con.dst_var} is connected twice ({seen[key]} and {con})"
+            )
         seen[key] = con
     return problems
 
@@ -129,11 +134,16 @@ def _check_value(where, inst, v, value) -> list[str]:
     if v.type in ("Real", "Integer"):
         lo = None if v.min is None else float(v.min)
         hi = None if v.max is None else float(v.max)
-        if (lo is not None and value < lo) or (hi is not None and value > hi) or (
-                isinstance(value, float) and not math.isfinite(value)):
-            return [f"{where}: {inst}.{v.name} = {value!r} is out of range "
-                    f"[{'-inf' if lo is None else lo:g}, {'inf' if hi is None else hi:g}]"
-                    f"{' ' + v.unit if v.unit else ''}"]
+        if (
+            (lo is not None and value < lo)
+            or (hi is not None and value > hi)
+            or (isinstance(value, float) and not math.isfinite(value))
+        ):
+            return [
+                f"{where}: {inst}.{v.name} = {value!r} is out of range "
+                f"[{'-inf' if lo is None else lo:g}, {'inf' if hi is None else hi:g}]"
+                f"{' ' + v.unit if v.unit else ''}"
+            ]
     return []
 
 
@@ -145,10 +155,16 @@ class _Instance:
     """One FMU instance with its logger and typed access by variable name."""
 
     def __init__(self, comp: Component, unzip_dir: str, log: list):
-        from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
         from fmpy.fmi1 import calloc, free
+        from fmpy.fmi2 import (
+            FMU2Slave,
+            fmi2CallbackAllocateMemoryTYPE,
+            fmi2CallbackFreeMemoryTYPE,
+            fmi2CallbackFunctions,
+            fmi2CallbackLoggerTYPE,
+        )
         from fmpy.logging import addLoggerProxy
+
         self.name = comp.name
         self.md = describe(comp.fmu)
         self.vars = {v.name: v for v in self.md.modelVariables}
@@ -157,8 +173,13 @@ class _Instance:
         # fmpy's logger proxy keeps one Python logger, the last one registered
         # (docs/fmi-notes.md): file each message under the instance name it carries
         def logger(component, instance_name, status, category, message):
-            self.log.append((instance_name.decode("utf-8", "replace"), int(status),
-                             message.decode("utf-8", "replace")))
+            self.log.append(
+                (
+                    instance_name.decode("utf-8", "replace"),
+                    int(status),
+                    message.decode("utf-8", "replace"),
+                )
+            )
 
         # The callbacks live as long as the instance (a dangling pointer crashes pythonfmu).
         self._logger = fmi2CallbackLoggerTYPE(logger)
@@ -167,11 +188,14 @@ class _Instance:
         self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         addLoggerProxy(byref(self.callbacks))
-        self.slave = FMU2Slave(guid=self.md.guid, unzipDirectory=unzip_dir,
-                               modelIdentifier=self.md.coSimulation.modelIdentifier,
-                               instanceName=comp.name)
+        self.slave = FMU2Slave(
+            guid=self.md.guid,
+            unzipDirectory=unzip_dir,
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=comp.name,
+        )
         self.alive = False
-        self.stepping = False       # fmi2ExitInitializationMode succeeded
+        self.stepping = False  # fmi2ExitInitializationMode succeeded
 
     def call(self, what: str, t: float, fn, *args):
         try:
@@ -186,22 +210,34 @@ class _Instance:
     def set_many(self, names, values, t):
         """One fmi2Set<Type> call per type for these variables."""
         for typ in ("Real", "Integer", "Boolean"):
-            sel = [(self.vars[n].valueReference, self._CONV[typ](x))
-                   for n, x in zip(names, values) if self.vars[n].type == typ]
+            sel = [
+                (self.vars[n].valueReference, self._CONV[typ](x))
+                for n, x in zip(names, values)
+                if self.vars[n].type == typ
+            ]
             if sel:
                 fn = getattr(self.slave, f"set{typ}")
-                self.call(f"fmi2Set{typ}({', '.join(names)})", t, fn, [r for r, _ in sel],
-                          [x for _, x in sel])
+                self.call(
+                    f"fmi2Set{typ}({', '.join(names)})",
+                    t,
+                    fn,
+                    [r for r, _ in sel],
+                    [x for _, x in sel],
+                )
 
     def get_many(self, names, t):
         """Values of these variables, one fmi2Get<Type> call per type."""
-        out = {}
+        out: dict[str, float] = {}
         for typ in ("Real", "Integer", "Boolean"):
             sel = [n for n in names if self.vars[n].type == typ]
             if sel:
                 fn = getattr(self.slave, f"get{typ}")
-                vals = self.call(f"fmi2Get{typ}({', '.join(sel)})", t, fn,
-                                 [self.vars[n].valueReference for n in sel])
+                vals = self.call(
+                    f"fmi2Get{typ}({', '.join(sel)})",
+                    t,
+                    fn,
+                    [self.vars[n].valueReference for n in sel],
+                )
                 out.update(zip(sel, vals))
         return [out[n] for n in names]
 
@@ -211,21 +247,27 @@ class _Instance:
     # The hot path: preallocated value-reference and value buffers, the FMU's own C functions
     # (fmpy's wrappers cost ~10 us a call in Python), the status checked as fmpy does.
     def bind(self):
-        from ctypes import c_double, c_uint, c_int
+        from ctypes import c_double, c_int, c_uint
+
         self._c_uint, self._c_double = c_uint, c_double
-        self._get = getattr(self.slave.dll, "fmi2GetReal")
-        self._set = getattr(self.slave.dll, "fmi2SetReal")
-        self._step = getattr(self.slave.dll, "fmi2DoStep")
+        self._get = self.slave.dll.fmi2GetReal
+        self._set = self.slave.dll.fmi2SetReal
+        self._step = self.slave.dll.fmi2DoStep
         self._true = c_int(1)
 
     def real_port(self, names):
         n = len(names)
-        return (names, (self._c_uint * n)(*[self.vars[x].valueReference for x in names]),
-                (self._c_double * n)(), n)
+        return (
+            names,
+            (self._c_uint * n)(*[self.vars[x].valueReference for x in names]),
+            (self._c_double * n)(),
+            n,
+        )
 
     def _status(self, what, t, status):
         if status > 1:
             from fmpy.fmi1 import FMICallException
+
             self.call(what, t, _raise, FMICallException(what, status))
 
     def read(self, port, t):
@@ -256,12 +298,13 @@ def exchange_stages(system: System, instances: dict) -> list[list[Connection]]:
     stage than the connections out of the outputs it feeds (Kahn by layers); within a stage all
     values can be read first and then written. An algebraic loop is an error."""
     cons = list(system.connections)
-    after = {i: set() for i in range(len(cons))}
+    after: dict[int, set[int]] = {i: set() for i in range(len(cons))}
     for i, a in enumerate(cons):
         for j, b in enumerate(cons):
             if i != j and a.dst == b.src and instances[a.dst].feedthrough(b.src_var, a.dst_var):
                 after[j].add(i)
-    stages, done = [], set()
+    stages: list[list[Connection]] = []
+    done: set[int] = set()
     while len(done) < len(cons):
         ready = [j for j in range(len(cons)) if j not in done and after[j] <= done]
         if not ready:
@@ -277,7 +320,7 @@ def step_order(system: System) -> list[str]:
     break ties); a cycle is broken at the first remaining component in file order."""
     names = [c.name for c in system.components]
     preds = {n: {c.src for c in system.connections if c.dst == n and c.src != n} for n in names}
-    order = []
+    order: list[str] = []
     while len(order) < len(names):
         left = [n for n in names if n not in order]
         ready = [n for n in left if preds[n] <= set(order)]
@@ -295,14 +338,21 @@ class _Plan:
             return
         srcs = list(dict.fromkeys(c.src for c in self.cons))
         dsts = list(dict.fromkeys(c.dst for c in self.cons))
-        self.reads = [(insts[s], insts[s].real_port([c.src_var for c in self.cons if c.src == s]))
-                      for s in srcs]
+        self.reads = [
+            (insts[s], insts[s].real_port([c.src_var for c in self.cons if c.src == s]))
+            for s in srcs
+        ]
         flat = [(c.src, c.src_var) for s in srcs for c in self.cons if c.src == s]
         self.writes = []
         for d in dsts:
             mine = [c for c in self.cons if c.dst == d]
-            self.writes.append((insts[d], insts[d].real_port([c.dst_var for c in mine]),
-                                [flat.index((c.src, c.src_var)) for c in mine]))
+            self.writes.append(
+                (
+                    insts[d],
+                    insts[d].real_port([c.dst_var for c in mine]),
+                    [flat.index((c.src, c.src_var)) for c in mine],
+                )
+            )
 
     def run(self, insts, t):
         if not self.fast:
@@ -317,8 +367,15 @@ class _Plan:
 class Master:
     """Runs a :class:`System` at a fixed communication step."""
 
-    def __init__(self, system: System, step_s: float, *, algorithm: str = "gauss-seidel",
-                 record: list[str] | None = None, output_every: int = 1):
+    def __init__(
+        self,
+        system: System,
+        step_s: float,
+        *,
+        algorithm: str = "gauss-seidel",
+        record: list[str] | None = None,
+        output_every: int = 1,
+    ):
         problems = check_system(system)
         if not (isinstance(step_s, (int, float)) and step_s > 0 and math.isfinite(step_s)):
             problems.append(f"step_s must be > 0 s, got {step_s!r}")
@@ -332,14 +389,22 @@ class Master:
             if inst not in names:
                 problems.append(f"record {r!r}: no component {inst!r}")
             else:
-                v = next((v for v in describe(next(c.fmu for c in system.components
-                                                   if c.name == inst)).modelVariables
-                          if v.name == var), None)
+                v = next(
+                    (
+                        v
+                        for v in describe(
+                            next(c.fmu for c in system.components if c.name == inst)
+                        ).modelVariables
+                        if v.name == var
+                    ),
+                    None,
+                )
                 if v is None:
                     problems.append(f"record {r!r}: {inst} has no variable {var!r}")
                 elif v.type != "Real":
-                    problems.append(f"record {r!r}: only Real variables are recorded, "
-                                    f"{var} is {v.type}")
+                    problems.append(
+                        f"record {r!r}: only Real variables are recorded, {var} is {v.type}"
+                    )
         if problems:
             raise ScenarioError(problems)
         self.system, self.step_s, self.algorithm = system, float(step_s), algorithm
@@ -349,6 +414,7 @@ class Master:
     def run(self, stop_s: float, start_s: float = 0.0, progress=None) -> Result:
         """Simulate from start_s to stop_s [s]; ``progress(k, n)`` is called after each step."""
         from fmpy import extract
+
         n = max(1, math.ceil((stop_s - start_s) / self.step_s - 1e-9))
         log: list = []
         times, rows = [], []
@@ -356,7 +422,7 @@ class Master:
         tmp = Path(tempfile.mkdtemp(prefix="tethersat_cosim_"))
         insts: dict[str, _Instance] = {}
         try:
-            unzipped = {}
+            unzipped: dict[str, str] = {}
             for c in self.system.components:
                 key = str(Path(c.fmu).resolve())
                 if key not in unzipped:
@@ -371,7 +437,9 @@ class Master:
                 inst = insts[c.name]
                 inst.call("fmi2Instantiate", t, inst.slave.instantiate, False, inst.callbacks, True)
                 inst.alive = True
-                inst.call("fmi2SetupExperiment", t, inst.slave.setupExperiment, None, start_s, stop_s)
+                inst.call(
+                    "fmi2SetupExperiment", t, inst.slave.setupExperiment, None, start_s, stop_s
+                )
                 inst.call("fmi2EnterInitializationMode", t, inst.slave.enterInitializationMode)
                 for name, value in c.parameters.items():
                     inst.set(name, value, t)
@@ -388,8 +456,10 @@ class Master:
             # Jacobi: every input from the outputs as they stand at t_k, all read before any is
             # written (a direct-feedthrough output reflects the input it was last given)
             jacobi_plan = _Plan(self.system.connections, insts)
-            into = {name: _Plan([c for c in self.system.connections if c.dst == name], insts)
-                    for name in order}
+            into = {
+                name: _Plan([c for c in self.system.connections if c.dst == name], insts)
+                for name in order
+            }
             sample = [(insts[i], insts[i].real_port(v)) for i, v in self._record_groups()]
             steppers = [insts[name] for name in order]
             jacobi = self.algorithm == "jacobi"
@@ -416,10 +486,10 @@ class Master:
         finally:
             for inst in insts.values():
                 if inst.alive:
-                    if inst.stepping:       # fmi2Terminate is for an initialized instance
+                    if inst.stepping:  # fmi2Terminate is for an initialized instance
                         try:
                             inst.slave.terminate()
-                        except Exception:   # an FMU that failed may refuse; free it anyway
+                        except Exception:  # an FMU that failed may refuse; free it anyway
                             pass
                     try:
                         inst.slave.freeInstance()
@@ -434,18 +504,19 @@ class Master:
     @staticmethod
     def _exchange(cons, insts, t):
         """Read every source of ``cons`` (one call per source), then write every destination."""
-        values = {}
+        values: dict[tuple[str, str], float] = {}
         for src in dict.fromkeys(c.src for c in cons):
             names = [c.src_var for c in cons if c.src == src]
             values.update(zip(((src, n) for n in names), insts[src].get_many(names, t)))
         for dst in dict.fromkeys(c.dst for c in cons):
             mine = [c for c in cons if c.dst == dst]
-            insts[dst].set_many([c.dst_var for c in mine],
-                                [values[(c.src, c.src_var)] for c in mine], t)
+            insts[dst].set_many(
+                [c.dst_var for c in mine], [values[(c.src, c.src_var)] for c in mine], t
+            )
 
     def _record_groups(self):
         """The recorded variables grouped by instance, in first-seen order."""
-        groups = {}
+        groups: dict[str, list[str]] = {}
         for r in self.record:
             inst, _, var = r.partition(".")
             groups.setdefault(inst, []).append(var)

@@ -1,10 +1,10 @@
 """Plots (matplotlib, headless) and the HTML report of a scenario run."""
+
 from __future__ import annotations
 
 import html
 import json
 from pathlib import Path
-
 
 from ..analysis import spectrum
 from ..simulation import pitch_rate
@@ -12,8 +12,10 @@ from ..simulation import pitch_rate
 
 def _plt():
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     return plt
 
 
@@ -21,9 +23,11 @@ def _default_plots(sc):
     if sc.tether is None:
         return [{"kind": "time", "variables": list(sc.record)}] if sc.record else []
     t = sc.tether
-    return [{"kind": "time", "variables": [f"{t}.pitch", f"{t}.roll", f"{t}.tension"]},
-            {"kind": "phase"},
-            {"kind": "spectrum", "variables": [f"{t}.pitch", f"{t}.z"]}]
+    return [
+        {"kind": "time", "variables": [f"{t}.pitch", f"{t}.roll", f"{t}.tension"]},
+        {"kind": "phase"},
+        {"kind": "spectrum", "variables": [f"{t}.pitch", f"{t}.z"]},
+    ]
 
 
 def plots(sc, res, run, lin, out: Path) -> list[tuple[str, str]]:
@@ -69,11 +73,18 @@ def plots(sc, res, run, lin, out: Path) -> list[tuple[str, str]]:
                 a.semilogy(f, amp + 1e-30, lw=0.8)
                 a.set_ylabel(f"|FFT| {v}", fontsize=8)
                 a.grid(alpha=0.3)
-                for label, fm in marks.items():
+                for fm in marks.values():
                     a.axvline(fm, color="k", ls=":", lw=0.8)
-            for label, fm in marks.items():   # labels once, on the top panel
-                axes[0].text(fm, 1.02, label, rotation=90, va="bottom", fontsize=7,
-                             transform=axes[0].get_xaxis_transform())
+            for label, fm in marks.items():  # labels once, on the top panel
+                axes[0].text(
+                    fm,
+                    1.02,
+                    label,
+                    rotation=90,
+                    va="bottom",
+                    fontsize=7,
+                    transform=axes[0].get_xaxis_transform(),
+                )
             axes[-1].set_xlim(0, 1.3 * max(marks.values()))
             axes[-1].set_xlabel("frequency [omega]" if omega else "frequency [rad/s]")
             ax = axes[0]
@@ -90,21 +101,31 @@ def write_report(sc, res, summ, lin, images, out: Path) -> Path:
     rows = "".join(
         f"<tr><td>{html.escape(c.name)}</td><td>{html.escape(Path(c.fmu).name)}</td>"
         f"<td>{html.escape(', '.join(f'{k} = {v!r}' for k, v in c.parameters.items()))}</td></tr>"
-        for c in sc.system.components)
+        for c in sc.system.components
+    )
     cons = "".join(f"<li><code>{html.escape(str(c))}</code></li>" for c in sc.system.connections)
-    imgs = "".join(f'<figure><img src="{n}" alt="{html.escape(cap)}"><figcaption>'
-                   f"{html.escape(cap)}</figcaption></figure>" for n, cap in images)
-    err = (f'<p style="color:#b00"><b>The run stopped early:</b> {html.escape(res.error)}. '
-           f"Results up to t = {res.time_s[-1]:.1f} s are kept.</p>" if res.error else "")
+    imgs = "".join(
+        f'<figure><img src="{n}" alt="{html.escape(cap)}"><figcaption>'
+        f"{html.escape(cap)}</figcaption></figure>"
+        for n, cap in images
+    )
+    err = (
+        f'<p style="color:#b00"><b>The run stopped early:</b> {html.escape(res.error)}. '
+        f"Results up to t = {res.time_s[-1]:.1f} s are kept.</p>"
+        if res.error
+        else ""
+    )
     verdict = ""
     if lin is not None:
         lib, ela = lin["modes"]["libration"], lin["modes"]["elastic"]
-        verdict = (f"<p>Circular equatorial case of the same tether (Eq. 12): "
-                   f"<b>{'stable' if lin['stable'] else 'unstable'}</b>, Routh discriminant "
-                   f"R = {lin['routh_discriminant']:.4g}; libration sigma = "
-                   f"{lib['eigenvalue'][0]:.3g} {lib['eigenvalue'][1]:+.4g}i (zeta = "
-                   f"{lib['damping_ratio']:.3g}), elastic sigma = {ela['eigenvalue'][0]:.3g} "
-                   f"{ela['eigenvalue'][1]:+.4g}i (zeta = {ela['damping_ratio']:.3g}).</p>")
+        verdict = (
+            f"<p>Circular equatorial case of the same tether (Eq. 12): "
+            f"<b>{'stable' if lin['stable'] else 'unstable'}</b>, Routh discriminant "
+            f"R = {lin['routh_discriminant']:.4g}; libration sigma = "
+            f"{lib['eigenvalue'][0]:.3g} {lib['eigenvalue'][1]:+.4g}i (zeta = "
+            f"{lib['damping_ratio']:.3g}), elastic sigma = {ela['eigenvalue'][0]:.3g} "
+            f"{ela['eigenvalue'][1]:+.4g}i (zeta = {ela['damping_ratio']:.3g}).</p>"
+        )
     page = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>{html.escape(sc.name)}</title>
 <style>body{{font-family:sans-serif;max-width:64em;margin:2em auto}}img{{max-width:100%}}
@@ -114,7 +135,7 @@ td,th{{border:1px solid #aaa;padding:2px 6px}}table{{border-collapse:collapse}}<
 {sc.algorithm}, {len(res.time_s)} samples.</p>
 <h2>Components</h2><table><tr><th>instance</th><th>FMU</th><th>parameters</th></tr>{rows}</table>
 <h2>Connections</h2><ul>{cons}</ul>
-<h2>Linear stability</h2>{verdict or '<p>no TetherSat component</p>'}
+<h2>Linear stability</h2>{verdict or "<p>no TetherSat component</p>"}
 <h2>Summary</h2><pre>{html.escape(json.dumps(summ, indent=2))}</pre>
 <h2>Plots</h2>{imgs}
 <h2>Scenario file</h2><pre>{html.escape(sc.text)}</pre>

@@ -1,4 +1,5 @@
 """`tethersat run`: a scenario through the master, then results.csv, plots, summary, report."""
+
 from __future__ import annotations
 
 import csv
@@ -46,8 +47,13 @@ def record_list(sc: Scenario) -> list[str]:
 
 
 def simulate_scenario(sc: Scenario, progress: bool = False):
-    master = Master(sc.system, sc.step_s, algorithm=sc.algorithm, record=record_list(sc),
-                    output_every=sc.output_every)
+    master = Master(
+        sc.system,
+        sc.step_s,
+        algorithm=sc.algorithm,
+        record=record_list(sc),
+        output_every=sc.output_every,
+    )
     return master.run(sc.stop_s, progress=_Progress(progress))
 
 
@@ -57,8 +63,9 @@ def tether_run(sc: Scenario, res) -> Run | None:
         return None
     p, _ = tether_params(sc)
     L, vL = p.length_m, p.length_m * p.omega
-    st = np.column_stack([res[f"{sc.tether}.{v}"] / s for v, s in
-                          zip("xyzuvw", (L, L, L, vL, vL, vL))])
+    st = np.column_stack(
+        [res[f"{sc.tether}.{v}"] / s for v, s in zip("xyzuvw", (L, L, L, vL, vL, vL))]
+    )
     return Run(p, res.time_s, st, equilibrium(p, default_us76()))
 
 
@@ -85,6 +92,7 @@ def run_scenario(sc: Scenario, out: Path, progress: bool = True) -> dict:
         lin = linear_analysis(run.params, default_us76()).as_dict()
     (out / "summary.json").write_text(json.dumps(summ, indent=2) + "\n")
     from .report import plots, write_report
+
     images = plots(sc, res, run, lin, out)
     write_report(sc, res, summ, lin, images, out)
     return summ

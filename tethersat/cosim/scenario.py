@@ -18,6 +18,7 @@
 
 :func:`load` reports every problem at once, each with the file and the key.
 """
+
 from __future__ import annotations
 
 import math
@@ -32,14 +33,27 @@ from .master import Component, Connection, System, check_system
 
 if sys.version_info >= (3, 11):
     import tomllib
-else:   # pragma: no cover - Python 3.10
+else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
 OUR_FMUS = ("TetherSat", "Orbit", "Atmosphere")
-TOP_KEYS = {"name": str, "description": str, "experiment": dict, "components": dict,
-            "connections": list, "record": list, "plots": list}
-EXPERIMENT_KEYS = {"stop_orbits": (int, float), "stop_s": (int, float), "step_s": (int, float),
-                   "algorithm": str, "output_every": int, "orbit_radius_m": (int, float)}
+TOP_KEYS = {
+    "name": str,
+    "description": str,
+    "experiment": dict,
+    "components": dict,
+    "connections": list,
+    "record": list,
+    "plots": list,
+}
+EXPERIMENT_KEYS = {
+    "stop_orbits": (int, float),
+    "stop_s": (int, float),
+    "step_s": (int, float),
+    "algorithm": str,
+    "output_every": int,
+    "orbit_radius_m": (int, float),
+}
 COMPONENT_KEYS = {"fmu": str, "parameters": dict}
 PLOT_KEYS = {"kind": str, "variables": list, "title": str}
 PLOT_KINDS = ("time", "phase", "spectrum")
@@ -57,7 +71,7 @@ class Scenario:
     output_every: int
     record: list
     plots: list
-    fmu_names: dict = field(default_factory=dict)   # component -> our FMU name (or None)
+    fmu_names: dict = field(default_factory=dict)  # component -> our FMU name (or None)
     text: str = ""
 
     def component(self, name):
@@ -90,6 +104,7 @@ def _typed(problems, where, table, spec, required=()):
 def ensure_built(build_dir: Path, names) -> dict:
     """Our FMUs in build_dir, built when missing or older than their sources."""
     from ..fmu.build import build_fmu, source_files
+
     newest = max(p.stat().st_mtime for p in source_files())
     out = {}
     for n in names:
@@ -102,7 +117,7 @@ def ensure_built(build_dir: Path, names) -> dict:
 
 def _var_ref(problems, where, ref):
     if not isinstance(ref, str) or ref.count(".") < 1:
-        problems.append(f"{where}: expected \"component.variable\", got {ref!r}")
+        problems.append(f'{where}: expected "component.variable", got {ref!r}')
         return None
     inst, _, var = ref.partition(".")
     return inst, var
@@ -115,9 +130,9 @@ def read_toml(path) -> tuple[dict, str]:
         text = path.read_text()
         return tomllib.loads(text), text
     except FileNotFoundError:
-        raise ScenarioError([f"{path}: no such file"])
+        raise ScenarioError([f"{path}: no such file"]) from None
     except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError([f"{path}: not valid TOML: {exc}"])
+        raise ScenarioError([f"{path}: not valid TOML: {exc}"]) from None
 
 
 def load(path, build_dir="build", build=True) -> Scenario:
@@ -137,9 +152,11 @@ def from_data(data: dict, text: str, path, build_dir="build", build=True) -> Sce
     comps = data.get("components", {}) if isinstance(data.get("components"), dict) else {}
     if not comps:
         problems.append(f"{f}: components: at least one component is needed")
-    fmu_names, components = {}, []
-    ours = sorted({c.get("fmu") for c in comps.values() if isinstance(c, dict)
-                   and c.get("fmu") in OUR_FMUS})
+    fmu_names: dict[str, str | None] = {}
+    components: list[Component] = []
+    ours = sorted(
+        {str(c["fmu"]) for c in comps.values() if isinstance(c, dict) and c.get("fmu") in OUR_FMUS}
+    )
     built = {}
     if ours and build:
         try:
@@ -162,16 +179,20 @@ def from_data(data: dict, text: str, path, build_dir="build", build=True) -> Sce
             fpath = (path.parent / fmu).resolve()
             fmu_names[cname] = None
             if fpath.suffix != ".fmu" or not fpath.exists():
-                problems.append(f"{where}.fmu: {fmu!r} is neither one of {', '.join(OUR_FMUS)} "
-                                f"nor an existing .fmu file")
+                problems.append(
+                    f"{where}.fmu: {fmu!r} is neither one of {', '.join(OUR_FMUS)} "
+                    f"nor an existing .fmu file"
+                )
                 continue
         params = c.get("parameters", {}) if isinstance(c.get("parameters"), dict) else {}
         components.append(Component(cname, fpath, dict(params)))
     connections = []
-    for j, pair in enumerate(data.get("connections", []) if isinstance(data.get("connections"), list) else []):
+    for j, pair in enumerate(
+        data.get("connections", []) if isinstance(data.get("connections"), list) else []
+    ):
         where = f"{f}: connections[{j}]"
         if not (isinstance(pair, list) and len(pair) == 2):
-            problems.append(f"{where}: expected [\"src.output\", \"dst.input\"], got {pair!r}")
+            problems.append(f'{where}: expected ["src.output", "dst.input"], got {pair!r}')
             continue
         a, b = _var_ref(problems, where, pair[0]), _var_ref(problems, where, pair[1])
         if a and b:
@@ -193,23 +214,27 @@ def from_data(data: dict, text: str, path, build_dir="build", build=True) -> Sce
             continue
         _typed(problems, where, pl, PLOT_KEYS, required=("kind",))
         if pl.get("kind") not in PLOT_KINDS:
-            problems.append(f"{where}.kind: must be one of {', '.join(PLOT_KINDS)}, got "
-                            f"{pl.get('kind')!r}")
+            problems.append(
+                f"{where}.kind: must be one of {', '.join(PLOT_KINDS)}, got {pl.get('kind')!r}"
+            )
         plots.append(pl)
     stop_s = _stop(problems, f, exp, components)
     step_s = exp.get("step_s", 10.0)
     if isinstance(step_s, (int, float)) and not (0 < step_s and math.isfinite(step_s)):
         problems.append(f"{f}: experiment.step_s: must be > 0 s, got {step_s!r}")
     elif isinstance(step_s, (int, float)) and stop_s > 0 and stop_s / step_s > MAX_POINTS_PER_RUN:
-        problems.append(f"{f}: experiment.step_s: {step_s!r} s gives {stop_s / step_s:.3g} "
-                        f"communication steps to {stop_s:g} s, more than {MAX_POINTS_PER_RUN}: "
-                        f"must be >= {stop_s / MAX_POINTS_PER_RUN:g} s")
+        problems.append(
+            f"{f}: experiment.step_s: {step_s!r} s gives {stop_s / step_s:.3g} "
+            f"communication steps to {stop_s:g} s, more than {MAX_POINTS_PER_RUN}: "
+            f"must be >= {stop_s / MAX_POINTS_PER_RUN:g} s"
+        )
     elif isinstance(step_s, (int, float)) and not problems:
         problems += _step_bounds(f, system, fmu_names, float(step_s))
     algorithm = exp.get("algorithm", "gauss-seidel")
     if algorithm not in ("gauss-seidel", "jacobi"):
-        problems.append(f"{f}: experiment.algorithm: must be gauss-seidel or jacobi, got "
-                        f"{algorithm!r}")
+        problems.append(
+            f"{f}: experiment.algorithm: must be gauss-seidel or jacobi, got {algorithm!r}"
+        )
     output_every = exp.get("output_every", 1)
     if isinstance(output_every, int) and output_every < 1:
         problems.append(f"{f}: experiment.output_every: must be >= 1, got {output_every!r}")
@@ -221,9 +246,20 @@ def from_data(data: dict, text: str, path, build_dir="build", build=True) -> Sce
             problems.append(f"{f}: record: no component {ref.partition('.')[0]!r} in {ref!r}")
     if problems:
         raise ScenarioError(problems)
-    return Scenario(path, data.get("name", path.stem), data.get("description", ""), system,
-                    float(stop_s), float(step_s), algorithm, output_every, record, plots,
-                    fmu_names, text)
+    return Scenario(
+        path,
+        data.get("name", path.stem),
+        data.get("description", ""),
+        system,
+        float(stop_s),
+        float(step_s),
+        algorithm,
+        output_every,
+        record,
+        plots,
+        fmu_names,
+        text,
+    )
 
 
 def _stop(problems, f, exp, components) -> float:
@@ -247,12 +283,13 @@ def _stop(problems, f, exp, components) -> float:
         problems.append(f"{f}: experiment: components disagree on R0; set orbit_radius_m")
     if not isinstance(v, (int, float)) or not isinstance(r0, (int, float)) or r0 <= 0:
         return 0.0
-    return 2.0 * math.pi * v / math.sqrt(MU_EARTH_M3_S2 / r0 ** 3)
+    return 2.0 * math.pi * v / math.sqrt(MU_EARTH_M3_S2 / r0**3)
 
 
 def _physics(f, system, fmu_names) -> list[str]:
     """Our FMUs' own validation of their parameters (the same as the CLI and the FMU)."""
     from ..fmu.models import MODELS
+
     problems = []
     for c in system.components:
         name = fmu_names.get(c.name)
@@ -271,6 +308,7 @@ def _step_bounds(f, system, fmu_names, step_s) -> list[str]:
     """The communication step against each TetherSat's internal step, by the FMU's own rule
     (at most MAX_STEPS_PER_ADVANCE RK4 steps per doStep)."""
     from ..fmu.models import TetherSatModel
+
     problems = []
     for c in system.components:
         if fmu_names.get(c.name) != "TetherSat":
@@ -290,15 +328,21 @@ def tether_params(sc: Scenario):
     """SystemParams of the scenario's TetherSat component: its parameters (FMU defaults where
     not set) and the e, i it receives (from a connected Orbit's e0, i0, or its own)."""
     from ..fmu.models import TetherSatModel
+
     name = sc.tether
     if name is None:
         return None
     model = TetherSatModel()
     model.values.update(sc.component(name).parameters)
-    orbit_param = {"e": "e0", "i": "i0"}    # Orbit output -> the parameter it repeats
+    orbit_param = {"e": "e0", "i": "i0"}  # Orbit output -> the parameter it repeats
     for con in sc.system.connections:
-        if (con.dst == name and con.dst_var in orbit_param and con.src_var == con.dst_var
-                and sc.fmu_names.get(con.src) == "Orbit"):
+        if (
+            con.dst == name
+            and con.dst_var in orbit_param
+            and con.src_var == con.dst_var
+            and sc.fmu_names.get(con.src) == "Orbit"
+        ):
             model.values[con.dst_var] = sc.component(con.src).parameters.get(
-                orbit_param[con.src_var], 0.0)
+                orbit_param[con.src_var], 0.0
+            )
     return model.params(), float(model.values["dy0"])

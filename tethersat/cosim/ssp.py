@@ -5,6 +5,7 @@ What SSP 1.0 has no element for (the communication step, the algorithm, what to 
 plots) travels in an ``ssc:Annotation`` of type ``org.tethersat.experiment`` (JSON), so that
 ``tethersat run X.ssp`` reproduces the TOML run exactly; other tools ignore it.
 """
+
 from __future__ import annotations
 
 import json
@@ -25,7 +26,7 @@ NS = {
     "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
 }
 ANNOTATION = "org.tethersat.experiment"
-TS_NS = "urn:org.tethersat:experiment"   # our element inside the annotation (lax content)
+TS_NS = "urn:org.tethersat:experiment"  # our element inside the annotation (lax content)
 
 
 def _q(prefix, tag):
@@ -40,8 +41,9 @@ def _value_element(parent, prefix, typ, value):
 
 def export_ssp(sc: Scenario, target: Path) -> Path:
     """Write ``target`` (.ssp) from a loaded scenario."""
-    root = etree.Element(_q("ssd", "SystemStructureDescription"), nsmap=NS, version="1.0",
-                         name=sc.name)
+    root = etree.Element(
+        _q("ssd", "SystemStructureDescription"), nsmap=NS, version="1.0", name=sc.name
+    )
     root.set("description", sc.description) if sc.description else None
     root.set("generationTool", "tethersat")
     system = etree.SubElement(root, _q("ssd", "System"), name=sc.name)
@@ -52,8 +54,13 @@ def export_ssp(sc: Scenario, target: Path) -> Path:
         md = describe(c.fmu)
         src = f"resources/{Path(c.fmu).name}"
         sources[src] = c.fmu
-        comp = etree.SubElement(elements, _q("ssd", "Component"), name=c.name,
-                                type="application/x-fmu-sharedlibrary", source=src)
+        comp = etree.SubElement(
+            elements,
+            _q("ssd", "Component"),
+            name=c.name,
+            type="application/x-fmu-sharedlibrary",
+            source=src,
+        )
         conns = etree.SubElement(comp, _q("ssd", "Connectors"))
         for v in md.modelVariables:
             if v.causality not in ("input", "output", "parameter"):
@@ -76,24 +83,46 @@ def export_ssp(sc: Scenario, target: Path) -> Path:
                 _value_element(p, "ssv", vars_[name].type, value)
     cons = etree.SubElement(system, _q("ssd", "Connections")) if sc.system.connections else None
     for con in sc.system.connections:
-        etree.SubElement(cons, _q("ssd", "Connection"), startElement=con.src,
-                         startConnector=con.src_var, endElement=con.dst, endConnector=con.dst_var)
+        etree.SubElement(
+            cons,
+            _q("ssd", "Connection"),
+            startElement=con.src,
+            startConnector=con.src_var,
+            endElement=con.dst,
+            endConnector=con.dst_var,
+        )
     units = etree.SubElement(root, _q("ssd", "Units"))
     for u in sorted(used_units):
         unit = etree.SubElement(units, _q("ssc", "Unit"), name=u)
-        etree.SubElement(unit, _q("ssc", "BaseUnit"), **{k: str(e) for k, e in UNITS.get(u, {}).items()})
-    etree.SubElement(root, _q("ssd", "DefaultExperiment"), startTime="0.0", stopTime=repr(sc.stop_s))
-    ann = etree.SubElement(etree.SubElement(root, _q("ssd", "Annotations")), _q("ssc", "Annotation"),
-                           type=ANNOTATION)
+        etree.SubElement(
+            unit, _q("ssc", "BaseUnit"), **{k: str(e) for k, e in UNITS.get(u, {}).items()}
+        )
+    etree.SubElement(
+        root, _q("ssd", "DefaultExperiment"), startTime="0.0", stopTime=repr(sc.stop_s)
+    )
+    ann = etree.SubElement(
+        etree.SubElement(root, _q("ssd", "Annotations")), _q("ssc", "Annotation"), type=ANNOTATION
+    )
     payload = etree.SubElement(ann, f"{{{TS_NS}}}Experiment", nsmap={"ts": TS_NS})
-    payload.text = etree.CDATA(json.dumps({"step_s": sc.step_s, "algorithm": sc.algorithm,
-                                       "output_every": sc.output_every, "record": sc.record,
-                                       "plots": sc.plots, "description": sc.description}))
+    payload.text = etree.CDATA(
+        json.dumps(
+            {
+                "step_s": sc.step_s,
+                "algorithm": sc.algorithm,
+                "output_every": sc.output_every,
+                "record": sc.record,
+                "plots": sc.plots,
+                "description": sc.description,
+            }
+        )
+    )
     target = Path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
     with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as z:
-        z.writestr("SystemStructure.ssd", etree.tostring(root, pretty_print=True,
-                                                         xml_declaration=True, encoding="UTF-8"))
+        z.writestr(
+            "SystemStructure.ssd",
+            etree.tostring(root, pretty_print=True, xml_declaration=True, encoding="UTF-8"),
+        )
         for arc, path in sources.items():
             z.write(path, arc)
     return target
@@ -102,6 +131,7 @@ def export_ssp(sc: Scenario, target: Path) -> Path:
 def validate_ssp(path: Path) -> None:
     """Validate against the SSP 1.0 schema shipped with fmpy (raises on a problem)."""
     from fmpy.ssp.ssd import read_ssd
+
     read_ssd(str(path), validate=True)
 
 
@@ -121,7 +151,7 @@ def load_ssp(path: Path, workdir: Path | None = None) -> Scenario:
     try:
         validate_ssp(path)
     except Exception as exc:
-        raise ScenarioError([f"{path}: not a valid SSP 1.0 package: {exc}"])
+        raise ScenarioError([f"{path}: not a valid SSP 1.0 package: {exc}"]) from exc
     workdir = Path(workdir or tempfile.mkdtemp(prefix="tethersat_ssp_"))
     with zipfile.ZipFile(path) as z:
         z.extractall(workdir)
@@ -136,18 +166,41 @@ def load_ssp(path: Path, workdir: Path | None = None) -> Scenario:
         comps.append(Component(c.get("name"), fmu, params))
         ident = describe(fmu).coSimulation.modelIdentifier
         fmu_names[c.get("name")] = ident if ident in ("TetherSat", "Orbit", "Atmosphere") else None
-    cons = [Connection(x.get("startElement"), x.get("startConnector"), x.get("endElement"),
-                       x.get("endConnector")) for x in system.findall("ssd:Connections/ssd:Connection", NS)]
+    cons = [
+        Connection(
+            x.get("startElement"),
+            x.get("startConnector"),
+            x.get("endElement"),
+            x.get("endConnector"),
+        )
+        for x in system.findall("ssd:Connections/ssd:Connection", NS)
+    ]
     exp = root.find("ssd:DefaultExperiment", NS)
     stop = float(exp.get("stopTime")) if exp is not None and exp.get("stopTime") else None
-    meta = {"step_s": 10.0, "algorithm": "gauss-seidel", "output_every": 1, "record": [],
-            "plots": [], "description": root.get("description", "")}
+    meta = {
+        "step_s": 10.0,
+        "algorithm": "gauss-seidel",
+        "output_every": 1,
+        "record": [],
+        "plots": [],
+        "description": root.get("description", ""),
+    }
     for a in root.findall("ssd:Annotations/ssc:Annotation", NS):
         if a.get("type") == ANNOTATION:
             meta.update(json.loads(a.find(f"{{{TS_NS}}}Experiment").text))
     if stop is None:
         raise ScenarioError([f"{path}: DefaultExperiment/stopTime is needed"])
-    return Scenario(path, root.get("name"), meta["description"], System(comps, cons), stop,
-                    float(meta["step_s"]), meta["algorithm"], int(meta["output_every"]),
-                    list(meta["record"]), list(meta["plots"]), fmu_names,
-                    (workdir / "SystemStructure.ssd").read_text())
+    return Scenario(
+        path,
+        root.get("name"),
+        meta["description"],
+        System(comps, cons),
+        stop,
+        float(meta["step_s"]),
+        meta["algorithm"],
+        int(meta["output_every"]),
+        list(meta["record"]),
+        list(meta["plots"]),
+        fmu_names,
+        (workdir / "SystemStructure.ssd").read_text(),
+    )

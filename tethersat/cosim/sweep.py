@@ -19,6 +19,7 @@ In batched mode the scenario's TetherSat component (with the e and i it receives
 component) defines the physics, integrated by the core with the embedded atmosphere; in fmu mode
 the scenario runs as it is, FMUs and couplings included.
 """
+
 from __future__ import annotations
 
 import csv
@@ -28,6 +29,7 @@ import json
 import tempfile
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -42,8 +44,15 @@ SWEEP_KEYS = {"mode": str, "metrics": list, "grid": dict, "plot": str}
 
 
 class Sweep:
-    def __init__(self, scenario: Scenario, grid: dict, metrics: list, mode: str, path: Path,
-                 plot: str | None = None):
+    def __init__(
+        self,
+        scenario: Scenario,
+        grid: dict,
+        metrics: list,
+        mode: str,
+        path: Path,
+        plot: str | None = None,
+    ):
         self.scenario, self.grid, self.metrics, self.mode = scenario, grid, metrics, mode
         self.path, self.plot = path, plot
 
@@ -55,15 +64,19 @@ class Sweep:
         comps = []
         for c in self.scenario.system.components:
             params = dict(c.parameters)
-            params.update({k.partition(".")[2]: v for k, v in point.items()
-                           if k.partition(".")[0] == c.name})
+            params.update(
+                {k.partition(".")[2]: v for k, v in point.items() if k.partition(".")[0] == c.name}
+            )
             comps.append(Component(c.name, c.fmu, params))
         return replace(self.scenario, system=System(comps, self.scenario.system.connections))
 
 
 def _axis(where, spec):
-    if isinstance(spec, list) and spec and all(isinstance(v, (int, float)) and
-                                                not isinstance(v, bool) for v in spec):
+    if (
+        isinstance(spec, list)
+        and spec
+        and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in spec)
+    ):
         return [float(v) for v in spec], None
     if isinstance(spec, dict) and set(spec) == {"start", "stop", "num"}:
         n = spec["num"]
@@ -84,7 +97,9 @@ def load_sweep(path, build_dir="build", build=True) -> Sweep:
     problems = []
     for k, v in sw.items():
         if k not in SWEEP_KEYS:
-            problems.append(f"{f}: sweep: unknown key {k!r} (allowed: {', '.join(sorted(SWEEP_KEYS))})")
+            problems.append(
+                f"{f}: sweep: unknown key {k!r} (allowed: {', '.join(sorted(SWEEP_KEYS))})"
+            )
         elif not isinstance(v, SWEEP_KEYS[k]):
             problems.append(f"{f}: sweep.{k}: expected {SWEEP_KEYS[k].__name__}, got {v!r}")
     mode = sw.get("mode", "batched")
@@ -101,15 +116,16 @@ def load_sweep(path, build_dir="build", build=True) -> Sweep:
     try:
         sc = from_data(data, text, path, build_dir, build)
     except ScenarioError as exc:
-        raise ScenarioError(problems + exc.problems)
+        raise ScenarioError(problems + exc.problems) from None
     names = {c.name: c for c in sc.system.components}
     for key, spec in raw.items():
         where = f"{f}: sweep.grid.{key}"
         inst, _, var = key.partition(".")
         if inst not in names or not var:
-            problems.append(f"{where}: expected \"component.parameter\" of this scenario")
+            problems.append(f'{where}: expected "component.parameter" of this scenario')
             continue
         from .master import describe
+
         v = next((v for v in describe(names[inst].fmu).modelVariables if v.name == var), None)
         if v is None or v.causality not in ("parameter", "input"):
             problems.append(f"{where}: {inst} has no parameter {var!r}")
@@ -128,14 +144,16 @@ def load_sweep(path, build_dir="build", build=True) -> Sweep:
 
 # --- batched: the core -----------------------------------------------------------------------
 
+
 def _params_of(sweep: Sweep, points):
     from ..errors import TetherSatError
+
     out = []
     for pt in points:
         try:
             out.append(tether_params(sweep.scenario_at(pt)))
         except TetherSatError as exc:
-            raise ScenarioError([f"{sweep.path}: grid point {pt}: {exc}"])
+            raise ScenarioError([f"{sweep.path}: grid point {pt}: {exc}"]) from exc
     return out
 
 
@@ -143,6 +161,7 @@ def run_batched(sweep: Sweep, progress=None) -> list[dict]:
     """Every grid point in one array pass of the core (see the module docstring)."""
     from ..batch import simulate_batch
     from ..stability import linear_analyses
+
     points = sweep.points()
     pd = _params_of(sweep, points)
     ps = [p for p, _ in pd]
@@ -152,16 +171,20 @@ def run_batched(sweep: Sweep, progress=None) -> list[dict]:
     dy0 = dy0.pop()
     sc = sweep.scenario
     internal = float(sc.component(sc.tether).parameters.get("internal_step", 5.0))
-    out = {}
+    out: dict[str, Any] = {}
     if {"delta_z_m", "delta_y_ratio"} & set(sweep.metrics):
-        kw = dict(duration_s=sc.stop_s, output_step_s=sc.step_s, internal_step_s=internal,
-                  perturbation_m=dy0)
+        kw = dict(
+            duration_s=sc.stop_s,
+            output_step_s=sc.step_s,
+            internal_step_s=internal,
+            perturbation_m=dy0,
+        )
         try:
             run = simulate_batch(ps, progress=progress, **kw)
-        except SimulationError as exc:    # name the grid point, not only its index
-            j = int(str(exc).split()[1]) if str(exc).startswith("point ") else None
+        except SimulationError as exc:  # name the grid point, not only its index
+            j = exc.index
             where = f"grid point {points[j]}" if j is not None else "a grid point"
-            raise ScenarioError([f"{sweep.path}: {where}: {exc}"])
+            raise ScenarioError([f"{sweep.path}: {where}: {exc}"]) from exc
         out["delta_z_m"] = run.delta_z_m
         if "delta_y_ratio" in sweep.metrics:
             circ = simulate_batch([p.with_(eccentricity=0.0) for p in ps], **kw)
@@ -171,8 +194,7 @@ def run_batched(sweep: Sweep, progress=None) -> list[dict]:
         la = linear_analyses(ps, default_us76())
         out["routh_discriminant"] = la.routh
         out["growth_rate_1_s"] = la.growth_rate_1_s
-    return [dict(pt, **{m: float(out[m][j]) for m in sweep.metrics})
-            for j, pt in enumerate(points)]
+    return [dict(pt, **{m: float(out[m][j]) for m in sweep.metrics}) for j, pt in enumerate(points)]
 
 
 # --- fmu: co-simulations on Dask --------------------------------------------------------------
@@ -197,25 +219,33 @@ def fmu_point_metrics(sc: Scenario, metrics, blobs) -> dict:
     """One grid point as co-simulations (with a circular twin for delta_y_ratio)."""
     from ..analysis import delta_y_e
     from .run import simulate_scenario, tether_run
+
     if blobs is not None:
         paths = _materialise(blobs)
-        comps = [Component(c.name, paths[Path(c.fmu).name], c.parameters)
-                 for c in sc.system.components]
+        comps = [
+            Component(c.name, paths[Path(c.fmu).name], c.parameters) for c in sc.system.components
+        ]
         sc = replace(sc, system=System(comps, sc.system.connections))
     res = simulate_scenario(sc)
     if res.error:
         return {"error": res.error}
     run = tether_run(sc, res)
+    if run is None:
+        return {"error": "the scenario records no TetherSat trajectory"}
     out = {}
     if "delta_z_m" in metrics:
-        out["delta_z_m"] = float(np.abs(run.states[:, 2] - run.states[0, 2]).max()
-                                 * run.params.length_m)
+        out["delta_z_m"] = float(
+            np.abs(run.states[:, 2] - run.states[0, 2]).max() * run.params.length_m
+        )
     if "delta_y_ratio" in metrics:
         twin = _circular(sc)
         res0 = simulate_scenario(twin)
         if res0.error:
             return {"error": res0.error}
-        out["delta_y_ratio"] = delta_y_e(run) / delta_y_e(tether_run(twin, res0))
+        run0 = tether_run(twin, res0)
+        if run0 is None:
+            return {"error": "the circular twin records no TetherSat trajectory"}
+        out["delta_y_ratio"] = delta_y_e(run) / delta_y_e(run0)
     return out
 
 
@@ -231,12 +261,15 @@ def _circular(sc: Scenario) -> Scenario:
     return replace(sc, system=System(comps, sc.system.connections))
 
 
-def run_fmu(sweep: Sweep, scheduler: str | None = None, workers: int = 2,
-            progress=None, client=None) -> list[dict]:
+def run_fmu(
+    sweep: Sweep, scheduler: str | None = None, workers: int = 2, progress=None, client=None
+) -> list[dict]:
     """Every grid point as FMU co-simulations on a Dask cluster: ``client`` if given, else a
     scheduler at ``scheduler``, else a LocalCluster of ``workers`` processes."""
     from dask.distributed import Client, LocalCluster, as_completed
+
     from ..stability import linear_analyses
+
     points = sweep.points()
     sim_metrics = [m for m in sweep.metrics if m in ("delta_z_m", "delta_y_ratio")]
     fmus = {Path(c.fmu).name: Path(c.fmu).read_bytes() for c in sweep.scenario.system.components}
@@ -246,23 +279,26 @@ def run_fmu(sweep: Sweep, scheduler: str | None = None, workers: int = 2,
     elif scheduler:
         client = Client(scheduler)
     else:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+        cluster = LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+        )
         client = Client(cluster)
     try:
-        results = [None] * len(points)
+        results: list[dict] = [{} for _ in points]
         if sim_metrics:
             # the FMU files travel with the tasks (a worker writes them once): no shared disk
             # needed. (Scattered data was lost between two sweeps on one client, seen with
             # distributed 2026.11.)
-            futures = {client.submit(fmu_point_metrics, sweep.scenario_at(pt), sim_metrics,
-                                     fmus, pure=False): j for j, pt in enumerate(points)}
+            futures = {
+                client.submit(
+                    fmu_point_metrics, sweep.scenario_at(pt), sim_metrics, fmus, pure=False
+                ): j
+                for j, pt in enumerate(points)
+            }
             for done, fut in enumerate(as_completed(futures), start=1):
                 results[futures[fut]] = fut.result()
                 if progress is not None:
                     progress(done, len(points))
-        else:
-            results = [{} for _ in points]
     finally:
         if own:
             client.close()
@@ -282,6 +318,7 @@ def run_fmu(sweep: Sweep, scheduler: str | None = None, workers: int = 2,
 
 # --- output -----------------------------------------------------------------------------------
 
+
 def write_outputs(sweep: Sweep, records: list[dict], out: Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     keys = list(sweep.grid) + list(sweep.metrics)
@@ -296,11 +333,14 @@ def write_outputs(sweep: Sweep, records: list[dict], out: Path) -> list[Path]:
 
 def plot_sweep(sweep: Sweep, records: list[dict], out: Path) -> list[Path]:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     axes = list(sweep.grid)
-    kind = sweep.plot or ("map" if len(axes) == 2 and all(len(v) >= 10 for v in sweep.grid.values())
-                          else "lines")
+    kind = sweep.plot or (
+        "map" if len(axes) == 2 and all(len(v) >= 10 for v in sweep.grid.values()) else "lines"
+    )
     paths = []
     for m in sweep.metrics:
         fig, ax = plt.subplots(figsize=(8, 5), dpi=100)
@@ -309,8 +349,9 @@ def plot_sweep(sweep: Sweep, records: list[dict], out: Path) -> list[Path]:
             Z = np.array([r[m] for r in records]).reshape(len(xs), len(ys)).T
             both = np.nanmin(Z) < 0.0 < np.nanmax(Z)
             norm = matplotlib.colors.TwoSlopeNorm(vcenter=0.0) if both else None
-            im = ax.pcolormesh(xs, ys, Z, shading="auto", norm=norm,
-                               cmap="RdBu_r" if both else "viridis")
+            im = ax.pcolormesh(
+                xs, ys, Z, shading="auto", norm=norm, cmap="RdBu_r" if both else "viridis"
+            )
             fig.colorbar(im, ax=ax, label=m)
             if "routh_discriminant" in sweep.metrics:
                 R = np.array([r["routh_discriminant"] for r in records]).reshape(len(xs), len(ys)).T
@@ -321,7 +362,7 @@ def plot_sweep(sweep: Sweep, records: list[dict], out: Path) -> list[Path]:
         else:
             x = axes[0]
             others = axes[1:]
-            groups = {}
+            groups: dict[tuple, list] = {}
             for r in records:
                 groups.setdefault(tuple(r[o] for o in others), []).append((r[x], r[m]))
             for g, pts in groups.items():

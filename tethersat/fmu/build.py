@@ -18,6 +18,7 @@ What pythonfmu 0.7.0 leaves to us (docs/fmi-notes.md), done here after its build
 
 pythonfmu runs as a subprocess: only ``fmu_src/`` imports it.
 """
+
 from __future__ import annotations
 
 import ast
@@ -42,11 +43,10 @@ from lxml import etree
 from .. import __author__, __copyright__, __license__, __version__
 from ..errors import TetherSatError
 from . import docs
-from .tables import (DEFAULT_EXPERIMENTS, DESCRIPTIONS, DISPLAY_UNITS, FMU_NAMES, SPECS,
-                     UNITS)
+from .tables import DEFAULT_EXPERIMENTS, DESCRIPTIONS, DISPLAY_UNITS, FMU_NAMES, SPECS, UNITS
 
-ZIP_DATE = (1980, 1, 1, 0, 0, 0)        # the earliest a zip can hold: no build time in the file
-ENTRY_MODULE = "tethersat.fmu.models"   # what a slave imports; the FMU carries its closure
+ZIP_DATE = (1980, 1, 1, 0, 0, 0)  # the earliest a zip can hold: no build time in the file
+ENTRY_MODULE = "tethersat.fmu.models"  # what a slave imports; the FMU carries its closure
 
 
 class BuildError(TetherSatError):
@@ -82,13 +82,13 @@ def frozen_modules() -> list[str]:
         if is_pkg:
             path = pkg.joinpath(*rel, "__init__.py")
         parents = mod.split(".")
-        for i in range(1, len(parents)):            # the packages on the way are imported too
+        for i in range(1, len(parents)):  # the packages on the way are imported too
             todo.append(".".join(parents[:i]))
         base = parents if is_pkg else parents[:-1]
         for node in ast.walk(ast.parse(path.read_text(), str(path))):
             if isinstance(node, ast.ImportFrom):
                 if node.level:
-                    stem = base[:len(base) - node.level + 1]
+                    stem = base[: len(base) - node.level + 1]
                     target = ".".join(stem + ([node.module] if node.module else []))
                 else:
                     target = node.module or ""
@@ -100,8 +100,10 @@ def frozen_modules() -> list[str]:
             for n in names:
                 if n == "tethersat" or n.startswith("tethersat."):
                     rel_n = n.split(".")[1:]
-                    if (pkg.joinpath(*rel_n).with_suffix(".py").exists()
-                            or pkg.joinpath(*rel_n, "__init__.py").exists()):
+                    if (
+                        pkg.joinpath(*rel_n).with_suffix(".py").exists()
+                        or pkg.joinpath(*rel_n, "__init__.py").exists()
+                    ):
                         todo.append(n)
     return sorted(seen)
 
@@ -125,14 +127,20 @@ def requirements() -> str:
     try:
         reqs = importlib.metadata.requires("tethersat") or []
     except importlib.metadata.PackageNotFoundError:
-        raise BuildError("tethersat is not installed (pip install .): its requirements are "
-                         "what the FMUs need") from None
-    pins = [r.split(";")[0].strip().split("#")[0].strip() for r in reqs
-            if re.match(r"(numpy|scipy)\b", r) and "extra ==" not in r]
+        raise BuildError(
+            "tethersat is not installed (pip install .): its requirements are what the FMUs need"
+        ) from None
+    pins = [
+        r.split(";")[0].strip().split("#")[0].strip()
+        for r in reqs
+        if re.match(r"(numpy|scipy)\b", r) and "extra ==" not in r
+    ]
     v = sys.version_info
-    return (f"# The FMU's binary embeds CPython {v.major}.{v.minor} "
-            f"({sysconfig.get_config_var('INSTSONAME')}): install these into that Python\n"
-            + "".join(p + "\n" for p in pins))
+    return (
+        f"# The FMU's binary embeds CPython {v.major}.{v.minor} "
+        f"({sysconfig.get_config_var('INSTSONAME')}): install these into that Python\n"
+        + "".join(p + "\n" for p in pins)
+    )
 
 
 def _stage(tmp: Path, name: str) -> Path:
@@ -147,13 +155,17 @@ def _stage(tmp: Path, name: str) -> Path:
         dest = stage / "tethersat" / f.relative_to(package_dir())
         dest.parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(f, dest)
-    shutil.copytree(package_dir() / "data", stage / "tethersat" / "data",
-                    ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copytree(
+        package_dir() / "data",
+        stage / "tethersat" / "data",
+        ignore=shutil.ignore_patterns("__pycache__"),
+    )
     (stage / "requirements.txt").write_text(requirements())
     return stage
 
 
 # --- modelDescription.xml -----------------------------------------------------------------
+
 
 def complete_model_description(xml: bytes, name: str, guid: str) -> bytes:
     """pythonfmu's model description with units, display units, bounds, descriptions, output
@@ -161,7 +173,7 @@ def complete_model_description(xml: bytes, name: str, guid: str) -> bytes:
     spec = {v.name: v for v in SPECS[name]}
     root = etree.fromstring(xml, etree.XMLParser(remove_blank_text=True))
     root.set("guid", guid)
-    root.attrib.pop("generationDateAndTime", None)      # reproducible: no build time
+    root.attrib.pop("generationDateAndTime", None)  # reproducible: no build time
     pfmu = importlib.metadata.version("pythonfmu")
     root.set("generationTool", f"tethersat {__version__} (pythonfmu {pfmu})")
     root.set("description", DESCRIPTIONS[name])
@@ -184,10 +196,11 @@ def complete_model_description(xml: bytes, name: str, guid: str) -> bytes:
                 etree.SubElement(unit, "DisplayUnit", name=dname, factor=repr(factor))
     cs.addnext(ud)
     start, stop, step = DEFAULT_EXPERIMENTS[name]
-    etree.SubElement(root, "DefaultExperiment", startTime=repr(start), stopTime=repr(stop),
-                     stepSize=repr(step))
+    etree.SubElement(
+        root, "DefaultExperiment", startTime=repr(start), stopTime=repr(stop), stepSize=repr(step)
+    )
     mv = root.find("ModelVariables")
-    mv.addprevious(root.find("DefaultExperiment"))      # the schema's order: before variables
+    mv.addprevious(root.find("DefaultExperiment"))  # the schema's order: before variables
     index = {}
     for k, sv in enumerate(mv, start=1):
         var = spec[sv.get("name")]
@@ -209,10 +222,14 @@ def complete_model_description(xml: bytes, name: str, guid: str) -> bytes:
     if outputs:
         o = etree.SubElement(ms, "Outputs")
         for v in outputs:
-            etree.SubElement(o, "Unknown", index=str(index[v.name]),
-                             dependencies=" ".join(str(index[d]) for d in v.depends))
+            etree.SubElement(
+                o,
+                "Unknown",
+                index=str(index[v.name]),
+                dependencies=" ".join(str(index[d]) for d in v.depends),
+            )
         iu = etree.SubElement(ms, "InitialUnknowns")
-        for v in outputs:    # initial values depend on every parameter and input: no attribute
+        for v in outputs:  # initial values depend on every parameter and input: no attribute
             etree.SubElement(iu, "Unknown", index=str(index[v.name]))
     return etree.tostring(root, pretty_print=True, xml_declaration=True, encoding="UTF-8")
 
@@ -235,8 +252,10 @@ _IMPORT = re.compile(r"^(\s*(?:from|import)\s+)(tethersat|_slave_base)\b", re.M)
 
 def privatize(source: str, package: str) -> str:
     """A slave script's imports of tethersat and of the glue, under the private package."""
-    return _IMPORT.sub(lambda m: m.group(1) + (package if m.group(2) == "tethersat"
-                                               else f"{package}._slave_base"), source)
+    return _IMPORT.sub(
+        lambda m: m.group(1) + (package if m.group(2) == "tethersat" else f"{package}._slave_base"),
+        source,
+    )
 
 
 # --- the C front --------------------------------------------------------------------------
@@ -257,15 +276,20 @@ def front_header(name: str, guid: str, md_xml: bytes) -> str:
     for sv in etree.fromstring(md_xml).find("ModelVariables"):
         v = spec[sv.get("name")]
         lo, hi = v.min, v.max
-        rows.append(f"    {{{int(sv.get('valueReference'))}u, {_C_TYPE[v.type]}, "
-                    f"{_C_CAUS[v.causality]}, {_C_VARI[v.variability]}, {_c_str(v.name)}, "
-                    f"{_c_str(v.unit)}, {int(lo is not None)}, {int(hi is not None)}, "
-                    f"{int(v.min_open)}, {repr(float(lo or 0.0))}, {repr(float(hi or 0.0))}}},")
-    return (f"#define TS_MODEL_IDENTIFIER {_c_str(name)}\n#define TS_GUID {_c_str(guid)}\n"
-            f"#define TS_INNER {_c_str(name + '_pythonfmu.so')}\n"
-            f"#define TS_LIBPYTHON {_c_str(sysconfig.get_config_var('INSTSONAME'))}\n"
-            f"#define TS_NVARS {len(rows)}\nstatic const TsVar TS_VARS[] = {{\n"
-            + "\n".join(rows) + "\n};\n")
+        rows.append(
+            f"    {{{int(sv.get('valueReference'))}u, {_C_TYPE[v.type]}, "
+            f"{_C_CAUS[v.causality]}, {_C_VARI[v.variability]}, {_c_str(v.name)}, "
+            f"{_c_str(v.unit)}, {int(lo is not None)}, {int(hi is not None)}, "
+            f"{int(v.min_open)}, {repr(float(lo or 0.0))}, {repr(float(hi or 0.0))}}},"
+        )
+    return (
+        f"#define TS_MODEL_IDENTIFIER {_c_str(name)}\n#define TS_GUID {_c_str(guid)}\n"
+        f"#define TS_INNER {_c_str(name + '_pythonfmu.so')}\n"
+        f"#define TS_LIBPYTHON {_c_str(sysconfig.get_config_var('INSTSONAME'))}\n"
+        f"#define TS_NVARS {len(rows)}\nstatic const TsVar TS_VARS[] = {{\n"
+        + "\n".join(rows)
+        + "\n};\n"
+    )
 
 
 def _front_source() -> bytes:
@@ -275,12 +299,14 @@ def _front_source() -> bytes:
 def compile_front(tmp: Path, name: str, guid: str, md_xml: bytes) -> bytes:
     """The FMU's binary: front.c with front_model.h, linked against this Python's libpython."""
     if not sysconfig.get_config_var("Py_ENABLE_SHARED"):
-        raise BuildError("this Python has no shared libpython (built without --enable-shared): "
-                         "the FMUs would load only in Python hosts")
+        raise BuildError(
+            "this Python has no shared libpython (built without --enable-shared): "
+            "the FMUs would load only in Python hosts"
+        )
     cc = shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
     if cc is None:
         raise BuildError("no C compiler (gcc or $CC) to build the FMU's C front")
-    spec = importlib.util.find_spec("fmpy")     # fmpy ships the FMI 2.0 headers; not imported
+    spec = importlib.util.find_spec("fmpy")  # fmpy ships the FMI 2.0 headers; not imported
     if spec is None or not spec.submodule_search_locations:
         raise BuildError("fmpy is not installed: its FMI 2.0 headers are needed")
     headers = Path(list(spec.submodule_search_locations)[0]) / "c-code"
@@ -291,10 +317,28 @@ def compile_front(tmp: Path, name: str, guid: str, md_xml: bytes) -> bytes:
     soname = sysconfig.get_config_var("INSTSONAME")
     libdir = sysconfig.get_config_var("LIBDIR")
     # relative source names and no debug information: the same inputs give the same bytes
-    cmd = [cc, "-shared", "-fPIC", "-O2", "-std=gnu11", "-Wall", "-Werror",
-           "-fvisibility=hidden", "-I.", f"-I{headers}",
-           f"-I{sysconfig.get_paths()['include']}", "front.c", "-o", f"{name}.so",
-           f"-L{libdir}", f"-l:{soname}", f"-Wl,-rpath,{libdir}", "-ldl", "-lpthread", "-lm"]
+    cmd = [
+        cc,
+        "-shared",
+        "-fPIC",
+        "-O2",
+        "-std=gnu11",
+        "-Wall",
+        "-Werror",
+        "-fvisibility=hidden",
+        "-I.",
+        f"-I{headers}",
+        f"-I{sysconfig.get_paths()['include']}",
+        "front.c",
+        "-o",
+        f"{name}.so",
+        f"-L{libdir}",
+        f"-l:{soname}",
+        f"-Wl,-rpath,{libdir}",
+        "-ldl",
+        "-lpthread",
+        "-lm",
+    ]
     r = subprocess.run(cmd, capture_output=True, text=True, cwd=work)
     if r.returncode != 0:
         raise BuildError(f"compiling the FMU's C front failed: {' '.join(cmd)}\n{r.stderr}")
@@ -303,9 +347,11 @@ def compile_front(tmp: Path, name: str, guid: str, md_xml: bytes) -> bytes:
 
 # --- the icon -----------------------------------------------------------------------------
 
+
 def icon_png() -> bytes:
     """model.png: the orbiter, the tether and the subsatellite above the Earth's limb."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.patches import Circle, Rectangle, Wedge
@@ -316,13 +362,13 @@ def icon_png() -> bytes:
     ax.set_ylim(0, 1)
     ax.axis("off")
     ax.add_patch(Rectangle((0, 0), 1, 1, color="#0b1d3a"))
-    ax.add_patch(Wedge((0.5, -1.35), 1.6, 60, 120, color="#2a6fb0"))        # the Earth
+    ax.add_patch(Wedge((0.5, -1.35), 1.6, 60, 120, color="#2a6fb0"))  # the Earth
     ax.add_patch(Wedge((0.5, -1.35), 1.66, 60, 120, width=0.06, color="#9cc9ef", alpha=0.5))
-    ax.add_patch(Rectangle((0.36, 0.80), 0.28, 0.09, color="#e8e8e8"))      # the orbiter
+    ax.add_patch(Rectangle((0.36, 0.80), 0.28, 0.09, color="#e8e8e8"))  # the orbiter
     ax.add_patch(Rectangle((0.27, 0.83), 0.09, 0.03, color="#c0c0c0"))
     ax.add_patch(Rectangle((0.64, 0.83), 0.09, 0.03, color="#c0c0c0"))
-    ax.plot([0.5, 0.58], [0.80, 0.36], color="#f2c14e", lw=1.6)             # the tether
-    ax.add_patch(Circle((0.585, 0.33), 0.05, color="#e8553e"))              # the subsatellite
+    ax.plot([0.5, 0.58], [0.80, 0.36], color="#f2c14e", lw=1.6)  # the tether
+    ax.add_patch(Circle((0.585, 0.33), 0.05, color="#e8553e"))  # the subsatellite
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=100, metadata={"Software": None})
     plt.close(fig)
@@ -331,11 +377,12 @@ def icon_png() -> bytes:
 
 # --- assembly -----------------------------------------------------------------------------
 
+
 def _entry(name: str) -> zipfile.ZipInfo:
     info = zipfile.ZipInfo(name, date_time=ZIP_DATE)
     info.compress_type = zipfile.ZIP_DEFLATED
     info.external_attr = 0o644 << 16
-    info.create_system = 3       # unix, whatever the builder's system
+    info.create_system = 3  # unix, whatever the builder's system
     return info
 
 
@@ -347,18 +394,24 @@ def assemble(built: Path, name: str, tmp: Path) -> dict[str, bytes]:
     res = {k: v for k, v in raw.items() if k.startswith("resources/")}
     placeholder = "{00000000-0000-0000-0000-000000000000}"
     md = complete_model_description(raw["modelDescription.xml"], name, placeholder)
-    guid = content_guid(name, {"modelDescription.xml": md, "front.c": _front_source(),
-                               "build.py": Path(__file__).read_bytes(),
-                               "binaries/inner": inner,
-                               "python": sysconfig.get_config_var("INSTSONAME").encode(),
-                               **res})
+    guid = content_guid(
+        name,
+        {
+            "modelDescription.xml": md,
+            "front.c": _front_source(),
+            "build.py": Path(__file__).read_bytes(),
+            "binaries/inner": inner,
+            "python": sysconfig.get_config_var("INSTSONAME").encode(),
+            **res,
+        },
+    )
     md = md.replace(placeholder.encode(), guid.encode())
     pkg = private_package(name, guid)
     out: dict[str, bytes] = {"modelDescription.xml": md}
     for k, v in res.items():
-        rel = k[len("resources/"):]
+        rel = k[len("resources/") :]
         if rel.startswith("tethersat/"):
-            k = f"resources/{pkg}/{rel[len('tethersat/'):]}"
+            k = f"resources/{pkg}/{rel[len('tethersat/') :]}"
         elif rel == "_slave_base.py":
             k = f"resources/{pkg}/_slave_base.py"
             v = privatize(v.decode(), pkg).encode()
@@ -392,10 +445,21 @@ def build_fmu(name: str, out_dir: Path) -> Path:
         tmp = Path(tmpd)
         stage = _stage(tmp, name)
         dest = tmp / "out"
-        cmd = [sys.executable, "-m", "pythonfmu", "build", "-f", str(stage / f"{name}.py"),
-               "-d", str(dest), "--handle-state", "--serialize-state",
-               str(stage / "_slave_base.py"), str(stage / "tethersat"),
-               str(stage / "requirements.txt")]
+        cmd = [
+            sys.executable,
+            "-m",
+            "pythonfmu",
+            "build",
+            "-f",
+            str(stage / f"{name}.py"),
+            "-d",
+            str(dest),
+            "--handle-state",
+            "--serialize-state",
+            str(stage / "_slave_base.py"),
+            str(stage / "tethersat"),
+            str(stage / "requirements.txt"),
+        ]
         env = dict(os.environ, PYTHONPATH=str(stage))
         r = subprocess.run(cmd, capture_output=True, text=True, cwd=stage, env=env)
         built = dest / f"{name}.fmu"

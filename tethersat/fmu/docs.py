@@ -1,4 +1,5 @@
 """documentation/index.html of each FMU, generated from the variable tables."""
+
 from __future__ import annotations
 
 import html
@@ -18,7 +19,8 @@ atmosphere rotating with the Earth (Eqs. 17-23). The orbiter moves on its relati
 first order in the eccentricity, x<sub>B</sub> = e R0 cos &omega;t, y<sub>B</sub> = -2 e R0
 sin &omega;t (Eq. 4). The density is taken at the subsatellite's altitude above the WGS-84
 ellipsoid at the geocentric latitude sin &phi; = sin i sin &omega;t (Eq. 24).</p>
-<p>Time is in seconds, t = 0 at perigee and at the ascending node; &omega; = sqrt(&mu;/R0<sup>3</sup>).
+<p>Time is in seconds, t = 0 at perigee and at the ascending node;
+&omega; = sqrt(&mu;/R0<sup>3</sup>).
 The FMU starts at the stationary equilibrium (solved with the embedded US76 atmosphere), offset
 laterally by <code>dy0</code>, on the orbiter's relative ellipse when e &gt; 0. It integrates
 with fixed-step RK4: each communication step is cut into equal steps no longer than
@@ -51,43 +53,89 @@ tether's aerodynamic instability is continuous. Model 2 is &rho;0 exp(-(h - h0)/
 # What a host may and may not do, and what it gets: (the call, the status, what happens).
 # The README's "Use the FMUs in your tool" shows the same rows (a test checks it).
 HOST_RULES = (
-    ("fmi2Instantiate with another GUID, fmuType ModelExchange, or a resource location without "
-     "this FMU's resources", "NULL", "the reason is logged; nothing is created"),
-    ("any call on a freed or foreign instance pointer", "fmi2Error",
-     "nothing is dereferenced (fmi2FreeInstance twice is ignored)"),
-    ("a call the FMI 2.0 state machine forbids (fmi2DoStep before fmi2ExitInitializationMode "
-     "or after fmi2Terminate, a second fmi2EnterInitializationMode, fmi2Get* before "
-     "fmi2EnterInitializationMode)", "fmi2Error", "logged; the instance is unchanged"),
-    ("an unknown value reference, or one of another type", "fmi2Error",
-     "logged with the value reference; nothing is set"),
-    ("fmi2Set* on an output, or on a fixed parameter after fmi2ExitInitializationMode",
-     "fmi2Error", "logged with the variable's name; nothing is set (fmi2Reset to change it)"),
-    ("a value outside the variable's min/max, NaN or infinite; a Boolean other than 0 or 1",
-     "fmi2Error", "logged with the name, the value and the range; nothing is set"),
-    ("parameters that are in range one by one but not together (a tether too long for the "
-     "orbit, a tether too soft)", "fmi2Error from fmi2ExitInitializationMode",
-     "logged; still in initialization mode: correct them and exit again, or fmi2Reset"),
-    ("fmi2DoStep with currentCommunicationPoint other than the FMU's time, or a step that is "
-     "not finite and > 0", "fmi2Error", "logged; the state stays"),
-    ("fmi2DoStep that needs more than 1,000,000 internal steps (communication step over "
-     "internal_step)", "fmi2Error", "logged with the largest step allowed; the state stays"),
-    ("fmi2DoStep the physics cannot complete (the subsatellite leaves 80-1000 km, a negative "
-     "extrapolated density)", "fmi2Discard",
-     "logged; the state stays at the start of the step, the instance can be restored or reset"),
-    ("fmi2SetFMUstate or fmi2FreeFMUstate with a state that is not this FMU's",
-     "fmi2Error", "logged; nothing is restored or freed"),
-    ("fmi2DeSerializeFMUstate with bytes that are not a state of this FMU (format tag, GUID, "
-     "length or CRC-32 wrong)", "fmi2Error", "logged; no state is made"),
-    ("fmi2GetDirectionalDerivative, fmi2SetRealInputDerivatives, "
-     "fmi2GetRealOutputDerivatives, fmi2CancelStep", "fmi2Error", "logged: not provided"),
+    (
+        "fmi2Instantiate with another GUID, fmuType ModelExchange, or a resource location without "
+        "this FMU's resources",
+        "NULL",
+        "the reason is logged; nothing is created",
+    ),
+    (
+        "any call on a freed or foreign instance pointer",
+        "fmi2Error",
+        "nothing is dereferenced (fmi2FreeInstance twice is ignored)",
+    ),
+    (
+        "a call the FMI 2.0 state machine forbids (fmi2DoStep before fmi2ExitInitializationMode "
+        "or after fmi2Terminate, a second fmi2EnterInitializationMode, fmi2Get* before "
+        "fmi2EnterInitializationMode)",
+        "fmi2Error",
+        "logged; the instance is unchanged",
+    ),
+    (
+        "an unknown value reference, or one of another type",
+        "fmi2Error",
+        "logged with the value reference; nothing is set",
+    ),
+    (
+        "fmi2Set* on an output, or on a fixed parameter after fmi2ExitInitializationMode",
+        "fmi2Error",
+        "logged with the variable's name; nothing is set (fmi2Reset to change it)",
+    ),
+    (
+        "a value outside the variable's min/max, NaN or infinite; a Boolean other than 0 or 1",
+        "fmi2Error",
+        "logged with the name, the value and the range; nothing is set",
+    ),
+    (
+        "parameters that are in range one by one but not together (a tether too long for the "
+        "orbit, a tether too soft)",
+        "fmi2Error from fmi2ExitInitializationMode",
+        "logged; still in initialization mode: correct them and exit again, or fmi2Reset",
+    ),
+    (
+        "fmi2DoStep with currentCommunicationPoint other than the FMU's time, or a step that is "
+        "not finite and > 0",
+        "fmi2Error",
+        "logged; the state stays",
+    ),
+    (
+        "fmi2DoStep that needs more than 1,000,000 internal steps (communication step over "
+        "internal_step)",
+        "fmi2Error",
+        "logged with the largest step allowed; the state stays",
+    ),
+    (
+        "fmi2DoStep the physics cannot complete (the subsatellite leaves 80-1000 km, a negative "
+        "extrapolated density)",
+        "fmi2Discard",
+        "logged; the state stays at the start of the step, the instance can be restored or reset",
+    ),
+    (
+        "fmi2SetFMUstate or fmi2FreeFMUstate with a state that is not this FMU's",
+        "fmi2Error",
+        "logged; nothing is restored or freed",
+    ),
+    (
+        "fmi2DeSerializeFMUstate with bytes that are not a state of this FMU (format tag, GUID, "
+        "length or CRC-32 wrong)",
+        "fmi2Error",
+        "logged; no state is made",
+    ),
+    (
+        "fmi2GetDirectionalDerivative, fmi2SetRealInputDerivatives, "
+        "fmi2GetRealOutputDerivatives, fmi2CancelStep",
+        "fmi2Error",
+        "logged: not provided",
+    ),
 )
 
 
 def host_rules_html() -> str:
-    rows = "".join(f"<tr><td>{html.escape(a)}</td><td>{html.escape(b)}</td>"
-                   f"<td>{html.escape(c)}</td></tr>\n" for a, b, c in HOST_RULES)
-    return ("<table><tr><th>the host does</th><th>it gets</th><th>and</th></tr>\n"
-            f"{rows}</table>")
+    rows = "".join(
+        f"<tr><td>{html.escape(a)}</td><td>{html.escape(b)}</td><td>{html.escape(c)}</td></tr>\n"
+        for a, b, c in HOST_RULES
+    )
+    return f"<table><tr><th>the host does</th><th>it gets</th><th>and</th></tr>\n{rows}</table>"
 
 
 def host_rules_markdown() -> str:
@@ -140,7 +188,9 @@ master, the FMI Compliance Checker, commercial tools), on Linux x86_64.</p>
 
 def index_html(name: str, guid: str, package: str) -> str:
     import sys
+
     from .. import __version__
+
     spec = SPECS[name]
 
     def cell(x):
@@ -150,10 +200,15 @@ def index_html(name: str, guid: str, package: str) -> str:
         f"<tr><td><code>{v.name}</code></td><td>{v.causality}</td><td>{v.type}</td>"
         f"<td>{cell(v.unit)}</td><td>{cell(v.display_unit)}</td><td>{cell(v.start)}</td>"
         f"<td>{cell(v.min)}{' (excluded)' if v.min_open else ''}</td><td>{cell(v.max)}</td>"
-        f"<td>{html.escape(v.description)}</td></tr>\n" for v in spec)
+        f"<td>{html.escape(v.description)}</td></tr>\n"
+        for v in spec
+    )
     outs = [v.name for v in spec if v.causality == "output"][:3]
-    start = {"TetherSat": "{'l_u': 60e3, 'm': 500.0}", "Orbit": "{'e0': 1.5e-4}",
-             "Atmosphere": "{'model': 1}"}[name]
+    start = {
+        "TetherSat": "{'l_u': 60e3, 'm': 500.0}",
+        "Orbit": "{'e0': 1.5e-4}",
+        "Atmosphere": "{'model': 1}",
+    }[name]
     stop = f"{DEFAULT_EXPERIMENTS[name][1]:.2f}"
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>{name} FMU</title>

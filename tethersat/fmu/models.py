@@ -10,12 +10,13 @@ of its rule; the FMU answers fmi2Error and changes nothing); any other
 :class:`~tethersat.errors.TetherSatError` while stepping means "the physics cannot go on from
 here" (fmi2Discard, the state stays at the start of the step).
 """
+
 from __future__ import annotations
 
 import math
 from typing import Protocol
 
-from ..atmosphere import Exponential, default_us76
+from ..atmosphere import DensityModel, Exponential, default_us76
 from ..constants import MU_EARTH_M3_S2
 from ..dynamics import orbiter_offset
 from ..earth import radius_from_sin_latitude_m
@@ -31,6 +32,7 @@ class FMUModel(Protocol):
 
     spec: tuple[Var, ...]
     values: dict
+    ready: bool  # initialize() has succeeded
 
     def initialize(self, start_time_s: float = 0.0) -> None:
         """Check the parameters and compute the initial outputs; ParameterError if refused."""
@@ -49,22 +51,31 @@ def validate_values(spec, values, inputs=()) -> None:
     """Range checks of the table (Real parameters, and the named inputs), with name, value and
     range in the message."""
     for v in spec:
-        if v.type == "Real" and v.min is not None and (v.causality == "parameter"
-                                                        or v.name in inputs):
-            check_range(v.name, values[v.name], v.min, v.max, low_open=v.min_open,
-                        unit=v.unit or "")
+        if (
+            v.type == "Real"
+            and v.min is not None
+            and (v.causality == "parameter" or v.name in inputs)
+        ):
+            check_range(
+                v.name, values[v.name], v.min, v.max, low_open=v.min_open, unit=v.unit or ""
+            )
 
 
 def tether_params(values: dict) -> SystemParams:
     """SystemParams from TetherSat FMU values (parameters and the orbit inputs e, i), validated
     by the table's ranges first, so that a message names the FMU's own variable."""
     validate_values(TETHERSAT_VARS, values, inputs=("e", "i"))
-    return SystemParams(mass_kg=float(values["m"]), length_m=float(values["l_u"]),
-                        ea_N=float(values["EA"]), cds_m2=float(values["CdS"]),
-                        orbit_radius_m=float(values["R0"]),
-                        earth_rate_rad_s=float(values["Omega_E"]),
-                        eccentricity=float(values["e"]), inclination_rad=float(values["i"]),
-                        aero=bool(values["aero"]))
+    return SystemParams(
+        mass_kg=float(values["m"]),
+        length_m=float(values["l_u"]),
+        ea_N=float(values["EA"]),
+        cds_m2=float(values["CdS"]),
+        orbit_radius_m=float(values["R0"]),
+        earth_rate_rad_s=float(values["Omega_E"]),
+        eccentricity=float(values["e"]),
+        inclination_rad=float(values["i"]),
+        aero=bool(values["aero"]),
+    )
 
 
 def default_values(spec) -> dict:
@@ -77,7 +88,13 @@ class _Model:
 
     def __init__(self):
         self.values = default_values(self.spec)
-        self.ready = False          # initialize() has succeeded
+        self.ready = False  # initialize() has succeeded
+
+    def initialize(self, start_time_s: float = 0.0) -> None:
+        raise NotImplementedError
+
+    def step(self, t_s: float, dt_s: float) -> None:
+        raise NotImplementedError
 
     def get_state(self) -> dict:
         return {"values": dict(self.values), "ready": self.ready}
@@ -85,8 +102,10 @@ class _Model:
     def set_state(self, d: dict) -> None:
         values = d["values"]
         if set(values) != set(self.values):
-            raise ParameterError(f"the state holds the variables {sorted(values)}, this model "
-                                 f"has {sorted(self.values)}")
+            raise ParameterError(
+                f"the state holds the variables {sorted(values)}, this model "
+                f"has {sorted(self.values)}"
+            )
         self.values = dict(values)
         self.ready = bool(d["ready"])
 
@@ -108,16 +127,17 @@ class TetherSatModel(_Model):
         embedded US76 (the external density is not known before the first output exists)."""
         p = self.params()
         s0, _ = initial_state(p, default_us76(), float(self.values["dy0"]))
-        self.prop = Propagator(p, s0, start_time_s, default_us76(),
-                               float(self.values["internal_step"]))
+        self.prop = Propagator(
+            p, s0, start_time_s, default_us76(), float(self.values["internal_step"])
+        )
         self.ready = True
         self._publish()
 
     def step(self, t_s: float, dt_s: float) -> None:
         v, prop = self.values, self.prop
-        assert prop is not None, "step before initialize"   # the C front forbids it
+        assert prop is not None, "step before initialize"  # the C front forbids it
         p = prop.params
-        if (v["e"], v["i"]) != (p.eccentricity, p.inclination_rad):   # the orbit changed
+        if (v["e"], v["i"]) != (p.eccentricity, p.inclination_rad):  # the orbit changed
             prop.set_params(self.params())
         if v["external_atmosphere"]:
             prop.hold_density(float(v["rho"]), float(v["drho_dh"]), float(v["altitude"]))
@@ -141,21 +161,31 @@ class TetherSatModel(_Model):
     def set_state(self, d: dict) -> None:
         super().set_state(d)
         self.prop = None
-        if d["prop"] is not None:   # rebuilt from the restored values: step, parameters, inputs
-            self.prop = Propagator(self.params(), d["prop"]["state"], d["prop"]["time_s"],
-                                   default_us76(), float(self.values["internal_step"]))
+        if d["prop"] is not None:  # rebuilt from the restored values: step, parameters, inputs
+            self.prop = Propagator(
+                self.params(),
+                d["prop"]["state"],
+                d["prop"]["time_s"],
+                default_us76(),
+                float(self.values["internal_step"]),
+            )
             self.prop.set_state(d["prop"])
 
 
 def orbit_outputs(R0_m: float, e: float, i_rad: float, t_s: float) -> dict:
     """The Orbit FMU's outputs at time t_s [s]: Eq. (4) in SI and the orbiter altitude."""
-    omega = math.sqrt(MU_EARTH_M3_S2 / R0_m ** 3)
+    omega = math.sqrt(MU_EARTH_M3_S2 / R0_m**3)
     t = omega * t_s
     x_B, y_B = (float(c) for c in orbiter_offset(e, 1.0, t))
     sin_phi = math.sin(i_rad) * math.sin(t)
-    return {"e": e, "i": i_rad, "arg_latitude": math.fmod(t, 2.0 * math.pi),
-            "x_B": x_B * R0_m, "y_B": y_B * R0_m,
-            "altitude": R0_m - radius_from_sin_latitude_m(sin_phi) - x_B * R0_m}
+    return {
+        "e": e,
+        "i": i_rad,
+        "arg_latitude": math.fmod(t, 2.0 * math.pi),
+        "x_B": x_B * R0_m,
+        "y_B": y_B * R0_m,
+        "altitude": R0_m - radius_from_sin_latitude_m(sin_phi) - x_B * R0_m,
+    }
 
 
 class OrbitModel(_Model):
@@ -183,9 +213,9 @@ class AtmosphereModel(_Model):
 
     def __init__(self):
         super().__init__()
-        self.atm: object | None = None
+        self.atm: DensityModel | None = None
         self.error: str | None = None
-        self._at: float | None = None          # the altitude the outputs belong to
+        self._at: float | None = None  # the altitude the outputs belong to
 
     def initialize(self, start_time_s: float = 0.0) -> None:
         validate_values(self.spec, self.values)
@@ -197,8 +227,11 @@ class AtmosphereModel(_Model):
         v = self.values
         if v["model"] not in (1, 2):
             raise ParameterError(f"model must be 1 (US76) or 2 (exponential), got {v['model']!r}")
-        self.atm = default_us76() if v["model"] == 1 else Exponential(
-            float(v["rho0"]), float(v["h0"]), float(v["H"]))
+        self.atm = (
+            default_us76()
+            if v["model"] == 1
+            else Exponential(float(v["rho0"]), float(v["h0"]), float(v["H"]))
+        )
         self._at = None
 
     def evaluate(self) -> None:
@@ -226,9 +259,13 @@ class AtmosphereModel(_Model):
     def set_state(self, d: dict) -> None:
         super().set_state(d)
         self.atm, self.error, self._at = None, None, None
-        if self.ready:          # the model and its parameters as they were, then the outputs
-            self._build()       # for the restored altitude
+        if self.ready:  # the model and its parameters as they were, then the outputs
+            self._build()  # for the restored altitude
             self.evaluate()
 
 
-MODELS = {"TetherSat": TetherSatModel, "Orbit": OrbitModel, "Atmosphere": AtmosphereModel}
+MODELS: dict[str, type[_Model]] = {
+    "TetherSat": TetherSatModel,
+    "Orbit": OrbitModel,
+    "Atmosphere": AtmosphereModel,
+}

@@ -7,13 +7,20 @@ units, bounds, descriptions and the model structure into ``modelDescription.xml`
 compiles the causality, variability and bounds into the FMU's C front, which refuses what they
 forbid before it reaches Python.
 """
+
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
-from ..constants import (MU_EARTH_M3_S2, PAPER_CDS_M2, PAPER_EA_N, PAPER_EARTH_RATE_RAD_S,
-                         PAPER_R0_M, WGS84_A_M)
+from ..constants import (
+    MU_EARTH_M3_S2,
+    PAPER_CDS_M2,
+    PAPER_EA_N,
+    PAPER_EARTH_RATE_RAD_S,
+    PAPER_R0_M,
+    WGS84_A_M,
+)
 from ..limits import MAX_INTERNAL_STEP_S, MIN_INTERNAL_STEP_S
 from ..params import MAX_ALTITUDE_M, MAX_ECCENTRICITY, MIN_ALTITUDE_M
 from ..simulation import DEFAULT_INTERNAL_STEP_S
@@ -24,15 +31,15 @@ FMU_NAMES = ("TetherSat", "Orbit", "Atmosphere")
 @dataclass(frozen=True)
 class Var:
     name: str
-    type: str                 # Real | Boolean | Integer
-    causality: str            # parameter | input | output
+    type: str  # Real | Boolean | Integer
+    causality: str  # parameter | input | output
     unit: str | None
     description: str
     start: float | bool | int | None = None
     min: float | None = None
     max: float | None = None
-    depends: tuple[str, ...] = ()   # outputs: the inputs they depend on directly
-    min_open: bool = False          # the lower bound itself is not allowed (a mass > 0)
+    depends: tuple[str, ...] = ()  # outputs: the inputs they depend on directly
+    min_open: bool = False  # the lower bound itself is not allowed (a mass > 0)
     display_unit: str | None = None  # what people read (deg for angles, km for altitudes)
 
     @property
@@ -41,8 +48,9 @@ class Var:
 
 
 def _param(name, unit, desc, start, lo=None, hi=None, type="Real", min_open=False, display=None):
-    return Var(name, type, "parameter", unit, desc, start, lo, hi, min_open=min_open,
-               display_unit=display)
+    return Var(
+        name, type, "parameter", unit, desc, start, lo, hi, min_open=min_open, display_unit=display
+    )
 
 
 def _input(name, unit, desc, start, lo=None, hi=None, display=None):
@@ -58,69 +66,161 @@ R0_MIN, R0_MAX = WGS84_A_M + MIN_ALTITUDE_M, WGS84_A_M + MAX_ALTITUDE_M + 1e6
 TETHERSAT_VARS = (
     _param("m", "kg", "subsatellite mass", 500.0, 0.0, 1e6, min_open=True),
     _param("l_u", "m", "unstretched tether length", 100e3, 0.0, 1e6, min_open=True, display="km"),
-    _param("EA", "N", "tether axial stiffness (Young's modulus times cross section)", PAPER_EA_N,
-           0.0, 1e12, min_open=True),
-    _param("CdS", "m2", "drag coefficient times reference area of the subsatellite",
-           PAPER_CDS_M2, 0.0, 1e4),
-    _param("R0", "m", "radius of the reference circular orbit (semi-major axis)", PAPER_R0_M,
-           R0_MIN, R0_MAX, display="km"),
-    _param("Omega_E", "rad/s", "Earth (and atmosphere) rotation rate", PAPER_EARTH_RATE_RAD_S, 0.0,
-           1e-3),
+    _param(
+        "EA",
+        "N",
+        "tether axial stiffness (Young's modulus times cross section)",
+        PAPER_EA_N,
+        0.0,
+        1e12,
+        min_open=True,
+    ),
+    _param(
+        "CdS",
+        "m2",
+        "drag coefficient times reference area of the subsatellite",
+        PAPER_CDS_M2,
+        0.0,
+        1e4,
+    ),
+    _param(
+        "R0",
+        "m",
+        "radius of the reference circular orbit (semi-major axis)",
+        PAPER_R0_M,
+        R0_MIN,
+        R0_MAX,
+        display="km",
+    ),
+    _param(
+        "Omega_E",
+        "rad/s",
+        "Earth (and atmosphere) rotation rate",
+        PAPER_EARTH_RATE_RAD_S,
+        0.0,
+        1e-3,
+    ),
     _param("dy0", "m", "initial lateral offset from the equilibrium (along y)", 100.0, -5e5, 5e5),
     _param("aero", None, "aerodynamic drag on the subsatellite on/off", True, type="Boolean"),
-    _param("internal_step", "s", "fixed RK4 step; a communication step is cut into equal steps "
-           "no longer than this", DEFAULT_INTERNAL_STEP_S, MIN_INTERNAL_STEP_S, MAX_INTERNAL_STEP_S),
-    _param("external_atmosphere", None, "read rho and drho_dh from the inputs instead of the "
-           "embedded US76", False, type="Boolean"),
+    _param(
+        "internal_step",
+        "s",
+        "fixed RK4 step; a communication step is cut into equal steps no longer than this",
+        DEFAULT_INTERNAL_STEP_S,
+        MIN_INTERNAL_STEP_S,
+        MAX_INTERNAL_STEP_S,
+    ),
+    _param(
+        "external_atmosphere",
+        None,
+        "read rho and drho_dh from the inputs instead of the embedded US76",
+        False,
+        type="Boolean",
+    ),
     _input("e", "1", "orbit eccentricity (first order, Eq. 4)", 0.0, 0.0, MAX_ECCENTRICITY),
     _input("i", "rad", "orbit inclination", 0.0, 0.0, math.pi, display="deg"),
-    _input("rho", "kg/m3", "atmospheric density at the subsatellite (used when "
-           "external_atmosphere)", 0.0, 0.0, None),
-    _input("drho_dh", "kg/m4", "density gradient with altitude at the subsatellite (used when "
-           "external_atmosphere)", 0.0),
-    _output("pitch", "rad", "pitch: tether direction from the local vertical in the orbit "
-            "plane, seen from the orbiter, atan2(y - y_B, x - x_B)", ["e"], display="deg"),
-    _output("roll", "rad", "roll: tether angle out of the orbit plane, asin((z - z_B)/l)", ["e"],
-            display="deg"),
+    _input(
+        "rho",
+        "kg/m3",
+        "atmospheric density at the subsatellite (used when external_atmosphere)",
+        0.0,
+        0.0,
+        None,
+    ),
+    _input(
+        "drho_dh",
+        "kg/m4",
+        "density gradient with altitude at the subsatellite (used when external_atmosphere)",
+        0.0,
+    ),
+    _output(
+        "pitch",
+        "rad",
+        "pitch: tether direction from the local vertical in the orbit "
+        "plane, seen from the orbiter, atan2(y - y_B, x - x_B)",
+        ["e"],
+        display="deg",
+    ),
+    _output(
+        "roll",
+        "rad",
+        "roll: tether angle out of the orbit plane, asin((z - z_B)/l)",
+        ["e"],
+        display="deg",
+    ),
     _output("tension", "N", "tether tension EA max(l/l_u - 1, 0)", ["e"]),
-    _output("x", "m", "subsatellite position toward the Earth's centre (rotating frame on the "
-            "reference circle)", display="km"),
+    _output(
+        "x",
+        "m",
+        "subsatellite position toward the Earth's centre (rotating frame on the reference circle)",
+        display="km",
+    ),
     _output("y", "m", "subsatellite position opposite to the orbital velocity"),
     _output("z", "m", "subsatellite position along the orbit normal"),
     _output("u", "m/s", "dx/dt"),
     _output("v", "m/s", "dy/dt"),
     _output("w", "m/s", "dz/dt"),
-    _output("altitude", "m", "subsatellite geometric altitude above the WGS-84 ellipsoid", ["i"],
-            display="km"),
+    _output(
+        "altitude",
+        "m",
+        "subsatellite geometric altitude above the WGS-84 ellipsoid",
+        ["i"],
+        display="km",
+    ),
     _output("latitude", "rad", "geocentric latitude under the orbit", ["i"], display="deg"),
 )
 
 ORBIT_VARS = (
-    _param("R0", "m", "radius of the reference circular orbit (semi-major axis)", PAPER_R0_M,
-           R0_MIN, R0_MAX, display="km"),
+    _param(
+        "R0",
+        "m",
+        "radius of the reference circular orbit (semi-major axis)",
+        PAPER_R0_M,
+        R0_MIN,
+        R0_MAX,
+        display="km",
+    ),
     _param("e0", "1", "orbit eccentricity", 0.0, 0.0, MAX_ECCENTRICITY),
     _param("i0", "rad", "orbit inclination", 0.0, 0.0, math.pi, display="deg"),
     _output("e", "1", "orbit eccentricity"),
     _output("i", "rad", "orbit inclination", display="deg"),
-    _output("arg_latitude", "rad", "argument of latitude of the reference point, omega t mod "
-            "2 pi (0 at the ascending node and perigee)", display="deg"),
-    _output("x_B", "m", "orbiter offset from the reference circle toward the Earth, "
-            "e R0 cos(omega t)"),
+    _output(
+        "arg_latitude",
+        "rad",
+        "argument of latitude of the reference point, omega t mod "
+        "2 pi (0 at the ascending node and perigee)",
+        display="deg",
+    ),
+    _output(
+        "x_B", "m", "orbiter offset from the reference circle toward the Earth, e R0 cos(omega t)"
+    ),
     _output("y_B", "m", "orbiter offset opposite to the orbital velocity, -2 e R0 sin(omega t)"),
-    _output("altitude", "m", "orbiter geometric altitude above the WGS-84 ellipsoid",
-            display="km"),
+    _output("altitude", "m", "orbiter geometric altitude above the WGS-84 ellipsoid", display="km"),
 )
 
 ATMOSPHERE_VARS = (
-    _param("model", None, "density model: 1 = US Standard Atmosphere 1976 (80-1000 km), "
-           "2 = exponential rho0 exp(-(h - h0)/H)", 1, 1, 2, type="Integer"),
-    _param("rho0", "kg/m3", "exponential model: density at h0", 5.604e-7, 0.0, 1e3,
-           min_open=True),
+    _param(
+        "model",
+        None,
+        "density model: 1 = US Standard Atmosphere 1976 (80-1000 km), "
+        "2 = exponential rho0 exp(-(h - h0)/H)",
+        1,
+        1,
+        2,
+        type="Integer",
+    ),
+    _param("rho0", "kg/m3", "exponential model: density at h0", 5.604e-7, 0.0, 1e3, min_open=True),
     _param("h0", "m", "exponential model: reference altitude", 100e3, -1e6, 1e7, display="km"),
-    _param("H", "m", "exponential model: scale height", 6e3, 0.0, 1e7, min_open=True,
-           display="km"),
-    _input("altitude", "m", "geometric altitude (both models hold in 80-1000 km)", 100e3,
-           MIN_ALTITUDE_M, MAX_ALTITUDE_M, display="km"),
+    _param("H", "m", "exponential model: scale height", 6e3, 0.0, 1e7, min_open=True, display="km"),
+    _input(
+        "altitude",
+        "m",
+        "geometric altitude (both models hold in 80-1000 km)",
+        100e3,
+        MIN_ALTITUDE_M,
+        MAX_ALTITUDE_M,
+        display="km",
+    ),
     _output("rho", "kg/m3", "density", ["altitude"]),
     _output("drho_dh", "kg/m4", "density gradient with altitude", ["altitude"]),
 )
@@ -129,27 +229,38 @@ SPECS = {"TetherSat": TETHERSAT_VARS, "Orbit": ORBIT_VARS, "Atmosphere": ATMOSPH
 
 # unit name -> SI base-unit exponents (FMI 2.0 BaseUnit attributes, SSP's alike)
 UNITS = {
-    "1": {}, "kg": {"kg": 1}, "m": {"m": 1}, "s": {"s": 1}, "N": {"kg": 1, "m": 1, "s": -2},
-    "m2": {"m": 2}, "rad": {"rad": 1}, "rad/s": {"rad": 1, "s": -1}, "m/s": {"m": 1, "s": -1},
-    "kg/m3": {"kg": 1, "m": -3}, "kg/m4": {"kg": 1, "m": -4},
+    "1": {},
+    "kg": {"kg": 1},
+    "m": {"m": 1},
+    "s": {"s": 1},
+    "N": {"kg": 1, "m": 1, "s": -2},
+    "m2": {"m": 2},
+    "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1},
+    "m/s": {"m": 1, "s": -1},
+    "kg/m3": {"kg": 1, "m": -3},
+    "kg/m4": {"kg": 1, "m": -4},
 }
 # display unit -> (its unit, factor): value in the display unit = factor * value in the unit
 DISPLAY_UNITS = {"deg": ("rad", 180.0 / math.pi), "km": ("m", 1e-3)}
 
-ORBIT_S = 2.0 * math.pi / math.sqrt(MU_EARTH_M3_S2 / PAPER_R0_M ** 3)   # one default orbit [s]
+ORBIT_S = 2.0 * math.pi / math.sqrt(MU_EARTH_M3_S2 / PAPER_R0_M**3)  # one default orbit [s]
 # (start, stop, communication step) [s]: 11 orbits for the tether (the paper's span), one orbit
 # for the orbit and atmosphere; the 10 s step of the scenarios
-DEFAULT_EXPERIMENTS = {"TetherSat": (0.0, 11.0 * ORBIT_S, 10.0), "Orbit": (0.0, ORBIT_S, 10.0),
-                       "Atmosphere": (0.0, ORBIT_S, 10.0)}
+DEFAULT_EXPERIMENTS = {
+    "TetherSat": (0.0, 11.0 * ORBIT_S, 10.0),
+    "Orbit": (0.0, ORBIT_S, 10.0),
+    "Atmosphere": (0.0, ORBIT_S, 10.0),
+}
 
 DESCRIPTIONS = {
     "TetherSat": "Tethered subsatellite on a massless elastic tether below an orbiter in a "
-                 "slightly eccentric, inclined orbit, with drag in a rotating US76 atmosphere "
-                 "over an oblate Earth (de Matteis & de Socio, Eqs. 1-8 and 17-24). SI units.",
+    "slightly eccentric, inclined orbit, with drag in a rotating US76 atmosphere "
+    "over an oblate Earth (de Matteis & de Socio, Eqs. 1-8 and 17-24). SI units.",
     "Orbit": "Reference orbit of radius R0 with eccentricity e0 and inclination i0: the "
-             "orbiter's offset from the reference circle to first order in e (Eq. 4 of de "
-             "Matteis & de Socio), its altitude over the WGS-84 ellipsoid. SI units.",
+    "orbiter's offset from the reference circle to first order in e (Eq. 4 of de "
+    "Matteis & de Socio), its altitude over the WGS-84 ellipsoid. SI units.",
     "Atmosphere": "Atmospheric density rho(h) and d rho/dh: the U.S. Standard Atmosphere 1976 "
-                  "(80-1000 km, ln rho a C2 spline through the standard's table) or an "
-                  "exponential model. Direct feedthrough from altitude. SI units.",
+    "(80-1000 km, ln rho a C2 spline through the standard's table) or an "
+    "exponential model. Direct feedthrough from altitude. SI units.",
 }

@@ -1,0 +1,186 @@
+"""Prove the physics tests' strength: every mutant of the equations must make them fail.
+
+    python tools/mutation_check.py            # all mutants, a table of results
+    python tools/mutation_check.py --list     # the mutants only
+
+Each mutant changes one term of the equations of motion (a flipped sign of a drag or wind term,
+sin for cos in the cross-wind, the oblate Earth dropped, ...) in a copy of the repository; the
+core test modules then run against that copy (its folder first on PYTHONPATH). A mutant that
+leaves them green is a hole in the tests. Exits 1 if any mutant survives. Run by hand (a few
+minutes); the result is in the README's Development section.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+TESTS = [
+    "tests/test_first_principles.py",
+    "tests/test_dynamics.py",
+    "tests/test_stability.py",
+    "tests/test_perturbation.py",
+    "tests/test_against_paper.py",
+    "tests/test_properties.py",
+]
+
+# (name, file, the text as it is, the mutated text)
+MUTANTS = [
+    (
+        "drag x sign (Eq. 5)",
+        "tethersat/dynamics.py",
+        "- t_l * dx - drag * u",
+        "- t_l * dx + drag * u",
+    ),
+    (
+        "drag y sign (Eq. 21)",
+        "tethersat/dynamics.py",
+        "- t_l * dy - drag * wy",
+        "- t_l * dy + drag * wy",
+    ),
+    (
+        "drag z sign (Eq. 22)",
+        "tethersat/dynamics.py",
+        "- t_l * z - drag * wz",
+        "- t_l * z + drag * wz",
+    ),
+    (
+        "wind y sign (Eq. 21)",
+        "tethersat/dynamics.py",
+        "wy = v - r * k.wind_y",
+        "wy = v + r * k.wind_y",
+    ),
+    (
+        "cross-wind sign (Eq. 22)",
+        "tethersat/dynamics.py",
+        "wz = w + r * k.wind_z * cos_t",
+        "wz = w - r * k.wind_z * cos_t",
+    ),
+    (
+        "sin for cos in the cross-wind (Eq. 22)",
+        "tethersat/dynamics.py",
+        "wz = w + r * k.wind_z * cos_t",
+        "wz = w + r * k.wind_z * sin_t",
+    ),
+    (
+        "Earth rotation sign in the along-track wind (Eq. 21)",
+        "tethersat/dynamics.py",
+        "1.0 - p.Pi_Omega * ci",
+        "1.0 + p.Pi_Omega * ci",
+    ),
+    (
+        "oblate Earth dropped (Eq. 24)",
+        "tethersat/dynamics.py",
+        "radius_from_sin2_latitude_m(k.sin2_i * (sin_t * sin_t))",
+        "radius_from_sin2_latitude_m(0.0 * k.sin2_i)",
+    ),
+    (
+        "Coriolis sign in x (Eq. 17)",
+        "tethersat/dynamics.py",
+        "du = 2.0 * v + 3.0 * x - t_l",
+        "du = -2.0 * v + 3.0 * x - t_l",
+    ),
+    (
+        "gravity gradient 3x -> 2x (Eq. 17)",
+        "tethersat/dynamics.py",
+        "du = 2.0 * v + 3.0 * x - t_l",
+        "du = 2.0 * v + 2.0 * x - t_l",
+    ),
+    (
+        "out-of-plane restoring sign (Eq. 19)",
+        "tethersat/dynamics.py",
+        "dw = -z - t_l * z",
+        "dw = z - t_l * z",
+    ),
+    (
+        "orbiter offset sign (Eq. 4)",
+        "tethersat/dynamics.py",
+        "dx = x - k.e_Pi_l * cos_t",
+        "dx = x + k.e_Pi_l * cos_t",
+    ),
+    (
+        "in-plane Coriolis sign in y (Eq. 2)",
+        "tethersat/dynamics.py",
+        "dv = -2.0 * u - Pi_s * eps",
+        "dv = 2.0 * u - Pi_s * eps",
+    ),
+    (
+        "in-plane drag y sign (Eq. 6)",
+        "tethersat/dynamics.py",
+        "Y = -delta * Pi_A * V * (v - Pi_omega * (Pi_l - x))",
+        "Y = delta * Pi_A * V * (v - Pi_omega * (Pi_l - x))",
+    ),
+    (
+        "density gradient term sign (Eq. 13c)",
+        "tethersat/stability.py",
+        "(-2.0 + eq.lambda_l * (Pi_l - x))",
+        "(-2.0 - eq.lambda_l * (Pi_l - x))",
+    ),
+]
+
+
+def copy_tree(dest: Path) -> None:
+    for name in ("tethersat", "fmu_src", "tests", "docs"):
+        shutil.copytree(ROOT / name, dest / name, ignore=shutil.ignore_patterns("__pycache__"))
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy2(ROOT / name, dest / name)
+
+
+def run_mutant(name, rel, old, new, dest: Path) -> tuple[bool, float, str]:
+    target = dest / rel
+    original = target.read_text()
+    if original.count(old) != 1:
+        raise SystemExit(f"mutant {name!r}: {old!r} is not once in {rel}: update the mutant")
+    target.write_text(original.replace(old, new))
+    env = dict(os.environ, PYTHONPATH=str(dest))
+    t0 = time.perf_counter()
+    r = subprocess.run(
+        [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *TESTS],
+        cwd=dest,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
+    target.write_text(original)
+    failed = [line for line in r.stdout.splitlines() if line.startswith("FAILED")]
+    return r.returncode != 0, time.perf_counter() - t0, failed[0] if failed else r.stdout[-200:]
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--list", action="store_true", help="list the mutants and stop")
+    a = ap.parse_args()
+    if a.list:
+        for name, rel, old, new in MUTANTS:
+            print(f"{name}: {rel}: {old!r} -> {new!r}")
+        return 0
+    survivors = 0
+    with tempfile.TemporaryDirectory(prefix="tethersat_mutants_") as d:
+        dest = Path(d)
+        copy_tree(dest)
+        ok, secs, _ = run_mutant(
+            "none", "tethersat/dynamics.py", "def derivatives(", "def derivatives(", dest
+        )
+        if ok:
+            raise SystemExit("the unmutated tests fail: fix them first")
+        print(f"{'mutant':55s} {'killed':7s} {'s':>5s}  by")
+        for name, rel, old, new in MUTANTS:
+            killed, secs, by = run_mutant(name, rel, old, new, dest)
+            survivors += not killed
+            print(
+                f"{name:55s} {'yes' if killed else 'NO':7s} {secs:5.1f}  "
+                f"{by.replace('FAILED ', '')[:70]}"
+            )
+    print(f"{len(MUTANTS) - survivors} of {len(MUTANTS)} mutants killed")
+    return 1 if survivors else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
