@@ -23,7 +23,7 @@ def test_core_imports_and_runs_with_fmpy_and_pythonfmu_blocked():
     code = (
         BLOCK
         + """
-import tethersat, tethersat.params, tethersat.atmosphere, tethersat.earth, tethersat.dynamics
+import tethersat, tethersat.params, tethersat.atmosphere, tethersat.frame, tethersat.dynamics
 import tethersat.stability, tethersat.perturbation, tethersat.integrate, tethersat.simulation
 import tethersat.analysis, tethersat.reproduce, tethersat.cli, tethersat.fmu.models
 from tethersat.simulation import simulate

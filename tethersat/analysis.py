@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 
-from .dynamics import orbiter_offset
 from .errors import ParameterError
+from .frame import orbiter_offset
 from .simulation import Run, pitch_rate
 
 

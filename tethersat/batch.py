@@ -14,9 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .atmosphere import default_us76
-from .constants import WGS84_B_M
-from .dynamics import Coefficients, no_air, orbiter_offset
+from .dynamics import Coefficients, no_air
 from .errors import AtmosphereRangeError, ParameterError, SimulationError
+from .frame import altitude_m, orbiter_offset
 from .integrate import rk4
 from .simulation import DEFAULT_INTERNAL_STEP_S, DEFAULT_OUTPUT_STEP_S, initial_states
 
@@ -82,7 +82,7 @@ def simulate_batch(
         try:
             state = rk4(omega * t0, state, omega * dt / n, n, k, delta)
         except AtmosphereRangeError as exc:
-            h = k.R0 - WGS84_B_M - state[0] * k.l_u  # lowest possible, over a pole
+            h = altitude_m(k.R0, state[0], k.l_u, 1.0)  # lowest possible, over a pole
             j_bad = int(np.argmin(h))
             p = ps[j_bad]
             raise SimulationError(

@@ -21,9 +21,19 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .constants import WGS84_A_M
-from .earth import radius_from_sin2_latitude_m
+from .frame import altitude_m, orbiter_offset, orbiter_velocity
 from .params import SystemParams
+
+__all__ = [
+    "Coefficients",
+    "derivatives",
+    "rhs",
+    "rhs_inplane",
+    "jacobi_integral",
+    "no_air",
+    "orbiter_offset",
+    "orbiter_velocity",
+]
 
 # The kernel's one float-or-array scheme: every argument is a float (one trajectory, the
 # scalar integrator's fast path) or an array of one shape (a batch); the arithmetic is the same.
@@ -75,16 +85,6 @@ def no_air(h):
     return 0.0 * h
 
 
-def orbiter_offset(e, Pi_l, t):
-    """Orbiter position on its relative ellipse, first order in e [-]: Eq. (4)."""
-    return e * Pi_l * np.cos(t), -2.0 * e * Pi_l * np.sin(t)
-
-
-def orbiter_velocity(e, Pi_l, t):
-    """d/dt of Eq. (4) [-]."""
-    return -e * Pi_l * np.sin(t), -2.0 * e * Pi_l * np.cos(t)
-
-
 def derivatives(
     t: float, x: Num, y: Num, z: Num, u: Num, v: Num, w: Num, k: Coefficients, delta: Callable
 ) -> tuple[Num, Num, Num, Num, Num, Num]:
@@ -106,7 +106,7 @@ def derivatives(
         eps = stretch.clip(0.0)
     t_l = k.Pi_s * eps / l  # Pi_s eps / l
     r = k.Pi_l - x
-    h = (k.R0 - radius_from_sin2_latitude_m(k.sin2_i * (sin_t * sin_t))) - x * k.l_u  # Eq. (24)
+    h = altitude_m(k.R0, x, k.l_u, k.sin2_i * (sin_t * sin_t))  # Eq. (24)
     d = delta(h)
     wy = v - r * k.wind_y  # Eq. (21) (Eq. 6 at i = 0)
     wz = w + r * k.wind_z * cos_t  # Eq. (22)
@@ -132,7 +132,7 @@ def rhs_inplane(t: float, xi: np.ndarray, p: SystemParams, atmosphere, *, x_B=No
     Pi_l, Pi_s, Pi_A, Pi_omega = p.Pi_l, p.Pi_s, p.Pi_A, p.Pi_omega
     l = np.hypot(x - x_B, y - y_B)  # Eq. (3)
     eps = np.maximum(l - 1.0, 0.0)
-    delta = atmosphere.delta_array(np.asarray((Pi_l - WGS84_A_M / p.length_m - x) * p.length_m))
+    delta = atmosphere.delta_array(np.asarray((Pi_l - p.Pi_R - x) * p.length_m))  # Eq. (8)
     V = np.sqrt(u**2 + (v - Pi_omega * (Pi_l - x)) ** 2)  # Eq. (7)
     X = -delta * Pi_A * V * u  # Eq. (5)
     Y = -delta * Pi_A * V * (v - Pi_omega * (Pi_l - x))  # Eq. (6)

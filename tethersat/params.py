@@ -12,7 +12,6 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .constants import (
-    MU_EARTH_M3_S2,
     PAPER_CDS_M2,
     PAPER_EA_N,
     PAPER_EARTH_RATE_RAD_S,
@@ -22,6 +21,7 @@ from .constants import (
     WGS84_B_M,
 )
 from .errors import ParameterError
+from .frame import orbit_rate_rad_s
 
 MIN_ALTITUDE_M = 80e3  # lower end of the atmosphere model (US76 table starts here)
 MAX_ALTITUDE_M = 1000e3  # upper end of the atmosphere model
@@ -107,7 +107,7 @@ class SystemParams:
     def omega(self) -> float:
         """Reference angular velocity omega = sqrt(mu/R0^3) [rad/s]; the paper's (1-e^2)^3
         factor is dropped (docs/model.md)."""
-        return math.sqrt(MU_EARTH_M3_S2 / self.orbit_radius_m**3)
+        return orbit_rate_rad_s(self.orbit_radius_m)
 
     @property
     def Pi_l(self) -> float:

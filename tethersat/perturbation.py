@@ -14,7 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .constants import RHO_SEA_LEVEL_KG_M3, WGS84_A_M
+from .constants import RHO_SEA_LEVEL_KG_M3
+from .frame import altitude_m
 from .params import SystemParams
 from .stability import equilibrium, state_matrix
 
@@ -31,7 +32,7 @@ def jacobians(t, xi, p: SystemParams, atmosphere, x_B=0.0, y_B=0.0):
     T = np.where(taut, Pi_s * (1.0 - 1.0 / l), 0.0)  # Pi_s eps / l
     k3 = np.where(taut, Pi_s / l**3, 0.0)
     Txx, Txy, Tyy = T + k3 * dx * dx, k3 * dx * dy, T + k3 * dy * dy
-    h = (Pi_l - WGS84_A_M / p.length_m - x) * p.length_m
+    h = altitude_m(p.orbit_radius_m, x, p.length_m)  # Eq. (8), i = 0
     if p.aero:
         d = atmosphere.density(h) / RHO_SEA_LEVEL_KG_M3
         d_x = -p.length_m * atmosphere.log_gradient(h) * d  # d delta / dx

@@ -14,9 +14,9 @@ from typing import NamedTuple
 import numpy as np
 
 from .atmosphere import HeldDensity, default_us76
-from .dynamics import Coefficients, no_air, orbiter_offset, orbiter_velocity
-from .earth import radius_from_sin_latitude_m
+from .dynamics import Coefficients, no_air
 from .errors import ParameterError, SimulationError
+from .frame import altitude_m, orbiter_offset, orbiter_velocity
 from .integrate import rk4
 from .limits import (
     MAX_INTERNAL_STEP_S,
@@ -127,7 +127,7 @@ def outputs(p: SystemParams, t, state, ops: _Ops = ARRAY) -> dict:
         "u_m_s": u * vL,
         "v_m_s": v * vL,
         "w_m_s": w * vL,
-        "altitude_m": p.orbit_radius_m - radius_from_sin_latitude_m(sin_phi) - x * L,
+        "altitude_m": altitude_m(p.orbit_radius_m, x, L, sin_phi * sin_phi),
         "latitude_rad": ops.asin(sin_phi),
     }
 

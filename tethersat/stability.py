@@ -12,9 +12,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from .constants import WGS84_A_M
 from .dynamics import Coefficients, derivatives
 from .errors import SimulationError
+from .frame import altitude_m
 from .params import SystemParams
 
 
@@ -40,7 +40,7 @@ class Equilibrium:
 
     @property
     def altitude_m(self) -> float:
-        return self.params.orbit_radius_m - WGS84_A_M - self.x * self.params.length_m
+        return altitude_m(self.params.orbit_radius_m, self.x, self.params.length_m)
 
     @property
     def state(self) -> tuple[float, ...]:
@@ -109,7 +109,7 @@ def equilibria(ps: list[SystemParams], atmosphere) -> Equilibria:
         lo = np.where(neg, mid, lo)
         hi = np.where(neg, hi, mid)
     x = 0.5 * (lo + hi)
-    h = k.R0 - WGS84_A_M - x * k.l_u
+    h = altitude_m(k.R0, x, k.l_u)
     if aero:
         delta = atmosphere.delta_array(h) * (k.Pi_A > 0.0)  # out of range here: an error
         lam = -k.l_u * np.asarray(atmosphere.log_gradient(h)) * (k.Pi_A > 0.0)

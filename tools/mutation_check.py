@@ -78,8 +78,8 @@ MUTANTS = [
     (
         "oblate Earth dropped (Eq. 24)",
         "tethersat/dynamics.py",
-        "radius_from_sin2_latitude_m(k.sin2_i * (sin_t * sin_t))",
-        "radius_from_sin2_latitude_m(0.0 * k.sin2_i)",
+        "altitude_m(k.R0, x, k.l_u, k.sin2_i * (sin_t * sin_t))",
+        "altitude_m(k.R0, x, k.l_u, 0.0 * k.sin2_i)",
     ),
     (
         "Coriolis sign in x (Eq. 17)",

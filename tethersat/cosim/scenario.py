@@ -26,8 +26,9 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..constants import MU_EARTH_M3_S2, PAPER_R0_M
+from ..constants import PAPER_R0_M
 from ..errors import ScenarioError, TetherSatError
+from ..frame import orbit_rate_rad_s
 from ..limits import MAX_POINTS_PER_RUN
 from .master import Component, Connection, System, check_system
 
@@ -283,7 +284,7 @@ def _stop(problems, f, exp, components) -> float:
         problems.append(f"{f}: experiment: components disagree on R0; set orbit_radius_m")
     if not isinstance(v, (int, float)) or not isinstance(r0, (int, float)) or r0 <= 0:
         return 0.0
-    return 2.0 * math.pi * v / math.sqrt(MU_EARTH_M3_S2 / r0**3)
+    return 2.0 * math.pi * v / orbit_rate_rad_s(r0)
 
 
 def _physics(f, system, fmu_names) -> list[str]:

@@ -17,10 +17,8 @@ import math
 from typing import Protocol
 
 from ..atmosphere import DensityModel, Exponential, default_us76
-from ..constants import MU_EARTH_M3_S2
-from ..dynamics import orbiter_offset
-from ..earth import radius_from_sin_latitude_m
 from ..errors import ParameterError, TetherSatError
+from ..frame import altitude_m, orbit_rate_rad_s, orbiter_offset
 from ..params import SystemParams, check_range
 from ..simulation import Propagator, initial_state
 from .tables import ATMOSPHERE_VARS, ORBIT_VARS, TETHERSAT_VARS, Var
@@ -174,7 +172,7 @@ class TetherSatModel(_Model):
 
 def orbit_outputs(R0_m: float, e: float, i_rad: float, t_s: float) -> dict:
     """The Orbit FMU's outputs at time t_s [s]: Eq. (4) in SI and the orbiter altitude."""
-    omega = math.sqrt(MU_EARTH_M3_S2 / R0_m**3)
+    omega = orbit_rate_rad_s(R0_m)
     t = omega * t_s
     x_B, y_B = (float(c) for c in orbiter_offset(e, 1.0, t))
     sin_phi = math.sin(i_rad) * math.sin(t)
@@ -184,7 +182,7 @@ def orbit_outputs(R0_m: float, e: float, i_rad: float, t_s: float) -> dict:
         "arg_latitude": math.fmod(t, 2.0 * math.pi),
         "x_B": x_B * R0_m,
         "y_B": y_B * R0_m,
-        "altitude": R0_m - radius_from_sin_latitude_m(sin_phi) - x_B * R0_m,
+        "altitude": altitude_m(R0_m, x_B, R0_m, sin_phi * sin_phi),
     }
 
 

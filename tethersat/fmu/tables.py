@@ -14,13 +14,13 @@ import math
 from dataclasses import dataclass
 
 from ..constants import (
-    MU_EARTH_M3_S2,
     PAPER_CDS_M2,
     PAPER_EA_N,
     PAPER_EARTH_RATE_RAD_S,
     PAPER_R0_M,
     WGS84_A_M,
 )
+from ..frame import orbit_rate_rad_s
 from ..limits import MAX_INTERNAL_STEP_S, MIN_INTERNAL_STEP_S
 from ..params import MAX_ALTITUDE_M, MAX_ECCENTRICITY, MIN_ALTITUDE_M
 from ..simulation import DEFAULT_INTERNAL_STEP_S
@@ -244,7 +244,7 @@ UNITS = {
 # display unit -> (its unit, factor): value in the display unit = factor * value in the unit
 DISPLAY_UNITS = {"deg": ("rad", 180.0 / math.pi), "km": ("m", 1e-3)}
 
-ORBIT_S = 2.0 * math.pi / math.sqrt(MU_EARTH_M3_S2 / PAPER_R0_M**3)  # one default orbit [s]
+ORBIT_S = 2.0 * math.pi / orbit_rate_rad_s(PAPER_R0_M)  # one default orbit [s]
 # (start, stop, communication step) [s]: 11 orbits for the tether (the paper's span), one orbit
 # for the orbit and atmosphere; the 10 s step of the scenarios
 DEFAULT_EXPERIMENTS = {

@@ -1,0 +1,52 @@
+"""The rotating frame of Sec. II and where things are in it, each written once.
+
+The frame turns with the reference circle of radius R0 at omega = sqrt(mu/R0^3); x points to the
+Earth's centre, y against the orbital velocity, z along the orbit normal; lengths are in l_u
+(docs/model.md). Here: that rate, the orbiter's offset on its relative ellipse (Eq. 4), the
+WGS-84 radius at a geocentric latitude (sin(phi) = sin(i) sin(t) under the orbit, t = 0 at the
+ascending node) and the geometric altitude of a
+point x below the reference circle (Eqs. 8, 24). Every function takes floats or numpy arrays
+alike, so the kernel, the equilibria, the outputs, the batched runs and the FMUs share them.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .constants import MU_EARTH_M3_S2, WGS84_A_M, WGS84_B_M
+
+_B2 = WGS84_B_M**2
+_A2_MINUS_B2 = WGS84_A_M**2 - WGS84_B_M**2
+_AB = WGS84_A_M * WGS84_B_M
+
+
+def orbit_rate_rad_s(R0_m):
+    """omega = sqrt(mu / R0^3) [rad/s]; the paper's (1 - e^2)^3 factor is dropped (Sec. II)."""
+    return math.sqrt(MU_EARTH_M3_S2 / R0_m**3)
+
+
+def orbiter_offset(e, Pi_l, t):
+    """Orbiter position on its relative ellipse, first order in e [-]: Eq. (4), perigee at
+    t = 0: x_B = e Pi_l cos t, y_B = -2 e Pi_l sin t."""
+    return e * Pi_l * np.cos(t), -2.0 * e * Pi_l * np.sin(t)
+
+
+def orbiter_velocity(e, Pi_l, t):
+    """d/dt of Eq. (4) [-]."""
+    return -e * Pi_l * np.sin(t), -2.0 * e * Pi_l * np.cos(t)
+
+
+def earth_radius_m(sin2_phi):
+    """Radius of the WGS-84 ellipsoid at geocentric latitude phi [m], from sin^2(phi):
+    r = a b / sqrt((b cos phi)^2 + (a sin phi)^2) (docs/model.md)."""
+    return _AB / (_B2 + _A2_MINUS_B2 * sin2_phi) ** 0.5
+
+
+def altitude_m(R0_m, x, l_u_m, sin2_phi=0.0):
+    """Geometric altitude over the ellipsoid [m] of a point x [-] below the reference circle,
+    at a latitude with sin^2(phi) = sin2_phi: h = R0 - R_E(phi) - x l_u (Eqs. 8, 24); the
+    spherical (equatorial) case of Sec. II is sin2_phi = 0. One expression: the kernel's hot
+    path calls it at every right-hand side."""
+    return R0_m - _AB / (_B2 + _A2_MINUS_B2 * sin2_phi) ** 0.5 - x * l_u_m
