@@ -10,3 +10,7 @@ pin_namespace(globals())  # see _slave_base.pin_namespace: pythonfmu 0.7.0 worka
 class TetherSat(SlaveBase):
     model_class = TetherSatModel
     fmu_name = "TetherSat"
+
+    def on_set(self, name):
+        if name in ("e", "i"):
+            self.model.orbit_changed()  # direct feedthrough, as declared

@@ -115,7 +115,10 @@ class SlaveBase(Fmi2Slave):
             # The front has checked type, causality, state and range: nothing here can fail.
             self.model.values[var.name] = cast(value)
             self._dirty = True
-            self.on_set(var.name)
+            try:
+                self.on_set(var.name)
+            except Exception as exc:  # never into pythonfmu
+                _internal(f"fmi2Set{var.type}({var.name})", exc)
 
         return set_
 

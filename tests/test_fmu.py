@@ -217,7 +217,7 @@ def test_too_long_tether_fails_initialization(fmus):
     sl.inst.set("l_u", 200e3, 0.0)
     with pytest.raises(FMICallException):
         sl.s.exitInitializationMode()
-    assert "length_m must be in (0, 118275] m" in sl.messages()
+    assert "l_u must be in (0, 118275] m for this orbit and tether" in sl.messages()
 
 
 @pytest.mark.parametrize(
@@ -362,3 +362,28 @@ def test_the_readme_states_the_host_rules_of_the_fmu_documentation(fmus):
     with zipfile.ZipFile(fmus["TetherSat"]) as z:
         doc = z.read("documentation/index.html").decode()
     assert len(HOST_RULES) >= 12 and all(r[1] in doc for r in HOST_RULES)
+
+
+@pytest.mark.parametrize("name", ["TetherSat", "Atmosphere"])
+def test_declared_output_dependencies_are_the_ones_a_perturbed_input_moves(fmus, name):
+    """Direct feedthrough measured, not restated: after a step, set one input to another valid
+    value and read the outputs without stepping; exactly the declared dependents change."""
+    sl = Slave(fmus[name])
+    start = {"TetherSat": {"l_u": 80e3, "i": 1.0, "e": 1e-4}, "Atmosphere": {"altitude": 120e3}}
+    sl.init(**start[name])
+    sl.s.doStep(0.0, 700.0)  # t != 0: sin t, z and the roll are not zero
+    md = sl.md
+    outs = [u.variable.name for u in md.outputs]
+    declared = {u.variable.name: {d.name for d in u.dependencies} for u in md.outputs}
+    other = {"e": 5e-4, "i": 1.3, "rho": 1e-9, "drho_dh": -1e-13, "altitude": 150e3}
+    for v in md.modelVariables:
+        if v.causality != "input":
+            continue
+        before = dict(zip(outs, sl.real(*outs)))
+        was = sl.real(v.name)[0]
+        sl.s.setReal([sl.vr(v.name)], [other[v.name]])
+        after = dict(zip(outs, sl.real(*outs)))
+        moved = {o for o in outs if after[o] != before[o]}
+        assert moved == {o for o in outs if v.name in declared[o]}, v.name
+        sl.s.setReal([sl.vr(v.name)], [was])
+    assert any(declared.values())

@@ -22,7 +22,7 @@ import numpy as np
 
 from .constants import RHO_SEA_LEVEL_KG_M3
 from .errors import AtmosphereRangeError, ParameterError
-from .params import MAX_ALTITUDE_M, MIN_ALTITUDE_M, check_range
+from .schema import BY_NAME, MAX_ALTITUDE_M, MIN_ALTITUDE_M
 
 _LN_RHO_L = math.log(RHO_SEA_LEVEL_KG_M3)
 
@@ -151,15 +151,18 @@ class Exponential(_RangeChecked):
 
     def __init__(
         self,
-        rho0_kg_m3: float = 5.604e-7,
-        h0_m: float = 100e3,
-        scale_height_m: float = 6e3,
+        rho0_kg_m3: float = float(BY_NAME["rho0_kg_m3"].default),
+        h0_m: float = float(BY_NAME["h0_m"].default),
+        scale_height_m: float = float(BY_NAME["scale_height_m"].default),
         h_min_m: float = MIN_ALTITUDE_M,
         h_max_m: float = MAX_ALTITUDE_M,
     ):
-        check_range("rho0_kg_m3", rho0_kg_m3, 0.0, 1e3, low_open=True, unit="kg/m^3")
-        check_range("h0_m", h0_m, -1e6, 1e7, unit="m")
-        check_range("scale_height_m", scale_height_m, 0.0, 1e7, low_open=True, unit="m")
+        for name, value in (
+            ("rho0_kg_m3", rho0_kg_m3),
+            ("h0_m", h0_m),
+            ("scale_height_m", scale_height_m),
+        ):
+            BY_NAME[name].check(value)
         if not h_min_m < h_max_m:
             raise ParameterError(f"h_min_m must be < h_max_m, got {h_min_m!r} >= {h_max_m!r}")
         self.rho0, self.h0, self.H = float(rho0_kg_m3), float(h0_m), float(scale_height_m)

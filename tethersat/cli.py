@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
-import math
 import sys
 import tempfile
 from pathlib import Path
@@ -13,48 +12,75 @@ from pathlib import Path
 
 def _range(name: str, value: float, low: float, high: float, unit: str = "", *, low_open=False):
     """Validate an option by the same rule and message as the parameters themselves."""
-    from .params import check_range
+    from .schema import check_range
 
     check_range(name, value, low, high, low_open=low_open, unit=unit)
 
 
-def _system_args(ap: argparse.ArgumentParser, orbit: bool) -> None:
+# the system's options (tethersat/schema.py); --length-km and --mass-kg have no default
+_REQUIRED = ("length_m", "mass_kg")
+_ORBIT = ("eccentricity", "inclination_rad")
+
+
+def _option(ap: argparse.ArgumentParser, p, required: bool = False) -> None:
+    from .schema import DISPLAY_UNITS
+
+    unit = p.cli_unit or p.unit
+    unit_s = f" [{unit}]" if unit and unit != "1" else ""
+    default = p.default
+    if p.cli_unit:
+        default = default * DISPLAY_UNITS[p.cli_unit][1]
+    lo, hi = p.cli_bounds
+    rng = f"{'(' if p.min_open else '['}{lo:g}, {hi:g}]"
     ap.add_argument(
-        "--length-km", type=float, required=True, help="unstretched tether length l_u [km]"
+        p.cli,
+        type=float,
+        required=required,
+        default=None if required else default,
+        help=f"{p.description}{unit_s}, in {rng}" + ("" if required else f" ({default:g})"),
     )
-    ap.add_argument("--mass-kg", type=float, required=True, help="subsatellite mass m [kg]")
-    ap.add_argument("--ea-n", type=float, default=2e4, help="tether stiffness EA [N] (2e4)")
-    ap.add_argument("--cds-m2", type=float, default=2.0, help="C_D S [m^2] (2)")
-    ap.add_argument("--orbit-radius-m", type=float, default=6.5779e6, help="R0 [m] (6.5779e6)")
-    ap.add_argument("--earth-rate-rad-s", type=float, default=7.3e-5, help="Omega [rad/s] (7.3e-5)")
+
+
+def _system_args(ap: argparse.ArgumentParser, orbit: bool) -> None:
+    from .schema import BY_NAME, SYSTEM_FIELDS
+
+    for name in SYSTEM_FIELDS:
+        p = BY_NAME[name]
+        if p.cli and (orbit or name not in _ORBIT):
+            _option(ap, p, required=name in _REQUIRED)
     ap.add_argument("--json", action="store_true", help="print JSON")
     if orbit:
-        ap.add_argument("--eccentricity", type=float, default=0.0, help="e in [0, 0.01] (0)")
-        ap.add_argument("--inclination-deg", type=float, default=0.0, help="i in [0, 180] deg (0)")
         ap.add_argument("--no-aero", action="store_true", help="switch aerodynamic drag off")
 
 
-def _params(a):
-    from .params import SystemParams
+def _dest(p) -> str:
+    return p.cli.lstrip("-").replace("-", "_")
 
-    _range("--length-km", a.length_km, 0.0, 1000.0, "km", low_open=True)
-    _range("--mass-kg", a.mass_kg, 0.0, 1e6, "kg", low_open=True)
-    _range("--ea-n", a.ea_n, 0.0, 1e12, "N", low_open=True)
-    _range("--cds-m2", a.cds_m2, 0.0, 1e4, "m^2")
-    inc = getattr(a, "inclination_deg", 0.0)
-    _range("--inclination-deg", inc, 0.0, 180.0, "deg")
-    _range("--eccentricity", getattr(a, "eccentricity", 0.0), 0.0, 0.01)
-    return SystemParams(
-        mass_kg=a.mass_kg,
-        length_m=a.length_km * 1e3,
-        ea_N=a.ea_n,
-        cds_m2=a.cds_m2,
-        orbit_radius_m=a.orbit_radius_m,
-        earth_rate_rad_s=a.earth_rate_rad_s,
-        eccentricity=getattr(a, "eccentricity", 0.0),
-        inclination_rad=math.radians(inc),
-        aero=not getattr(a, "no_aero", False),
-    )
+
+def _params(a):
+    """SystemParams from the options; an error names the option as typed, in its unit."""
+    from .errors import ParameterError
+    from .params import SystemParams
+    from .schema import BY_NAME, SYSTEM_FIELDS
+
+    kw: dict = {"aero": not getattr(a, "no_aero", False)}
+    given = {}
+    for name in SYSTEM_FIELDS:
+        p = BY_NAME[name]
+        if p.cli is None:
+            continue
+        value = getattr(a, _dest(p), None)
+        if value is None:  # an orbit option of `linear`: the circular equatorial case
+            continue
+        p.check(value, name=p.cli, scale=p.cli_scale, unit=p.cli_unit)
+        kw[name], given[name] = value * p.cli_scale, value
+    try:
+        return SystemParams(**kw)
+    except ParameterError as exc:
+        q = BY_NAME.get(exc.name or "")
+        if q is not None and q.cli and q.name in given:  # a rule across options: in their terms
+            raise exc.renamed(q.cli, q.cli_scale, q.cli_unit, value=given[q.name]) from None
+        raise
 
 
 def cmd_linear(a) -> int:
@@ -107,12 +133,13 @@ def write_results_csv(path: Path, run) -> None:
 
 def cmd_simulate(a) -> int:
     from .analysis import summary
-    from .limits import MAX_INTERNAL_STEP_S, MAX_POINTS_PER_RUN, MIN_INTERNAL_STEP_S
+    from .limits import MAX_POINTS_PER_RUN
+    from .schema import BY_NAME
     from .simulation import orbit_duration_s, simulate
 
     p = _params(a)
     _range("--orbits", a.orbits, 0.0, 1000.0, low_open=True)
-    _range("--step-s", a.step_s, MIN_INTERNAL_STEP_S, MAX_INTERNAL_STEP_S, "s")
+    BY_NAME["internal_step_s"].check(a.step_s, name="--step-s")
     duration = orbit_duration_s(p, a.orbits)
     # bounded work: at most MAX_POINTS_PER_RUN output points
     _range("--output-step-s", a.output_step_s, duration / MAX_POINTS_PER_RUN, duration, "s")
@@ -267,6 +294,8 @@ def cmd_sweep(a) -> int:
 
 
 def parser() -> argparse.ArgumentParser:
+    from .schema import BY_NAME
+
     ap = argparse.ArgumentParser(
         prog="tethersat",
         description="Tethered subsatellite dynamics (de Matteis & de Socio) and its FMUs.",
@@ -284,7 +313,7 @@ def parser() -> argparse.ArgumentParser:
         default=None,
         help="lateral offset from equilibrium at t = 0 [m] (100 if i = 0, else 0)",
     )
-    p.add_argument("--step-s", type=float, default=5.0, help="RK4 step [s] (5)")
+    _option(p, BY_NAME["internal_step_s"])
     p.add_argument("--output-step-s", type=float, default=10.0, help="output interval [s] (10)")
     p.add_argument("--out", default="results/simulate", help="output folder (results/simulate)")
     p.set_defaults(func=cmd_simulate)

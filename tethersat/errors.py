@@ -10,7 +10,76 @@ class TetherSatError(Exception):
 
 
 class ParameterError(TetherSatError, ValueError):
-    """A parameter is outside its allowed range; the message names it, its value and the range."""
+    """A parameter is outside its allowed range; the message names it, its value and the range.
+
+    A range error keeps its parts (``name``, ``value``, ``low``, ``high``, ``low_open``,
+    ``unit``, ``note``), so that each surface can say it in its own words with
+    :meth:`renamed`: the CLI as ``--length-km ... km``, an FMU as ``l_u ... m``."""
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        name: str | None = None,
+        value=None,
+        low: float = 0.0,
+        high: float = 0.0,
+        low_open: bool = False,
+        unit: str = "",
+        note: str = "",
+    ):
+        super().__init__(message)
+        self.name, self.value, self.low, self.high = name, value, low, high
+        self.low_open, self.unit, self.note = low_open, unit, note
+
+    @classmethod
+    def out_of_range(
+        cls,
+        name: str,
+        value,
+        low: float,
+        high: float,
+        *,
+        low_open: bool = False,
+        unit: str = "",
+        note: str = "",
+    ) -> "ParameterError":
+        left = "(" if low_open else "["
+        unit_s = f" {unit}" if unit and unit != "1" else ""  # "1": dimensionless
+        note_s = f" {note}" if note else ""
+        text = f"{name} must be in {left}{low:g}, {high:g}]{unit_s}{note_s}, got {value!r}"
+        return cls(
+            text,
+            name=name,
+            value=value,
+            low=low,
+            high=high,
+            low_open=low_open,
+            unit=unit,
+            note=note,
+        )
+
+    def renamed(
+        self, name: str, scale: float = 1.0, unit: str | None = None, value=None
+    ) -> "ParameterError":
+        """The same range error for a quantity ``scale`` times smaller under another name
+        (an option in km for a field in m: scale 1e3), with the value as the user wrote it
+        when given."""
+        if self.name is None:
+            return self
+        if value is None:
+            value = self.value
+            if isinstance(value, (int, float)) and not isinstance(value, bool):
+                value = value / scale
+        return ParameterError.out_of_range(
+            name,
+            value,
+            self.low / scale,
+            self.high / scale,
+            low_open=self.low_open,
+            unit=self.unit if unit is None else unit,
+            note=self.note,
+        )
 
 
 class AtmosphereRangeError(TetherSatError, ValueError):

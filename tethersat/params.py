@@ -11,95 +11,65 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .constants import (
-    PAPER_CDS_M2,
-    PAPER_EA_N,
-    PAPER_EARTH_RATE_RAD_S,
-    PAPER_R0_M,
-    RHO_SEA_LEVEL_KG_M3,
-    WGS84_A_M,
-    WGS84_B_M,
-)
+from .constants import RHO_SEA_LEVEL_KG_M3, WGS84_A_M, WGS84_B_M
 from .errors import ParameterError
 from .frame import orbit_rate_rad_s
-
-MIN_ALTITUDE_M = 80e3  # lower end of the atmosphere model (US76 table starts here)
-MAX_ALTITUDE_M = 1000e3  # upper end of the atmosphere model
-MAX_ECCENTRICITY = 0.01  # the orbiter motion of Eq. (4) is first order in e
+from .schema import BY_NAME, MAX_ALTITUDE_M, MIN_ALTITUDE_M, SYSTEM_FIELDS
 
 
-def check_range(name: str, value, low: float, high: float, *, low_open=False, unit="") -> None:
-    """Raise ParameterError unless low (<|<=) value <= high; the message names all three."""
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-    if ok:
-        ok = (value > low if low_open else value >= low) and value <= high
-    if not ok:
-        left = "(" if low_open else "["
-        unit_s = f" {unit}" if unit and unit != "1" else ""  # "1": dimensionless
-        raise ParameterError(f"{name} must be in {left}{low:g}, {high:g}]{unit_s}, got {value!r}")
+def _default(name: str) -> float:
+    return float(BY_NAME[name].default)
 
 
 @dataclass(frozen=True, slots=True)
 class SystemParams:
     """The tethered system and its orbit [SI]; defaults are the paper's (Sec. II)."""
 
-    mass_kg: float = 500.0  # subsatellite mass m [kg]
-    length_m: float = 100e3  # unstretched tether length l_u [m]
-    ea_N: float = PAPER_EA_N  # tether axial stiffness EA [N]
-    cds_m2: float = PAPER_CDS_M2  # C_D S of the subsatellite [m^2]
-    orbit_radius_m: float = PAPER_R0_M  # reference orbit radius R0 [m]
-    earth_rate_rad_s: float = PAPER_EARTH_RATE_RAD_S  # Earth (atmosphere) rotation Omega [rad/s]
-    eccentricity: float = 0.0  # orbit eccentricity e [-]
-    inclination_rad: float = 0.0  # orbit inclination i [rad]
-    aero: bool = True  # aerodynamic drag on the subsatellite
+    # defaults and bounds from the schema (tethersat/schema.py)
+    mass_kg: float = _default("mass_kg")  # subsatellite mass m [kg]
+    length_m: float = _default("length_m")  # unstretched tether length l_u [m]
+    ea_N: float = _default("ea_N")  # tether axial stiffness EA [N]
+    cds_m2: float = _default("cds_m2")  # C_D S of the subsatellite [m^2]
+    orbit_radius_m: float = _default("orbit_radius_m")  # reference orbit radius R0 [m]
+    earth_rate_rad_s: float = _default("earth_rate_rad_s")  # Earth rotation Omega [rad/s]
+    eccentricity: float = _default("eccentricity")  # orbit eccentricity e [-]
+    inclination_rad: float = _default("inclination_rad")  # orbit inclination i [rad]
+    aero: bool = bool(_default("aero"))  # aerodynamic drag on the subsatellite
 
     def __post_init__(self):
         # numpy scalars pass the checks but make every later operation on them slow: keep floats
-        for name in (
-            "mass_kg",
-            "length_m",
-            "ea_N",
-            "cds_m2",
-            "orbit_radius_m",
-            "earth_rate_rad_s",
-            "eccentricity",
-            "inclination_rad",
-        ):
+        for name in SYSTEM_FIELDS[:-1]:  # the Real ones
             value = getattr(self, name)
             if isinstance(value, np.floating) or (isinstance(value, np.integer)):
                 object.__setattr__(self, name, float(value))
         if isinstance(self.aero, np.bool_):
             object.__setattr__(self, "aero", bool(self.aero))
-        check_range("mass_kg", self.mass_kg, 0.0, 1e6, low_open=True, unit="kg")
-        check_range("length_m", self.length_m, 0.0, 1e6, low_open=True, unit="m")
-        check_range("ea_N", self.ea_N, 0.0, 1e12, low_open=True, unit="N")
-        check_range("cds_m2", self.cds_m2, 0.0, 1e4, unit="m^2")
-        check_range(
-            "orbit_radius_m",
-            self.orbit_radius_m,
-            WGS84_A_M + MIN_ALTITUDE_M,
-            WGS84_A_M + MAX_ALTITUDE_M + 1e6,
-            unit="m",
-        )
-        check_range("earth_rate_rad_s", self.earth_rate_rad_s, 0.0, 1e-3, unit="rad/s")
-        check_range("eccentricity", self.eccentricity, 0.0, MAX_ECCENTRICITY)
-        check_range("inclination_rad", self.inclination_rad, 0.0, math.pi, unit="rad")
-        if not isinstance(self.aero, bool):
-            raise ParameterError(f"aero must be a bool, got {self.aero!r}")
+        for name in SYSTEM_FIELDS:  # the schema's bounds, by the schema's rule
+            BY_NAME[name].check(getattr(self, name))
         if self.Pi_s <= 3.0:
             # Pi_s eps / l = 3 at equilibrium (Eq. 1): a tether this soft stretches without bound.
             ea_min = 3.0 * self.mass_kg * self.omega**2 * self.length_m
-            raise ParameterError(
-                f"ea_N must be > {ea_min:g} N for mass_kg={self.mass_kg!r} and "
-                f"length_m={self.length_m!r} (Pi_s > 3), got {self.ea_N!r}"
+            raise ParameterError.out_of_range(
+                "ea_N",
+                self.ea_N,
+                ea_min,
+                BY_NAME["ea_N"].max or math.inf,
+                low_open=True,
+                unit="N",
+                note="for this mass and tether length (Pi_s > 3)",
             )
         low, high = self.subsatellite_altitude_range_m
         if low < MIN_ALTITUDE_M or high > MAX_ALTITUDE_M:
-            raise ParameterError(
-                f"length_m={self.length_m!r} puts the subsatellite at {low / 1e3:.1f}-"
-                f"{high / 1e3:.1f} km altitude; the atmosphere model holds in "
-                f"[{MIN_ALTITUDE_M / 1e3:g}, {MAX_ALTITUDE_M / 1e3:g}] km, so length_m must be in "
-                f"(0, {self.max_length_m:.0f}] m for this orbit and tether"
+            raise ParameterError.out_of_range(
+                "length_m",
+                self.length_m,
+                0.0,
+                self.max_length_m,
+                low_open=True,
+                unit="m",
+                note=f"for this orbit and tether (the subsatellite would sit at {low / 1e3:.1f} "
+                f"to {high / 1e3:.1f} km; the atmosphere model holds in "
+                f"[{MIN_ALTITUDE_M / 1e3:g}, {MAX_ALTITUDE_M / 1e3:g}] km)",
             )
 
     # --- the paper's groups (Sec. II, Nomenclature) -------------------------------------------

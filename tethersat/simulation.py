@@ -24,12 +24,11 @@ from .limits import (
     MAX_STEPS_PER_ADVANCE,
     MIN_INTERNAL_STEP_S,
 )
-from .params import SystemParams, check_range
+from .params import SystemParams
+from .schema import DEFAULT_INTERNAL_STEP_S, PAPER_PERTURBATION_M, check_range
 from .stability import Equilibrium, equilibria
 
-DEFAULT_INTERNAL_STEP_S = 5.0  # converged RK4 step [s] (benchmarks/bench_core.py)
 DEFAULT_OUTPUT_STEP_S = 10.0  # result sampling [s]
-PAPER_PERTURBATION_M = 100.0  # lateral offset of the phase-plane runs, Figs. 3-5 [m]
 
 
 def orbit_duration_s(p: SystemParams, orbits: float) -> float:
@@ -141,6 +140,21 @@ def pitch_rate(p: SystemParams, t, state):
     return (dx * (s[..., 4] - v_B) - dy * (s[..., 3] - u_B)) / (dx * dx + dy * dy)
 
 
+def steps_per_advance(dt_s: float, internal_step_s: float) -> int:
+    """RK4 steps of an advance over dt_s [s], ceil(dt/internal_step); ParameterError when dt
+    is not finite and positive or needs more than MAX_STEPS_PER_ADVANCE (bounded work)."""
+    if not (isinstance(dt_s, (int, float)) and 0.0 < dt_s < math.inf):
+        raise ParameterError(f"the step must be a finite number > 0 s, got {dt_s!r}")
+    n = max(1, math.ceil(dt_s / internal_step_s - 1e-9))
+    if n > MAX_STEPS_PER_ADVANCE:
+        raise ParameterError(
+            f"a step of {dt_s:g} s at internal_step = {internal_step_s:g} s needs "
+            f"{float(n):.3g} RK4 steps, more than the {MAX_STEPS_PER_ADVANCE} one step may "
+            f"take: make the step at most {MAX_STEPS_PER_ADVANCE * internal_step_s:g} s"
+        )
+    return n
+
+
 class Propagator:
     """One system integrated by RK4 at a fixed internal step; advanced by communication steps.
 
@@ -192,18 +206,7 @@ class Propagator:
         return self.atmosphere.delta
 
     def steps_for(self, dt_s: float) -> int:
-        """RK4 steps of an advance over dt_s [s], ceil(dt/internal_step); ParameterError when dt
-        is not finite and positive or needs more than MAX_STEPS_PER_ADVANCE (bounded work)."""
-        if not (isinstance(dt_s, (int, float)) and 0.0 < dt_s < math.inf):
-            raise ParameterError(f"the step must be a finite number > 0 s, got {dt_s!r}")
-        n = max(1, math.ceil(dt_s / self.internal_step_s - 1e-9))
-        if n > MAX_STEPS_PER_ADVANCE:
-            raise ParameterError(
-                f"a step of {dt_s:g} s at internal_step = {self.internal_step_s:g} s needs "
-                f"{float(n):.3g} RK4 steps, more than the {MAX_STEPS_PER_ADVANCE} one step may "
-                f"take: make the step at most {MAX_STEPS_PER_ADVANCE * self.internal_step_s:g} s"
-            )
-        return n
+        return steps_per_advance(dt_s, self.internal_step_s)
 
     def advance(self, t_start_s: float, dt_s: float) -> None:
         """Integrate from t_start_s over dt_s [s] in n = ceil(dt/internal_step) equal steps.

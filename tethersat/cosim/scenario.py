@@ -288,62 +288,67 @@ def _stop(problems, f, exp, components) -> float:
 
 
 def _physics(f, system, fmu_names) -> list[str]:
-    """Our FMUs' own validation of their parameters (the same as the CLI and the FMU)."""
-    from ..fmu.models import MODELS
+    """Our FMUs' own checks of their parameters (the same rules as the CLI and the FMU)."""
+    from ..fmu.models import check_values, default_values
+    from ..fmu.tables import SPECS
 
     problems = []
     for c in system.components:
         name = fmu_names.get(c.name)
         if name is None:
             continue
-        model = MODELS[name]()
-        model.values.update(c.parameters)
+        values = {**default_values(SPECS[name]), **c.parameters}
         try:
-            model.initialize()
+            check_values(name, values)
         except (TetherSatError, ValueError) as exc:
             problems.append(f"{f}: components.{c.name}.parameters: {exc}")
     return problems
 
 
-def _step_bounds(f, system, fmu_names, step_s) -> list[str]:
+def _step_bounds(f, system, fmu_names, step_s: float) -> list[str]:
     """The communication step against each TetherSat's internal step, by the FMU's own rule
     (at most MAX_STEPS_PER_ADVANCE RK4 steps per doStep)."""
-    from ..fmu.models import TetherSatModel
+    from ..schema import BY_NAME
+    from ..simulation import steps_per_advance
 
+    internal = BY_NAME["internal_step_s"]
     problems = []
     for c in system.components:
         if fmu_names.get(c.name) != "TetherSat":
             continue
-        model = TetherSatModel()
-        model.values.update(c.parameters)
+        h = c.parameters.get(internal.fmu["TetherSat"][0], internal.default)
         try:
-            model.initialize()
-            assert model.prop is not None
-            model.prop.steps_for(step_s)
-        except (TetherSatError, ValueError) as exc:
+            internal.check(h)
+        except TetherSatError:
+            continue  # reported with the parameters
+        try:
+            steps_per_advance(step_s, float(h))
+        except TetherSatError as exc:
             problems.append(f"{f}: experiment.step_s with components.{c.name}: {exc}")
     return problems
 
 
 def tether_params(sc: Scenario):
     """SystemParams of the scenario's TetherSat component: its parameters (FMU defaults where
-    not set) and the e, i it receives (from a connected Orbit's e0, i0, or its own)."""
-    from ..fmu.models import TetherSatModel
+    not set) and the e, i it receives from a connected Orbit (that Orbit's e0, i0: the schema
+    maps the one to the other), and its dy0 [m]."""
+    from ..fmu.models import default_values, params_from_values
+    from ..fmu.tables import SPECS
+    from ..schema import PARAMS
 
     name = sc.tether
     if name is None:
         return None
-    model = TetherSatModel()
-    model.values.update(sc.component(name).parameters)
-    orbit_param = {"e": "e0", "i": "i0"}  # Orbit output -> the parameter it repeats
+    values = {**default_values(SPECS["TetherSat"]), **sc.component(name).parameters}
     for con in sc.system.connections:
-        if (
-            con.dst == name
-            and con.dst_var in orbit_param
-            and con.src_var == con.dst_var
-            and sc.fmu_names.get(con.src) == "Orbit"
-        ):
-            model.values[con.dst_var] = sc.component(con.src).parameters.get(
-                orbit_param[con.src_var], 0.0
-            )
-    return model.params(), float(model.values["dy0"])
+        if con.dst != name or sc.fmu_names.get(con.src) != "Orbit":
+            continue
+        for p in PARAMS:  # an Orbit output that repeats its parameter (e <- e0, i <- i0)
+            if (
+                p.fmu.get("TetherSat", ("",))[0] == con.dst_var
+                and "Orbit" in p.fmu
+                and con.src_var == con.dst_var
+            ):
+                orbit_name = p.fmu["Orbit"][0]
+                values[con.dst_var] = sc.component(con.src).parameters.get(orbit_name, p.default)
+    return params_from_values(values), float(values["dy0"])

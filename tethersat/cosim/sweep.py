@@ -35,6 +35,7 @@ import numpy as np
 
 from ..atmosphere import default_us76
 from ..errors import ScenarioError, SimulationError
+from ..schema import BY_NAME
 from .master import Component, System
 from .scenario import Scenario, from_data, read_toml, tether_params
 
@@ -170,7 +171,8 @@ def run_batched(sweep: Sweep, progress=None) -> list[dict]:
         raise ScenarioError([f"{sweep.path}: batched mode needs one dy0 for all points"])
     dy0 = dy0.pop()
     sc = sweep.scenario
-    internal = float(sc.component(sc.tether).parameters.get("internal_step", 5.0))
+    step = BY_NAME["internal_step_s"]
+    internal = float(sc.component(sc.tether).parameters.get(step.fmu["TetherSat"][0], step.default))
     out: dict[str, Any] = {}
     if {"delta_z_m", "delta_y_ratio"} & set(sweep.metrics):
         kw = dict(

@@ -19,7 +19,8 @@ from typing import Protocol
 from ..atmosphere import DensityModel, Exponential, default_us76
 from ..errors import ParameterError, TetherSatError
 from ..frame import altitude_m, orbit_rate_rad_s, orbiter_offset
-from ..params import SystemParams, check_range
+from ..params import SystemParams
+from ..schema import SYSTEM_FIELDS, fmu_name, for_fmu
 from ..simulation import Propagator, initial_state
 from .tables import ATMOSPHERE_VARS, ORBIT_VARS, TETHERSAT_VARS, Var
 
@@ -45,35 +46,37 @@ class FMUModel(Protocol):
         """Restore :meth:`get_state`; raise (and change nothing) when ``d`` is not such a state."""
 
 
-def validate_values(spec, values, inputs=()) -> None:
-    """Range checks of the table (Real parameters, and the named inputs), with name, value and
-    range in the message."""
-    for v in spec:
-        if (
-            v.type == "Real"
-            and v.min is not None
-            and (v.causality == "parameter" or v.name in inputs)
-        ):
-            check_range(
-                v.name, values[v.name], v.min, v.max, low_open=v.min_open, unit=v.unit or ""
-            )
+def validate_values(fmu: str, values: dict, inputs=()) -> None:
+    """The schema's range checks of an FMU's parameters (and the named inputs), each message in
+    the FMU's own variable name."""
+    for p, name, causality in for_fmu(fmu):
+        if p.type != "Boolean" and (causality == "parameter" or name in inputs):
+            p.check(values[name], name=name)
 
 
-def tether_params(values: dict) -> SystemParams:
-    """SystemParams from TetherSat FMU values (parameters and the orbit inputs e, i), validated
-    by the table's ranges first, so that a message names the FMU's own variable."""
-    validate_values(TETHERSAT_VARS, values, inputs=("e", "i"))
-    return SystemParams(
-        mass_kg=float(values["m"]),
-        length_m=float(values["l_u"]),
-        ea_N=float(values["EA"]),
-        cds_m2=float(values["CdS"]),
-        orbit_radius_m=float(values["R0"]),
-        earth_rate_rad_s=float(values["Omega_E"]),
-        eccentricity=float(values["e"]),
-        inclination_rad=float(values["i"]),
-        aero=bool(values["aero"]),
-    )
+def params_from_values(values: dict) -> SystemParams:
+    """SystemParams from TetherSat FMU values (its parameters and the orbit inputs e, i); pure,
+    for the FMU, scenario checks and sweeps alike. A ParameterError names the FMU's variable
+    (``l_u``, not ``length_m``)."""
+    validate_values("TetherSat", values, inputs=("e", "i"))
+    kw: dict = {
+        p.name: (bool if p.type == "Boolean" else float)(values[name])
+        for p, name, _ in for_fmu("TetherSat")
+        if p.name in SYSTEM_FIELDS
+    }
+    try:
+        return SystemParams(**kw)
+    except ParameterError as exc:
+        if exc.name is not None and exc.name in kw:  # a rule across parameters: FMU names
+            raise exc.renamed(fmu_name("TetherSat", exc.name)) from None
+        raise
+
+
+def check_values(fmu: str, values: dict) -> None:
+    """What an FMU's initialization would refuse in these values; pure, no model made."""
+    if fmu == "TetherSat":
+        params_from_values(values)
+    validate_values(fmu, values)
 
 
 def default_values(spec) -> dict:
@@ -118,7 +121,7 @@ class TetherSatModel(_Model):
         self.prop: Propagator | None = None
 
     def params(self) -> SystemParams:
-        return tether_params(self.values)
+        return params_from_values(self.values)
 
     def initialize(self, start_time_s: float = 0.0) -> None:
         """Start at the initial state of docs/model.md; the equilibrium is always found with the
@@ -129,6 +132,23 @@ class TetherSatModel(_Model):
             p, s0, start_time_s, default_us76(), float(self.values["internal_step"])
         )
         self.ready = True
+        self._publish()
+
+    def orbit_changed(self) -> None:
+        """The inputs e or i were set: the outputs that depend on them directly (pitch, roll,
+        tension on e through the orbiter's offset; altitude, latitude on i) follow at once, as
+        the model description declares. If the new orbit breaks a rule (a tether too long for
+        it), the outputs stay and the next step reports it."""
+        v, prop = self.values, self.prop
+        if prop is None or (v["e"], v["i"]) == (
+            prop.params.eccentricity,
+            prop.params.inclination_rad,
+        ):
+            return
+        try:
+            prop.set_params(self.params())
+        except TetherSatError:
+            return
         self._publish()
 
     def step(self, t_s: float, dt_s: float) -> None:
@@ -192,7 +212,7 @@ class OrbitModel(_Model):
     spec = ORBIT_VARS
 
     def initialize(self, start_time_s: float = 0.0) -> None:
-        validate_values(self.spec, self.values)
+        validate_values("Orbit", self.values)
         self.ready = True
         self._publish(start_time_s)
 
@@ -216,7 +236,7 @@ class AtmosphereModel(_Model):
         self._at: float | None = None  # the altitude the outputs belong to
 
     def initialize(self, start_time_s: float = 0.0) -> None:
-        validate_values(self.spec, self.values)
+        validate_values("Atmosphere", self.values)
         self._build()
         self.ready = True
         self.evaluate()

@@ -13,17 +13,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..constants import (
-    PAPER_CDS_M2,
-    PAPER_EA_N,
-    PAPER_EARTH_RATE_RAD_S,
-    PAPER_R0_M,
-    WGS84_A_M,
-)
+from ..constants import PAPER_R0_M
 from ..frame import orbit_rate_rad_s
-from ..limits import MAX_INTERNAL_STEP_S, MIN_INTERNAL_STEP_S
-from ..params import MAX_ALTITUDE_M, MAX_ECCENTRICITY, MIN_ALTITUDE_M
-from ..simulation import DEFAULT_INTERNAL_STEP_S
+from ..schema import DISPLAY_UNITS, MAX_ALTITUDE_M, MIN_ALTITUDE_M, for_fmu
 
 FMU_NAMES = ("TetherSat", "Orbit", "Atmosphere")
 
@@ -47,9 +39,22 @@ class Var:
         return "fixed" if self.causality == "parameter" else "continuous"
 
 
-def _param(name, unit, desc, start, lo=None, hi=None, type="Real", min_open=False, display=None):
-    return Var(
-        name, type, "parameter", unit, desc, start, lo, hi, min_open=min_open, display_unit=display
+def _from_schema(fmu: str) -> tuple[Var, ...]:
+    """The FMU's parameters and inputs that the parameter schema holds (tethersat/schema.py)."""
+    return tuple(
+        Var(
+            name,
+            p.type,
+            causality,
+            p.unit,
+            p.description,
+            p.default,
+            p.min,
+            p.max,
+            min_open=p.min_open,
+            display_unit=p.display_unit,
+        )
+        for p, name, causality in for_fmu(fmu)
     )
 
 
@@ -61,64 +66,8 @@ def _output(name, unit, desc, depends=(), display=None):
     return Var(name, "Real", "output", unit, desc, depends=tuple(depends), display_unit=display)
 
 
-R0_MIN, R0_MAX = WGS84_A_M + MIN_ALTITUDE_M, WGS84_A_M + MAX_ALTITUDE_M + 1e6
-
 TETHERSAT_VARS = (
-    _param("m", "kg", "subsatellite mass", 500.0, 0.0, 1e6, min_open=True),
-    _param("l_u", "m", "unstretched tether length", 100e3, 0.0, 1e6, min_open=True, display="km"),
-    _param(
-        "EA",
-        "N",
-        "tether axial stiffness (Young's modulus times cross section)",
-        PAPER_EA_N,
-        0.0,
-        1e12,
-        min_open=True,
-    ),
-    _param(
-        "CdS",
-        "m2",
-        "drag coefficient times reference area of the subsatellite",
-        PAPER_CDS_M2,
-        0.0,
-        1e4,
-    ),
-    _param(
-        "R0",
-        "m",
-        "radius of the reference circular orbit (semi-major axis)",
-        PAPER_R0_M,
-        R0_MIN,
-        R0_MAX,
-        display="km",
-    ),
-    _param(
-        "Omega_E",
-        "rad/s",
-        "Earth (and atmosphere) rotation rate",
-        PAPER_EARTH_RATE_RAD_S,
-        0.0,
-        1e-3,
-    ),
-    _param("dy0", "m", "initial lateral offset from the equilibrium (along y)", 100.0, -5e5, 5e5),
-    _param("aero", None, "aerodynamic drag on the subsatellite on/off", True, type="Boolean"),
-    _param(
-        "internal_step",
-        "s",
-        "fixed RK4 step; a communication step is cut into equal steps no longer than this",
-        DEFAULT_INTERNAL_STEP_S,
-        MIN_INTERNAL_STEP_S,
-        MAX_INTERNAL_STEP_S,
-    ),
-    _param(
-        "external_atmosphere",
-        None,
-        "read rho and drho_dh from the inputs instead of the embedded US76",
-        False,
-        type="Boolean",
-    ),
-    _input("e", "1", "orbit eccentricity (first order, Eq. 4)", 0.0, 0.0, MAX_ECCENTRICITY),
-    _input("i", "rad", "orbit inclination", 0.0, 0.0, math.pi, display="deg"),
+    *_from_schema("TetherSat"),
     _input(
         "rho",
         "kg/m3",
@@ -171,17 +120,7 @@ TETHERSAT_VARS = (
 )
 
 ORBIT_VARS = (
-    _param(
-        "R0",
-        "m",
-        "radius of the reference circular orbit (semi-major axis)",
-        PAPER_R0_M,
-        R0_MIN,
-        R0_MAX,
-        display="km",
-    ),
-    _param("e0", "1", "orbit eccentricity", 0.0, 0.0, MAX_ECCENTRICITY),
-    _param("i0", "rad", "orbit inclination", 0.0, 0.0, math.pi, display="deg"),
+    *_from_schema("Orbit"),
     _output("e", "1", "orbit eccentricity"),
     _output("i", "rad", "orbit inclination", display="deg"),
     _output(
@@ -199,19 +138,7 @@ ORBIT_VARS = (
 )
 
 ATMOSPHERE_VARS = (
-    _param(
-        "model",
-        None,
-        "density model: 1 = US Standard Atmosphere 1976 (80-1000 km), "
-        "2 = exponential rho0 exp(-(h - h0)/H)",
-        1,
-        1,
-        2,
-        type="Integer",
-    ),
-    _param("rho0", "kg/m3", "exponential model: density at h0", 5.604e-7, 0.0, 1e3, min_open=True),
-    _param("h0", "m", "exponential model: reference altitude", 100e3, -1e6, 1e7, display="km"),
-    _param("H", "m", "exponential model: scale height", 6e3, 0.0, 1e7, min_open=True, display="km"),
+    *_from_schema("Atmosphere"),
     _input(
         "altitude",
         "m",
@@ -241,8 +168,7 @@ UNITS = {
     "kg/m3": {"kg": 1, "m": -3},
     "kg/m4": {"kg": 1, "m": -4},
 }
-# display unit -> (its unit, factor): value in the display unit = factor * value in the unit
-DISPLAY_UNITS = {"deg": ("rad", 180.0 / math.pi), "km": ("m", 1e-3)}
+__all__ = ["DISPLAY_UNITS", "SPECS", "UNITS", "Var"]  # DISPLAY_UNITS: from the schema
 
 ORBIT_S = 2.0 * math.pi / orbit_rate_rad_s(PAPER_R0_M)  # one default orbit [s]
 # (start, stop, communication step) [s]: 11 orbits for the tether (the paper's span), one orbit

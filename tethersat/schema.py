@@ -1,0 +1,290 @@
+"""The one parameter schema: every parameter once, with everything each surface needs.
+
+An entry names the parameter in the core (a :class:`~tethersat.params.SystemParams` field, or a
+key of a run or an atmosphere), in each FMU that has it (and with which causality), on the
+command line (the option and the unit it takes), its SI unit, display unit, default, bounds and
+whether the lower bound is open. From this table are derived: the checks of ``SystemParams``,
+the CLI options and their messages, the FMU variable tables (``tethersat.fmu.tables``), the
+modelDescription the build writes, the C front's checks, ``tethersat check`` and the FMUs'
+documentation. To add a parameter, add one entry here (README, Development).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from .constants import (
+    PAPER_CDS_M2,
+    PAPER_EA_N,
+    PAPER_EARTH_RATE_RAD_S,
+    PAPER_R0_M,
+    WGS84_A_M,
+)
+from .errors import ParameterError
+from .limits import MAX_INTERNAL_STEP_S, MIN_INTERNAL_STEP_S
+
+MIN_ALTITUDE_M = 80e3  # lower end of the atmosphere models (the US76 table starts here)
+MAX_ALTITUDE_M = 1000e3  # upper end of the atmosphere models
+MAX_ECCENTRICITY = 0.01  # the orbiter motion of Eq. (4) is first order in e
+DEFAULT_INTERNAL_STEP_S = 5.0  # converged RK4 step [s] (benchmarks/bench_core.py)
+PAPER_PERTURBATION_M = 100.0  # lateral offset of the phase-plane runs, Figs. 3-5 [m]
+
+# display unit -> (the SI unit it shows, factor): value in the display unit = factor * SI value
+DISPLAY_UNITS = {"deg": ("rad", 180.0 / math.pi), "km": ("m", 1e-3)}
+
+
+@dataclass(frozen=True)
+class Param:
+    """One parameter as every surface sees it."""
+
+    name: str  # in the core: a SystemParams field, or a run's / an atmosphere's key
+    unit: str | None  # SI, as FMI writes it: "kg", "m", "m2", "rad", "1"; None for flags
+    description: str
+    default: float | bool | int
+    min: float | None = None
+    max: float | None = None
+    min_open: bool = False  # the lower bound itself is not allowed (a mass > 0)
+    display_unit: str | None = None  # what people read: deg for angles, km for lengths
+    fmu: dict[str, tuple[str, str]] = field(default_factory=dict)  # FMU -> (name, causality)
+    cli: str | None = None  # the command-line option
+    cli_unit: str | None = None  # the option's unit when not SI: a display unit (km, deg)
+    type: str = "Real"  # Real | Boolean | Integer (FMI types)
+
+    @property
+    def cli_scale(self) -> float:
+        """SI value = option value * cli_scale (km -> m: 1e3)."""
+        return 1.0 if self.cli_unit is None else 1.0 / DISPLAY_UNITS[self.cli_unit][1]
+
+    @property
+    def cli_bounds(self) -> tuple[float, float]:
+        lo = 0.0 if self.min is None else self.min
+        hi = math.inf if self.max is None else self.max
+        return lo / self.cli_scale, hi / self.cli_scale
+
+    def check(self, value, name: str | None = None, scale: float = 1.0, unit: str | None = None):
+        """ParameterError unless value (in units ``scale`` times the SI unit) is a finite
+        number in range; the message says ``name`` (default: the core name)."""
+        if self.type == "Boolean":
+            if not isinstance(value, bool):
+                raise ParameterError(f"{name or self.name} must be true or false, got {value!r}")
+            return
+        lo = -math.inf if self.min is None else self.min / scale
+        hi = math.inf if self.max is None else self.max / scale
+        check_range(
+            name or self.name,
+            value,
+            lo,
+            hi,
+            low_open=self.min_open,
+            unit=(self.unit or "") if unit is None else unit,
+        )
+
+
+def check_range(name: str, value, low: float, high: float, *, low_open=False, unit="") -> None:
+    """Raise ParameterError unless value is a finite number with low (<|<=) value <= high; the
+    message names all three."""
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    if ok:
+        ok = (value > low if low_open else value >= low) and value <= high
+    if not ok:
+        raise ParameterError.out_of_range(name, value, low, high, low_open=low_open, unit=unit)
+
+
+R0_MIN, R0_MAX = WGS84_A_M + MIN_ALTITUDE_M, WGS84_A_M + MAX_ALTITUDE_M + 1e6
+_T, _O, _A = "TetherSat", "Orbit", "Atmosphere"
+_PAR, _IN = "parameter", "input"
+
+PARAMS = (
+    # --- the system (SystemParams fields, Sec. II) ----------------------------------------
+    Param(
+        "mass_kg",
+        "kg",
+        "subsatellite mass",
+        500.0,
+        0.0,
+        1e6,
+        min_open=True,
+        fmu={_T: ("m", _PAR)},
+        cli="--mass-kg",
+    ),
+    Param(
+        "length_m",
+        "m",
+        "unstretched tether length",
+        100e3,
+        0.0,
+        1e6,
+        min_open=True,
+        display_unit="km",
+        fmu={_T: ("l_u", _PAR)},
+        cli="--length-km",
+        cli_unit="km",
+    ),
+    Param(
+        "ea_N",
+        "N",
+        "tether axial stiffness (Young's modulus times cross section)",
+        PAPER_EA_N,
+        0.0,
+        1e12,
+        min_open=True,
+        fmu={_T: ("EA", _PAR)},
+        cli="--ea-n",
+    ),
+    Param(
+        "cds_m2",
+        "m2",
+        "drag coefficient times reference area of the subsatellite",
+        PAPER_CDS_M2,
+        0.0,
+        1e4,
+        fmu={_T: ("CdS", _PAR)},
+        cli="--cds-m2",
+    ),
+    Param(
+        "orbit_radius_m",
+        "m",
+        "radius of the reference circular orbit (semi-major axis)",
+        PAPER_R0_M,
+        R0_MIN,
+        R0_MAX,
+        display_unit="km",
+        fmu={_T: ("R0", _PAR), _O: ("R0", _PAR)},
+        cli="--orbit-radius-m",
+    ),
+    Param(
+        "earth_rate_rad_s",
+        "rad/s",
+        "Earth (and atmosphere) rotation rate",
+        PAPER_EARTH_RATE_RAD_S,
+        0.0,
+        1e-3,
+        fmu={_T: ("Omega_E", _PAR)},
+        cli="--earth-rate-rad-s",
+    ),
+    Param(
+        "eccentricity",
+        "1",
+        "orbit eccentricity (first order, Eq. 4)",
+        0.0,
+        0.0,
+        MAX_ECCENTRICITY,
+        fmu={_T: ("e", _IN), _O: ("e0", _PAR)},
+        cli="--eccentricity",
+    ),
+    Param(
+        "inclination_rad",
+        "rad",
+        "orbit inclination",
+        0.0,
+        0.0,
+        math.pi,
+        display_unit="deg",
+        fmu={_T: ("i", _IN), _O: ("i0", _PAR)},
+        cli="--inclination-deg",
+        cli_unit="deg",
+    ),
+    Param(
+        "aero",
+        None,
+        "aerodynamic drag on the subsatellite on/off",
+        True,
+        type="Boolean",
+        fmu={_T: ("aero", _PAR)},
+    ),
+    # --- a run -----------------------------------------------------------------------------
+    Param(
+        "perturbation_m",
+        "m",
+        "initial lateral offset from the equilibrium (along y)",
+        PAPER_PERTURBATION_M,
+        -5e5,
+        5e5,
+        fmu={_T: ("dy0", _PAR)},
+        cli="--perturbation-m",
+    ),
+    Param(
+        "internal_step_s",
+        "s",
+        "fixed RK4 step; a communication step is cut into equal steps no longer than this",
+        DEFAULT_INTERNAL_STEP_S,
+        MIN_INTERNAL_STEP_S,
+        MAX_INTERNAL_STEP_S,
+        fmu={_T: ("internal_step", _PAR)},
+        cli="--step-s",
+    ),
+    Param(
+        "external_atmosphere",
+        None,
+        "read rho and drho_dh from the inputs instead of the embedded US76",
+        False,
+        type="Boolean",
+        fmu={_T: ("external_atmosphere", _PAR)},
+    ),
+    # --- the atmosphere ------------------------------------------------------------------
+    Param(
+        "model",
+        None,
+        "density model: 1 = US Standard Atmosphere 1976 (80-1000 km), "
+        "2 = exponential rho0 exp(-(h - h0)/H)",
+        1,
+        1,
+        2,
+        type="Integer",
+        fmu={_A: ("model", _PAR)},
+    ),
+    Param(
+        "rho0_kg_m3",
+        "kg/m3",
+        "exponential model: density at h0",
+        5.604e-7,
+        0.0,
+        1e3,
+        min_open=True,
+        fmu={_A: ("rho0", _PAR)},
+    ),
+    Param(
+        "h0_m",
+        "m",
+        "exponential model: reference altitude",
+        100e3,
+        -1e6,
+        1e7,
+        display_unit="km",
+        fmu={_A: ("h0", _PAR)},
+    ),
+    Param(
+        "scale_height_m",
+        "m",
+        "exponential model: scale height",
+        6e3,
+        0.0,
+        1e7,
+        min_open=True,
+        display_unit="km",
+        fmu={_A: ("H", _PAR)},
+    ),
+)
+
+BY_NAME = {p.name: p for p in PARAMS}
+SYSTEM_FIELDS = (
+    "mass_kg",
+    "length_m",
+    "ea_N",
+    "cds_m2",
+    "orbit_radius_m",
+    "earth_rate_rad_s",
+    "eccentricity",
+    "inclination_rad",
+    "aero",
+)
+
+
+def for_fmu(fmu: str) -> list[tuple[Param, str, str]]:
+    """(entry, variable name, causality) of the parameters and inputs an FMU has, in order."""
+    return [(p, *p.fmu[fmu]) for p in PARAMS if fmu in p.fmu]
+
+
+def fmu_name(fmu: str, core_name: str) -> str:
+    return BY_NAME[core_name].fmu[fmu][0]
