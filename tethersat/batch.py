@@ -18,7 +18,8 @@ from .dynamics import Coefficients, no_air
 from .errors import AtmosphereRangeError, ParameterError, SimulationError
 from .frame import altitude_m, orbiter_offset
 from .integrate import rk4
-from .simulation import DEFAULT_INTERNAL_STEP_S, DEFAULT_OUTPUT_STEP_S, initial_states
+from .schema import BY_NAME, DEFAULT_INTERNAL_STEP_S
+from .simulation import DEFAULT_OUTPUT_STEP_S, initial_states, steps_per_advance
 
 
 @dataclass
@@ -60,8 +61,8 @@ def simulate_batch(
         raise ParameterError(
             f"output_step_s must be in (0, {duration_s:g}] s, got {output_step_s!r}"
         )
-    if not (0.0 < internal_step_s <= 600.0):
-        raise ParameterError(f"internal_step_s must be in (0, 600] s, got {internal_step_s!r}")
+    BY_NAME["internal_step_s"].check(internal_step_s)  # the bounds of simulate and the FMU
+    steps_per_advance(output_step_s, internal_step_s)  # bounded work per output step
     atmosphere = atmosphere or default_us76()
     omega = omegas.pop()
     k = Coefficients.stack(ps)

@@ -168,7 +168,7 @@ def cmd_simulate(a) -> int:
 
 
 def cmd_reproduce(a) -> int:
-    from .reproduce import _fmt, claims, markdown, ratio
+    from .reproduce import claims, fmt, markdown, ratio
 
     cs = claims()
     md = Path(a.markdown)
@@ -179,8 +179,8 @@ def cmd_reproduce(a) -> int:
         return 0
     for c in cs:
         print(
-            f"{c['claim']}\n    paper {_fmt(c['paper'])}  tethersat {_fmt(c['tethersat'])}  "
-            f"ratio {_fmt(ratio(c))}  [{c['unit']}]  {c['note']}"
+            f"{c['claim']}\n    paper {fmt(c['paper'])}  tethersat {fmt(c['tethersat'])}  "
+            f"ratio {fmt(ratio(c))}  [{c['unit']}]  {c['note']}"
         )
     print(f"wrote {md}")
     return 0
@@ -211,35 +211,21 @@ def _scenario(path: str, build_dir: str):
 
 
 def cmd_check(a) -> int:
-    from .errors import ScenarioError
-
-    try:
-        with _scenario(a.file, a.build_dir) as sc:
-            print(
-                f"{a.file}: ok ({len(sc.system.components)} components, "
-                f"{len(sc.system.connections)} connections, stop {sc.stop_s:.6g} s, "
-                f"step {sc.step_s:g} s)"
-            )
-    except ScenarioError as exc:
-        for p in exc.problems:
-            print(p, file=sys.stderr)
-        print(f"{a.file}: {len(exc.problems)} problem(s)", file=sys.stderr)
-        return 2
+    with _scenario(a.file, a.build_dir) as sc:
+        print(
+            f"{a.file}: ok ({len(sc.system.components)} components, "
+            f"{len(sc.system.connections)} connections, stop {sc.stop_s:.6g} s, "
+            f"step {sc.step_s:g} s)"
+        )
     return 0
 
 
 def cmd_run(a) -> int:
     from .cosim.run import run_scenario
-    from .errors import ScenarioError
 
-    try:
-        with _scenario(a.file, a.build_dir) as sc:
-            out = Path(a.out or Path("results") / sc.name)
-            summ = run_scenario(sc, out, progress=not a.json)
-    except ScenarioError as exc:
-        for p in exc.problems:
-            print(p, file=sys.stderr)
-        return 2
+    with _scenario(a.file, a.build_dir) as sc:
+        out = Path(a.out or Path("results") / sc.name)
+        summ = run_scenario(sc, out, progress=not a.json)
     if a.json:
         print(json.dumps(summ, indent=2))
     else:
@@ -261,29 +247,24 @@ def cmd_export_ssp(a) -> int:
 
 
 def cmd_sweep(a) -> int:
-    from .cosim.run import _Progress
+    from .cosim.run import Progress
     from .cosim.sweep import load_sweep, run_batched, run_fmu, write_outputs
     from .errors import ScenarioError
 
-    try:
-        sw = load_sweep(a.file, a.build_dir)
-        if a.mode:
-            sw.mode = a.mode
-        if (a.scheduler or a.workers) and sw.mode != "fmu":
-            raise ScenarioError(
-                [f"{a.file}: --scheduler and --workers need mode fmu (sweep.mode or --mode fmu)"]
-            )
-        if a.workers is not None and a.workers < 1:
-            raise ScenarioError([f"--workers must be >= 1, got {a.workers}"])
-        bar = _Progress(not a.json)
-        if sw.mode == "batched":
-            records = run_batched(sw, progress=bar)
-        else:
-            records = run_fmu(sw, a.scheduler, a.workers or 2, progress=bar)
-    except ScenarioError as exc:
-        for p in exc.problems:
-            print(p, file=sys.stderr)
-        return 2
+    sw = load_sweep(a.file, a.build_dir)
+    if a.mode:
+        sw.mode = a.mode
+    if (a.scheduler or a.workers) and sw.mode != "fmu":
+        raise ScenarioError(
+            [f"{a.file}: --scheduler and --workers need mode fmu (sweep.mode or --mode fmu)"]
+        )
+    if a.workers is not None and a.workers < 1:
+        raise ScenarioError([f"--workers must be >= 1, got {a.workers}"])
+    bar = Progress(not a.json)
+    if sw.mode == "batched":
+        records = run_batched(sw, progress=bar)
+    else:
+        records = run_fmu(sw, a.scheduler, a.workers or 2, progress=bar)
     out = Path(a.out or Path("results") / f"sweep_{sw.scenario.name}")
     files = write_outputs(sw, records, out)
     if a.json:
@@ -360,11 +341,18 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from .errors import TetherSatError
+    from .errors import ScenarioError, TetherSatError
 
     args = parser().parse_args(argv)
     try:
         return args.func(args)
+    except ScenarioError as exc:  # every problem of a file, each with its file and key
+        for p in exc.problems:
+            print(p, file=sys.stderr)
+        print(
+            f"{getattr(args, 'file', 'tethersat')}: {len(exc.problems)} problem(s)", file=sys.stderr
+        )
+        return 2
     except TetherSatError as exc:
         print(f"tethersat: error: {exc}", file=sys.stderr)
         return 2

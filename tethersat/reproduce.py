@@ -253,7 +253,7 @@ def claims() -> list[dict]:
     return out
 
 
-def _fmt(v) -> str:
+def fmt(v) -> str:
     if v is None:
         return "-"
     if isinstance(v, str):
@@ -281,7 +281,7 @@ def markdown(cs: list[dict]) -> str:
     ]
     for c in cs:
         lines.append(
-            f"| {c['claim']} | {_fmt(c['paper'])} | {_fmt(c['tethersat'])} | "
-            f"{_fmt(ratio(c))} | {c['unit']} | {c['note']} |"
+            f"| {c['claim']} | {fmt(c['paper'])} | {fmt(c['tethersat'])} | "
+            f"{fmt(ratio(c))} | {c['unit']} | {c['note']} |"
         )
     return "\n".join(lines) + "\n"

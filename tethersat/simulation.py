@@ -64,7 +64,7 @@ def initial_states(ps, atmosphere=None, perturbation_m=None):
     return states, eq
 
 
-def initial_state(p: SystemParams, atmosphere=None, perturbation_m: float = 0.0):
+def initial_state(p: SystemParams, atmosphere=None, perturbation_m: float | None = None):
     """:func:`initial_states` of one point: six floats [-] and its Equilibrium."""
     states, eq = initial_states([p], atmosphere, perturbation_m)
     return tuple(float(c) for c in states[0]), eq[0]

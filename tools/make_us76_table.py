@@ -18,31 +18,8 @@ import sys
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-# U.S. Standard Atmosphere 1976 (NOAA-S/T 76-1562), Table I, geometric altitude [km] -> [kg/m^3].
-# 86-500 km as listed in docs/model.md; 160, 190 and 600-1000 km from the same table.
-PUBLISHED_KG_M3 = {
-    86: 6.958e-6,
-    90: 3.416e-6,
-    100: 5.604e-7,
-    110: 9.708e-8,
-    120: 2.222e-8,
-    130: 8.152e-9,
-    140: 3.831e-9,
-    150: 2.076e-9,
-    160: 1.233e-9,
-    180: 5.194e-10,
-    190: 3.581e-10,
-    200: 2.541e-10,
-    250: 6.073e-11,
-    300: 1.916e-11,
-    400: 2.803e-12,
-    500: 5.215e-13,
-    600: 1.137e-13,
-    700: 3.070e-14,
-    800: 1.136e-14,
-    900: 5.759e-15,
-    1000: 3.561e-15,
-}
+from tethersat.atmosphere import US76_PUBLISHED_KG_M3 as PUBLISHED_KG_M3
+
 GRID_KM = np.arange(80, 1001, 1.0)
 OUT = pathlib.Path(__file__).resolve().parents[1] / "tethersat" / "data" / "us76_density.csv"
 

@@ -19,7 +19,7 @@ from .scenario import Scenario, tether_params
 TETHER_VARS = ("x", "y", "z", "u", "v", "w", "pitch", "roll", "tension", "altitude")
 
 
-class _Progress:
+class Progress:
     """A one-line progress bar on stderr (only when it is a terminal)."""
 
     def __init__(self, enabled):
@@ -54,7 +54,7 @@ def simulate_scenario(sc: Scenario, progress: bool = False):
         record=record_list(sc),
         output_every=sc.output_every,
     )
-    return master.run(sc.stop_s, progress=_Progress(progress))
+    return master.run(sc.stop_s, progress=Progress(progress))
 
 
 def tether_run(sc: Scenario, res) -> Run | None:

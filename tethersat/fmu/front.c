@@ -246,10 +246,16 @@ static const char *real_text(double v, char buf[40]) {
 /* Forwarding: the GIL held across the call, the slave's report read after it               */
 
 static const char REPORT_KEY[] = "tethersat.fmu.report";
+static PyObject *report_key; /* interned once, under the GIL: no string built per call */
+
+static PyObject *key(void) {
+    if (!report_key) report_key = PyUnicode_InternFromString(REPORT_KEY);
+    return report_key;
+}
 
 static void clear_report(void) {
     PyObject *d = PyThreadState_GetDict();
-    if (d && PyDict_GetItemString(d, REPORT_KEY)) PyDict_DelItemString(d, REPORT_KEY);
+    if (d && key() && PyDict_GetItem(d, report_key)) PyDict_DelItem(d, report_key);
     PyErr_Clear();
 }
 
@@ -263,14 +269,14 @@ static fmi2Status take_report(Instance *in, const char *fn, fmi2Status st) {
     char msg[4096] = "";
     fmi2Status rs = fmi2OK;
     PyObject *d = PyThreadState_GetDict();
-    PyObject *r = d ? PyDict_GetItemString(d, REPORT_KEY) : NULL;   /* borrowed */
+    PyObject *r = (d && key()) ? PyDict_GetItem(d, report_key) : NULL; /* borrowed */
     if (r && PyTuple_Check(r) && PyTuple_Size(r) == 2) {
         long code = PyLong_AsLong(PyTuple_GetItem(r, 0));
         const char *text = PyUnicode_AsUTF8(PyTuple_GetItem(r, 1));
         snprintf(msg, sizeof msg, "%s", text ? text : "(no message)");
         rs = (code == fmi2Discard) ? fmi2Discard : fmi2Error;
     }
-    if (r) PyDict_DelItemString(d, REPORT_KEY);
+    if (r) PyDict_DelItem(d, report_key);
     PyErr_Clear();                   /* before the host's logger runs (it may be Python) */
     if (rs != fmi2OK) {
         fail(in, rs, "%s", msg);
