@@ -12,7 +12,7 @@ from fmpy import simulate_fmu
 from tethersat.batch import simulate_batch
 from tethersat.dynamics import jacobi_integral
 from tethersat.params import SystemParams
-from tethersat.schema import fmu_name
+from tethersat.schema import SYSTEM_FIELDS, fmu_name
 from tethersat.simulation import orbit_duration_s, simulate
 from tethersat.stability import equilibrium
 
@@ -38,20 +38,7 @@ def batched(p, orbits, dy0):
 
 def fmu_path(fmus):
     def run(p, orbits, dy0):
-        start = {
-            fmu_name("TetherSat", f): getattr(p, f)
-            for f in (
-                "mass_kg",
-                "length_m",
-                "ea_N",
-                "cds_m2",
-                "orbit_radius_m",
-                "earth_rate_rad_s",
-                "eccentricity",
-                "inclination_rad",
-                "aero",
-            )
-        }
+        start = {fmu_name("TetherSat", f): getattr(p, f) for f in SYSTEM_FIELDS}
         start[fmu_name("TetherSat", "perturbation_m")] = dy0
         res = simulate_fmu(
             str(fmus["TetherSat"]),

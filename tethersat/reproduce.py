@@ -66,15 +66,8 @@ def z_only_run(p: SystemParams, t_end: float, h: float):
     return np.arange(n + 1) * h * n_sub, np.array(zs)
 
 
-def claims() -> list[dict]:
-    """Compute every claim; each a dict with claim, paper, tethersat, unit, note."""
-    atm = default_us76()
-    out = []
-
-    def add(claim, paper, ours, unit, note):
-        out.append({"claim": claim, "paper": paper, "tethersat": ours, "unit": unit, "note": note})
-
-    # Sec. II: eigenvalues of A at 60 km, 500 kg.
+def _eigenvalues_60km(add, atm) -> None:
+    """Sec. II: eigenvalues of A at 60 km, 500 kg."""
     la60 = linear_analysis(case(60), atm)
     lib, ela = la60.libration.eigenvalue, la60.elastic.eigenvalue
     note_re = (
@@ -94,7 +87,9 @@ def claims() -> list[dict]:
     add("60 km elastic eigenvalue, real part", -7e-5, ela.real, "omega", "")
     add("60 km elastic eigenvalue, imaginary part", 21.7, ela.imag, "omega", "~sqrt(Pi_s + 3)")
 
-    # Sec. II: the three frequencies of the theta - theta(0) spectrum (Fig. 2 case).
+
+def _fig2_spectrum(add, atm) -> None:
+    """Sec. II: the three frequencies of the theta - theta(0) spectrum (Fig. 2 case)."""
     p2 = case(60, e=PAPER_ECCENTRICITY)
     r2 = run_t(p2, ORBITS_11)
     dtheta = r2.out["pitch_rad"] - r2.out["pitch_rad"][0]
@@ -114,7 +109,9 @@ def claims() -> list[dict]:
     add("elastic frequency omega_e (Fig. 2 spectrum)", 2.6e-2, elas * w, "1/s", note_fft)
     add("forcing (orbital) frequency omega", 1.2e-3, forcing * w, "1/s", note_fft)
 
-    # Fig. 3: R = 0 length and the e = 0 ellipse at 61 km.
+
+def _fig3_critical_length_and_ellipse(add, atm) -> None:
+    """Fig. 3: R = 0 length and the e = 0 ellipse at 61 km."""
     Lc = critical_length_m(case(60), atm)
     add(
         "tether length where R = 0, m = 500 kg",
@@ -152,7 +149,9 @@ def claims() -> list[dict]:
         "paper: same non-divergent behaviour",
     )
 
-    # Fig. 4 and Sec. II text at 100 km.
+
+def _fig4_100km(add, atm) -> None:
+    """Fig. 4 and Sec. II text at 100 km."""
     la100 = linear_analysis(case(100), atm)
     add("100 km, 500 kg: Routh discriminant R", -2.7e-3, la100.routh, "-", "unstable")
     add(
@@ -199,7 +198,9 @@ def claims() -> list[dict]:
         "2 e R0",
     )
 
-    # Fig. 5: Delta y_e / Delta y.
+
+def _fig5_delta_y(add, atm) -> None:
+    """Fig. 5: Delta y_e / Delta y."""
     for m in (500.0, 1000.0):
         for L in (60, 75, 90, 100):
             add(
@@ -210,7 +211,9 @@ def claims() -> list[dict]:
                 "paper: no influence below 80 km, much larger above; smaller for 1000 kg",
             )
 
-    # Sec. III: polar altitude variation, Fig. 6 and Fig. 7 peaks.
+
+def _sec3_polar_orbits(add, atm) -> None:
+    """Sec. III: polar altitude variation, Fig. 6 and Fig. 7 peaks."""
     pp = case(60, i_rad=math.pi / 2)
     rp = run_t(pp, 2 * math.pi)
     alt = rp.out["altitude_m"]
@@ -240,7 +243,9 @@ def claims() -> list[dict]:
         "two largest peaks above 1.2",
     )
 
-    # Fig. 9: Delta z.
+
+def _fig9_delta_z(add, atm) -> None:
+    """Fig. 9: Delta z."""
     for m in (500.0, 1000.0):
         for L in (60, 80, 90, 95):
             add(
@@ -250,6 +255,26 @@ def claims() -> list[dict]:
                 "-",
                 "max |z - z(0)| over six orbits",
             )
+
+
+def claims() -> list[dict]:
+    """Compute every claim; each a dict with claim, paper, tethersat, unit, note."""
+    atm = default_us76()
+    out: list[dict] = []
+
+    def add(claim, paper, ours, unit, note):
+        out.append({"claim": claim, "paper": paper, "tethersat": ours, "unit": unit, "note": note})
+
+    for section in (
+        _eigenvalues_60km,
+        _fig2_spectrum,
+        _fig3_critical_length_and_ellipse,
+        _fig4_100km,
+        _fig5_delta_y,
+        _sec3_polar_orbits,
+        _fig9_delta_z,
+    ):
+        section(add, atm)
     return out
 
 

@@ -412,94 +412,111 @@ class Master:
         self.output_every = output_every
 
     def run(self, stop_s: float, start_s: float = 0.0, progress=None) -> Result:
-        """Simulate from start_s to stop_s [s]; ``progress(k, n)`` is called after each step."""
-        from fmpy import extract
-
-        n = max(1, math.ceil((stop_s - start_s) / self.step_s - 1e-9))
+        """Simulate from start_s to stop_s [s]; ``progress(k, n)`` is called after each step.
+        On an FMU failure the result holds what was computed and ``error`` says why."""
         log: list = []
-        times, rows = [], []
+        times: list[float] = []
+        rows: list[list[float]] = []
         error = None
         tmp = Path(tempfile.mkdtemp(prefix="tethersat_cosim_"))
         insts: dict[str, _Instance] = {}
         try:
-            unzipped: dict[str, str] = {}
-            for c in self.system.components:
-                key = str(Path(c.fmu).resolve())
-                if key not in unzipped:
-                    unzipped[key] = extract(str(c.fmu), unzipdir=str(tmp / f"fmu{len(unzipped)}"))
-            for c in self.system.components:
-                insts[c.name] = _Instance(c, unzipped[str(Path(c.fmu).resolve())], log)
-                insts[c.name].bind()
-            stages = exchange_stages(self.system, insts)
-            order = step_order(self.system)
-            t = start_s
-            for c in self.system.components:
-                inst = insts[c.name]
-                inst.call("fmi2Instantiate", t, inst.slave.instantiate, False, inst.callbacks, True)
-                inst.alive = True
-                inst.call(
-                    "fmi2SetupExperiment", t, inst.slave.setupExperiment, None, start_s, stop_s
-                )
-                inst.call("fmi2EnterInitializationMode", t, inst.slave.enterInitializationMode)
-                for name, value in c.parameters.items():
-                    inst.set(name, value, t)
-            for stage in stages:
-                self._exchange(stage, insts, t)
-            for c in self.system.components:
-                inst = insts[c.name]
-                inst.call("fmi2ExitInitializationMode", t, inst.slave.exitInitializationMode)
-                inst.stepping = True
-            for stage in stages:
-                self._exchange(stage, insts, t)
-            times.append(t)
-            rows.append(self._sample(insts, t))
-            # Jacobi: every input from the outputs as they stand at t_k, all read before any is
-            # written (a direct-feedthrough output reflects the input it was last given)
-            jacobi_plan = _Plan(self.system.connections, insts)
-            into = {
-                name: _Plan([c for c in self.system.connections if c.dst == name], insts)
-                for name in order
-            }
-            sample = [(insts[i], insts[i].real_port(v)) for i, v in self._record_groups()]
-            steppers = [insts[name] for name in order]
-            jacobi = self.algorithm == "jacobi"
-            for k in range(n):
-                t = start_s + k * self.step_s
-                h = min(self.step_s, stop_s - t)
-                if jacobi:
-                    jacobi_plan.run(insts, t)
-                for name, inst in zip(order, steppers):
-                    if not jacobi:
-                        into[name].run(insts, t)
-                    inst.do_step(t, h)
-                t_next = t + h
-                if (k + 1) % self.output_every == 0 or k == n - 1:
-                    times.append(t_next)
-                    row = []
-                    for inst, port in sample:
-                        row += inst.read(port, t_next)
-                    rows.append(row)
-                if progress is not None:
-                    progress(k + 1, n)
+            self._load(insts, tmp, log)
+            self._initialize(insts, start_s, stop_s)
+            times.append(start_s)
+            rows.append(self._sample(insts, start_s))
+            self._steps(insts, start_s, stop_s, times, rows, progress)
         except FMUError as exc:
             error = str(exc)
         finally:
-            for inst in insts.values():
-                if inst.alive:
-                    if inst.stepping:  # fmi2Terminate is for an initialized instance
-                        try:
-                            inst.slave.terminate()
-                        except Exception:  # an FMU that failed may refuse; free it anyway
-                            pass
-                    try:
-                        inst.slave.freeInstance()
-                    except Exception:
-                        pass
+            self._release(insts)
             shutil.rmtree(tmp, ignore_errors=True)
         order_rec = [f"{i}.{v}" for i, vs in self._record_groups() for v in vs]
         table = np.array(rows, dtype=float).reshape(len(rows), len(order_rec))
         data = {r: table[:, order_rec.index(r)] for r in self.record}
         return Result(np.array(times), data, error, log)
+
+    def _load(self, insts: dict, tmp: Path, log: list) -> None:
+        """Each FMU file extracted once; one instance object per component."""
+        from fmpy import extract
+
+        unzipped: dict[str, str] = {}
+        for c in self.system.components:
+            key = str(Path(c.fmu).resolve())
+            if key not in unzipped:
+                unzipped[key] = extract(str(c.fmu), unzipdir=str(tmp / f"fmu{len(unzipped)}"))
+        for c in self.system.components:
+            insts[c.name] = _Instance(c, unzipped[str(Path(c.fmu).resolve())], log)
+            insts[c.name].bind()
+
+    def _initialize(self, insts: dict, start_s: float, stop_s: float) -> None:
+        """Instantiate, set the parameters in initialization mode, propagate the connected
+        outputs in feedthrough order before and after fmi2ExitInitializationMode."""
+        stages = exchange_stages(self.system, insts)
+        t = start_s
+        for c in self.system.components:
+            inst = insts[c.name]
+            inst.call("fmi2Instantiate", t, inst.slave.instantiate, False, inst.callbacks, True)
+            inst.alive = True
+            inst.call("fmi2SetupExperiment", t, inst.slave.setupExperiment, None, start_s, stop_s)
+            inst.call("fmi2EnterInitializationMode", t, inst.slave.enterInitializationMode)
+            for name, value in c.parameters.items():
+                inst.set(name, value, t)
+        for stage in stages:
+            self._exchange(stage, insts, t)
+        for c in self.system.components:
+            inst = insts[c.name]
+            inst.call("fmi2ExitInitializationMode", t, inst.slave.exitInitializationMode)
+            inst.stepping = True
+        for stage in stages:
+            self._exchange(stage, insts, t)
+
+    def _steps(self, insts, start_s, stop_s, times, rows, progress) -> None:
+        """t_k = t0 + k h from the step counter; Gauss-Seidel in dependency order, or Jacobi:
+        every input from the outputs as they stand at t_k, all read before any is written
+        (a direct-feedthrough output reflects the input it was last given)."""
+        n = max(1, math.ceil((stop_s - start_s) / self.step_s - 1e-9))
+        order = step_order(self.system)
+        jacobi_plan = _Plan(self.system.connections, insts)
+        into = {
+            name: _Plan([c for c in self.system.connections if c.dst == name], insts)
+            for name in order
+        }
+        sample = [(insts[i], insts[i].real_port(v)) for i, v in self._record_groups()]
+        steppers = [insts[name] for name in order]
+        jacobi = self.algorithm == "jacobi"
+        for k in range(n):
+            t = start_s + k * self.step_s
+            h = min(self.step_s, stop_s - t)
+            if jacobi:
+                jacobi_plan.run(insts, t)
+            for name, inst in zip(order, steppers):
+                if not jacobi:
+                    into[name].run(insts, t)
+                inst.do_step(t, h)
+            t_next = t + h
+            if (k + 1) % self.output_every == 0 or k == n - 1:
+                times.append(t_next)
+                row = []
+                for inst, port in sample:
+                    row += inst.read(port, t_next)
+                rows.append(row)
+            if progress is not None:
+                progress(k + 1, n)
+
+    @staticmethod
+    def _release(insts: dict) -> None:
+        for inst in insts.values():
+            if inst.alive:
+                if inst.stepping:  # fmi2Terminate is for an initialized instance
+                    try:
+                        inst.slave.terminate()
+                    except Exception:  # an FMU that failed may refuse; free it anyway
+                        pass
+                try:
+                    inst.slave.freeInstance()
+                except Exception:
+                    pass
 
     @staticmethod
     def _exchange(cons, insts, t):

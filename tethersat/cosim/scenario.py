@@ -143,13 +143,55 @@ def load(path, build_dir="build", build=True) -> Scenario:
 
 
 def from_data(data: dict, text: str, path, build_dir="build", build=True) -> Scenario:
-    """Check a parsed scenario (see :func:`load`)."""
+    """Check a parsed scenario (see :func:`load`): every problem at once, each with its key."""
     path = Path(path)
     f = str(path)
     problems: list[str] = []
     _typed(problems, f, data, TOP_KEYS, required=("experiment", "components"))
     exp = data.get("experiment", {}) if isinstance(data.get("experiment"), dict) else {}
     _typed(problems, f"{f}: experiment", exp, EXPERIMENT_KEYS, required=("step_s",))
+    components, fmu_names = _components(problems, f, path, data, build_dir, build)
+    system = System(components, _connections(problems, f, data))
+    if not problems:
+        problems += [p.replace("system: ", f"{f}: ") for p in check_system(system, "system")]
+        problems += _physics(f, system, fmu_names)
+    record = [
+        ref
+        for j, ref in enumerate(_list(data, "record"))
+        if _var_ref(problems, f"{f}: record[{j}]", ref)
+    ]
+    plots = _plots(problems, f, data)
+    stop_s, step_s, algorithm, output_every = _experiment(problems, f, exp, system, fmu_names)
+    if problems:
+        raise ScenarioError(problems)
+    names = {c.name for c in components}
+    for ref in record:
+        if ref.partition(".")[0] not in names:
+            problems.append(f"{f}: record: no component {ref.partition('.')[0]!r} in {ref!r}")
+    if problems:
+        raise ScenarioError(problems)
+    return Scenario(
+        path,
+        data.get("name", path.stem),
+        data.get("description", ""),
+        system,
+        stop_s,
+        step_s,
+        algorithm,
+        output_every,
+        record,
+        plots,
+        fmu_names,
+        text,
+    )
+
+
+def _list(data: dict, key: str) -> list:
+    return data.get(key, []) if isinstance(data.get(key), list) else []
+
+
+def _components(problems, f, path: Path, data, build_dir, build):
+    """The components (our FMUs built when needed, or .fmu files beside the scenario)."""
     comps = data.get("components", {}) if isinstance(data.get("components"), dict) else {}
     if not comps:
         problems.append(f"{f}: components: at least one component is needed")
@@ -187,10 +229,12 @@ def from_data(data: dict, text: str, path, build_dir="build", build=True) -> Sce
                 continue
         params = c.get("parameters", {}) if isinstance(c.get("parameters"), dict) else {}
         components.append(Component(cname, fpath, dict(params)))
+    return components, fmu_names
+
+
+def _connections(problems, f, data) -> list[Connection]:
     connections = []
-    for j, pair in enumerate(
-        data.get("connections", []) if isinstance(data.get("connections"), list) else []
-    ):
+    for j, pair in enumerate(_list(data, "connections")):
         where = f"{f}: connections[{j}]"
         if not (isinstance(pair, list) and len(pair) == 2):
             problems.append(f'{where}: expected ["src.output", "dst.input"], got {pair!r}')
@@ -198,17 +242,12 @@ def from_data(data: dict, text: str, path, build_dir="build", build=True) -> Sce
         a, b = _var_ref(problems, where, pair[0]), _var_ref(problems, where, pair[1])
         if a and b:
             connections.append(Connection(a[0], a[1], b[0], b[1]))
-    system = System(components, connections)
-    if not problems:
-        problems += [p.replace("system: ", f"{f}: ") for p in check_system(system, "system")]
-        problems += _physics(f, system, fmu_names)
-    record = []
-    for j, ref in enumerate(data.get("record", []) if isinstance(data.get("record"), list) else []):
-        r = _var_ref(problems, f"{f}: record[{j}]", ref)
-        if r:
-            record.append(ref)
+    return connections
+
+
+def _plots(problems, f, data) -> list[dict]:
     plots = []
-    for j, pl in enumerate(data.get("plots", []) if isinstance(data.get("plots"), list) else []):
+    for j, pl in enumerate(_list(data, "plots")):
         where = f"{f}: plots[{j}]"
         if not isinstance(pl, dict):
             problems.append(f"{where}: expected a table, got {pl!r}")
@@ -219,7 +258,12 @@ def from_data(data: dict, text: str, path, build_dir="build", build=True) -> Sce
                 f"{where}.kind: must be one of {', '.join(PLOT_KINDS)}, got {pl.get('kind')!r}"
             )
         plots.append(pl)
-    stop_s = _stop(problems, f, exp, components)
+    return plots
+
+
+def _experiment(problems, f, exp, system, fmu_names) -> tuple[float, float, str, int]:
+    """The stop time, the communication step (bounded work), the algorithm, output_every."""
+    stop_s = _stop(problems, f, exp, system.components)
     step_s = exp.get("step_s", 10.0)
     if isinstance(step_s, (int, float)) and not (0 < step_s and math.isfinite(step_s)):
         problems.append(f"{f}: experiment.step_s: must be > 0 s, got {step_s!r}")
@@ -239,28 +283,8 @@ def from_data(data: dict, text: str, path, build_dir="build", build=True) -> Sce
     output_every = exp.get("output_every", 1)
     if isinstance(output_every, int) and output_every < 1:
         problems.append(f"{f}: experiment.output_every: must be >= 1, got {output_every!r}")
-    if problems:
-        raise ScenarioError(problems)
-    names = {c.name for c in components}
-    for ref in record:
-        if ref.partition(".")[0] not in names:
-            problems.append(f"{f}: record: no component {ref.partition('.')[0]!r} in {ref!r}")
-    if problems:
-        raise ScenarioError(problems)
-    return Scenario(
-        path,
-        data.get("name", path.stem),
-        data.get("description", ""),
-        system,
-        float(stop_s),
-        float(step_s),
-        algorithm,
-        output_every,
-        record,
-        plots,
-        fmu_names,
-        text,
-    )
+    step = float(step_s) if isinstance(step_s, (int, float)) else 0.0
+    return float(stop_s), step, algorithm, output_every
 
 
 def _stop(problems, f, exp, components) -> float:
