@@ -104,7 +104,10 @@ def test_default_step_matches_dop853_over_eleven_orbits(us76):
     )
     err = np.abs(run.states[:, :3] - ref.y.T[:, :3]).max()
     assert err < 1e-6 * np.abs(run.states[:, :3]).max()
-    assert DEFAULT_INTERNAL_STEP_S == 5.0
+    # and it ran at the default step: ceil(dt / h) RK4 steps of four evaluations per interval
+    dts = np.diff(run.time_s)
+    steps = sum(math.ceil(dt / DEFAULT_INTERNAL_STEP_S - 1e-9) for dt in dts)
+    assert run.rhs_evaluations == 4 * steps and steps > 11_000
 
 
 def test_slack_tether_pulls_never_pushes():

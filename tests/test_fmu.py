@@ -165,6 +165,10 @@ def test_three_coupled_fmus_match_tethersat_alone(fmus):
     assert ra.error is None and rc.error is None
     amp_a, amp_c = np.ptp(ra["tether.pitch"]), np.ptp(rc["tether.pitch"])
     assert abs(amp_c / amp_a - 1.0) < 1e-4
+    # the whole history, not only its range: the held density and its gradient, extrapolated
+    # inside each 10 s step, follow the embedded US76 to 3.2e-5 of the swing over 11 orbits
+    diff = np.abs(ra["tether.pitch"] - rc["tether.pitch"]).max()
+    assert 1e-9 * amp_a < diff < 1e-4 * amp_a
     assert amp_a > 0.1  # the unstable 100 km case: a real swing
     assert not np.array_equal(ra["tether.pitch"], rc["tether.pitch"])  # two distinct paths
     assert 1e-7 < rc["atm.rho"].min() < rc["atm.rho"].max() < 1e-6

@@ -1,5 +1,6 @@
 """Scenario files, the master, SSP round trip, bad files and failures mid-run."""
 
+import csv
 import json
 import math
 import subprocess
@@ -10,9 +11,10 @@ import numpy as np
 import pytest
 
 from tethersat.cosim.run import run_scenario, simulate_scenario
-from tethersat.cosim.scenario import load
+from tethersat.cosim.scenario import load, tether_params
 from tethersat.cosim.ssp import export_ssp, load_ssp, validate_ssp
 from tethersat.errors import ScenarioError
+from tethersat.simulation import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
@@ -36,6 +38,22 @@ def test_every_scenario_checks_and_runs(path, build_dir, tmp_path):
         assert (tmp_path / f).exists()
     assert list(tmp_path.glob("*.png"))
     assert summ["samples"] == 121 and summ["tension_N"]["min"] > 0
+    # the co-simulation against the core: the same case in-process
+    rows = list(csv.reader((tmp_path / "results.csv").open()))
+    head, data = rows[0], np.array(rows[1:], dtype=float)
+    np.testing.assert_array_equal(data[:, 0], np.arange(121) * sc.step_s)  # t_k = k h
+    p, dy0 = tether_params(sc)
+    internal = sc.component(sc.tether).parameters.get("internal_step", 5.0)
+    ref = simulate(
+        p, duration_s=1200.0, output_step_s=sc.step_s, perturbation_m=dy0, internal_step_s=internal
+    )
+    pitch = data[:, head.index(f"{sc.tether}.pitch")]
+    external = sc.component(sc.tether).parameters.get("external_atmosphere", False)
+    # the embedded US76 gives the core's numbers; an Atmosphere FMU, through the held density
+    # and its gradient, a little less
+    tol = 1e-4 if external else 1e-9
+    assert np.abs(pitch - ref.out["pitch_rad"]).max() <= tol * np.ptp(ref.out["pitch_rad"])
+    assert summ["equilibrium_pitch_rad"] == pytest.approx(ref.eq.pitch_rad, rel=1e-12)
 
 
 def test_fig4_pair_shows_growth_and_the_effect_of_eccentricity(build_dir):

@@ -102,9 +102,11 @@ ARRAY = _Ops(
 )
 
 
-def outputs(p: SystemParams, t, state, ops: _Ops = ARRAY) -> dict:
-    """SI outputs at dimensionless time t from the state (x, y, z, u, v, w): a sequence of six
-    floats with ``ops=SCALAR``, or an array of shape (..., 6) with ``ops=ARRAY``."""
+def outputs(p: SystemParams, t, state) -> dict:
+    """SI outputs at dimensionless time t from the state (x, y, z, u, v, w): one float t with a
+    sequence of six floats (the FMU's path, plain math), or an array t with states of shape
+    (..., 6). The same float-or-array rule as the kernel's (``dynamics.Num``)."""
+    ops = SCALAR if isinstance(t, float) else ARRAY
     if ops is ARRAY:
         s = np.asarray(state, dtype=float)
         x, y, z, u, v, w = (s[..., j] for j in range(6))
@@ -221,7 +223,7 @@ class Propagator:
         self.time_s = t_start_s + dt_s
 
     def outputs(self) -> dict:
-        return outputs(self.params, self.params.omega * self.time_s, self.state, SCALAR)
+        return outputs(self.params, self.params.omega * self.time_s, self.state)
 
     def get_state(self) -> dict:
         return {
