@@ -133,12 +133,12 @@ def write_results_csv(path: Path, run) -> None:
 
 def cmd_simulate(a) -> int:
     from .analysis import summary
-    from .limits import MAX_POINTS_PER_RUN
+    from .limits import MAX_ORBITS, MAX_POINTS_PER_RUN
     from .schema import BY_NAME
     from .simulation import orbit_duration_s, simulate
 
     p = _params(a)
-    _range("--orbits", a.orbits, 0.0, 1000.0, low_open=True)
+    _range("--orbits", a.orbits, 0.0, MAX_ORBITS, low_open=True)
     BY_NAME["internal_step_s"].check(a.step_s, name="--step-s")
     duration = orbit_duration_s(p, a.orbits)
     # bounded work: at most MAX_POINTS_PER_RUN output points

@@ -12,3 +12,4 @@ MIN_INTERNAL_STEP_S = 1e-2  # smallest RK4 step [s] (see above)
 MAX_INTERNAL_STEP_S = 600.0  # largest RK4 step [s]: ~1/9 of an orbit at 200 km
 MAX_STEPS_PER_ADVANCE = 1_000_000  # RK4 steps one FMU doStep (or one output step) may take
 MAX_POINTS_PER_RUN = 10_000_000  # communication or output points of one run
+MAX_ORBITS = 1000.0  # longest in-process run, in orbits of the reference circle

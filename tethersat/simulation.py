@@ -20,6 +20,7 @@ from .frame import altitude_m, orbiter_offset, orbiter_velocity
 from .integrate import rk4
 from .limits import (
     MAX_INTERNAL_STEP_S,
+    MAX_ORBITS,
     MAX_POINTS_PER_RUN,
     MAX_STEPS_PER_ADVANCE,
     MIN_INTERNAL_STEP_S,
@@ -284,8 +285,7 @@ def simulate(
     if state0 is not None:
         s0 = tuple(state0)
     if duration_s is None:
-        if not (isinstance(orbits, (int, float)) and 0.0 < orbits <= 1000.0):
-            raise ParameterError(f"orbits must be in (0, 1000], got {orbits!r}")
+        check_range("orbits", orbits, 0.0, MAX_ORBITS, low_open=True)
         duration_s = orbit_duration_s(p, orbits)
     if not (isinstance(output_step_s, (int, float)) and 0.0 < output_step_s <= duration_s):
         raise ParameterError(

@@ -38,63 +38,68 @@ def plots(sc, res, run, lin, out: Path) -> list[tuple[str, str]]:
         kind = spec["kind"]
         if len(res.time_s) < 8 or (kind == "phase" and run is None):
             continue
-        fig, ax = plt.subplots(figsize=(8, 4.5), dpi=100)
+        fig = plt.figure(figsize=(8, 4.5), dpi=100)
         name = f"plot{j + 1}_{kind}.png"
-        if kind == "time":
-            vars_ = spec.get("variables", [])
-            fig.clf()
-            axes = fig.subplots(len(vars_), 1, sharex=True, squeeze=False)[:, 0]
-            for a, v in zip(axes, vars_):
-                a.plot(res.time_s / 3600.0, res[v], lw=0.8)
-                a.set_ylabel(v, fontsize=8)
-                a.grid(alpha=0.3)
-            axes[-1].set_xlabel("time [h]")
-            ax = axes[0]
-            caption = "time histories: " + ", ".join(vars_)
-        elif kind == "phase":
-            theta = run.out["pitch_rad"] - run.eq.pitch_rad
-            ax.plot(theta, pitch_rate(run.params, run.t, run.states), lw=0.6)
-            ax.set_xlabel("theta - theta_s [rad]")
-            ax.set_ylabel("d theta / dt [omega]")
-            ax.grid(alpha=0.3)
-            caption = "pitch phase plane"
-        else:
-            omega = run.params.omega if run is not None else None
-            t = res.time_s * omega if omega else res.time_s
-            vars_ = spec.get("variables", [])
-            marks = {"orbital 1": 1.0, "roll 2": 2.0}
-            if lin is not None:
-                marks["libration"] = lin["modes"]["libration"]["eigenvalue"][1]
-                marks["elastic"] = lin["modes"]["elastic"]["eigenvalue"][1]
-            fig.clf()
-            axes = fig.subplots(len(vars_), 1, sharex=True, squeeze=False)[:, 0]
-            for a, v in zip(axes, vars_):
-                f, amp = spectrum(t, res[v] - res[v][0])
-                a.semilogy(f, amp + 1e-30, lw=0.8)
-                a.set_ylabel(f"|FFT| {v}", fontsize=8)
-                a.grid(alpha=0.3)
-                for fm in marks.values():
-                    a.axvline(fm, color="k", ls=":", lw=0.8)
-            for label, fm in marks.items():  # labels once, on the top panel
-                axes[0].text(
-                    fm,
-                    1.02,
-                    label,
-                    rotation=90,
-                    va="bottom",
-                    fontsize=7,
-                    transform=axes[0].get_xaxis_transform(),
-                )
-            axes[-1].set_xlim(0, 1.3 * max(marks.values()))
-            axes[-1].set_xlabel("frequency [omega]" if omega else "frequency [rad/s]")
-            ax = axes[0]
-            caption = "spectra with the libration, elastic, orbital (and roll) frequencies"
+        draw = {"time": _time_plot, "phase": _phase_plot}.get(kind, _spectrum_plot)
+        caption = draw(fig, spec, res, run, lin)
         fig.suptitle(spec.get("title", f"{sc.name}: {caption}"), fontsize=9)
         fig.tight_layout()
         fig.savefig(out / name)
         plt.close(fig)
         images.append((name, caption))
     return images
+
+
+def _time_plot(fig, spec, res, run, lin) -> str:
+    vars_ = spec.get("variables", [])
+    axes = fig.subplots(len(vars_), 1, sharex=True, squeeze=False)[:, 0]
+    for a, v in zip(axes, vars_):
+        a.plot(res.time_s / 3600.0, res[v], lw=0.8)
+        a.set_ylabel(v, fontsize=8)
+        a.grid(alpha=0.3)
+    axes[-1].set_xlabel("time [h]")
+    return "time histories: " + ", ".join(vars_)
+
+
+def _phase_plot(fig, spec, res, run, lin) -> str:
+    ax = fig.subplots()
+    theta = run.out["pitch_rad"] - run.eq.pitch_rad
+    ax.plot(theta, pitch_rate(run.params, run.t, run.states), lw=0.6)
+    ax.set_xlabel("theta - theta_s [rad]")
+    ax.set_ylabel("d theta / dt [omega]")
+    ax.grid(alpha=0.3)
+    return "pitch phase plane"
+
+
+def _spectrum_plot(fig, spec, res, run, lin) -> str:
+    omega = run.params.omega if run is not None else None
+    t = res.time_s * omega if omega else res.time_s
+    vars_ = spec.get("variables", [])
+    marks = {"orbital 1": 1.0, "roll 2": 2.0}
+    if lin is not None:
+        marks["libration"] = lin["modes"]["libration"]["eigenvalue"][1]
+        marks["elastic"] = lin["modes"]["elastic"]["eigenvalue"][1]
+    axes = fig.subplots(len(vars_), 1, sharex=True, squeeze=False)[:, 0]
+    for a, v in zip(axes, vars_):
+        f, amp = spectrum(t, res[v] - res[v][0])
+        a.semilogy(f, amp + 1e-30, lw=0.8)
+        a.set_ylabel(f"|FFT| {v}", fontsize=8)
+        a.grid(alpha=0.3)
+        for fm in marks.values():
+            a.axvline(fm, color="k", ls=":", lw=0.8)
+    for label, fm in marks.items():  # labels once, on the top panel
+        axes[0].text(
+            fm,
+            1.02,
+            label,
+            rotation=90,
+            va="bottom",
+            fontsize=7,
+            transform=axes[0].get_xaxis_transform(),
+        )
+    axes[-1].set_xlim(0, 1.3 * max(marks.values()))
+    axes[-1].set_xlabel("frequency [omega]" if omega else "frequency [rad/s]")
+    return "spectra with the libration, elastic, orbital (and roll) frequencies"
 
 
 def write_report(sc, res, summ, lin, images, out: Path) -> Path:

@@ -28,16 +28,17 @@ from pathlib import Path
 
 from ..constants import PAPER_R0_M
 from ..errors import ScenarioError, TetherSatError
+from ..fmu.tables import FMU_NAMES
 from ..frame import orbit_rate_rad_s
 from ..limits import MAX_POINTS_PER_RUN
-from .master import Component, Connection, System, check_system
+from .master import ALGORITHMS, Component, Connection, System, check_system
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
-OUR_FMUS = ("TetherSat", "Orbit", "Atmosphere")
+OUR_FMUS = FMU_NAMES
 TOP_KEYS = {
     "name": str,
     "description": str,
@@ -276,9 +277,9 @@ def _experiment(problems, f, exp, system, fmu_names) -> tuple[float, float, str,
     elif isinstance(step_s, (int, float)) and not problems:
         problems += _step_bounds(f, system, fmu_names, float(step_s))
     algorithm = exp.get("algorithm", "gauss-seidel")
-    if algorithm not in ("gauss-seidel", "jacobi"):
+    if algorithm not in ALGORITHMS:
         problems.append(
-            f"{f}: experiment.algorithm: must be gauss-seidel or jacobi, got {algorithm!r}"
+            f"{f}: experiment.algorithm: must be one of {', '.join(ALGORITHMS)}, got {algorithm!r}"
         )
     output_every = exp.get("output_every", 1)
     if isinstance(output_every, int) and output_every < 1:

@@ -399,9 +399,19 @@ static int resources_ok(const char *uri) {
     if (!strncmp(p, "file://", 7)) p += 7;
     else if (!strncmp(p, "file:", 5)) p += 5;
     if (!strncmp(p, "localhost/", 10)) p += 9;
-    char path[4096];
-    snprintf(path, sizeof path, "%s%sslavemodule.txt", p,
-             (*p && p[strlen(p) - 1] == '/') ? "" : "/");
+    char dir[4096], path[4200];
+    size_t n = 0;
+    for (; *p && n + 1 < sizeof dir; p++) { /* a URI percent-encodes spaces and the like */
+        unsigned v;
+        if (p[0] == '%' && p[1] && p[2] && sscanf(p + 1, "%2x", &v) == 1) {
+            dir[n++] = (char)v;
+            p += 2;
+        } else {
+            dir[n++] = *p;
+        }
+    }
+    dir[n] = 0;
+    snprintf(path, sizeof path, "%s%sslavemodule.txt", dir, (n && dir[n - 1] == '/') ? "" : "/");
     FILE *f = fopen(path, "r");
     if (f) fclose(f);
     return f != NULL;
