@@ -11,6 +11,7 @@ from fmpy import simulate_fmu
 
 from tethersat.batch import simulate_batch
 from tethersat.dynamics import jacobi_integral
+from tethersat.frame import state_scales_si
 from tethersat.params import SystemParams
 from tethersat.schema import SYSTEM_FIELDS, fmu_name
 from tethersat.simulation import orbit_duration_s, simulate
@@ -47,8 +48,8 @@ def fmu_path(fmus):
             start_values=start,
             output=["x", "y", "z", "u", "v", "w"],
         )
-        L, vL = p.length_m, p.length_m * p.omega
-        states = np.column_stack([res[c] / s for c, s in zip("xyzuvw", (L, L, L, vL, vL, vL))])
+        scales = state_scales_si(p.length_m, p.omega)
+        states = np.column_stack([res[c] / s for c, s in zip("xyzuvw", scales)])
         return res["time"], states
 
     return run

@@ -102,8 +102,10 @@ def simulate_batch(
             kept.append(np.stack(state, axis=1))
         if progress is not None:
             progress(j + 1, n_out)
-    if not all(np.all(np.isfinite(c)) for c in state):
-        raise ParameterError("a point's state became non-finite; check its parameters")
+    finite = np.all(np.isfinite(np.stack(state, axis=1)), axis=1)
+    if not finite.all():
+        j_bad = int(np.flatnonzero(~finite)[0])
+        raise SimulationError(f"point {j_bad}: its state became non-finite", index=j_bad)
     return BatchRun(
         ps, np.array(times), np.array(kept) if keep_states else None, dz, dye, steps * len(ps)
     )

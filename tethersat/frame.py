@@ -27,6 +27,13 @@ def orbit_rate_rad_s(R0_m):
     return math.sqrt(MU_EARTH_M3_S2 / R0_m**3)
 
 
+def state_scales_si(l_u_m: float, omega_rad_s: float) -> tuple[float, ...]:
+    """The SI value of one unit of each state component (x, y, z, u, v, w): l_u [m] for the
+    positions, l_u omega [m/s] for the rates (lengths in l_u, time in 1/omega)."""
+    L, vL = l_u_m, l_u_m * omega_rad_s
+    return (L, L, L, vL, vL, vL)
+
+
 def orbiter_offset(e, Pi_l, t):
     """Orbiter position on its relative ellipse, first order in e [-]: Eq. (4), perigee at
     t = 0: x_B = e Pi_l cos t, y_B = -2 e Pi_l sin t."""

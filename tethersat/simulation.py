@@ -16,7 +16,7 @@ import numpy as np
 from .atmosphere import HeldDensity, default_us76
 from .dynamics import Coefficients, no_air
 from .errors import ParameterError, SimulationError
-from .frame import altitude_m, orbiter_offset, orbiter_velocity
+from .frame import altitude_m, orbiter_offset, orbiter_velocity, state_scales_si
 from .integrate import rk4
 from .limits import (
     MAX_INTERNAL_STEP_S,
@@ -118,7 +118,7 @@ def outputs(p: SystemParams, t, state) -> dict:
     dy = y + 2.0 * eP * ops.sin(t)
     l = ops.sqrt(dx * dx + dy * dy + z * z)
     sin_phi = math.sin(p.inclination_rad) * ops.sin(t)
-    L, vL = p.length_m, p.length_m * p.omega
+    L, _, _, vL, _, _ = state_scales_si(p.length_m, p.omega)
     return {
         "pitch_rad": ops.atan2(dy, dx),  # docs/model.md: seen from the orbiter
         "roll_rad": ops.asin(ops.unit(z / l)),

@@ -11,6 +11,7 @@ import numpy as np
 
 from ..analysis import summary as run_summary
 from ..atmosphere import default_us76
+from ..frame import state_scales_si
 from ..simulation import Run
 from ..stability import equilibrium, linear_analysis
 from .master import Master
@@ -62,10 +63,8 @@ def tether_run(sc: Scenario, res) -> Run | None:
     if sc.tether is None or len(res.time_s) < 2:
         return None
     p, _ = tether_params(sc)
-    L, vL = p.length_m, p.length_m * p.omega
-    st = np.column_stack(
-        [res[f"{sc.tether}.{v}"] / s for v, s in zip("xyzuvw", (L, L, L, vL, vL, vL))]
-    )
+    scales = state_scales_si(p.length_m, p.omega)
+    st = np.column_stack([res[f"{sc.tether}.{v}"] / s for v, s in zip("xyzuvw", scales)])
     return Run(p, res.time_s, st, equilibrium(p, default_us76()))
 
 
