@@ -209,7 +209,7 @@ def test_bad_parameter_is_refused_when_set_with_its_name_value_and_range(fmus):
     sl.s.enterInitializationMode()
     with pytest.raises(FMICallException, match="error"):
         sl.s.setReal([sl.vr("m")], [-1.0])
-    assert "m must be in (0, 1000000] kg, got -1" in sl.messages()
+    assert "m must be in (0, 1e+06] kg, got -1.0" in sl.messages()
     sl.s.exitInitializationMode()  # the default m stays: still usable
     assert sl.s.getReal([sl.vr("m")]) == [500.0]
 
@@ -228,7 +228,7 @@ def test_too_long_tether_fails_initialization(fmus):
     "name, value, needle",
     [
         ("rho", math.nan, "rho must be in [0, inf] kg/m3, got nan"),
-        ("i", 4.0, "i must be in [0, 3.141592653589793] rad, got 4"),
+        ("i", 4.0, "i must be in [0, 3.14159] rad, got 4.0"),
         ("e", math.nan, "e must be in [0, 0.01], got nan"),
         ("drho_dh", math.inf, "drho_dh must be a finite number, got inf"),
     ],
@@ -276,7 +276,7 @@ def test_atmosphere_refuses_an_altitude_outside_its_range(fmus):
     assert sl.real("rho")[0] == pytest.approx(2.222e-8, rel=1e-3)
     with pytest.raises(FMICallException, match="error"):
         sl.s.setReal([sl.vr("altitude")], [50e3])
-    assert "altitude must be in [80000, 1000000] m, got 50000" in sl.messages()
+    assert "altitude must be in [80000, 1e+06] m, got 50000.0" in sl.messages()
     assert sl.real("rho")[0] == pytest.approx(2.222e-8, rel=1e-3)
     sl.s.doStep(0.0, 1.0)
 
@@ -332,7 +332,7 @@ def test_a_message_is_filed_under_the_instance_that_logged_it(fmus):
     )
     res = Master(system, 10.0, record=["atm.rho"]).run(100.0)
     assert res.error.startswith("atm: fmi2SetReal(altitude) failed at t = 0.0 s")
-    assert "FMU log: fmi2SetReal: altitude must be in [80000, 1000000] m, got 0" in res.error
+    assert "FMU log: fmi2SetReal: altitude must be in [80000, 1e+06] m, got 0.0" in res.error
     assert [m for inst, _, m in res.log if inst == "orbit"] == []
 
 

@@ -65,7 +65,7 @@ def test_steps_that_are_not_finite_positive_or_at_the_fmu_time_are_errors(build_
     ):
         assert st[k] == ERROR, k
     assert "communicationStepSize must be a finite number > 0 s, got inf" in p["text"]
-    assert "currentCommunicationPoint must be the FMU's time 0 s, got 5 s" in p["text"]
+    assert "currentCommunicationPoint must be the FMU's time 0.0 s, got 5.0 s" in p["text"]
     assert "needs 2e+299 RK4 steps, more than the 1000000 one step may take" in p["text"]
     # a host that computes t_k = k h instead of adding h is a few ulps off: accepted
     assert st["doStep good"] == st["doStep from 10 ulps off"] == OK
@@ -131,15 +131,15 @@ def test_out_of_range_values_are_errors_naming_the_variable_value_and_range(buil
     ):
         assert st[k] == ERROR, k
     for needle in (
-        "m must be in (0, 1000000] kg, got -1",
-        "m must be in (0, 1000000] kg, got 0",
-        "i must be in [0, 3.141592653589793] rad, got 4",
+        "m must be in (0, 1e+06] kg, got -1.0",
+        "m must be in (0, 1e+06] kg, got 0.0",
+        "i must be in [0, 3.14159] rad, got 4.0",
         "rho must be in [0, inf] kg/m3, got nan",
         "drho_dh must be a finite number, got inf",
         "aero must be fmi2True (1) or fmi2False (0), got 5",
         "l_u must be in (0, 118275] m for this orbit and tether",
         "model must be in [1, 2], got 7",
-        "altitude must be in [80000, 1000000] m, got 50000",
+        "altitude must be in [80000, 1e+06] m, got 50000.0",
     ):
         assert needle in text, needle
     # refused at exit, the instance is still in initialization mode: corrected, it starts

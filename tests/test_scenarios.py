@@ -3,6 +3,7 @@
 import csv
 import json
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -101,6 +102,12 @@ def test_run_cli_on_an_ssp_gives_the_toml_summary(build_dir, tmp_path):
 
 
 BAD = {
+    "name_is_a_path": (
+        'name = "../../escaped"\n[experiment]\nstop_s = 100\nstep_s = 10\n[components.t]\n'
+        'fmu = "TetherSat"\n',
+        "name: must be a plain name (it names the output folder results/<name>), not a path, "
+        "got '../../escaped'",
+    ),
     "unknown_key": (
         '[experiment]\nstop_s = 100\nstep_s = 10\nfoo = 1\n[components.t]\nfmu = "TetherSat"\n',
         "experiment: unknown key 'foo'",
@@ -129,7 +136,7 @@ BAD = {
     "out_of_range": (
         '[experiment]\nstop_s = 100\nstep_s = 10\n[components.o]\nfmu = "Orbit"\n'
         "parameters = { e0 = 0.5 }\n",
-        "o.e0 = 0.5 is out of range [0, 0.01]",
+        "components.o.parameters: e0 must be in [0, 0.01], got 0.5",
     ),
     "physics": (
         '[experiment]\nstop_s = 100\nstep_s = 10\n[components.t]\nfmu = "TetherSat"\n'
@@ -169,9 +176,76 @@ def test_fmu_failing_mid_run_keeps_partial_results_and_says_where(build_dir, tmp
     assert w * 2650 < math.pi < w * 2660
     assert "t: fmi2SetReal failed at t = 2650.0 s" in r.stderr
     assert "status 3 (error)" in r.stderr
-    assert "i must be in [0, 3.141592653589793] rad, got 3.147890552628" in r.stderr
+    assert "i must be in [0, 3.14159] rad, got 3.147890552628" in r.stderr
     data = np.genfromtxt(tmp_path / "o" / "results.csv", delimiter=",", names=True)
     assert data["time_s"][-1] == 2650.0 and len(data) == 266
     summ = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert "fmi2SetReal" in summ["error"]
     assert "stopped early" in (tmp_path / "o" / "report.html").read_text()
+
+
+def _tampered_ssp(build_dir, tmp_path, edit) -> Path:
+    """The default scenario exported, its SystemStructure.ssd changed by ``edit(text)``."""
+    import zipfile
+
+    sc = load(ROOT / "scenarios" / "default.toml", build_dir)
+    good = export_ssp(sc, tmp_path / "good.ssp")
+    bad = tmp_path / "bad.ssp"
+    with zipfile.ZipFile(good) as zin, zipfile.ZipFile(bad, "w") as zout:
+        for item in zin.infolist():
+            data = zin.read(item)
+            if item.filename == "SystemStructure.ssd":
+                data = edit(data.decode()).encode()
+            zout.writestr(item, data)
+    return bad
+
+
+@pytest.mark.parametrize(
+    "case, edit, needle",
+    [
+        (
+            "absolute source",
+            lambda t: t.replace('source="resources/TetherSat.fmu"', 'source="/etc/TetherSat.fmu"'),
+            "source '/etc/TetherSat.fmu' must be an .fmu inside the package's resources/",
+        ),
+        (
+            "source outside",
+            lambda t: t.replace('source="resources/Orbit.fmu"', 'source="../../Orbit.fmu"'),
+            "source '../../Orbit.fmu' must be an .fmu inside the package's resources/",
+        ),
+        (
+            "missing source",
+            lambda t: t.replace('source="resources/Orbit.fmu"', 'source="resources/Nothere.fmu"'),
+            "source 'resources/Nothere.fmu' is not in the package",
+        ),
+        (
+            "stop time inf",
+            lambda t: re.sub(r'stopTime="[^"]+"', 'stopTime="INF"', t),
+            "DefaultExperiment/stopTime must be a finite number > 0 s, got 'INF'",
+        ),
+        (
+            "a mass run would refuse",
+            lambda t: re.sub(
+                r'(<ssv:Parameter name="m">\s*<ssv:Real value=")[^"]+', r"\g<1>-1.0", t
+            ),
+            "m must be in (0, 1e+06] kg, got -1.0",
+        ),
+    ],
+)
+def test_an_ssp_is_checked_as_strictly_as_a_toml_scenario(build_dir, tmp_path, case, edit, needle):
+    bad = _tampered_ssp(build_dir, tmp_path, edit)
+    r = tethersat("check", str(bad), "--build-dir", str(build_dir))
+    assert r.returncode == 2, r.stdout
+    assert needle in r.stderr and "Traceback" not in r.stderr
+    listing = sorted(p.name for p in tmp_path.iterdir())
+    assert listing == ["bad.ssp", "good.ssp"]  # nothing written beside them
+
+
+def test_a_path_that_cannot_be_written_is_a_message_and_debug_shows_the_traceback(tmp_path):
+    r = tethersat("simulate", "--length-km", "60", "--mass-kg", "500", "--out", "/dev/null")
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "tethersat: error: File exists: /dev/null" in r.stderr
+    r = tethersat(
+        "--debug", "simulate", "--length-km", "60", "--mass-kg", "500", "--out", "/dev/null"
+    )
+    assert r.returncode == 1 and "Traceback (most recent call last)" in r.stderr

@@ -281,6 +281,11 @@ def parser() -> argparse.ArgumentParser:
         prog="tethersat",
         description="Tethered subsatellite dynamics (de Matteis & de Socio) and its FMUs.",
     )
+    ap.add_argument(
+        "--debug",
+        action="store_true",
+        help="show the Python traceback of an error (for a bug report)",
+    )
     sub = ap.add_subparsers(dest="command", required=True)
     p = sub.add_parser("linear", help="equilibrium, modes and Routh stability (e = 0, i = 0)")
     _system_args(p, orbit=False)
@@ -347,6 +352,8 @@ def main(argv=None) -> int:
     try:
         return args.func(args)
     except ScenarioError as exc:  # every problem of a file, each with its file and key
+        if args.debug:
+            raise
         for p in exc.problems:
             print(p, file=sys.stderr)
         print(
@@ -354,8 +361,28 @@ def main(argv=None) -> int:
         )
         return 2
     except TetherSatError as exc:
+        if args.debug:
+            raise
         print(f"tethersat: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # a path the user gave that cannot be read or written
+        if args.debug:
+            raise
+        where = f": {exc.filename}" if exc.filename else ""
+        print(f"tethersat: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("tethersat: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # a bug: one line, and the traceback with --debug
+        if args.debug:
+            raise
+        print(
+            f"tethersat: internal error: {type(exc).__name__}: {exc} (run again with "
+            f"--debug for the traceback, and please report it)",
+            file=sys.stderr,
+        )
+        return 1
 
 
 if __name__ == "__main__":

@@ -78,9 +78,11 @@ def describe(fmu: Path):
 _MD_CACHE: dict = {}
 
 
-def check_system(system: System, where: str = "system") -> list[str]:
+def check_system(system: System, where: str = "system", own=()) -> list[str]:
     """Every structural problem of a system, each naming its place: unknown variables,
-    causality and type mismatches, inputs connected twice, unknown parameters."""
+    causality and type mismatches, inputs connected twice, unknown parameters. Parameter values
+    are checked against the model description's min/max, except for the components in ``own``
+    (ours: their exact rules, open bounds included, are checked by the caller, once)."""
     problems = []
     mds = {}
     for c in system.components:
@@ -97,7 +99,9 @@ def check_system(system: System, where: str = "system") -> list[str]:
             elif v.causality not in ("parameter", "input"):
                 problems.append(f"{where}: {c.name}.{pname}: is an {v.causality}, not a parameter")
             else:
-                problems += _check_value(where, c.name, v, c.parameters[pname])
+                problems += _check_value(
+                    where, c.name, v, c.parameters[pname], ranges=c.name not in own
+                )
     seen: dict[tuple[str, str], Connection] = {}
     for con in system.connections:
         ends: list = []
@@ -127,11 +131,11 @@ def check_system(system: System, where: str = "system") -> list[str]:
     return problems
 
 
-def _check_value(where, inst, v, value) -> list[str]:
+def _check_value(where, inst, v, value, ranges: bool = True) -> list[str]:
     kind = {"Real": (int, float), "Integer": (int,), "Boolean": (bool,)}.get(v.type, ())
     if isinstance(value, bool) and v.type != "Boolean" or not isinstance(value, kind):
         return [f"{where}: {inst}.{v.name}: expected {v.type}, got {value!r}"]
-    if v.type in ("Real", "Integer"):
+    if ranges and v.type in ("Real", "Integer"):
         lo = None if v.min is None else float(v.min)
         hi = None if v.max is None else float(v.max)
         if (

@@ -151,11 +151,22 @@ def from_data(data: dict, text: str, path, build_dir="build", build=True) -> Sce
     _typed(problems, f, data, TOP_KEYS, required=("experiment", "components"))
     exp = data.get("experiment", {}) if isinstance(data.get("experiment"), dict) else {}
     _typed(problems, f"{f}: experiment", exp, EXPERIMENT_KEYS, required=("step_s",))
+    name = data.get("name", path.stem)
+    if isinstance(name, str) and (
+        Path(name).name != name or name in ("", ".", "..") or name.startswith(".")
+    ):
+        problems.append(
+            f"{f}: name: must be a plain name (it names the output folder "
+            f"results/<name>), not a path, got {name!r}"
+        )
     components, fmu_names = _components(problems, f, path, data, build_dir, build)
     system = System(components, _connections(problems, f, data))
     if not problems:
-        problems += [p.replace("system: ", f"{f}: ") for p in check_system(system, "system")]
-        problems += _physics(f, system, fmu_names)
+        ours = {n for n, fmu in fmu_names.items() if fmu is not None}
+        problems += [
+            p.replace("system: ", f"{f}: ") for p in check_system(system, "system", own=ours)
+        ]
+        problems += check_physics(f, system, fmu_names)
     record = [
         ref
         for j, ref in enumerate(_list(data, "record"))
@@ -173,7 +184,7 @@ def from_data(data: dict, text: str, path, build_dir="build", build=True) -> Sce
         raise ScenarioError(problems)
     return Scenario(
         path,
-        data.get("name", path.stem),
+        name,
         data.get("description", ""),
         system,
         stop_s,
@@ -275,7 +286,7 @@ def _experiment(problems, f, exp, system, fmu_names) -> tuple[float, float, str,
             f"must be >= {stop_s / MAX_POINTS_PER_RUN:g} s"
         )
     elif isinstance(step_s, (int, float)) and not problems:
-        problems += _step_bounds(f, system, fmu_names, float(step_s))
+        problems += check_step_bounds(f, system, fmu_names, float(step_s))
     algorithm = exp.get("algorithm", "gauss-seidel")
     if algorithm not in ALGORITHMS:
         problems.append(
@@ -312,7 +323,7 @@ def _stop(problems, f, exp, components) -> float:
     return 2.0 * math.pi * v / orbit_rate_rad_s(r0)
 
 
-def _physics(f, system, fmu_names) -> list[str]:
+def check_physics(f, system, fmu_names) -> list[str]:
     """Our FMUs' own checks of their parameters (the same rules as the CLI and the FMU)."""
     from ..fmu.models import check_values, default_values
     from ..fmu.tables import SPECS
@@ -330,7 +341,7 @@ def _physics(f, system, fmu_names) -> list[str]:
     return problems
 
 
-def _step_bounds(f, system, fmu_names, step_s: float) -> list[str]:
+def check_step_bounds(f, system, fmu_names, step_s: float) -> list[str]:
     """The communication step against each TetherSat's internal step, by the FMU's own rule
     (at most MAX_STEPS_PER_ADVANCE RK4 steps per doStep)."""
     from ..schema import BY_NAME

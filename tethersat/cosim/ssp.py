@@ -16,9 +16,19 @@ from pathlib import Path
 from lxml import etree
 
 from ..errors import ScenarioError
-from ..fmu.tables import UNITS
-from .master import Component, Connection, System, describe
-from .scenario import Scenario
+from ..fmu.tables import FMU_NAMES, UNITS
+from .master import Component, Connection, System, check_system, describe
+from .scenario import Scenario, check_physics, check_step_bounds
+
+
+def _finite(v) -> float | None:
+    """v as a finite float, or None."""
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        return None
+    return x if x == x and abs(x) != float("inf") else None
+
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -157,15 +167,30 @@ def load_ssp(path: Path, workdir: Path | None = None) -> Scenario:
         z.extractall(workdir)
     root = etree.parse(str(workdir / "SystemStructure.ssd")).getroot()
     system = root.find("ssd:System", NS)
+    problems: list[str] = []
     comps, fmu_names = [], {}
+    resources = (workdir / "resources").resolve()
     for c in system.findall("ssd:Elements/ssd:Component", NS):
-        params = {}
-        for p in c.findall(".//ssv:Parameter", NS):
-            params[p.get("name")] = _parse_value(p[0])
-        fmu = workdir / c.get("source")
-        comps.append(Component(c.get("name"), fmu, params))
-        ident = describe(fmu).coSimulation.modelIdentifier
-        fmu_names[c.get("name")] = ident if ident in ("TetherSat", "Orbit", "Atmosphere") else None
+        name, src = c.get("name"), c.get("source") or ""
+        fmu = (workdir / src).resolve()
+        # an FMU of the package, never one elsewhere on the machine (absolute or ../)
+        if Path(src).is_absolute() or resources not in fmu.parents or fmu.suffix != ".fmu":
+            problems.append(
+                f"{path}: component {name!r}: source {src!r} must be an .fmu inside "
+                f"the package's resources/"
+            )
+            continue
+        if not fmu.is_file():
+            problems.append(f"{path}: component {name!r}: source {src!r} is not in the package")
+            continue
+        params = {p.get("name"): _parse_value(p[0]) for p in c.findall(".//ssv:Parameter", NS)}
+        comps.append(Component(name, fmu, params))
+        try:
+            ident = describe(fmu).coSimulation.modelIdentifier
+        except Exception as exc:  # not an FMU fmpy can read
+            problems.append(f"{path}: component {name!r}: cannot read {src}: {exc}")
+            continue
+        fmu_names[name] = ident if ident in FMU_NAMES else None
     cons = [
         Connection(
             x.get("startElement"),
@@ -176,7 +201,12 @@ def load_ssp(path: Path, workdir: Path | None = None) -> Scenario:
         for x in system.findall("ssd:Connections/ssd:Connection", NS)
     ]
     exp = root.find("ssd:DefaultExperiment", NS)
-    stop = float(exp.get("stopTime")) if exp is not None and exp.get("stopTime") else None
+    stop = _finite(exp.get("stopTime")) if exp is not None else None
+    if stop is None or stop <= 0:
+        problems.append(
+            f"{path}: DefaultExperiment/stopTime must be a finite number > 0 s, got "
+            f"{None if exp is None else exp.get('stopTime')!r}"
+        )
     meta = {
         "step_s": 10.0,
         "algorithm": "gauss-seidel",
@@ -187,16 +217,34 @@ def load_ssp(path: Path, workdir: Path | None = None) -> Scenario:
     }
     for a in root.findall("ssd:Annotations/ssc:Annotation", NS):
         if a.get("type") == ANNOTATION:
-            meta.update(json.loads(a.find(f"{{{TS_NS}}}Experiment").text))
-    if stop is None:
-        raise ScenarioError([f"{path}: DefaultExperiment/stopTime is needed"])
+            try:
+                meta.update(json.loads(a.find(f"{{{TS_NS}}}Experiment").text))
+            except (AttributeError, TypeError, ValueError) as exc:
+                problems.append(f"{path}: annotation {ANNOTATION}: not the JSON we write: {exc}")
+    step = _finite(meta["step_s"])
+    if step is None or step <= 0:
+        problems.append(
+            f"{path}: annotation {ANNOTATION}: step_s must be a finite number > 0 s, "
+            f"got {meta['step_s']!r}"
+        )
+    system_ = System(comps, cons)
+    if not problems:  # the checks of a TOML scenario: check accepts only what run accepts
+        ours = {n for n, fmu in fmu_names.items() if fmu is not None}
+        problems += [
+            p.replace("system: ", f"{path}: ") for p in check_system(system_, "system", own=ours)
+        ]
+        problems += check_physics(str(path), system_, fmu_names)
+    if not problems and stop is not None and step is not None:
+        problems += check_step_bounds(str(path), system_, fmu_names, step)
+    if problems or stop is None or step is None:
+        raise ScenarioError(problems)
     return Scenario(
         path,
         root.get("name"),
         meta["description"],
-        System(comps, cons),
+        system_,
         stop,
-        float(meta["step_s"]),
+        step,
         meta["algorithm"],
         int(meta["output_every"]),
         list(meta["record"]),

@@ -225,8 +225,9 @@ static fmi2Status fail(Instance *in, fmi2Status st, const char *fmt, ...) {
     return st;
 }
 
-/* The shortest text that reads back as the same double, positional for exponents -4..15
- * (as Python's repr, without its ".0") */
+/* A value as Python's repr writes it (the shortest text that reads back as the same double,
+ * "-1.0" rather than "-1"), and a bound as Python's format(x, "g"): the front's messages then
+ * read exactly like the model's own (tethersat.errors.ParameterError.out_of_range). */
 static const char *real_text(double v, char buf[40]) {
     if (!isfinite(v)) {
         snprintf(buf, 40, "%s", isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf"));
@@ -236,9 +237,17 @@ static const char *real_text(double v, char buf[40]) {
         snprintf(buf, 40, "%.*e", p - 1, v);
         if (strtod(buf, NULL) != v) continue;
         int x = atoi(strchr(buf, 'e') + 1);
-        if (x >= -4 && x < 16) snprintf(buf, 40, "%.*f", p - 1 - x > 0 ? p - 1 - x : 0, v);
+        if (x >= -4 && x < 16) { /* else "%e" already writes as repr does: 1e-05, 1e+16 */
+            snprintf(buf, 40, "%.*f", p - 1 - x > 0 ? p - 1 - x : 0, v);
+            if (!strchr(buf, '.')) strcat(buf, ".0");
+        }
         break;
     }
+    return buf;
+}
+
+static const char *bound_text(double v, char buf[40]) {
+    snprintf(buf, 40, "%g", v);
     return buf;
 }
 
@@ -371,8 +380,8 @@ static int check_range(Instance *in, const char *fn, const TsVar *v, double x, f
     const char *unit = (v->unit && strcmp(v->unit, "1")) ? v->unit : "";
     if (v->has_min || v->has_max)
         *st = fail(in, fmi2Error, "%s: %s must be in %c%s, %s]%s%s, got %s", fn, v->name,
-                   v->min_open ? '(' : '[', v->has_min ? real_text(v->min, a) : "-inf",
-                   v->has_max ? real_text(v->max, b) : "inf", *unit ? " " : "", unit,
+                   v->min_open ? '(' : '[', v->has_min ? bound_text(v->min, a) : "-inf",
+                   v->has_max ? bound_text(v->max, b) : "inf", *unit ? " " : "", unit,
                    real_text(x, c));
     else
         *st = fail(in, fmi2Error, "%s: %s must be a finite number, got %s", fn, v->name,
