@@ -7,28 +7,8 @@
  * line per communication point: time and the requested Reals (%.17g). Log messages go to
  * stderr as "[LOG status] message". Exit codes: 0 ok, 2 usage, 3 an FMI call failed.
  */
-#include <dlfcn.h>
-#include <limits.h>
-#include <stdarg.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
+#include "host_common.h"
 
-#include "fmi2Functions.h"
-
-static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
-                   fmi2String category, fmi2String message, ...) {
-    va_list ap;
-    (void)env; (void)instance; (void)category;
-    fprintf(stderr, "[LOG %d] ", (int)status);
-    va_start(ap, message);
-    vfprintf(stderr, message, ap);
-    va_end(ap);
-    fputc('\n', stderr);
-}
-
-#define LOAD(name) fmi2##name##TYPE *name = (fmi2##name##TYPE *)dlsym(lib, "fmi2" #name); \
-    if (!name) { fprintf(stderr, "missing fmi2" #name "\n"); return 3; }
 #define CHECK(call, what) do { fmi2Status s_ = (call); if (s_ > fmi2Warning) { \
     fprintf(stderr, "%s failed with status %d\n", what, (int)s_); return 3; } } while (0)
 

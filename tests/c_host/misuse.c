@@ -6,29 +6,10 @@
  * Log messages go to stderr as "[LOG status] message". Exit code 0 when the sequence ran to
  * its end (whatever the statuses), 3 when the final good run failed.
  */
-#include <dlfcn.h>
-#include <limits.h>
 #include <math.h>
-#include <stdarg.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
 
-#include "fmi2Functions.h"
+#include "host_common.h"
 
-static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
-                   fmi2String category, fmi2String message, ...) {
-    va_list ap;
-    (void)env; (void)instance; (void)category;
-    fprintf(stderr, "[LOG %d] ", (int)status);
-    va_start(ap, message);
-    vfprintf(stderr, message, ap);
-    va_end(ap);
-    fputc('\n', stderr);
-}
-
-#define LOAD(name) fmi2##name##TYPE *name = (fmi2##name##TYPE *)dlsym(lib, "fmi2" #name); \
-    if (!name) { fprintf(stderr, "missing fmi2" #name "\n"); return 3; }
 #define SHOW(label, call) printf("%s %d\n", label, (int)(call))
 
 int main(int argc, char **argv) {

@@ -525,46 +525,38 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefined, fmi2Real
     return st;
 }
 
-fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
+/* A call without arguments that moves the state machine on, on success: refused parameters
+ * at fmi2ExitInitializationMode leave the instance in initialization mode. */
+static fmi2Status transition(fmi2Component c, const char *fn, unsigned allowed,
+                             fmi2Status (*call)(fmi2Component), Mode next) {
     fmi2Status st;
-    Instance *in = enter(c, "fmi2EnterInitializationMode", MASK(S_INSTANTIATED), &st);
+    Instance *in = enter(c, fn, allowed, &st);
     if (!in) return st;
-    st = FORWARD(in, "fmi2EnterInitializationMode", inner.EnterInitializationMode(in->inner));
-    if (st <= fmi2Warning) in->mode = S_INIT;
+    st = FORWARD(in, fn, call(in->inner));
+    if (st <= fmi2Warning) {
+        in->mode = next;
+        if (next == S_STEP) in->time = in->start;
+        if (next == S_INSTANTIATED) in->start = in->time = 0.0;
+    }
     return st;
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
+    return transition(c, "fmi2EnterInitializationMode", MASK(S_INSTANTIATED),
+                      inner.EnterInitializationMode, S_INIT);
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
-    fmi2Status st;
-    Instance *in = enter(c, "fmi2ExitInitializationMode", MASK(S_INIT), &st);
-    if (!in) return st;
-    st = FORWARD(in, "fmi2ExitInitializationMode", inner.ExitInitializationMode(in->inner));
-    if (st <= fmi2Warning) {      /* refused parameters: still in initialization mode */
-        in->mode = S_STEP;
-        in->time = in->start;
-    }
-    return st;
+    return transition(c, "fmi2ExitInitializationMode", MASK(S_INIT), inner.ExitInitializationMode,
+                      S_STEP);
 }
 
 fmi2Status fmi2Terminate(fmi2Component c) {
-    fmi2Status st;
-    Instance *in = enter(c, "fmi2Terminate", MASK(S_STEP), &st);
-    if (!in) return st;
-    st = FORWARD(in, "fmi2Terminate", inner.Terminate(in->inner));
-    if (st <= fmi2Warning) in->mode = S_TERMINATED;
-    return st;
+    return transition(c, "fmi2Terminate", MASK(S_STEP), inner.Terminate, S_TERMINATED);
 }
 
 fmi2Status fmi2Reset(fmi2Component c) {
-    fmi2Status st;
-    Instance *in = enter(c, "fmi2Reset", M_ANY, &st);
-    if (!in) return st;
-    st = FORWARD(in, "fmi2Reset", inner.Reset(in->inner));
-    if (st <= fmi2Warning) {
-        in->mode = S_INSTANTIATED;
-        in->start = in->time = 0.0;
-    }
-    return st;
+    return transition(c, "fmi2Reset", M_ANY, inner.Reset, S_INSTANTIATED);
 }
 
 #define M_GET (MASK(S_INIT) | MASK(S_STEP) | MASK(S_TERMINATED))
@@ -584,69 +576,53 @@ GETTER(Integer, T_INTEGER, fmi2Integer)
 GETTER(Boolean, T_BOOLEAN, fmi2Boolean)
 GETTER(String, T_STRING, fmi2String)
 
-fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                       const fmi2Real value[]) {
-    fmi2Status st;
-    Instance *in = enter(c, "fmi2SetReal", M_SET, &st);
-    if (!in) return st;
-    if (!check_refs(in, "fmi2SetReal", vr, nvr, value, T_REAL, &st)) return st;
+/* Every value of a fmi2Set* call checked before any is forwarded: all or nothing. */
+static int check_sets(Instance *in, const char *fn, const fmi2ValueReference vr[], size_t nvr,
+                      const void *values, int type, fmi2Status *st) {
+    if (!check_refs(in, fn, vr, nvr, values, type, st)) return 0;
     for (size_t k = 0; k < nvr; k++) {
         const TsVar *v = var_of(vr[k]);
-        if (!check_settable(in, "fmi2SetReal", v, &st)) return st;
-        if (!check_range(in, "fmi2SetReal", v, value[k], &st)) return st;
+        if (!check_settable(in, fn, v, st)) return 0;
+        if (type == T_REAL && !check_range(in, fn, v, ((const fmi2Real *)values)[k], st))
+            return 0;
+        if (type == T_INTEGER) {
+            fmi2Integer x = ((const fmi2Integer *)values)[k];
+            if ((v->has_min && x < v->min) || (v->has_max && x > v->max)) {
+                *st = fail(in, fmi2Error, "%s: %s must be in [%g, %g], got %d", fn, v->name,
+                           v->min, v->max, (int)x);
+                return 0;
+            }
+        }
+        if (type == T_BOOLEAN) {
+            fmi2Boolean x = ((const fmi2Boolean *)values)[k];
+            if (x != fmi2True && x != fmi2False) {
+                *st = fail(in, fmi2Error, "%s: %s must be fmi2True (1) or fmi2False (0), got "
+                           "%d", fn, v->name, (int)x);
+                return 0;
+            }
+        }
+        if (type == T_STRING && !((const fmi2String *)values)[k]) {
+            *st = fail(in, fmi2Error, "%s: %s: value is NULL", fn, v->name);
+            return 0;
+        }
     }
-    if (nvr == 0) return fmi2OK;
-    return FORWARD(in, "fmi2SetReal", inner.SetReal(in->inner, vr, nvr, value));
+    return 1;
 }
 
-fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                          const fmi2Integer value[]) {
-    fmi2Status st;
-    Instance *in = enter(c, "fmi2SetInteger", M_SET, &st);
-    if (!in) return st;
-    if (!check_refs(in, "fmi2SetInteger", vr, nvr, value, T_INTEGER, &st)) return st;
-    for (size_t k = 0; k < nvr; k++) {
-        const TsVar *v = var_of(vr[k]);
-        if (!check_settable(in, "fmi2SetInteger", v, &st)) return st;
-        if ((v->has_min && value[k] < v->min) || (v->has_max && value[k] > v->max))
-            return fail(in, fmi2Error, "fmi2SetInteger: %s must be in [%.0f, %.0f], got %d",
-                        v->name, v->min, v->max, (int)value[k]);
-    }
-    if (nvr == 0) return fmi2OK;
-    return FORWARD(in, "fmi2SetInteger", inner.SetInteger(in->inner, vr, nvr, value));
+#define SETTER(Type, T, ctype) \
+fmi2Status fmi2Set##Type(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, \
+                         const ctype value[]) { \
+    fmi2Status st; \
+    Instance *in = enter(c, "fmi2Set" #Type, M_SET, &st); \
+    if (!in) return st; \
+    if (!check_sets(in, "fmi2Set" #Type, vr, nvr, value, T, &st)) return st; \
+    if (nvr == 0) return fmi2OK; \
+    return FORWARD(in, "fmi2Set" #Type, inner.Set##Type(in->inner, vr, nvr, value)); \
 }
-
-fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                          const fmi2Boolean value[]) {
-    fmi2Status st;
-    Instance *in = enter(c, "fmi2SetBoolean", M_SET, &st);
-    if (!in) return st;
-    if (!check_refs(in, "fmi2SetBoolean", vr, nvr, value, T_BOOLEAN, &st)) return st;
-    for (size_t k = 0; k < nvr; k++) {
-        const TsVar *v = var_of(vr[k]);
-        if (!check_settable(in, "fmi2SetBoolean", v, &st)) return st;
-        if (value[k] != fmi2True && value[k] != fmi2False)
-            return fail(in, fmi2Error, "fmi2SetBoolean: %s must be fmi2True (1) or fmi2False "
-                        "(0), got %d", v->name, (int)value[k]);
-    }
-    if (nvr == 0) return fmi2OK;
-    return FORWARD(in, "fmi2SetBoolean", inner.SetBoolean(in->inner, vr, nvr, value));
-}
-
-fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                         const fmi2String value[]) {
-    fmi2Status st;
-    Instance *in = enter(c, "fmi2SetString", M_SET, &st);
-    if (!in) return st;
-    if (!check_refs(in, "fmi2SetString", vr, nvr, value, T_STRING, &st)) return st;
-    for (size_t k = 0; k < nvr; k++) {
-        const TsVar *v = var_of(vr[k]);
-        if (!check_settable(in, "fmi2SetString", v, &st)) return st;
-        if (!value[k]) return fail(in, fmi2Error, "fmi2SetString: %s: value is NULL", v->name);
-    }
-    if (nvr == 0) return fmi2OK;
-    return FORWARD(in, "fmi2SetString", inner.SetString(in->inner, vr, nvr, value));
-}
+SETTER(Real, T_REAL, fmi2Real)
+SETTER(Integer, T_INTEGER, fmi2Integer)
+SETTER(Boolean, T_BOOLEAN, fmi2Boolean)
+SETTER(String, T_STRING, fmi2String)
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior) {
     char a[40], b[40];
