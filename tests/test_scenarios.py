@@ -244,7 +244,10 @@ def test_an_ssp_is_checked_as_strictly_as_a_toml_scenario(build_dir, tmp_path, c
 def test_a_path_that_cannot_be_written_is_a_message_and_debug_shows_the_traceback(tmp_path):
     r = tethersat("simulate", "--length-km", "60", "--mass-kg", "500", "--out", "/dev/null")
     assert r.returncode == 2 and "Traceback" not in r.stderr
-    assert "tethersat: error: File exists: /dev/null" in r.stderr
+    assert "tethersat: error: --out /dev/null: is a file, not a folder" in r.stderr
+    r = tethersat("simulate", "--length-km", "60", "--mass-kg", "500", "--out", "/proc/version/x")
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "tethersat: error: Not a directory: /proc/version/x" in r.stderr
     r = tethersat(
         "--debug", "simulate", "--length-km", "60", "--mass-kg", "500", "--out", "/dev/null"
     )

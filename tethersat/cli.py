@@ -131,6 +131,19 @@ def write_results_csv(path: Path, run) -> None:
     )
 
 
+def _claim(a, default: Path):
+    """The run's output folder (tethersat.outdir): --out as given (refused if it holds another
+    run's results, unless --force), or the first free one of default, default-2, ..."""
+    from .outdir import claim, fresh
+
+    if a.out is not None:
+        return claim(Path(a.out), a.force)
+    folder = fresh(default)
+    if folder != default and not getattr(a, "json", False):
+        print(f"{default} holds an earlier run: writing to {folder}", file=sys.stderr)
+    return claim(folder)
+
+
 def cmd_simulate(a) -> int:
     from .analysis import summary
     from .limits import MAX_ORBITS, MAX_POINTS_PER_RUN
@@ -143,18 +156,19 @@ def cmd_simulate(a) -> int:
     duration = orbit_duration_s(p, a.orbits)
     # bounded work: at most MAX_POINTS_PER_RUN output points
     _range("--output-step-s", a.output_step_s, duration / MAX_POINTS_PER_RUN, duration, "s")
-    run = simulate(
-        p,
-        orbits=a.orbits,
-        output_step_s=a.output_step_s,
-        internal_step_s=a.step_s,
-        perturbation_m=a.perturbation_m,
-    )
-    s = summary(run)
-    out = Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
-    write_results_csv(out / "results.csv", run)
-    (out / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
+    with _claim(a, Path("results") / "simulate") as folder:
+        out = folder.path
+        run = simulate(
+            p,
+            orbits=a.orbits,
+            output_step_s=a.output_step_s,
+            internal_step_s=a.step_s,
+            perturbation_m=a.perturbation_m,
+        )
+        s = summary(run)
+        write_results_csv(out / "results.csv", run)
+        (out / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
+        folder.failed = run.error is not None
     if a.json:
         print(json.dumps(s, indent=2))
     else:
@@ -223,9 +237,10 @@ def cmd_check(a) -> int:
 def cmd_run(a) -> int:
     from .cosim.run import run_scenario
 
-    with _scenario(a.file, a.build_dir) as sc:
-        out = Path(a.out or Path("results") / sc.name)
+    with _scenario(a.file, a.build_dir) as sc, _claim(a, Path("results") / sc.name) as folder:
+        out = folder.path
         summ = run_scenario(sc, out, progress=not a.json)
+        folder.failed = "error" in summ
     if a.json:
         print(json.dumps(summ, indent=2))
     else:
@@ -261,12 +276,12 @@ def cmd_sweep(a) -> int:
     if a.workers is not None and a.workers < 1:
         raise ScenarioError([f"--workers must be >= 1, got {a.workers}"])
     bar = Progress(not a.json)
-    if sw.mode == "batched":
-        records = run_batched(sw, progress=bar)
-    else:
-        records = run_fmu(sw, a.scheduler, a.workers or 2, progress=bar)
-    out = Path(a.out or Path("results") / f"sweep_{sw.scenario.name}")
-    files = write_outputs(sw, records, out)
+    with _claim(a, Path("results") / f"sweep_{sw.scenario.name}") as folder:
+        if sw.mode == "batched":
+            records = run_batched(sw, progress=bar)
+        else:
+            records = run_fmu(sw, a.scheduler, a.workers or 2, progress=bar)
+        files = write_outputs(sw, records, folder.path)
     if a.json:
         print(json.dumps(records, indent=1))
     else:
@@ -301,7 +316,17 @@ def parser() -> argparse.ArgumentParser:
     )
     _option(p, BY_NAME["internal_step_s"])
     p.add_argument("--output-step-s", type=float, default=10.0, help="output interval [s] (10)")
-    p.add_argument("--out", default="results/simulate", help="output folder (results/simulate)")
+    p.add_argument(
+        "--out",
+        default=None,
+        help="output folder (default: results/simulate, or results/simulate-2, ... "
+        "when it holds an earlier run)",
+    )
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="replace the results of another run in --out (refused otherwise)",
+    )
     p.set_defaults(func=cmd_simulate)
     p = sub.add_parser("reproduce", help="the paper's claims next to tethersat's values")
     p.add_argument("--json", action="store_true")
@@ -317,7 +342,16 @@ def parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_check)
     p = sub.add_parser("run", help="run a scenario (.toml) or SSP (.ssp) with the FMUs")
     p.add_argument("file")
-    p.add_argument("--out", default=None, help="output folder (results/<name>)")
+    p.add_argument(
+        "--out",
+        default=None,
+        help="output folder (default: results/<name>, or results/<name>-2, ...)",
+    )
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="replace the results of another run in --out (refused otherwise)",
+    )
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--build-dir", default="build", help="where our FMUs are built (build)")
     p.set_defaults(func=cmd_run)
@@ -338,7 +372,14 @@ def parser() -> argparse.ArgumentParser:
         default=None,
         help="workers of the LocalCluster (fmu mode, default 2)",
     )
-    p.add_argument("--out", default=None, help="output folder (results/sweep_<name>)")
+    p.add_argument(
+        "--out", default=None, help="output folder (default: results/sweep_<name>, or ...-2, ...)"
+    )
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="replace the results of another run in --out (refused otherwise)",
+    )
     p.add_argument("--json", action="store_true", help="print one record per grid point")
     p.add_argument("--build-dir", default="build", help="where our FMUs are built (build)")
     p.set_defaults(func=cmd_sweep)
