@@ -38,7 +38,6 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
-OUR_FMUS = FMU_NAMES
 TOP_KEYS = {
     "name": str,
     "description": str,
@@ -210,7 +209,7 @@ def _components(problems, f, path: Path, data, build_dir, build):
     fmu_names: dict[str, str | None] = {}
     components: list[Component] = []
     ours = sorted(
-        {str(c["fmu"]) for c in comps.values() if isinstance(c, dict) and c.get("fmu") in OUR_FMUS}
+        {str(c["fmu"]) for c in comps.values() if isinstance(c, dict) and c.get("fmu") in FMU_NAMES}
     )
     built = {}
     if ours and build:
@@ -227,7 +226,7 @@ def _components(problems, f, path: Path, data, build_dir, build):
         fmu = c.get("fmu")
         if not isinstance(fmu, str):
             continue
-        if fmu in OUR_FMUS:
+        if fmu in FMU_NAMES:
             fpath = built.get(fmu, Path(build_dir) / f"{fmu}.fmu")
             fmu_names[cname] = fmu
         else:
@@ -235,7 +234,7 @@ def _components(problems, f, path: Path, data, build_dir, build):
             fmu_names[cname] = None
             if fpath.suffix != ".fmu" or not fpath.exists():
                 problems.append(
-                    f"{where}.fmu: {fmu!r} is neither one of {', '.join(OUR_FMUS)} "
+                    f"{where}.fmu: {fmu!r} is neither one of {', '.join(FMU_NAMES)} "
                     f"nor an existing .fmu file"
                 )
                 continue
