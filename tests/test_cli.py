@@ -59,10 +59,10 @@ def test_simulate_writes_results_and_summary(tmp_path):
 @pytest.mark.parametrize(
     "args, needle",
     [
-        (["--length-km", "60", "--mass-kg", "0"], "--mass-kg must be in (0, 1e+06] kg, got 0.0"),
+        (["--length-km", "60", "--mass-kg", "0"], "--mass-kg must be in [1, 1e+06] kg, got 0.0"),
         (
             ["--length-km", "-1", "--mass-kg", "500"],
-            "--length-km must be in (0, 1000] km, got -1.0",
+            "--length-km must be in [0.1, 1000] km, got -1.0",
         ),
         (
             ["--length-km", "60", "--mass-kg", "500", "--ea-n", "-2"],

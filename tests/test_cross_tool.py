@@ -122,7 +122,7 @@ def test_c_host_sees_the_logged_error_of_a_bad_parameter(fmus, c_host, tmp_path)
         timeout=300,
     )
     assert r.returncode == 3  # the host's own clean failure exit
-    assert "[LOG 3] fmi2SetReal: m must be in (0, 1e+06] kg, got -1.0" in r.stderr
+    assert "[LOG 3] fmi2SetReal: m must be in [1, 1e+06] kg, got -1.0" in r.stderr
     assert "fmi2SetReal failed with status 3" in r.stderr  # fmi2Error, not fmi2Fatal
 
 

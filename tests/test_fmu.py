@@ -209,7 +209,7 @@ def test_bad_parameter_is_refused_when_set_with_its_name_value_and_range(fmus):
     sl.s.enterInitializationMode()
     with pytest.raises(FMICallException, match="error"):
         sl.s.setReal([sl.vr("m")], [-1.0])
-    assert "m must be in (0, 1e+06] kg, got -1.0" in sl.messages()
+    assert "m must be in [1, 1e+06] kg, got -1.0" in sl.messages()
     sl.s.exitInitializationMode()  # the default m stays: still usable
     assert sl.s.getReal([sl.vr("m")]) == [500.0]
 

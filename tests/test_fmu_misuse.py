@@ -131,8 +131,8 @@ def test_out_of_range_values_are_errors_naming_the_variable_value_and_range(buil
     ):
         assert st[k] == ERROR, k
     for needle in (
-        "m must be in (0, 1e+06] kg, got -1.0",
-        "m must be in (0, 1e+06] kg, got 0.0",
+        "m must be in [1, 1e+06] kg, got -1.0",
+        "m must be in [1, 1e+06] kg, got 0.0",
         "i must be in [0, 3.14159] rad, got 4.0",
         "rho must be in [0, inf] kg/m3, got nan",
         "drho_dh must be a finite number, got inf",

@@ -29,7 +29,7 @@ def tethersat(*args, cwd=None):
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])
 def test_every_scenario_checks_and_runs(path, build_dir, tmp_path):
-    r = tethersat("check", str(path), "--build-dir", str(build_dir))
+    r = tethersat("check", str(path))
     assert r.returncode == 0, r.stderr
     sc = load(path, build_dir)
     sc.stop_s = 1200.0  # shortened: 2 % of 11 orbits
@@ -154,7 +154,7 @@ def test_bad_scenario_files_name_file_key_and_problem(case, build_dir, tmp_path)
     with pytest.raises(ScenarioError) as exc:
         load(f, build_dir)
     assert any(needle in p and str(f) in p for p in exc.value.problems), exc.value.problems
-    r = tethersat("check", str(f), "--build-dir", str(build_dir))
+    r = tethersat("check", str(f))
     assert r.returncode == 2 and needle in r.stderr
     r = tethersat("run", str(f), "--build-dir", str(build_dir), "--out", str(tmp_path / "o"))
     assert r.returncode == 2 and not (tmp_path / "o").exists()
@@ -228,13 +228,13 @@ def _tampered_ssp(build_dir, tmp_path, edit) -> Path:
             lambda t: re.sub(
                 r'(<ssv:Parameter name="m">\s*<ssv:Real value=")[^"]+', r"\g<1>-1.0", t
             ),
-            "m must be in (0, 1e+06] kg, got -1.0",
+            "m must be in [1, 1e+06] kg, got -1.0",
         ),
     ],
 )
 def test_an_ssp_is_checked_as_strictly_as_a_toml_scenario(build_dir, tmp_path, case, edit, needle):
     bad = _tampered_ssp(build_dir, tmp_path, edit)
-    r = tethersat("check", str(bad), "--build-dir", str(build_dir))
+    r = tethersat("check", str(bad))
     assert r.returncode == 2, r.stdout
     assert needle in r.stderr and "Traceback" not in r.stderr
     listing = sorted(p.name for p in tmp_path.iterdir())

@@ -47,7 +47,7 @@ def test_every_option_of_the_schema_is_on_the_command_line_with_its_range():
     for p in PARAMS:
         if p.cli:
             assert p.cli in out, p.cli
-    assert "[km], in (0, 1000]" in out and "[deg], in [0, 180]" in out
+    assert "[km], in [0.1, 1000]" in out and "[deg], in [0, 180]" in out
 
 
 def test_a_rule_across_parameters_reads_in_each_surfaces_own_terms(tmp_path):

@@ -35,9 +35,11 @@ def summary(run: Run) -> dict:
         "tension_N": {"min": float(o["tension_N"].min()), "max": float(o["tension_N"].max())},
         "pitch_semi_axes": [th, thd],
         "duration_s": float(run.time_s[-1]),
-        "samples": int(len(run.time_s)),
+        "samples": int(run.samples or len(run.time_s)),
         "equilibrium_pitch_rad": float(run.eq.pitch_rad),
     }
+    if run.samples and run.samples > len(run.time_s):  # a long run: its kept rows are decimated
+        s["summary_from_samples"] = int(len(run.time_s))
     if run.error:
         s["error"] = run.error
     return s

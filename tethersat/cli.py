@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import signal
 import sys
-import tempfile
 from pathlib import Path
 
 
@@ -109,26 +109,32 @@ def cmd_linear(a) -> int:
     return 0
 
 
-def write_results_csv(path: Path, run) -> None:
-    """results.csv with the columns of `tethersat simulate` (SI)."""
+# the columns of `tethersat simulate`'s results.csv (SI, unit in the name)
+RESULT_COLUMNS = (
+    "pitch_rad",
+    "roll_rad",
+    "tension_N",
+    "x_m",
+    "y_m",
+    "z_m",
+    "u_m_s",
+    "v_m_s",
+    "w_m_s",
+    "altitude_m",
+)
+
+
+def _results_writer(csv, p):
+    """A simulate() sink: each chunk of (time, states) as rows of results.csv."""
     import numpy as np
 
-    cols = [
-        "pitch_rad",
-        "roll_rad",
-        "tension_N",
-        "x_m",
-        "y_m",
-        "z_m",
-        "u_m_s",
-        "v_m_s",
-        "w_m_s",
-        "altitude_m",
-    ]
-    data = np.column_stack([run.time_s] + [run.out[c] for c in cols])
-    np.savetxt(
-        path, data, delimiter=",", header="time_s," + ",".join(cols), comments="", fmt="%.17g"
-    )
+    from .simulation import outputs
+
+    def write(rows):
+        out = outputs(p, p.omega * rows[:, 0], rows[:, 1:])
+        csv(np.column_stack([rows[:, 0]] + [out[c] for c in RESULT_COLUMNS]))
+
+    return write
 
 
 def _claim(a, default: Path):
@@ -146,7 +152,9 @@ def _claim(a, default: Path):
 
 def cmd_simulate(a) -> int:
     from .analysis import summary
+    from .errors import ParameterError
     from .limits import MAX_ORBITS, MAX_POINTS_PER_RUN
+    from .record import CSVSink
     from .schema import BY_NAME
     from .simulation import orbit_duration_s, simulate
 
@@ -156,23 +164,32 @@ def cmd_simulate(a) -> int:
     duration = orbit_duration_s(p, a.orbits)
     # bounded work: at most MAX_POINTS_PER_RUN output points
     _range("--output-step-s", a.output_step_s, duration / MAX_POINTS_PER_RUN, duration, "s")
-    with _claim(a, Path("results") / "simulate") as folder:
+    with (
+        _claim(a, Path("results") / "simulate") as folder,
+        CSVSink(folder.path / "results.csv", ("time_s", *RESULT_COLUMNS)) as csv,
+    ):
         out = folder.path
-        run = simulate(
-            p,
-            orbits=a.orbits,
-            output_step_s=a.output_step_s,
-            internal_step_s=a.step_s,
-            perturbation_m=a.perturbation_m,
-        )
+        folder.failed = True  # until the summary is written
+        try:
+            run = simulate(
+                p,
+                orbits=a.orbits,
+                output_step_s=a.output_step_s,
+                internal_step_s=a.step_s,
+                perturbation_m=a.perturbation_m,
+                sink=_results_writer(csv, p),
+            )
+        except ParameterError as exc:
+            if exc.name != "perturbation_m":
+                raise
+            raise exc.renamed("--perturbation-m") from None
         s = summary(run)
-        write_results_csv(out / "results.csv", run)
         (out / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
         folder.failed = run.error is not None
     if a.json:
         print(json.dumps(s, indent=2))
     else:
-        print(f"{len(run.time_s)} samples to t = {run.time_s[-1]:.1f} s -> {out}/results.csv")
+        print(f"{s['samples']} samples to t = {run.time_s[-1]:.1f} s -> {out}/results.csv")
         for k, v in s.items():
             print(f"  {k}: {v}")
     if run.error:
@@ -211,21 +228,24 @@ def cmd_build(a) -> int:
 
 
 @contextlib.contextmanager
-def _scenario(path: str, build_dir: str):
-    """A scenario from a .toml file, or from a .ssp unpacked into a folder removed afterwards."""
+def _scenario(path: str, build_dir: str, build: bool = True):
+    """A scenario from a .toml file (our FMUs built into build_dir when needed, unless not
+    ``build``: checking needs only their tables), or from a .ssp unpacked into a folder removed
+    afterwards."""
     if path.endswith(".ssp"):
         from .cosim.ssp import load_ssp
+        from .scratch import scratch
 
-        with tempfile.TemporaryDirectory(prefix="tethersat_ssp_") as tmp:
-            yield load_ssp(Path(path), Path(tmp))
+        with scratch("ssp") as tmp:
+            yield load_ssp(Path(path), tmp)
         return
     from .cosim.scenario import load
 
-    yield load(path, build_dir)
+    yield load(path, build_dir, build)
 
 
 def cmd_check(a) -> int:
-    with _scenario(a.file, a.build_dir) as sc:
+    with _scenario(a.file, "build", build=False) as sc:
         print(
             f"{a.file}: ok ({len(sc.system.components)} components, "
             f"{len(sc.system.connections)} connections, stop {sc.stop_s:.6g} s, "
@@ -266,9 +286,7 @@ def cmd_sweep(a) -> int:
     from .cosim.sweep import load_sweep, run_batched, run_fmu, write_outputs
     from .errors import ScenarioError
 
-    sw = load_sweep(a.file, a.build_dir)
-    if a.mode:
-        sw.mode = a.mode
+    sw = load_sweep(a.file, a.build_dir, mode=a.mode)
     if (a.scheduler or a.workers) and sw.mode != "fmu":
         raise ScenarioError(
             [f"{a.file}: --scheduler and --workers need mode fmu (sweep.mode or --mode fmu)"]
@@ -338,7 +356,6 @@ def parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_build)
     p = sub.add_parser("check", help="check a scenario (.toml) or SSP (.ssp) file")
     p.add_argument("file")
-    p.add_argument("--build-dir", default="build", help="where our FMUs are built (build)")
     p.set_defaults(func=cmd_check)
     p = sub.add_parser("run", help="run a scenario (.toml) or SSP (.ssp) with the FMUs")
     p.add_argument("file")
@@ -390,6 +407,8 @@ def main(argv=None) -> int:
     from .errors import ScenarioError, TetherSatError
 
     args = parser().parse_args(argv)
+    # SIGTERM unwinds like Ctrl-C: scratch folders removed, the output folder marked INCOMPLETE
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
     try:
         return args.func(args)
     except ScenarioError as exc:  # every problem of a file, each with its file and key

@@ -13,3 +13,10 @@ MAX_INTERNAL_STEP_S = 600.0  # largest RK4 step [s]: ~1/9 of an orbit at 200 km
 MAX_STEPS_PER_ADVANCE = 1_000_000  # RK4 steps one FMU doStep (or one output step) may take
 MAX_POINTS_PER_RUN = 10_000_000  # communication or output points of one run
 MAX_ORBITS = 1000.0  # longest in-process run, in orbits of the reference circle
+MAX_GRID_POINTS = 1_000_000  # points of one batched sweep (its arrays stay below ~1 GB)
+MAX_FMU_GRID_POINTS = 100_000  # points of one fmu-mode sweep (a Dask task each)
+# archives we unpack (an FMU, an SSP): ours unpack to ~0.6 MB in ~40 entries; these bounds refuse
+# a zip bomb before a byte is written, and leave room for FMUs with large tables or binaries
+MAX_ARCHIVE_BYTES = 100_000_000  # sum of the entries' uncompressed sizes
+MAX_ARCHIVE_ENTRIES = 10_000
+KEEP_SAMPLES = 100_000  # rows a run keeps in memory for plots and summaries (tethersat.record)

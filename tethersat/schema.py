@@ -102,9 +102,8 @@ PARAMS = (
         "kg",
         "subsatellite mass",
         500.0,
-        0.0,
+        1.0,  # below ~1 kg the paper's groups overflow and no real subsatellite is that light
         1e6,
-        min_open=True,
         fmu={_T: ("m", _PAR)},
         cli="--mass-kg",
     ),
@@ -113,9 +112,8 @@ PARAMS = (
         "m",
         "unstretched tether length",
         100e3,
-        0.0,
+        100.0,  # a shorter tether is not the paper's problem, and its modes leave RK4's range
         1e6,
-        min_open=True,
         display_unit="km",
         fmu={_T: ("l_u", _PAR)},
         cli="--length-km",

@@ -19,6 +19,7 @@ from .errors import ParameterError, SimulationError
 from .frame import altitude_m, orbiter_offset, orbiter_velocity, state_scales_si
 from .integrate import rk4
 from .limits import (
+    KEEP_SAMPLES,
     MAX_INTERNAL_STEP_S,
     MAX_ORBITS,
     MAX_POINTS_PER_RUN,
@@ -26,6 +27,7 @@ from .limits import (
     MIN_INTERNAL_STEP_S,
 )
 from .params import SystemParams
+from .record import Recorder
 from .schema import DEFAULT_INTERNAL_STEP_S, PAPER_PERTURBATION_M, check_range
 from .stability import Equilibrium, equilibria
 
@@ -55,8 +57,13 @@ def initial_states(ps, atmosphere=None, perturbation_m=None):
     bad = ~(np.abs(dy) <= 0.5 * L)  # NaN fails too
     if bad.any():
         j = int(np.flatnonzero(bad)[0])
-        raise ParameterError(
-            f"perturbation_m must be in [-{0.5 * L[j]:g}, {0.5 * L[j]:g}] m, got {dy[j]!r}"
+        raise ParameterError.out_of_range(
+            "perturbation_m",
+            float(dy[j]),
+            -0.5 * L[j],
+            0.5 * L[j],
+            unit="m",
+            note="(at most half the tether length)",
         )
     eq = equilibria(ps, atmosphere or default_us76())
     e_Pi_l = np.array([p.eccentricity * p.Pi_l for p in ps])
@@ -252,6 +259,7 @@ class Run:
     rhs_evaluations: int = 0
     error: str | None = None  # set when the run stopped early; the arrays hold what was done
     out: dict = field(default_factory=dict)
+    samples: int | None = None  # rows the run made; more than len(time_s) when decimated
 
     def __post_init__(self):
         self.out = outputs(self.params, self.t, self.states)
@@ -271,12 +279,16 @@ def simulate(
     perturbation_m: float | None = None,
     atmosphere=None,
     state0=None,
+    sink: Callable[[np.ndarray], None] | None = None,
+    keep: int = KEEP_SAMPLES,
 ) -> Run:
     """Run the nonlinear model in-process from the docs/model.md initial state (or ``state0``).
 
     The output grid is t_k = k output_step_s; the last step is shortened to end at the duration.
     A failure mid-run (e.g. the subsatellite leaving the atmosphere table) ends the run early:
-    the result keeps what was computed and carries the reason in ``error``.
+    the result keeps what was computed and carries the reason in ``error``. Memory is bounded
+    (tethersat.record): ``sink`` receives every row (time [s], the six states [-]) in chunks as
+    the run goes; the Run keeps at most ``keep`` rows, evenly decimated, and the last.
     """
     atmosphere = atmosphere or default_us76()
     if perturbation_m is None:
@@ -300,7 +312,8 @@ def simulate(
         )
     prop = Propagator(p, s0, 0.0, atmosphere, internal_step_s)
     prop.steps_for(min(output_step_s, duration_s))  # refuse an unbounded step before running
-    times, states = [0.0], [prop.state]
+    rec = Recorder(7, sink, keep)
+    rec.add((0.0, *prop.state))
     error = None
     for k in range(n_out):
         t0 = k * output_step_s
@@ -312,6 +325,7 @@ def simulate(
         except ValueError as exc:  # atmosphere range and friends: keep what was computed
             error = f"at t={t0!r} s: {exc}"
             break
-        times.append(prop.time_s)
-        states.append(prop.state)
-    return Run(p, np.array(times), np.array(states), eq, prop.rhs_evaluations, error)
+        rec.add((prop.time_s, *prop.state))
+    rec.flush()
+    rows = rec.rows()
+    return Run(p, rows[:, 0], rows[:, 1:], eq, prop.rhs_evaluations, error, samples=rec.count)

@@ -101,7 +101,7 @@ def equilibria(ps: list[SystemParams], atmosphere) -> Equilibria:
         p = ps[int(np.flatnonzero(bad)[0])]
         raise SimulationError(
             f"no stationary equilibrium: drag exceeds the gravity gradient "
-            f"for length_m={p.length_m!r}, mass_kg={p.mass_kg!r}"
+            f"for a {p.length_m / 1e3:g} km tether and a {p.mass_kg:g} kg subsatellite"
         )
     for _ in range(64):  # 2^-64 of the bracket: to the last bit
         mid = 0.5 * (lo + hi)

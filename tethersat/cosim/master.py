@@ -17,8 +17,6 @@ bindings and accumulates time (docs/fmi-notes.md). This master:
 from __future__ import annotations
 
 import math
-import shutil
-import tempfile
 from ctypes import byref
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,6 +24,10 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import FMUError, ScenarioError
+from ..limits import KEEP_SAMPLES
+from ..record import Recorder
+from ..scratch import scratch
+from .archive import archive_problem
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
 
@@ -35,6 +37,7 @@ class Component:
     name: str
     fmu: Path
     parameters: dict = field(default_factory=dict)
+    ours: str | None = None  # one of tethersat's FMUs (FMU_NAMES): its tables describe it
 
 
 @dataclass(frozen=True)
@@ -60,6 +63,7 @@ class Result:
     data: dict  # "instance.variable" -> array
     error: str | None = None
     log: list = field(default_factory=list)  # (instance, status, message)
+    samples: int | None = None  # rows the run made; more than len(time_s) when decimated
 
     def __getitem__(self, key):
         return self.data[key]
@@ -78,20 +82,30 @@ def describe(fmu: Path):
 _MD_CACHE: dict = {}
 
 
+def variables(c: Component) -> dict:
+    """The component's variables by name, each with name, type, causality, unit, min and max:
+    of one of our FMUs from its tables (no build needed to check a scenario), of any other
+    from its model description."""
+    if c.ours is not None:
+        from ..fmu.tables import SPECS
+
+        return {v.name: v for v in SPECS[c.ours]}
+    return {v.name: v for v in describe(c.fmu).modelVariables}
+
+
 def check_system(system: System, where: str = "system", own=()) -> list[str]:
     """Every structural problem of a system, each naming its place: unknown variables,
     causality and type mismatches, inputs connected twice, unknown parameters. Parameter values
     are checked against the model description's min/max, except for the components in ``own``
     (ours: their exact rules, open bounds included, are checked by the caller, once)."""
     problems = []
-    mds = {}
+    mds: dict[str, dict] = {}
     for c in system.components:
         try:
-            mds[c.name] = describe(c.fmu)
+            mds[c.name] = vars_ = variables(c)
         except Exception as exc:  # missing or broken FMU file
             problems.append(f"{where}: component {c.name!r}: cannot read FMU {c.fmu}: {exc}")
             continue
-        vars_ = {v.name: v for v in mds[c.name].modelVariables}
         for pname in c.parameters:
             v = vars_.get(pname)
             if v is None:
@@ -111,7 +125,7 @@ def check_system(system: System, where: str = "system", own=()) -> list[str]:
                     problems.append(f"{where}: connection {con}: no component {inst!r}")
                 ends.append(None)
                 continue
-            v = next((x for x in mds[inst].modelVariables if x.name == var), None)
+            v = mds[inst].get(var)
             if v is None:
                 problems.append(f"{where}: connection {con}: {inst} has no variable {var!r}")
             elif v.causality != want:
@@ -393,16 +407,8 @@ class Master:
             if inst not in names:
                 problems.append(f"record {r!r}: no component {inst!r}")
             else:
-                v = next(
-                    (
-                        v
-                        for v in describe(
-                            next(c.fmu for c in system.components if c.name == inst)
-                        ).modelVariables
-                        if v.name == var
-                    ),
-                    None,
-                )
+                comp = next(c for c in system.components if c.name == inst)
+                v = variables(comp).get(var)
                 if v is None:
                     problems.append(f"record {r!r}: {inst} has no variable {var!r}")
                 elif v.type != "Real":
@@ -415,30 +421,41 @@ class Master:
         self.record = list(record or [])
         self.output_every = output_every
 
-    def run(self, stop_s: float, start_s: float = 0.0, progress=None) -> Result:
+    def run(
+        self,
+        stop_s: float,
+        start_s: float = 0.0,
+        progress=None,
+        sink=None,
+        keep: int = KEEP_SAMPLES,
+    ) -> Result:
         """Simulate from start_s to stop_s [s]; ``progress(k, n)`` is called after each step.
-        On an FMU failure the result holds what was computed and ``error`` says why."""
+        On an FMU failure the result holds what was computed and ``error`` says why. Memory is
+        bounded (tethersat.record): ``sink`` gets every recorded row (time, then
+        :meth:`columns`) in chunks as the run goes; the Result keeps at most ``keep`` rows."""
         log: list = []
-        times: list[float] = []
-        rows: list[list[float]] = []
+        order_rec = self.columns()
+        rec = Recorder(1 + len(order_rec), sink, keep)
         error = None
-        tmp = Path(tempfile.mkdtemp(prefix="tethersat_cosim_"))
         insts: dict[str, _Instance] = {}
-        try:
-            self._load(insts, tmp, log)
-            self._initialize(insts, start_s, stop_s)
-            times.append(start_s)
-            rows.append(self._sample(insts, start_s))
-            self._steps(insts, start_s, stop_s, times, rows, progress)
-        except FMUError as exc:
-            error = str(exc)
-        finally:
-            self._release(insts)
-            shutil.rmtree(tmp, ignore_errors=True)
-        order_rec = [f"{i}.{v}" for i, vs in self._record_groups() for v in vs]
-        table = np.array(rows, dtype=float).reshape(len(rows), len(order_rec))
-        data = {r: table[:, order_rec.index(r)] for r in self.record}
-        return Result(np.array(times), data, error, log)
+        with scratch("cosim") as tmp:
+            try:
+                self._load(insts, tmp, log)
+                self._initialize(insts, start_s, stop_s)
+                rec.add([start_s, *self._sample(insts, start_s)])
+                self._steps(insts, start_s, stop_s, rec, progress)
+            except FMUError as exc:
+                error = str(exc)
+            finally:
+                self._release(insts)
+                rec.flush()
+        table = rec.rows()
+        data = {r: table[:, 1 + order_rec.index(r)] for r in self.record}
+        return Result(table[:, 0], data, error, log, rec.count)
+
+    def columns(self) -> list[str]:
+        """The recorded variables in the order of the rows given to a sink (after time)."""
+        return [f"{i}.{v}" for i, vs in self._record_groups() for v in vs]
 
     def _load(self, insts: dict, tmp: Path, log: list) -> None:
         """Each FMU file extracted once; one instance object per component."""
@@ -448,6 +465,9 @@ class Master:
         for c in self.system.components:
             key = str(Path(c.fmu).resolve())
             if key not in unzipped:
+                bad = archive_problem(Path(c.fmu))
+                if bad:
+                    raise FMUError(f"{c.name}: {bad}")
                 unzipped[key] = extract(str(c.fmu), unzipdir=str(tmp / f"fmu{len(unzipped)}"))
         for c in self.system.components:
             insts[c.name] = _Instance(c, unzipped[str(Path(c.fmu).resolve())], log)
@@ -475,7 +495,7 @@ class Master:
         for stage in stages:
             self._exchange(stage, insts, t)
 
-    def _steps(self, insts, start_s, stop_s, times, rows, progress) -> None:
+    def _steps(self, insts, start_s, stop_s, rec: Recorder, progress) -> None:
         """t_k = t0 + k h from the step counter; Gauss-Seidel in dependency order, or Jacobi:
         every input from the outputs as they stand at t_k, all read before any is written
         (a direct-feedthrough output reflects the input it was last given)."""
@@ -500,11 +520,10 @@ class Master:
                 inst.do_step(t, h)
             t_next = t + h
             if (k + 1) % self.output_every == 0 or k == n - 1:
-                times.append(t_next)
-                row = []
+                row = [t_next]
                 for inst, port in sample:
                     row += inst.read(port, t_next)
-                rows.append(row)
+                rec.add(row)
             if progress is not None:
                 progress(k + 1, n)
 

@@ -4,16 +4,20 @@ from __future__ import annotations
 
 import html
 import json
+from dataclasses import replace
 from pathlib import Path
 
 from ..analysis import spectrum
-from ..simulation import pitch_rate
+from ..simulation import Run, pitch_rate
 
 
 def _plt():
     import matplotlib
 
     matplotlib.use("Agg")
+    # Agg renders a long path in pieces of this many vertices: a phase plane that loops over
+    # itself thousands of times then costs ~10 MB instead of ~100 MB while it is drawn
+    matplotlib.rcParams["agg.path.chunksize"] = 2000
     import matplotlib.pyplot as plt
 
     return plt
@@ -30,9 +34,24 @@ def _default_plots(sc):
     ]
 
 
+PLOT_SAMPLES = 20_000  # a figure 800 px wide shows no more; spectra keep a uniform grid
+
+
+def _thinned(res, run):
+    """The result and run at every k-th sample, k the smallest giving <= PLOT_SAMPLES."""
+    k = -(-len(res.time_s) // PLOT_SAMPLES)
+    if k <= 1:
+        return res, run
+    res = replace(res, time_s=res.time_s[::k], data={n: v[::k] for n, v in res.data.items()})
+    if run is not None:
+        run = Run(run.params, run.time_s[::k], run.states[::k], run.eq, samples=run.samples)
+    return res, run
+
+
 def plots(sc, res, run, lin, out: Path) -> list[tuple[str, str]]:
     """Write the PNGs; returns (file name, caption) pairs."""
     plt = _plt()
+    res, run = _thinned(res, run)
     images = []
     for j, spec in enumerate(sc.plots or _default_plots(sc)):
         kind = spec["kind"]
@@ -137,7 +156,7 @@ def write_report(sc, res, summ, lin, images, out: Path) -> Path:
 td,th{{border:1px solid #aaa;padding:2px 6px}}table{{border-collapse:collapse}}</style></head>
 <body><h1>{html.escape(sc.name)}</h1><p>{html.escape(sc.description)}</p>{err}
 <h2>Experiment</h2><p>stop {sc.stop_s:.6g} s, communication step {sc.step_s:g} s,
-{sc.algorithm}, {len(res.time_s)} samples.</p>
+{sc.algorithm}, {res.samples or len(res.time_s)} samples.</p>
 <h2>Components</h2><table><tr><th>instance</th><th>FMU</th><th>parameters</th></tr>{rows}</table>
 <h2>Connections</h2><ul>{cons}</ul>
 <h2>Linear stability</h2>{verdict or "<p>no TetherSat component</p>"}

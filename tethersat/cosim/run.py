@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 import json
 import sys
 from pathlib import Path
@@ -12,6 +11,7 @@ import numpy as np
 from ..analysis import summary as run_summary
 from ..atmosphere import default_us76
 from ..frame import state_scales_si
+from ..record import CSVSink
 from ..simulation import Run
 from ..stability import equilibrium, linear_analysis
 from .master import Master
@@ -47,7 +47,9 @@ def record_list(sc: Scenario) -> list[str]:
     return rec
 
 
-def simulate_scenario(sc: Scenario, progress: bool = False):
+def simulate_scenario(sc: Scenario, progress: bool = False, csv_path: Path | None = None):
+    """The scenario through the master; with ``csv_path``, every recorded row is written
+    there as the run goes (results.csv)."""
     master = Master(
         sc.system,
         sc.step_s,
@@ -55,7 +57,10 @@ def simulate_scenario(sc: Scenario, progress: bool = False):
         record=record_list(sc),
         output_every=sc.output_every,
     )
-    return master.run(sc.stop_s, progress=Progress(progress))
+    if csv_path is None:
+        return master.run(sc.stop_s, progress=Progress(progress))
+    with CSVSink(csv_path, ["time_s", *master.columns()]) as csv:
+        return master.run(sc.stop_s, progress=Progress(progress), sink=csv)
 
 
 def tether_run(sc: Scenario, res) -> Run | None:
@@ -65,23 +70,13 @@ def tether_run(sc: Scenario, res) -> Run | None:
     p, _ = tether_params(sc)
     scales = state_scales_si(p.length_m, p.omega)
     st = np.column_stack([res[f"{sc.tether}.{v}"] / s for v, s in zip("xyzuvw", scales)])
-    return Run(p, res.time_s, st, equilibrium(p, default_us76()))
-
-
-def write_csv(path: Path, res) -> None:
-    keys = list(res.data)
-    with open(path, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["time_s"] + keys)
-        for j, t in enumerate(res.time_s):
-            w.writerow([repr(float(t))] + [repr(float(res.data[k][j])) for k in keys])
+    return Run(p, res.time_s, st, equilibrium(p, default_us76()), samples=res.samples)
 
 
 def run_scenario(sc: Scenario, out: Path, progress: bool = True) -> dict:
     """Run, write everything into ``out``; returns the summary (with ``error`` on failure)."""
     out.mkdir(parents=True, exist_ok=True)
-    res = simulate_scenario(sc, progress)
-    write_csv(out / "results.csv", res)
+    res = simulate_scenario(sc, progress, out / "results.csv")
     run = tether_run(sc, res)
     summ = run_summary(run) if run is not None else {}
     if res.error:

@@ -27,10 +27,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..constants import PAPER_R0_M
-from ..errors import ScenarioError, TetherSatError
+from ..errors import FMUError, ScenarioError, TetherSatError
 from ..fmu.tables import FMU_NAMES
 from ..frame import orbit_rate_rad_s
 from ..limits import MAX_POINTS_PER_RUN
+from .archive import archive_problem
 from .master import ALGORITHMS, Component, Connection, System, check_system
 
 if sys.version_info >= (3, 11):
@@ -103,15 +104,21 @@ def _typed(problems, where, table, spec, required=()):
 
 
 def ensure_built(build_dir: Path, names) -> dict:
-    """Our FMUs in build_dir, built when missing or older than their sources."""
+    """Our FMUs in build_dir, built when missing or older than their sources; says so on
+    stderr, since it writes into the build folder (``--build-dir``, default ./build)."""
     from ..fmu.build import build_fmu, source_files
 
+    build_dir = Path(build_dir)
+    if build_dir.exists() and not build_dir.is_dir():
+        raise FMUError(f"--build-dir {build_dir}: is a file, not a folder")
     newest = max(p.stat().st_mtime for p in source_files())
     out = {}
     for n in names:
-        p = Path(build_dir) / f"{n}.fmu"
+        p = build_dir / f"{n}.fmu"
         if not p.exists() or p.stat().st_mtime < newest:
-            build_fmu(n, Path(build_dir))
+            why = "not built yet" if not p.exists() else "older than its sources"
+            print(f"tethersat: building {p} ({why})", file=sys.stderr)
+            build_fmu(n, build_dir)
         out[n] = p
     return out
 
@@ -132,6 +139,10 @@ def read_toml(path) -> tuple[dict, str]:
         return tomllib.loads(text), text
     except FileNotFoundError:
         raise ScenarioError([f"{path}: no such file"]) from None
+    except IsADirectoryError:
+        raise ScenarioError([f"{path}: is a folder, not a scenario file"]) from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError([f"{path}: not a text file (not UTF-8 at byte {exc.start})"]) from None
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError([f"{path}: not valid TOML: {exc}"]) from None
 
@@ -232,14 +243,18 @@ def _components(problems, f, path: Path, data, build_dir, build):
         else:
             fpath = (path.parent / fmu).resolve()
             fmu_names[cname] = None
-            if fpath.suffix != ".fmu" or not fpath.exists():
+            if fpath.suffix != ".fmu" or not fpath.is_file():
                 problems.append(
                     f"{where}.fmu: {fmu!r} is neither one of {', '.join(FMU_NAMES)} "
                     f"nor an existing .fmu file"
                 )
                 continue
+            bad = archive_problem(fpath)
+            if bad:
+                problems.append(f"{where}.fmu: {bad}")
+                continue
         params = c.get("parameters", {}) if isinstance(c.get("parameters"), dict) else {}
-        components.append(Component(cname, fpath, dict(params)))
+        components.append(Component(cname, fpath, dict(params), fmu_names[cname]))
     return components, fmu_names
 
 

@@ -9,7 +9,6 @@ plots) travels in an ``ssc:Annotation`` of type ``org.tethersat.experiment`` (JS
 from __future__ import annotations
 
 import json
-import tempfile
 import zipfile
 from pathlib import Path
 
@@ -17,6 +16,7 @@ from lxml import etree
 
 from ..errors import ScenarioError
 from ..fmu.tables import FMU_NAMES, UNITS
+from .archive import archive_problem
 from .master import Component, Connection, System, check_system, describe
 from .scenario import Scenario, check_physics, check_step_bounds
 
@@ -155,14 +155,18 @@ def _parse_value(el):
     return float(v)
 
 
-def load_ssp(path: Path, workdir: Path | None = None) -> Scenario:
-    """An SSP (from export_ssp or any SSP 1.0 with inline parameter values) as a Scenario."""
+def load_ssp(path: Path, workdir: Path) -> Scenario:
+    """An SSP (from export_ssp or any SSP 1.0 with inline parameter values) as a Scenario, its
+    files unpacked into workdir (the caller's scratch folder)."""
     path = Path(path)
+    bad = archive_problem(path)
+    if bad:
+        raise ScenarioError([bad])
     try:
         validate_ssp(path)
     except Exception as exc:
         raise ScenarioError([f"{path}: not a valid SSP 1.0 package: {exc}"]) from exc
-    workdir = Path(workdir or tempfile.mkdtemp(prefix="tethersat_ssp_"))
+    workdir = Path(workdir)
     with zipfile.ZipFile(path) as z:
         z.extractall(workdir)
     root = etree.parse(str(workdir / "SystemStructure.ssd")).getroot()
@@ -182,6 +186,10 @@ def load_ssp(path: Path, workdir: Path | None = None) -> Scenario:
             continue
         if not fmu.is_file():
             problems.append(f"{path}: component {name!r}: source {src!r} is not in the package")
+            continue
+        bad = archive_problem(fmu)
+        if bad:
+            problems.append(f"{path}: component {name!r}: source {src!r}: {bad.partition(': ')[2]}")
             continue
         params = {p.get("name"): _parse_value(p[0]) for p in c.findall(".//ssv:Parameter", NS)}
         comps.append(Component(name, fmu, params))

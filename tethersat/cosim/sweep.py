@@ -22,11 +22,11 @@ the scenario runs as it is, FMUs and couplings included.
 
 from __future__ import annotations
 
+import contextlib
 import csv
-import hashlib
 import itertools
 import json
-import tempfile
+import math
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -34,9 +34,11 @@ from typing import Any
 import numpy as np
 
 from ..atmosphere import default_us76
-from ..errors import ScenarioError, SimulationError
-from ..schema import BY_NAME
-from .master import Component, System
+from ..errors import ParameterError, ScenarioError, SimulationError
+from ..limits import MAX_FMU_GRID_POINTS, MAX_GRID_POINTS
+from ..schema import BY_NAME, check_range
+from ..scratch import scratch
+from .master import System, variables
 from .scenario import Scenario, from_data, read_toml, tether_params
 
 METRICS = ("delta_z_m", "delta_y_ratio", "routh_discriminant", "growth_rate_1_s")
@@ -68,27 +70,49 @@ class Sweep:
             params.update(
                 {k.partition(".")[2]: v for k, v in point.items() if k.partition(".")[0] == c.name}
             )
-            comps.append(Component(c.name, c.fmu, params))
+            comps.append(replace(c, parameters=params))
         return replace(self.scenario, system=System(comps, self.scenario.system.connections))
 
 
+def _number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
 def _axis(where, spec):
-    if (
-        isinstance(spec, list)
-        and spec
-        and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in spec)
-    ):
+    """The axis values, or an error naming the key: a list of finite numbers, or
+    {start, stop, num} with finite ends and 1 <= num <= MAX_GRID_POINTS."""
+    if isinstance(spec, list) and spec and all(_number(v) for v in spec):
+        if len(spec) > MAX_GRID_POINTS:
+            return None, f"{where}: {len(spec)} values, at most {MAX_GRID_POINTS} allowed"
         return [float(v) for v in spec], None
     if isinstance(spec, dict) and set(spec) == {"start", "stop", "num"}:
+        for k in ("start", "stop"):
+            if not _number(spec[k]):
+                return None, f"{where}.{k}: must be a finite number, got {spec[k]!r}"
         n = spec["num"]
-        if not (isinstance(n, int) and n >= 1):
-            return None, f"{where}.num: must be an integer >= 1, got {n!r}"
+        if not (isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= MAX_GRID_POINTS):
+            return None, f"{where}.num: must be an integer in [1, {MAX_GRID_POINTS}], got {n!r}"
         return [float(v) for v in np.linspace(spec["start"], spec["stop"], n)], None
-    return None, (f"{where}: expected a list of numbers or {{start, stop, num}}, got {spec!r}")
+    return None, (
+        f"{where}: expected a list of finite numbers or {{start, stop, num}}, got {spec!r}"
+    )
 
 
-def load_sweep(path, build_dir="build", build=True) -> Sweep:
-    """Read a sweep file; ScenarioError lists every problem with file and key."""
+def _in_range(where, v, values) -> str | None:
+    """The first grid value outside the variable's declared bounds, as a problem."""
+    lo = -math.inf if v.min is None else float(v.min)
+    hi = math.inf if v.max is None else float(v.max)
+    for x in values:
+        try:
+            check_range(where, x, lo, hi, low_open=getattr(v, "min_open", False), unit=v.unit or "")
+        except ParameterError as exc:
+            return str(exc)
+    return None
+
+
+def load_sweep(path, build_dir="build", build=True, mode: str | None = None) -> Sweep:
+    """Read a sweep file (``mode`` overrides its sweep.mode); ScenarioError lists every
+    problem with file and key."""
     path = Path(path)
     data, text = read_toml(path)
     f = str(path)
@@ -103,7 +127,7 @@ def load_sweep(path, build_dir="build", build=True) -> Sweep:
             )
         elif not isinstance(v, SWEEP_KEYS[k]):
             problems.append(f"{f}: sweep.{k}: expected {SWEEP_KEYS[k].__name__}, got {v!r}")
-    mode = sw.get("mode", "batched")
+    mode = mode or sw.get("mode", "batched")
     if mode not in MODES:
         problems.append(f"{f}: sweep.mode: must be one of {', '.join(MODES)}, got {mode!r}")
     metrics = sw.get("metrics", list(METRICS)) if isinstance(sw.get("metrics", []), list) else []
@@ -125,17 +149,24 @@ def load_sweep(path, build_dir="build", build=True) -> Sweep:
         if inst not in names or not var:
             problems.append(f'{where}: expected "component.parameter" of this scenario')
             continue
-        from .master import describe
-
-        v = next((v for v in describe(names[inst].fmu).modelVariables if v.name == var), None)
+        v = variables(names[inst]).get(var)
         if v is None or v.causality not in ("parameter", "input"):
             problems.append(f"{where}: {inst} has no parameter {var!r}")
             continue
         values, err = _axis(where, spec)
+        if err is None and v.type == "Real":
+            err = _in_range(where, v, values)
         if err:
             problems.append(err)
         else:
             grid[key] = values
+    n_points = math.prod(len(v) for v in grid.values())
+    limit = MAX_GRID_POINTS if mode == "batched" else MAX_FMU_GRID_POINTS
+    if n_points > limit:
+        problems.append(
+            f"{f}: sweep.grid: {n_points:.4g} points "
+            f"({' x '.join(str(len(v)) for v in grid.values())}), at most {limit} in {mode} mode"
+        )
     if mode == "batched" and sc.tether is None:
         problems.append(f"{f}: sweep.mode: batched needs a TetherSat component")
     if problems:
@@ -201,33 +232,24 @@ def run_batched(sweep: Sweep, progress=None) -> list[dict]:
 
 # --- fmu: co-simulations on Dask --------------------------------------------------------------
 
-_LOCAL_FMUS: dict = {}
-
-
-def _materialise(blobs: dict) -> dict:
-    """On a worker: the FMU files of this sweep, written once per worker process."""
-    paths = {}
-    for name, data in blobs.items():
-        digest = hashlib.sha256(data).hexdigest()[:16]
-        if digest not in _LOCAL_FMUS:
-            d = Path(tempfile.mkdtemp(prefix="tethersat_worker_"))
-            (d / name).write_bytes(data)
-            _LOCAL_FMUS[digest] = d / name
-        paths[name] = _LOCAL_FMUS[digest]
-    return paths
-
 
 def fmu_point_metrics(sc: Scenario, metrics, blobs) -> dict:
-    """One grid point as co-simulations (with a circular twin for delta_y_ratio)."""
+    """One grid point as co-simulations (with a circular twin for delta_y_ratio). ``blobs``
+    (file name -> bytes) are the FMU files when they travel with the task: written into a
+    scratch folder of this task, removed when it ends."""
+    if blobs is None:
+        return _point_metrics(sc, metrics)
+    with scratch("worker") as d:
+        for name, data in blobs.items():
+            (d / name).write_bytes(data)
+        comps = [replace(c, fmu=d / Path(c.fmu).name) for c in sc.system.components]
+        return _point_metrics(replace(sc, system=System(comps, sc.system.connections)), metrics)
+
+
+def _point_metrics(sc: Scenario, metrics) -> dict:
     from ..analysis import delta_y_e
     from .run import simulate_scenario, tether_run
 
-    if blobs is not None:
-        paths = _materialise(blobs)
-        comps = [
-            Component(c.name, paths[Path(c.fmu).name], c.parameters) for c in sc.system.components
-        ]
-        sc = replace(sc, system=System(comps, sc.system.connections))
     res = simulate_scenario(sc)
     if res.error:
         return {"error": res.error}
@@ -259,7 +281,7 @@ def _circular(sc: Scenario) -> Scenario:
             params["e0"] = 0.0
         if sc.fmu_names.get(c.name) == "TetherSat":
             params["e"] = 0.0
-        comps.append(Component(c.name, c.fmu, params))
+        comps.append(replace(c, parameters=params))
     return replace(sc, system=System(comps, sc.system.connections))
 
 
@@ -276,13 +298,19 @@ def run_fmu(
     sim_metrics = [m for m in sweep.metrics if m in ("delta_z_m", "delta_y_ratio")]
     fmus = {Path(c.fmu).name: Path(c.fmu).read_bytes() for c in sweep.scenario.system.components}
     cluster, own = None, client is None
+    stack = contextlib.ExitStack()
     if client is not None:
         pass
     elif scheduler:
         client = Client(scheduler)
     else:
+        tmp = stack.enter_context(scratch("dask"))  # the workers' scratch space, removed
         cluster = LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            local_directory=str(tmp),
         )
         client = Client(cluster)
     try:
@@ -306,6 +334,7 @@ def run_fmu(
             client.close()
         if cluster is not None:
             cluster.close()
+        stack.close()
     errors = [f"grid point {pt}: {r['error']}" for pt, r in zip(points, results) if "error" in r]
     if errors:
         raise ScenarioError(errors)

@@ -32,7 +32,6 @@ import shutil
 import subprocess
 import sys
 import sysconfig
-import tempfile
 import uuid
 import zipfile
 from importlib import resources
@@ -42,6 +41,7 @@ from lxml import etree
 
 from .. import __author__, __copyright__, __license__, __version__
 from ..errors import TetherSatError
+from ..scratch import scratch
 from . import docs
 from .tables import DEFAULT_EXPERIMENTS, DESCRIPTIONS, DISPLAY_UNITS, FMU_NAMES, SPECS, UNITS
 
@@ -441,8 +441,7 @@ def build_fmu(name: str, out_dir: Path) -> Path:
     if not sys.platform.startswith("linux"):
         raise BuildError("the FMUs' C front is built for Linux x86_64 only (see README)")
     out_dir.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(prefix="tethersat_build_") as tmpd:
-        tmp = Path(tmpd)
+    with scratch("build") as tmp:
         stage = _stage(tmp, name)
         dest = tmp / "out"
         cmd = [
