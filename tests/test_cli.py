@@ -76,7 +76,7 @@ def test_simulate_writes_results_and_summary(tmp_path):
             ["--length-km", "60", "--mass-kg", "500", "--inclination-deg", "181"],
             "--inclination-deg must be in [0, 180] deg, got 181.0",
         ),
-        (["--length-km", "130", "--mass-kg", "500"], "--length-km must be in (0, 118.275] km"),
+        (["--length-km", "130", "--mass-kg", "500"], "--length-km must be in [0.1, 118.275] km"),
         (
             ["--length-km", "60", "--mass-kg", "500", "--orbits", "0"],
             "--orbits must be in (0, 1000]",

@@ -221,7 +221,7 @@ def test_too_long_tether_fails_initialization(fmus):
     sl.inst.set("l_u", 200e3, 0.0)
     with pytest.raises(FMICallException):
         sl.s.exitInitializationMode()
-    assert "l_u must be in (0, 118275] m for this orbit and tether" in sl.messages()
+    assert "l_u must be in [100, 118275] m for this orbit and tether" in sl.messages()
 
 
 @pytest.mark.parametrize(

@@ -141,7 +141,7 @@ BAD = {
     "physics": (
         '[experiment]\nstop_s = 100\nstep_s = 10\n[components.t]\nfmu = "TetherSat"\n'
         "parameters = { l_u = 150e3 }\n",
-        "components.t.parameters: l_u must be in (0, 118275] m for this orbit and tether",
+        "components.t.parameters: l_u must be in [100, 118275] m for this orbit and tether",
     ),
 }
 

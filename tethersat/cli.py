@@ -156,7 +156,7 @@ def cmd_simulate(a) -> int:
     from .limits import MAX_ORBITS, MAX_POINTS_PER_RUN
     from .record import CSVSink
     from .schema import BY_NAME
-    from .simulation import orbit_duration_s, simulate
+    from .simulation import initial_state, orbit_duration_s, simulate
 
     p = _params(a)
     _range("--orbits", a.orbits, 0.0, MAX_ORBITS, low_open=True)
@@ -164,25 +164,26 @@ def cmd_simulate(a) -> int:
     duration = orbit_duration_s(p, a.orbits)
     # bounded work: at most MAX_POINTS_PER_RUN output points
     _range("--output-step-s", a.output_step_s, duration / MAX_POINTS_PER_RUN, duration, "s")
+    try:  # the initial state's own rule (the offset and the tether), before anything is written
+        initial_state(p, perturbation_m=a.perturbation_m)
+    except ParameterError as exc:
+        if exc.name != "perturbation_m":
+            raise
+        raise exc.renamed("--perturbation-m") from None
     with (
         _claim(a, Path("results") / "simulate") as folder,
         CSVSink(folder.path / "results.csv", ("time_s", *RESULT_COLUMNS)) as csv,
     ):
         out = folder.path
         folder.failed = True  # until the summary is written
-        try:
-            run = simulate(
-                p,
-                orbits=a.orbits,
-                output_step_s=a.output_step_s,
-                internal_step_s=a.step_s,
-                perturbation_m=a.perturbation_m,
-                sink=_results_writer(csv, p),
-            )
-        except ParameterError as exc:
-            if exc.name != "perturbation_m":
-                raise
-            raise exc.renamed("--perturbation-m") from None
+        run = simulate(
+            p,
+            orbits=a.orbits,
+            output_step_s=a.output_step_s,
+            internal_step_s=a.step_s,
+            perturbation_m=a.perturbation_m,
+            sink=_results_writer(csv, p),
+        )
         s = summary(run)
         (out / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
         folder.failed = run.error is not None
@@ -218,10 +219,12 @@ def cmd_reproduce(a) -> int:
 
 
 def cmd_build(a) -> int:
-    from .fmu.build import build_fmus
+    from .fmu.build import BuildError, build_fmus
     from .fmu.tables import FMU_NAMES
 
     names = a.names or list(FMU_NAMES)
+    if Path(a.out).exists() and not Path(a.out).is_dir():
+        raise BuildError(f"--out {a.out}: is a file, not a folder")
     for path in build_fmus(Path(a.out), names):
         print(f"built {path}")
     return 0

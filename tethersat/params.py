@@ -63,9 +63,9 @@ class SystemParams:
             raise ParameterError.out_of_range(
                 "length_m",
                 self.length_m,
-                0.0,
+                BY_NAME["length_m"].min or 0.0,
                 self.max_length_m,
-                low_open=True,
+                low_open=BY_NAME["length_m"].min_open,
                 unit="m",
                 note=f"for this orbit and tether (the subsatellite would sit at {low / 1e3:.1f} "
                 f"to {high / 1e3:.1f} km; the atmosphere model holds in "

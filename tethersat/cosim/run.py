@@ -41,10 +41,14 @@ class Progress:
 
 
 def record_list(sc: Scenario) -> list[str]:
+    """What a run records: the scenario's record, the tether's state and outputs, and every
+    plotted variable."""
     rec = list(sc.record)
     if sc.tether:
-        rec += [f"{sc.tether}.{v}" for v in TETHER_VARS if f"{sc.tether}.{v}" not in rec]
-    return rec
+        rec += [f"{sc.tether}.{v}" for v in TETHER_VARS]
+    for pl in sc.plots:
+        rec += pl.get("variables", [])
+    return list(dict.fromkeys(rec))
 
 
 def simulate_scenario(sc: Scenario, progress: bool = False, csv_path: Path | None = None):

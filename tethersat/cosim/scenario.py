@@ -27,12 +27,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..constants import PAPER_R0_M
-from ..errors import FMUError, ScenarioError, TetherSatError
+from ..errors import FMUError, ParameterError, ScenarioError, TetherSatError
 from ..fmu.tables import FMU_NAMES
 from ..frame import orbit_rate_rad_s
-from ..limits import MAX_POINTS_PER_RUN
+from ..limits import MAX_ORBITS, MAX_POINTS_PER_RUN
+from ..schema import check_range
 from .archive import archive_problem
-from .master import ALGORITHMS, Component, Connection, System, check_system
+from .master import ALGORITHMS, Component, Connection, System, check_system, variables
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -186,10 +187,18 @@ def from_data(data: dict, text: str, path, build_dir="build", build=True) -> Sce
     stop_s, step_s, algorithm, output_every = _experiment(problems, f, exp, system, fmu_names)
     if problems:
         raise ScenarioError(problems)
-    names = {c.name for c in components}
+    by_name = {c.name: c for c in components}
     for ref in record:
-        if ref.partition(".")[0] not in names:
+        if ref.partition(".")[0] not in by_name:
             problems.append(f"{f}: record: no component {ref.partition('.')[0]!r} in {ref!r}")
+    for j, pl in enumerate(plots):  # a plotted variable is recorded: it must exist and be Real
+        for ref in pl.get("variables", []) if isinstance(pl.get("variables"), list) else []:
+            inst, _, var = str(ref).partition(".")
+            v = variables(by_name[inst]).get(var) if inst in by_name else None
+            if v is None or v.type != "Real":
+                problems.append(
+                    f"{f}: plots[{j}].variables: {ref!r} is no Real variable of this scenario"
+                )
     if problems:
         raise ScenarioError(problems)
     return Scenario(
@@ -289,7 +298,7 @@ def _plots(problems, f, data) -> list[dict]:
 
 def _experiment(problems, f, exp, system, fmu_names) -> tuple[float, float, str, int]:
     """The stop time, the communication step (bounded work), the algorithm, output_every."""
-    stop_s = _stop(problems, f, exp, system.components)
+    stop_s = stop_time(problems, f, exp, system.components)
     step_s = exp.get("step_s", 10.0)
     if isinstance(step_s, (int, float)) and not (0 < step_s and math.isfinite(step_s)):
         problems.append(f"{f}: experiment.step_s: must be > 0 s, got {step_s!r}")
@@ -313,28 +322,36 @@ def _experiment(problems, f, exp, system, fmu_names) -> tuple[float, float, str,
     return float(stop_s), step, algorithm, output_every
 
 
-def _stop(problems, f, exp, components) -> float:
+def stop_time(problems, f, exp, components) -> float:
+    """The stop time [s]: stop_s, or stop_orbits of the reference circle; at most MAX_ORBITS
+    orbits either way (bounded work, the same as `tethersat simulate`)."""
     has_o, has_s = "stop_orbits" in exp, "stop_s" in exp
     if has_o == has_s:
         problems.append(f"{f}: experiment: give exactly one of stop_orbits and stop_s")
         return 0.0
-    if has_s:
-        v = exp["stop_s"]
-        if isinstance(v, (int, float)) and not (v > 0 and math.isfinite(v)):
-            problems.append(f"{f}: experiment.stop_s: must be a finite number > 0 s, got {v!r}")
-            return 0.0
-        return float(v) if isinstance(v, (int, float)) else 0.0
-    v = exp["stop_orbits"]
-    if isinstance(v, (int, float)) and not (v > 0 and math.isfinite(v)):
-        problems.append(f"{f}: experiment.stop_orbits: must be a finite number > 0, got {v!r}")
-        return 0.0
-    r0s = {c.parameters["R0"] for c in components if "R0" in c.parameters}
+    r0s = {
+        c.parameters["R0"]
+        for c in components
+        if isinstance(c.parameters.get("R0"), (int, float))  # others: reported by their check
+    }
     r0 = exp.get("orbit_radius_m", r0s.pop() if len(r0s) == 1 else PAPER_R0_M)
     if len(r0s) > 1 and "orbit_radius_m" not in exp:
         problems.append(f"{f}: experiment: components disagree on R0; set orbit_radius_m")
-    if not isinstance(v, (int, float)) or not isinstance(r0, (int, float)) or r0 <= 0:
+    if not isinstance(r0, (int, float)) or not r0 > 0:
         return 0.0
-    return 2.0 * math.pi * v / orbit_rate_rad_s(r0)
+    period = 2.0 * math.pi / orbit_rate_rad_s(r0)
+    key, v = ("stop_s", exp["stop_s"]) if has_s else ("stop_orbits", exp["stop_orbits"])
+    if not isinstance(v, (int, float)):
+        return 0.0  # its type is reported by the key table
+    scale, unit = (1.0, "s") if has_s else (period, "")
+    try:
+        check_range(
+            f"{f}: experiment.{key}", v, 0.0, MAX_ORBITS * period / scale, low_open=True, unit=unit
+        )
+    except ParameterError as exc:
+        problems.append(f"{exc} (at most {MAX_ORBITS:g} orbits)")
+        return 0.0
+    return float(v) * scale
 
 
 def check_physics(f, system, fmu_names) -> list[str]:

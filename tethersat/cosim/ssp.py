@@ -18,7 +18,7 @@ from ..errors import ScenarioError
 from ..fmu.tables import FMU_NAMES, UNITS
 from .archive import archive_problem
 from .master import Component, Connection, System, check_system, describe
-from .scenario import Scenario, check_physics, check_step_bounds
+from .scenario import Scenario, check_physics, check_step_bounds, stop_time
 
 
 def _finite(v) -> float | None:
@@ -215,6 +215,8 @@ def load_ssp(path: Path, workdir: Path) -> Scenario:
             f"{path}: DefaultExperiment/stopTime must be a finite number > 0 s, got "
             f"{None if exp is None else exp.get('stopTime')!r}"
         )
+    else:  # the scenario's bound on the duration
+        stop_time(problems, f"{path}: DefaultExperiment", {"stop_s": stop}, comps)
     meta = {
         "step_s": 10.0,
         "algorithm": "gauss-seidel",

@@ -39,7 +39,7 @@ from ..limits import MAX_FMU_GRID_POINTS, MAX_GRID_POINTS
 from ..schema import BY_NAME, check_range
 from ..scratch import scratch
 from .master import System, variables
-from .scenario import Scenario, from_data, read_toml, tether_params
+from .scenario import Scenario, ensure_built, from_data, read_toml, tether_params
 
 METRICS = ("delta_z_m", "delta_y_ratio", "routh_discriminant", "growth_rate_1_s")
 MODES = ("batched", "fmu")
@@ -110,9 +110,10 @@ def _in_range(where, v, values) -> str | None:
     return None
 
 
-def load_sweep(path, build_dir="build", build=True, mode: str | None = None) -> Sweep:
+def load_sweep(path, build_dir="build", mode: str | None = None) -> Sweep:
     """Read a sweep file (``mode`` overrides its sweep.mode); ScenarioError lists every
-    problem with file and key."""
+    problem with file and key. Nothing is built: fmu mode builds our FMUs into build_dir when
+    it runs (:func:`run_fmu`), batched mode never needs them."""
     path = Path(path)
     data, text = read_toml(path)
     f = str(path)
@@ -139,7 +140,7 @@ def load_sweep(path, build_dir="build", build=True, mode: str | None = None) -> 
     if not raw:
         problems.append(f"{f}: sweep.grid: at least one axis is needed")
     try:
-        sc = from_data(data, text, path, build_dir, build)
+        sc = from_data(data, text, path, build_dir, build=False)
     except ScenarioError as exc:
         raise ScenarioError(problems + exc.problems) from None
     names = {c.name: c for c in sc.system.components}
@@ -296,6 +297,9 @@ def run_fmu(
 
     points = sweep.points()
     sim_metrics = [m for m in sweep.metrics if m in ("delta_z_m", "delta_y_ratio")]
+    ours = [c for c in sweep.scenario.system.components if c.ours is not None]
+    if ours:  # into the build folder the scenario names them in
+        ensure_built(Path(ours[0].fmu).parent, sorted({c.ours for c in ours}))
     fmus = {Path(c.fmu).name: Path(c.fmu).read_bytes() for c in sweep.scenario.system.components}
     cluster, own = None, client is None
     stack = contextlib.ExitStack()
