@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import kernel
 from .atmosphere import default_us76
 from .dynamics import Coefficients, no_air
 from .errors import AtmosphereRangeError, ParameterError, SimulationError
@@ -68,6 +69,19 @@ def simulate_batch(
     k = Coefficients.stack(ps)
     delta = atmosphere.delta_array if any(p.aero for p in ps) else no_air
     s0, _ = initial_states(ps, atmosphere, perturbation_m)
+    if kernel.load():
+        return _compiled(
+            ps,
+            k,
+            omega,
+            s0,
+            duration_s,
+            output_step_s,
+            internal_step_s,
+            atmosphere,
+            keep_states,
+            progress,
+        )
     state = tuple(s0[:, j].copy() for j in range(6))
     y0, z0 = s0[:, 1].copy(), s0[:, 2].copy()
     dz = np.zeros(len(ps))
@@ -109,3 +123,71 @@ def simulate_batch(
     return BatchRun(
         ps, np.array(times), np.array(kept) if keep_states else None, dz, dye, steps * len(ps)
     )
+
+
+# points per call of the compiled kernel: progress is reported between chunks
+CHUNK_POINTS = 256
+
+
+def _compiled(
+    ps, k, omega, s0, duration_s, output_step_s, internal_step_s, atmosphere, keep_states, progress
+) -> BatchRun:
+    """simulate_batch by tethersat.kernel.run_batch: the points in parallel on every core."""
+    N = len(ps)
+    n_out = math.ceil(duration_s / output_step_s - 1e-9)
+    K = kernel.coefficients(k)
+    kind, ap, coef = kernel.atmosphere_form(atmosphere, any(p.aero for p in ps))
+    if kind != kernel.NO_AIR and not all(p.aero for p in ps):
+        raise ParameterError("a batch needs aero on for every point or for none")
+    states = np.ascontiguousarray(s0, dtype=float)
+    dz, dye = np.zeros(N), np.zeros(N)
+    status, fail_k, fail_h = np.zeros(N, np.int64), np.zeros(N, np.int64), np.zeros(N)
+    kept = np.zeros((n_out + 1, N, 6) if keep_states else (0, N, 6))
+    for a in range(0, N, CHUNK_POINTS):
+        b = min(N, a + CHUNK_POINTS)
+        kernel.run_batch(
+            states[a:b],
+            K[a:b],
+            omega,
+            output_step_s,
+            duration_s,
+            internal_step_s,
+            n_out,
+            kind,
+            ap,
+            coef,
+            dz[a:b],
+            dye[a:b],
+            status[a:b],
+            fail_k[a:b],
+            fail_h[a:b],
+            kept[:, a:b] if keep_states else kept[:, :0],
+        )
+        if progress is not None:
+            progress(b, N)
+    bad = np.flatnonzero(status != kernel.OK)
+    if len(bad):
+        j = int(bad[0])
+        p, t0 = ps[j], float(fail_k[j]) * output_step_s
+        if status[j] == kernel.NON_FINITE:
+            raise SimulationError(f"point {j}: its state became non-finite", index=j)
+        try:
+            atmosphere.delta(float(fail_h[j]))
+            reason = f"altitude {float(fail_h[j])!r} m"
+        except AtmosphereRangeError as exc:
+            reason = str(exc)
+        raise SimulationError(
+            f"point {j} (length_m={p.length_m!r}, mass_kg={p.mass_kg!r}, "
+            f"eccentricity={p.eccentricity!r}, inclination_rad={p.inclination_rad!r}) left "
+            f"the atmosphere's range in the step from t={t0!r} s: {reason}",
+            index=j,
+        )
+    times = np.minimum(np.arange(n_out + 1) * output_step_s, duration_s)
+    steps = sum(
+        max(
+            1,
+            math.ceil(min(output_step_s, duration_s - j * output_step_s) / internal_step_s - 1e-9),
+        )
+        for j in range(n_out)
+    )
+    return BatchRun(ps, times, kept if keep_states else None, dz, dye, steps * N)

@@ -290,16 +290,12 @@ def cmd_sweep(a) -> int:
     from .errors import ScenarioError
 
     sw = load_sweep(a.file, a.build_dir, mode=a.mode)
-    if (a.scheduler or a.workers) and sw.mode != "fmu":
-        raise ScenarioError(
-            [f"{a.file}: --scheduler and --workers need mode fmu (sweep.mode or --mode fmu)"]
-        )
     if a.workers is not None and a.workers < 1:
         raise ScenarioError([f"--workers must be >= 1, got {a.workers}"])
     bar = Progress(not a.json)
     with _claim(a, Path("results") / f"sweep_{sw.scenario.name}") as folder:
         if sw.mode == "batched":
-            records = run_batched(sw, progress=bar)
+            records = run_batched(sw, progress=bar, scheduler=a.scheduler, workers=a.workers)
         else:
             records = run_fmu(sw, a.scheduler, a.workers or 2, progress=bar)
         files = write_outputs(sw, records, folder.path)
@@ -385,12 +381,18 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--mode", choices=("batched", "fmu"), default=None, help="override the file's sweep.mode"
     )
-    p.add_argument("--scheduler", default=None, help="Dask scheduler address (fmu mode)")
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        help="Dask scheduler address, e.g. tcp://10.0.0.5:8786 (batched: chunks of the grid; "
+        "fmu: one task per point)",
+    )
     p.add_argument(
         "--workers",
         type=int,
         default=None,
-        help="workers of the LocalCluster (fmu mode, default 2)",
+        help="workers of a LocalCluster (fmu mode: default 2; batched mode: without it or "
+        "--scheduler the grid runs in-process on every core)",
     )
     p.add_argument(
         "--out", default=None, help="output folder (default: results/sweep_<name>, or ...-2, ...)"

@@ -190,9 +190,57 @@ def _params_of(sweep: Sweep, points):
     return out
 
 
-def run_batched(sweep: Sweep, progress=None) -> list[dict]:
-    """Every grid point in one array pass of the core (see the module docstring)."""
+DASK_CHUNK_POINTS = 250  # points per Dask task in batched mode (one compiled pass each)
+
+
+def batch_chunk(ps, kw) -> tuple:
+    """On a worker: one compiled batched pass over ps; (delta_z_m, delta_y_e, steps)."""
     from ..batch import simulate_batch
+
+    run = simulate_batch(ps, **kw)
+    return run.delta_z_m, run.delta_y_e, run.trajectory_steps
+
+
+def _batched_runs(ps, kw, progress, scheduler, workers, client):
+    """(delta_z_m, delta_y_e, trajectory steps) of every point: one in-process pass on all
+    cores, or chunks of DASK_CHUNK_POINTS on a Dask cluster when one is asked for."""
+    from ..batch import simulate_batch
+
+    if scheduler is None and workers is None and client is None:
+        run = simulate_batch(ps, progress=progress, **kw)
+        return run.delta_z_m, run.delta_y_e, run.trajectory_steps
+    from dask.distributed import as_completed
+
+    starts = list(range(0, len(ps), DASK_CHUNK_POINTS))
+    parts: dict[int, tuple] = {}
+    with dask_client(scheduler, workers, client) as cl:
+        futures = {
+            cl.submit(batch_chunk, ps[a : a + DASK_CHUNK_POINTS], kw, pure=False): a for a in starts
+        }
+        for done, fut in enumerate(as_completed(futures), start=1):
+            a = futures[fut]
+            try:
+                parts[a] = fut.result()
+            except SimulationError as exc:  # the index within the chunk -> within the grid
+                raise SimulationError(
+                    str(exc), index=None if exc.index is None else a + exc.index
+                ) from exc
+            if progress is not None:
+                progress(done, len(starts))
+    ordered = [parts[a] for a in starts]
+    return (
+        np.concatenate([p[0] for p in ordered]),
+        np.concatenate([p[1] for p in ordered]),
+        sum(p[2] for p in ordered),
+    )
+
+
+def run_batched(
+    sweep: Sweep, progress=None, scheduler=None, workers=None, client=None
+) -> list[dict]:
+    """Every grid point by the compiled batched core (see the module docstring): in-process on
+    all cores, or in chunks over a Dask cluster (``client``, ``scheduler`` or a LocalCluster
+    of ``workers``)."""
     from ..stability import linear_analyses
 
     points = sweep.points()
@@ -213,17 +261,18 @@ def run_batched(sweep: Sweep, progress=None) -> list[dict]:
             internal_step_s=internal,
             perturbation_m=dy0,
         )
+        where_ = (scheduler, workers, client)
         try:
-            run = simulate_batch(ps, progress=progress, **kw)
+            dz, dye, steps = _batched_runs(ps, kw, progress, *where_)
+            if "delta_y_ratio" in sweep.metrics:
+                circ = [p.with_(eccentricity=0.0) for p in ps]
+                out["delta_y_ratio"] = dye / _batched_runs(circ, kw, None, *where_)[1]
         except SimulationError as exc:  # name the grid point, not only its index
             j = exc.index
             where = f"grid point {points[j]}" if j is not None else "a grid point"
             raise ScenarioError([f"{sweep.path}: {where}: {exc}"]) from exc
-        out["delta_z_m"] = run.delta_z_m
-        if "delta_y_ratio" in sweep.metrics:
-            circ = simulate_batch([p.with_(eccentricity=0.0) for p in ps], **kw)
-            out["delta_y_ratio"] = run.delta_y_e / circ.delta_y_e
-        out["_trajectory_steps"] = run.trajectory_steps
+        out["delta_z_m"] = dz
+        out["_trajectory_steps"] = steps
     if {"routh_discriminant", "growth_rate_1_s"} & set(sweep.metrics):
         la = linear_analyses(ps, default_us76())
         out["routh_discriminant"] = la.routh
@@ -286,12 +335,43 @@ def _circular(sc: Scenario) -> Scenario:
     return replace(sc, system=System(comps, sc.system.connections))
 
 
+@contextlib.contextmanager
+def dask_client(scheduler: str | None = None, workers: int | None = 2, client=None):
+    """``client`` if given, else a Client of the scheduler at ``scheduler``, else of a
+    LocalCluster of ``workers`` single-threaded processes whose scratch space is removed
+    afterwards; closed on exit when made here."""
+    from dask.distributed import Client, LocalCluster
+
+    if client is not None:
+        yield client
+        return
+    if scheduler:
+        with Client(scheduler) as cl:
+            yield cl
+        return
+    with scratch("dask") as tmp:
+        # one compiled-kernel thread per worker process: the processes are the parallelism
+        cluster = LocalCluster(
+            n_workers=workers or 2,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            local_directory=str(tmp),
+            env={"NUMBA_NUM_THREADS": "1"},
+        )
+        try:
+            with Client(cluster) as cl:
+                yield cl
+        finally:
+            cluster.close()
+
+
 def run_fmu(
     sweep: Sweep, scheduler: str | None = None, workers: int = 2, progress=None, client=None
 ) -> list[dict]:
     """Every grid point as FMU co-simulations on a Dask cluster: ``client`` if given, else a
     scheduler at ``scheduler``, else a LocalCluster of ``workers`` processes."""
-    from dask.distributed import Client, LocalCluster, as_completed
+    from dask.distributed import as_completed
 
     from ..stability import linear_analyses
 
@@ -301,30 +381,14 @@ def run_fmu(
     if ours:  # into the build folder the scenario names them in
         ensure_built(Path(ours[0].fmu).parent, sorted({c.ours for c in ours}))
     fmus = {Path(c.fmu).name: Path(c.fmu).read_bytes() for c in sweep.scenario.system.components}
-    cluster, own = None, client is None
-    stack = contextlib.ExitStack()
-    if client is not None:
-        pass
-    elif scheduler:
-        client = Client(scheduler)
-    else:
-        tmp = stack.enter_context(scratch("dask"))  # the workers' scratch space, removed
-        cluster = LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            local_directory=str(tmp),
-        )
-        client = Client(cluster)
-    try:
-        results: list[dict] = [{} for _ in points]
-        if sim_metrics:
+    results: list[dict] = [{} for _ in points]
+    if sim_metrics:
+        with dask_client(scheduler, workers, client) as cl:
             # the FMU files travel with the tasks (a worker writes them once): no shared disk
             # needed. (Scattered data was lost between two sweeps on one client, seen with
             # distributed 2026.11.)
             futures = {
-                client.submit(
+                cl.submit(
                     fmu_point_metrics, sweep.scenario_at(pt), sim_metrics, fmus, pure=False
                 ): j
                 for j, pt in enumerate(points)
@@ -333,12 +397,6 @@ def run_fmu(
                 results[futures[fut]] = fut.result()
                 if progress is not None:
                     progress(done, len(points))
-    finally:
-        if own:
-            client.close()
-        if cluster is not None:
-            cluster.close()
-        stack.close()
     errors = [f"grid point {pt}: {r['error']}" for pt, r in zip(points, results) if "error" in r]
     if errors:
         raise ScenarioError(errors)

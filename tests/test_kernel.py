@@ -1,0 +1,113 @@
+"""The compiled kernel (tethersat/kernel.py) against the pure paths: integrate.rk4 on
+dynamics.derivatives (what simulate and the FMUs run) and the batched numpy pass in a process
+without the kernel; batched against single and Dask chunks against in-process."""
+
+import dataclasses
+import json
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from tethersat import kernel
+from tethersat.atmosphere import Exponential, HeldDensity, default_us76
+from tethersat.batch import simulate_batch
+from tethersat.dynamics import Coefficients, no_air
+from tethersat.errors import SimulationError
+from tethersat.integrate import rk4
+from tethersat.params import SystemParams
+from tethersat.simulation import initial_state, simulate
+
+pytestmark = pytest.mark.skipif(not kernel.load(), reason="numba is not installed")
+
+POLAR = SystemParams(length_m=100e3, eccentricity=1.5e-4, inclination_rad=math.pi / 2)
+ELEVEN = 2 * math.pi * 11
+
+
+@pytest.mark.parametrize(
+    "name, model, aero",
+    [
+        ("US76", default_us76(), True),
+        ("exponential", Exponential(), True),
+        ("held", HeldDensity(2.5e-10, -2.5e-10 / 40e3, 150e3), True),
+        ("no air", default_us76(), False),
+    ],
+)
+def test_compiled_rk4_equals_the_pure_path_over_eleven_orbits(name, model, aero):
+    p = POLAR.with_(aero=aero)
+    s0, _ = initial_state(p, default_us76(), 100.0)
+    k = Coefficients.of(p)
+    h = p.omega * 5.0
+    n = round(ELEVEN / h)
+    pure = np.array(rk4(0.0, s0, h, n, k, model.delta if aero else no_air))
+    s = np.array(s0)
+    status, _ = kernel.rk4_point(
+        0.0, s, h, n, kernel.coefficients(k), *kernel.atmosphere_form(model, aero)
+    )
+    assert status == kernel.OK
+    # the same operations in the same order: rounding apart (measured 8e-14 for US76)
+    assert np.abs(s - pure).max() <= 1e-11 * np.abs(pure).max()
+
+
+def _grid():
+    return [
+        SystemParams(length_m=L, mass_kg=m, inclination_rad=i, eccentricity=e)
+        for L in (60e3, 90e3)
+        for m in (500.0, 1000.0)
+        for i in (0.3, 1.4)
+        for e in (0.0, 1.5e-4)
+    ]
+
+
+def test_batched_equals_single_and_the_numpy_batch():
+    ps = _grid()
+    kw = dict(duration_s=3 * 2 * math.pi / ps[0].omega, output_step_s=10.0, perturbation_m=0.0)
+    b = simulate_batch(ps, keep_states=True, **kw)
+    for j in (0, 5, 15):
+        one = simulate(ps[j], **kw)
+        assert np.abs(b.states[:, j] - one.states).max() <= 1e-12 * np.abs(one.states).max()
+    # the numpy batched pass (the pure path) in a process without the compiled kernel
+    code = (
+        "import json, math\nfrom tethersat.batch import simulate_batch\n"
+        "from tethersat.params import SystemParams\n"
+        f"ps = [SystemParams(**d) for d in {[dataclasses.asdict(p) for p in ps]!r}]\n"
+        f"b = simulate_batch(ps, duration_s={kw['duration_s']!r}, output_step_s=10.0, "
+        "perturbation_m=0.0)\nprint(json.dumps([b.delta_z.tolist(), b.delta_y_e.tolist()]))"
+    )
+    r = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "TETHERSAT_PURE_KERNEL": "1"},
+    )
+    assert r.returncode == 0, r.stderr
+    dz, dye = (np.array(v) for v in json.loads(r.stdout))
+    assert np.allclose(b.delta_z, dz, rtol=1e-9, atol=1e-15)
+    assert np.allclose(b.delta_y_e, dye, rtol=1e-9, atol=1e-15)
+
+
+def test_a_failing_point_of_a_batch_is_named_by_its_index():
+    ps = [SystemParams(length_m=60e3), SystemParams(length_m=110e3)]  # the 110 km one leaves
+    with pytest.raises(SimulationError) as exc:
+        simulate_batch(ps, duration_s=40 * 2 * math.pi / ps[0].omega, perturbation_m=100.0)
+    assert exc.value.index == 1 and "left the atmosphere's range" in str(exc.value)
+
+
+def test_dask_chunks_equal_the_in_process_batch():
+    from tethersat.cosim import sweep as sw
+
+    ps = _grid() * 40  # 640 points: three chunks
+    kw = dict(
+        duration_s=2 * 2 * math.pi / ps[0].omega,
+        output_step_s=10.0,
+        internal_step_s=5.0,
+        perturbation_m=0.0,
+    )
+    here = sw._batched_runs(ps, kw, None, None, None, None)
+    seen = []
+    there = sw._batched_runs(ps, kw, lambda k, n: seen.append((k, n)), None, 2, None)
+    assert np.array_equal(here[0], there[0]) and np.array_equal(here[1], there[1])
+    assert here[2] == there[2] and seen[-1] == (3, 3)

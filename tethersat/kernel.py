@@ -1,0 +1,262 @@
+"""The compiled kernel: RK4 on the 3-D equations of motion (Eqs. 17-24 with the orbiter offset
+of Eq. 4), for one trajectory and for a batch of them in parallel.
+
+The functions below are plain Python on floats and small arrays, written once. With numba
+installed (a dependency of tethersat) :func:`load` compiles them, cached on disk
+(``cache=True``: the compile is paid once per installation); without it, or inside an FMU (see
+:data:`COMPILED`), the very same source runs as Python. The batched sweeps run it; one
+trajectory (``simulate``, the FMUs) keeps integrate.rk4, which is faster than paying numba's
+import for a single run (README, Benchmarks). The arithmetic follows
+:func:`tethersat.dynamics.derivatives` operation for operation, with no fast-math reordering, so
+the compiled, the pure and the numpy paths agree to rounding (tests/test_kernel.py).
+
+An atmosphere enters as ``(kind, ap, coef)`` (:func:`atmosphere_form`): no air, the US76
+cubic-in-ln(rho) table, the exponential model, or a density held from outside. A step that
+would take the subsatellite out of the model's range stops with the offending altitude, and
+the caller raises the model's own error.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from importlib.util import find_spec
+
+import numpy as np
+
+from .frame import altitude_m
+
+# Compiled where numba is installed, unless TETHERSAT_PURE_KERNEL is set (tests run the same
+# source as Python) or this is an FMU's frozen copy: numba's cache is keyed by the source
+# file's path, a fresh temporary folder at every extraction, so each process loading the FMU
+# would pay the whole compile. numba is imported on first use (:func:`load`), not with this
+# module: importing it costs ~0.5 s, more than a whole short run.
+COMPILED = (
+    find_spec("numba") is not None
+    and not __name__.startswith("_tethersat_")
+    and os.environ.get("TETHERSAT_PURE_KERNEL", "") == ""
+)
+_prange = range
+_altitude = altitude_m
+
+
+NO_AIR, TABLE, EXPONENTIAL, HELD = 0, 1, 2, 3
+OK, OUT_OF_RANGE, NON_FINITE = 0, 1, 2
+_EMPTY = np.zeros((0, 4))
+
+# the order of tethersat.dynamics.Coefficients' fields
+PI_L, PI_S, PI_A, PI_OMEGA, E, L_U, R0, E_PI_L, WIND_Y, WIND_Z, SIN2_I = range(11)
+
+
+def coefficients(k) -> np.ndarray:
+    """A Coefficients (floats) as the kernel's array, or a batch's (arrays) as (N, 11)."""
+    return np.ascontiguousarray(np.array(tuple(k), dtype=float).T)
+
+
+def atmosphere_form(model, aero: bool = True):
+    """(kind, ap, coef) of a density model (tethersat.atmosphere) for the kernel."""
+    from .atmosphere import US76, Exponential, HeldDensity
+
+    if not aero:
+        return NO_AIR, np.zeros(1), _EMPTY
+    if isinstance(model, US76):
+        ap = np.array([model.h_min_m, model.h_max_m, model._inv_dh, model._dh])
+        return TABLE, ap, np.ascontiguousarray(np.column_stack(model._cols))
+    if isinstance(model, Exponential):
+        return (
+            EXPONENTIAL,
+            np.array([model._ln_delta0, model.h0, model.H, model.h_min_m, model.h_max_m]),
+            _EMPTY,
+        )
+    if isinstance(model, HeldDensity):
+        from .constants import RHO_SEA_LEVEL_KG_M3
+
+        return HELD, np.array([model.rho, model.drho, model.h_ref, RHO_SEA_LEVEL_KG_M3]), _EMPTY
+    raise TypeError(f"no kernel form for the atmosphere {type(model).__name__}")
+
+
+def _delta(h, kind, ap, coef):
+    """rho/rho_L at altitude h [m], and whether h is inside the model (as atmosphere.py)."""
+    if kind == NO_AIR:
+        return 0.0 * h, True
+    if kind == TABLE:
+        if not (ap[0] <= h <= ap[1]):
+            return 0.0, False
+        q = (h - ap[0]) * ap[2]
+        j = int(q)
+        last = coef.shape[0] - 1
+        if j > last:
+            j = last
+        s = (q - j) * ap[3]
+        return math.exp(((coef[j, 0] * s + coef[j, 1]) * s + coef[j, 2]) * s + coef[j, 3]), True
+    if kind == EXPONENTIAL:
+        if not (ap[3] <= h <= ap[4]):
+            return 0.0, False
+        return math.exp(ap[0] - (h - ap[1]) / ap[2]), True
+    rho = ap[0] + ap[1] * (h - ap[2])  # HELD
+    if not rho >= 0.0:
+        return 0.0, False
+    return rho / ap[3], True
+
+
+def _deriv(t, x, y, z, u, v, w, k, kind, ap, coef):
+    """Eqs. (17)-(24), as tethersat.dynamics.derivatives; also ok and the altitude [m]."""
+    cos_t = math.cos(t)
+    sin_t = math.sin(t)
+    dx = x - k[E_PI_L] * cos_t  # Eq. (4)
+    dy = y + k[E_PI_L] * (2.0 * sin_t)
+    l = (dx * dx + dy * dy + z * z) ** 0.5  # Eqs. (3), (20)
+    stretch = l - 1.0
+    eps = stretch if stretch > 0.0 else 0.0  # a slack tether pulls, it never pushes
+    t_l = k[PI_S] * eps / l
+    r = k[PI_L] - x
+    h = _altitude(k[R0], x, k[L_U], k[SIN2_I] * (sin_t * sin_t))  # Eq. (24)
+    d, ok = _delta(h, kind, ap, coef)
+    wy = v - r * k[WIND_Y]  # Eq. (21)
+    wz = w + r * k[WIND_Z] * cos_t  # Eq. (22)
+    drag = (d * k[PI_A]) * (u * u + wy * wy + wz * wz) ** 0.5  # Eq. (23)
+    du = 2.0 * v + 3.0 * x - t_l * dx - drag * u  # Eqs. (17), (5)
+    dv = -2.0 * u - t_l * dy - drag * wy  # Eq. (18)
+    dw = -z - t_l * z - drag * wz  # Eq. (19)
+    return u, v, w, du, dv, dw, ok, h
+
+
+def rk4_point(t0, s, h, n, k, kind, ap, coef):
+    """n RK4 steps of size h [-] from t0 [-] on the state s (six floats, updated in place).
+    Returns (status, altitude [m] where it failed); on failure s is unchanged."""
+    x, y, z, u, v, w = s[0], s[1], s[2], s[3], s[4], s[5]
+    h2 = 0.5 * h
+    h6 = h / 6.0
+    for j in range(n):
+        t = t0 + j * h
+        a1, a2, a3, a4, a5, a6, ok, alt = _deriv(t, x, y, z, u, v, w, k, kind, ap, coef)
+        if not ok:
+            return OUT_OF_RANGE, alt
+        tm = t + h2
+        b1, b2, b3, b4, b5, b6, ok, alt = _deriv(
+            tm,
+            x + h2 * a1,
+            y + h2 * a2,
+            z + h2 * a3,
+            u + h2 * a4,
+            v + h2 * a5,
+            w + h2 * a6,
+            k,
+            kind,
+            ap,
+            coef,
+        )
+        if not ok:
+            return OUT_OF_RANGE, alt
+        c1, c2, c3, c4, c5, c6, ok, alt = _deriv(
+            tm,
+            x + h2 * b1,
+            y + h2 * b2,
+            z + h2 * b3,
+            u + h2 * b4,
+            v + h2 * b5,
+            w + h2 * b6,
+            k,
+            kind,
+            ap,
+            coef,
+        )
+        if not ok:
+            return OUT_OF_RANGE, alt
+        d1, d2, d3, d4, d5, d6, ok, alt = _deriv(
+            t + h,
+            x + h * c1,
+            y + h * c2,
+            z + h * c3,
+            u + h * c4,
+            v + h * c5,
+            w + h * c6,
+            k,
+            kind,
+            ap,
+            coef,
+        )
+        if not ok:
+            return OUT_OF_RANGE, alt
+        x = x + h6 * (a1 + 2.0 * (b1 + c1) + d1)
+        y = y + h6 * (a2 + 2.0 * (b2 + c2) + d2)
+        z = z + h6 * (a3 + 2.0 * (b3 + c3) + d3)
+        u = u + h6 * (a4 + 2.0 * (b4 + c4) + d4)
+        v = v + h6 * (a5 + 2.0 * (b5 + c5) + d5)
+        w = w + h6 * (a6 + 2.0 * (b6 + c6) + d6)
+    s[0], s[1], s[2], s[3], s[4], s[5] = x, y, z, u, v, w
+    return OK, 0.0
+
+
+def run_batch(
+    states,
+    K,
+    omega,
+    out_step_s,
+    duration_s,
+    internal_step_s,
+    n_out,
+    kind,
+    ap,
+    coef,
+    dz,
+    dye,
+    status,
+    fail_k,
+    fail_h,
+    kept,
+):
+    """Every point of the batch over the whole output grid, the points in parallel.
+
+    states (N, 6) [-] is advanced in place; per point: dz = max |z - z(0)|, dye = max
+    |y - y(0) - y_B| (the orbiter's Eq. 4 offset), and on failure its status, the output
+    step it failed in and the altitude. ``kept`` (n_out + 1, N, 6), or empty, receives the
+    states on the output grid. The cut of each output step into RK4 steps is
+    Propagator.advance's, so each point equals its own one-at-a-time run."""
+    N = states.shape[0]
+    keep = kept.shape[0] > 0
+    for p in _prange(N):
+        s = states[p].copy()
+        k = K[p]
+        y0, z0 = s[1], s[2]
+        if keep:
+            kept[0, p, :] = s
+        for j in range(n_out):
+            t0 = j * out_step_s
+            dt = min(out_step_s, duration_s - t0)
+            n = max(1, math.ceil(dt / internal_step_s - 1e-9))
+            st, alt = rk4_point(omega * t0, s, omega * dt / n, n, k, kind, ap, coef)
+            if st == OK:
+                for c in range(6):
+                    if not math.isfinite(s[c]):
+                        st = NON_FINITE
+            if st != OK:
+                status[p], fail_k[p], fail_h[p] = st, j, alt
+                break
+            dz[p] = max(dz[p], abs(s[2] - z0))
+            y_B = -2.0 * k[E_PI_L] * math.sin(omega * (t0 + dt))  # Eq. (4)
+            dye[p] = max(dye[p], abs(s[1] - y0 - y_B))
+            if keep:
+                kept[j + 1, p, :] = s
+        states[p] = s
+
+
+def load() -> bool:
+    """Compile the kernel (or load it from numba's cache) once per process; True when the
+    functions of this module are now the compiled ones."""
+    global _delta, _deriv, rk4_point, run_batch, _prange, _altitude, _loaded
+    if not COMPILED:
+        return False
+    if not _loaded:
+        import numba
+
+        jit = numba.njit(cache=True, nogil=True)
+        _altitude = jit(altitude_m)
+        _prange = numba.prange
+        _delta, _deriv, rk4_point = jit(_delta), jit(_deriv), jit(rk4_point)
+        run_batch = numba.njit(cache=True, nogil=True, parallel=True)(run_batch)
+        _loaded = True
+    return True
+
+
+_loaded = False
