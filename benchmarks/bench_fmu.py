@@ -46,7 +46,11 @@ def main():
         for h in (5.0, 2.0, 1.0):
             p = SystemParams(length_m=100e3, eccentricity=1.5e-4)
             t_in = best(
-                3, lambda p=p, h=h: simulate(p, orbits=11, output_step_s=10.0, internal_step_s=h)
+                3,
+                # the FMUs run integrate.rk4: compare with the same path in-process
+                lambda p=p, h=h: simulate(
+                    p, orbits=11, output_step_s=10.0, internal_step_s=h, compiled=False
+                ),
             )
             alone = System(
                 [
@@ -57,6 +61,7 @@ def main():
                 [],
             )
             t_fmu = best(3, lambda alone=alone: Master(alone, 10.0, record=rec).run(STOP))
+
             coupled = System(
                 [
                     Component("orbit", fmus["Orbit"], {"e0": 1.5e-4}),
@@ -76,9 +81,12 @@ def main():
                 ],
             )
             t_cpl = best(3, lambda coupled=coupled: Master(coupled, 10.0, record=rec).run(STOP))
+            steps = math.ceil(STOP / 10.0)
             print(
                 f"{h:11.1f} s {t_in:10.3f} {t_fmu:10.3f} {t_fmu / t_in:6.2f} {t_cpl:8.3f} "
-                f"{t_cpl / t_in:6.2f}"
+                f"{t_cpl / t_in:6.2f}   overhead per communication step: alone "
+                f"{(t_fmu - t_in) / steps * 1e6:5.1f} us (target 8), coupled "
+                f"{(t_cpl - t_in) / steps * 1e6:5.1f} us (target 25)"
             )
 
 

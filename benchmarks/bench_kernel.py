@@ -4,9 +4,10 @@
 
 1. One 11-orbit 3-D run (l_u = 100 km, m = 500 kg, e = 1.5e-4, i = 90 deg, US76, RK4 at 5 s):
    the limit is the same RK4 and right-hand side in plain C -O2 (benchmarks/limit_rk4.c,
-   compiled here with gcc); beside it the compiled kernel alone (what the batched sweeps
-   run), the pure-Python path (integrate.rk4: what ``simulate`` and the FMUs run), the whole
-   in-process ``simulate`` and the whole ``tethersat simulate`` process.
+   compiled here with gcc); beside it the compiled kernel alone, the whole in-process
+   ``simulate`` once the kernel is loaded (equilibrium, output, the Run), the pure-Python path
+   (integrate.rk4: the FMUs, and short runs in a process that has not loaded numba) and the
+   whole ``tethersat simulate`` process.
 2. The Fig. 9 sweep, 1,000 points, six orbits: the batched compiled kernel on both cores
    (ns per trajectory-step) against the C limit per step over 2 cores, and against the
    one-at-a-time pure-Python loop (the first 20 points, scaled).
@@ -84,7 +85,7 @@ def one_run():
     kernel.rk4_point(0.0, np.array(s0), h, 10, K, *form)  # load the cached compile
     t_kernel, _ = best(7, lambda: kernel.rk4_point(0.0, np.array(s0), h, n, K, *form))
     kw = dict(orbits=11, output_step_s=600.0, internal_step_s=5.0, perturbation_m=0.0)
-    t_sim, run = best(7, lambda: simulate(p, **kw))
+    t_sim, run = best(7, lambda: simulate(p, **kw))  # the kernel is loaded: compiled
     t_pure, _ = best(3, lambda: rk4(0.0, s0, h, n, Coefficients.of(p), atm.delta))
     cmd = [
         sys.executable,
@@ -116,7 +117,7 @@ def one_run():
         f"{t_kernel / n * 1e9:6.0f} ns/step"
     )
     lim = f"  {t_sim * 1e9 / n / ns_c:4.1f}x the limit" if ns_c else ""
-    print(f"   simulate() in-process (pure), whole   {t_sim * 1e3:8.2f} ms{lim}")
+    print(f"   simulate() in-process, whole          {t_sim * 1e3:8.2f} ms{lim}")
     print(
         f"   pure Python (integrate.rk4, the FMUs) {t_pure * 1e3:8.2f} ms  "
         f"{t_pure / n * 1e9:6.0f} ns/step"
@@ -163,7 +164,8 @@ def dask_batched(ps, T):
     times = {}
     for workers in (1, 2):
         with sw.dask_client(None, workers) as cl:
-            sw._batched_runs(ps[:8], kw, None, None, None, cl)  # warm-up: imports, cache
+            # every worker loads the compiled kernel from numba's cache before the timing
+            cl.run(sw.batch_chunk, ps[:2], kw)
             t, _ = best(1, lambda cl=cl: sw._batched_runs(ps, kw, None, None, None, cl))
         times[workers] = t
         print(f"   {workers} worker(s)                          {t:8.2f} s")

@@ -14,8 +14,7 @@ static int NROWS;
 #define B2 (6356752.3 * 6356752.3)
 #define A2B2 (6378137.0 * 6378137.0 - B2)
 
-static void deriv(double t, const double *s, double *d) {
-    double ct = cos(t), st = sin(t);
+static void deriv(double ct, double st, const double *s, double *d) {
     double dx = s[0] - K[7] * ct, dy = s[1] + K[7] * (2.0 * st);
     double l = sqrt(dx * dx + dy * dy + s[2] * s[2]), e = l - 1.0;
     double tl = K[1] * (e > 0.0 ? e : 0.0) / l, r = K[0] - s[0];
@@ -46,14 +45,14 @@ int main(void) {
     struct timespec w0, w1;
     clock_gettime(CLOCK_MONOTONIC, &w0);
     for (long k = 0; k < n; k++) {
-        double t = t0 + k * h;
-        deriv(t, s, a);
+        double t = t0 + k * h, cm = cos(t + 0.5 * h), sm = sin(t + 0.5 * h);
+        deriv(cos(t), sin(t), s, a);
         for (int i = 0; i < 6; i++) tmp[i] = s[i] + 0.5 * h * a[i];
-        deriv(t + 0.5 * h, tmp, b);
+        deriv(cm, sm, tmp, b);
         for (int i = 0; i < 6; i++) tmp[i] = s[i] + 0.5 * h * b[i];
-        deriv(t + 0.5 * h, tmp, c);
+        deriv(cm, sm, tmp, c);
         for (int i = 0; i < 6; i++) tmp[i] = s[i] + h * c[i];
-        deriv(t + h, tmp, d);
+        deriv(cos(t + h), sin(t + h), tmp, d);
         for (int i = 0; i < 6; i++) s[i] += h / 6.0 * (a[i] + 2.0 * (b[i] + c[i]) + d[i]);
     }
     clock_gettime(CLOCK_MONOTONIC, &w1);

@@ -111,3 +111,48 @@ def test_dask_chunks_equal_the_in_process_batch():
     there = sw._batched_runs(ps, kw, lambda k, n: seen.append((k, n)), None, 2, None)
     assert np.array_equal(here[0], there[0]) and np.array_equal(here[1], there[1])
     assert here[2] == there[2] and seen[-1] == (3, 3)
+
+
+def test_a_propagator_on_the_compiled_kernel_follows_the_pure_one_step_by_step():
+    # the FMU's sequence: held external density changing every communication step
+    from tethersat.simulation import Propagator
+
+    p = POLAR
+    s0, _ = initial_state(p, default_us76(), 0.0)
+    props = [Propagator(p, s0, 0.0, default_us76(), 5.0, compiled=c) for c in (False, True)]
+    assert [q.compiled for q in props] == [False, True]
+    for j in range(600):
+        for q in props:
+            h = q.outputs()["altitude_m"]
+            rho, drho = default_us76().density_and_gradient(h)
+            q.hold_density(rho, drho, h)
+            q.advance(10.0 * j, 10.0)
+    a, b = (np.array(q.state) for q in props)
+    assert np.abs(a - b).max() <= 1e-11 * np.abs(a).max()
+    assert props[0].rhs_evaluations == props[1].rhs_evaluations == 600 * 2 * 4
+
+
+def test_simulate_takes_the_compiled_kernel_once_it_is_loaded_and_agrees_with_the_pure_path():
+    assert kernel.loaded()  # by this module's skip condition
+    mine = simulate(POLAR, orbits=11)
+    code = _SIM_PURE
+    r = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "TETHERSAT_PURE_KERNEL": "1"},
+    )
+    assert r.returncode == 0, r.stderr
+    pure = np.array(json.loads(r.stdout))
+    assert np.abs(mine.states[-1] - pure).max() <= 1e-11 * np.abs(pure).max()
+
+
+_SIM_PURE = """
+import json, math
+from tethersat import kernel
+from tethersat.params import SystemParams
+from tethersat.simulation import simulate
+assert not kernel.COMPILED
+p = SystemParams(length_m=100e3, eccentricity=1.5e-4, inclination_rad=math.pi / 2)
+print(json.dumps(simulate(p, orbits=11).states[-1].tolist()))
+"""

@@ -4,9 +4,10 @@ of Eq. 4), for one trajectory and for a batch of them in parallel.
 The functions below are plain Python on floats and small arrays, written once. With numba
 installed (a dependency of tethersat) :func:`load` compiles them, cached on disk
 (``cache=True``: the compile is paid once per installation); without it, or inside an FMU (see
-:data:`COMPILED`), the very same source runs as Python. The batched sweeps run it; one
-trajectory (``simulate``, the FMUs) keeps integrate.rk4, which is faster than paying numba's
-import for a single run (README, Benchmarks). The arithmetic follows
+:data:`COMPILED`), the very same source runs as Python. The batched sweeps and the
+equilibrium search run it once it is loaded, ``simulate`` too when the process has loaded it
+or the run repays loading it (:data:`PAYS_OFF_STEPS`); the FMUs keep integrate.rk4 (README,
+Benchmarks). The arithmetic follows
 :func:`tethersat.dynamics.derivatives` operation for operation, with no fast-math reordering, so
 the compiled, the pure and the numpy paths agree to rounding (tests/test_kernel.py).
 
@@ -41,6 +42,7 @@ _altitude = altitude_m
 
 
 NO_AIR, TABLE, EXPONENTIAL, HELD = 0, 1, 2, 3
+CLIPPED = 4  # added to TABLE or EXPONENTIAL: altitudes held inside the model's range
 OK, OUT_OF_RANGE, NON_FINITE = 0, 1, 2
 _EMPTY = np.zeros((0, 4))
 
@@ -76,7 +78,12 @@ def atmosphere_form(model, aero: bool = True):
 
 
 def _delta(h, kind, ap, coef):
-    """rho/rho_L at altitude h [m], and whether h is inside the model (as atmosphere.py)."""
+    """rho/rho_L at altitude h [m], and whether h is inside the model (as atmosphere.py). The
+    CLIPPED kinds hold the model's end values outside its range (the equilibrium search)."""
+    if kind >= CLIPPED:
+        kind -= CLIPPED
+        lo, hi = (ap[0], ap[1]) if kind == TABLE else (ap[3], ap[4])
+        h = min(max(h, lo), hi)
     if kind == NO_AIR:
         return 0.0 * h, True
     if kind == TABLE:
@@ -99,10 +106,9 @@ def _delta(h, kind, ap, coef):
     return rho / ap[3], True
 
 
-def _deriv(t, x, y, z, u, v, w, k, kind, ap, coef):
-    """Eqs. (17)-(24), as tethersat.dynamics.derivatives; also ok and the altitude [m]."""
-    cos_t = math.cos(t)
-    sin_t = math.sin(t)
+def _deriv(cos_t, sin_t, x, y, z, u, v, w, k, kind, ap, coef):
+    """Eqs. (17)-(24) at the time t with cos_t, sin_t = cos(t), sin(t) (the two middle stages
+    of a step share theirs), as tethersat.dynamics.derivatives; also ok and the altitude [m]."""
     dx = x - k[E_PI_L] * cos_t  # Eq. (4)
     dy = y + k[E_PI_L] * (2.0 * sin_t)
     l = (dx * dx + dy * dy + z * z) ** 0.5  # Eqs. (3), (20)
@@ -129,12 +135,16 @@ def rk4_point(t0, s, h, n, k, kind, ap, coef):
     h6 = h / 6.0
     for j in range(n):
         t = t0 + j * h
-        a1, a2, a3, a4, a5, a6, ok, alt = _deriv(t, x, y, z, u, v, w, k, kind, ap, coef)
+        tm = t + h2
+        cm, sm = math.cos(tm), math.sin(tm)
+        a1, a2, a3, a4, a5, a6, ok, alt = _deriv(
+            math.cos(t), math.sin(t), x, y, z, u, v, w, k, kind, ap, coef
+        )
         if not ok:
             return OUT_OF_RANGE, alt
-        tm = t + h2
         b1, b2, b3, b4, b5, b6, ok, alt = _deriv(
-            tm,
+            cm,
+            sm,
             x + h2 * a1,
             y + h2 * a2,
             z + h2 * a3,
@@ -149,7 +159,8 @@ def rk4_point(t0, s, h, n, k, kind, ap, coef):
         if not ok:
             return OUT_OF_RANGE, alt
         c1, c2, c3, c4, c5, c6, ok, alt = _deriv(
-            tm,
+            cm,
+            sm,
             x + h2 * b1,
             y + h2 * b2,
             z + h2 * b3,
@@ -163,8 +174,10 @@ def rk4_point(t0, s, h, n, k, kind, ap, coef):
         )
         if not ok:
             return OUT_OF_RANGE, alt
+        t1 = t + h
         d1, d2, d3, d4, d5, d6, ok, alt = _deriv(
-            t + h,
+            math.cos(t1),
+            math.sin(t1),
             x + h * c1,
             y + h * c2,
             z + h * c3,
@@ -241,22 +254,65 @@ def run_batch(
         states[p] = s
 
 
+def equilibrium_x(K, l_s, kind, ap, coef, x_out, ok):
+    """x [-] of each point's static equilibrium by bisection on [l_s/2, l_s], as
+    tethersat.stability.equilibria (the same halvings, 64 of them, to the last bit): y, z
+    from Eqs. (18)-(19) at rest with Pi_s eps/l = 3. ``kind`` CLIPPED + the model for the
+    search; ``ok`` false where drag exceeds the gravity gradient (no equilibrium)."""
+    for p in range(K.shape[0]):
+        k = K[p]
+        ls2 = l_s[p] * l_s[p]
+        lo, hi = 0.5 * l_s[p], l_s[p]
+        for j in range(65):
+            x = lo if j == 0 else 0.5 * (lo + hi)
+            _, _, _, _, dv, dw, _, _ = _deriv(
+                1.0, 0.0, x, 0.0, 0.0, 0.0, 0.0, 0.0, k, kind, ap, coef
+            )
+            y, z = dv / 3.0, dw / 4.0
+            neg = x * x + y * y + z * z - ls2 <= 0.0
+            if j == 0:
+                ok[p] = neg
+                if not neg:
+                    break
+            elif neg:
+                lo = x
+            else:
+                hi = x
+        x_out[p] = 0.5 * (lo + hi)
+
+
 def load() -> bool:
     """Compile the kernel (or load it from numba's cache) once per process; True when the
     functions of this module are now the compiled ones."""
-    global _delta, _deriv, rk4_point, run_batch, _prange, _altitude, _loaded
+    global _delta, _deriv, rk4_point, run_batch, equilibrium_x, _prange, _altitude, _loaded
     if not COMPILED:
         return False
     if not _loaded:
         import numba
 
-        jit = numba.njit(cache=True, nogil=True)
-        _altitude = jit(altitude_m)
+        # error_model numpy: no zero-division checks; inline: one function per RK4 step for
+        # LLVM (measured 472 -> 325 ns per step, the C limit 280)
+        jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+        inline = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+        _altitude = inline(altitude_m)
         _prange = numba.prange
-        _delta, _deriv, rk4_point = jit(_delta), jit(_deriv), jit(rk4_point)
-        run_batch = numba.njit(cache=True, nogil=True, parallel=True)(run_batch)
+        _delta, _deriv, rk4_point = inline(_delta), inline(_deriv), jit(rk4_point)
+        equilibrium_x = jit(equilibrium_x)  # serial: a parallel launch costs more here
+        run_batch = numba.njit(cache=True, nogil=True, parallel=True, error_model="numpy")(
+            run_batch
+        )
         _loaded = True
     return True
 
 
 _loaded = False
+
+
+def loaded() -> bool:
+    """Whether this process has loaded the compiled kernel already (then it costs nothing)."""
+    return _loaded
+
+
+# RK4 steps above which one run repays loading numba (~0.8 s measured: its import and the
+# cached kernel) at the pure path's ~15 us per step (benchmarks/bench_kernel.py)
+PAYS_OFF_STEPS = 50_000

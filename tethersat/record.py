@@ -35,7 +35,7 @@ class Recorder:
         self._n_buf = 0
         self._kept = np.empty((keep, width))
         self._n_kept = 0
-        self._last: np.ndarray | None = None
+        self._last: Sequence[float] | None = None
         self.stride = 1  # the kept rows are rows 0, stride, 2 stride, ... of the run
         self.count = 0  # rows added
 
@@ -53,7 +53,7 @@ class Recorder:
             if self.count % self.stride == 0:
                 self._kept[self._n_kept] = row
                 self._n_kept += 1
-        self._last = np.array(row, dtype=float)
+        self._last = row  # the caller's fresh row: no copy per row
         self.count += 1
 
     def flush(self) -> None:
@@ -66,7 +66,7 @@ class Recorder:
         """The kept rows (a copy), the last row of the run always among them."""
         kept = self._kept[: self._n_kept]
         if self._last is not None and (self.count - 1) % self.stride:
-            kept = np.vstack([kept, self._last])
+            kept = np.vstack([kept, np.asarray(self._last, dtype=float)])
         return kept.copy()
 
 

@@ -13,6 +13,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import kernel
 from .atmosphere import HeldDensity, default_us76
 from .dynamics import Coefficients, no_air
 from .errors import ParameterError, SimulationError
@@ -179,10 +180,14 @@ class Propagator:
         time_s: float = 0.0,
         atmosphere=None,
         internal_step_s: float = DEFAULT_INTERNAL_STEP_S,
+        compiled: bool = False,
     ):
         check_range(
             "internal_step_s", internal_step_s, MIN_INTERNAL_STEP_S, MAX_INTERNAL_STEP_S, unit="s"
         )
+        # RK4 by the compiled kernel (when it loads) or by integrate.rk4: equal to rounding
+        self.compiled = compiled and kernel.load()
+        self._forms: tuple | None = None
         self.params = p
         self.k = Coefficients.of(p)
         self.internal_step_s = float(internal_step_s)
@@ -223,12 +228,29 @@ class Propagator:
         On failure the state stays at t_start_s and the error says why."""
         n = self.steps_for(dt_s)
         omega = self.params.omega
-        new = rk4(omega * t_start_s, self.state, omega * dt_s / n, n, self.k, self._delta())
+        if self.compiled:
+            new = self._advance_compiled(omega * t_start_s, omega * dt_s / n, n)
+        else:
+            new = rk4(omega * t_start_s, self.state, omega * dt_s / n, n, self.k, self._delta())
         self.rhs_evaluations += 4 * n
         if not all(math.isfinite(c) for c in new):
             raise SimulationError(f"state became non-finite in the step from t={t_start_s!r} s")
         self.state = new
         self.time_s = t_start_s + dt_s
+
+    def _advance_compiled(self, t0: float, h: float, n: int) -> tuple:
+        """The same steps by the compiled kernel (tethersat.kernel; equal to rounding)."""
+        held = HeldDensity(*self.held) if self.held is not None else None
+        key = (self.k, self.held, self.params.aero)
+        if self._forms is None or self._forms[0] != key:  # built once per parameter change
+            air = kernel.atmosphere_form(held or self.atmosphere, self.params.aero)
+            self._forms = (key, kernel.coefficients(self.k), air)
+        _, K, air = self._forms
+        s = np.array(self.state)
+        status, alt = kernel.rk4_point(t0, s, h, n, K, *air)
+        if status != kernel.OK:
+            (held or self.atmosphere).delta(alt)  # raises the model's own error there
+        return tuple(s.tolist())
 
     def outputs(self) -> dict:
         return outputs(self.params, self.params.omega * self.time_s, self.state)
@@ -281,6 +303,7 @@ def simulate(
     state0=None,
     sink: Callable[[np.ndarray], None] | None = None,
     keep: int = KEEP_SAMPLES,
+    compiled: bool | None = None,
 ) -> Run:
     """Run the nonlinear model in-process from the docs/model.md initial state (or ``state0``).
 
@@ -289,6 +312,8 @@ def simulate(
     the result keeps what was computed and carries the reason in ``error``. Memory is bounded
     (tethersat.record): ``sink`` receives every row (time [s], the six states [-]) in chunks as
     the run goes; the Run keeps at most ``keep`` rows, evenly decimated, and the last.
+    ``compiled``: RK4 by the compiled kernel (True), by integrate.rk4 as the FMUs (False), or
+    (None) the kernel when this process has loaded it or the run repays loading it.
     """
     atmosphere = atmosphere or default_us76()
     if perturbation_m is None:
@@ -310,8 +335,10 @@ def simulate(
             f"over {duration_s:g} s, more than {MAX_POINTS_PER_RUN}: make it at "
             f"least {duration_s / MAX_POINTS_PER_RUN:g} s"
         )
-    prop = Propagator(p, s0, 0.0, atmosphere, internal_step_s)
-    prop.steps_for(min(output_step_s, duration_s))  # refuse an unbounded step before running
+    prop_steps = n_out * steps_per_advance(min(output_step_s, duration_s), internal_step_s)
+    if compiled is None:  # the compiled kernel when it is loaded or the run repays loading it
+        compiled = kernel.COMPILED and (kernel.loaded() or prop_steps > kernel.PAYS_OFF_STEPS)
+    prop = Propagator(p, s0, 0.0, atmosphere, internal_step_s, compiled=compiled)
     rec = Recorder(7, sink, keep)
     rec.add((0.0, *prop.state))
     error = None

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
+from . import kernel
 from .dynamics import Coefficients, derivatives
 from .errors import SimulationError
 from .frame import altitude_m
@@ -95,20 +96,25 @@ def equilibria(ps: list[SystemParams], atmosphere) -> Equilibria:
         y, z = lateral(x, search_delta)
         return x * x + y * y + z * z - l_s * l_s
 
-    lo, hi = 0.5 * l_s, l_s.copy()
-    bad = residual(lo) > 0.0
+    if kernel.loaded():  # the same bisection compiled (tethersat.kernel), one point per core
+        x, good = _compiled_x(k, l_s, atmosphere, aero)
+        bad = ~good
+    else:
+        lo, hi = 0.5 * l_s, l_s.copy()
+        bad = residual(lo) > 0.0
     if bad.any():
         p = ps[int(np.flatnonzero(bad)[0])]
         raise SimulationError(
             f"no stationary equilibrium: drag exceeds the gravity gradient "
             f"for a {p.length_m / 1e3:g} km tether and a {p.mass_kg:g} kg subsatellite"
         )
-    for _ in range(64):  # 2^-64 of the bracket: to the last bit
-        mid = 0.5 * (lo + hi)
-        neg = residual(mid) <= 0.0
-        lo = np.where(neg, mid, lo)
-        hi = np.where(neg, hi, mid)
-    x = 0.5 * (lo + hi)
+    if not kernel.loaded():
+        for _ in range(64):  # 2^-64 of the bracket: to the last bit
+            mid = 0.5 * (lo + hi)
+            neg = residual(mid) <= 0.0
+            lo = np.where(neg, mid, lo)
+            hi = np.where(neg, hi, mid)
+        x = 0.5 * (lo + hi)
     h = altitude_m(k.R0, x, k.l_u)
     if aero:
         delta = atmosphere.delta_array(h) * (k.Pi_A > 0.0)  # out of range here: an error
@@ -117,6 +123,15 @@ def equilibria(ps: list[SystemParams], atmosphere) -> Equilibria:
         delta = lam = np.zeros_like(x)
     y, z = lateral(x, lambda hh: delta)
     return Equilibria(x, y, z, l_s, delta, lam, list(ps))
+
+
+def _compiled_x(k, l_s, atmosphere, aero):
+    kind, ap, coef = kernel.atmosphere_form(atmosphere, aero)
+    if kind in (kernel.TABLE, kernel.EXPONENTIAL):
+        kind += kernel.CLIPPED
+    x, ok = np.zeros(len(l_s)), np.zeros(len(l_s), dtype=np.bool_)
+    kernel.equilibrium_x(kernel.coefficients(k), np.ascontiguousarray(l_s), kind, ap, coef, x, ok)
+    return x, ok
 
 
 def equilibrium(p: SystemParams, atmosphere) -> Equilibrium:

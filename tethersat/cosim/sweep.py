@@ -178,9 +178,42 @@ def load_sweep(path, build_dir="build", mode: str | None = None) -> Sweep:
 # --- batched: the core -----------------------------------------------------------------------
 
 
+def _direct_fields(sweep: Sweep) -> dict[str, str] | None:
+    """grid key -> SystemParams field when every axis is a TetherSat parameter that is one
+    (and no connection overrides it): then a point is the base parameters with those fields
+    changed, validated by SystemParams alone; None when the general path is needed."""
+    from ..schema import SYSTEM_FIELDS, for_fmu
+
+    tether = sweep.scenario.tether
+    fed = {c.dst_var for c in sweep.scenario.system.connections if c.dst == tether}
+    fields = {name: p.name for p, name, _ in for_fmu("TetherSat") if p.name in SYSTEM_FIELDS}
+    out = {}
+    for key in sweep.grid:
+        inst, _, var = key.partition(".")
+        if inst != tether or var not in fields or var in fed:
+            return None
+        out[key] = fields[var]
+    return out
+
+
 def _params_of(sweep: Sweep, points):
+    """(SystemParams, dy0) of every grid point."""
     from ..errors import TetherSatError
 
+    direct = _direct_fields(sweep)
+    if direct is not None:  # the fast path: 40,000 points in ~0.5 s instead of ~3 s
+        base, dy0 = tether_params(sweep.scenario)
+        by_field = {f: k.partition(".")[2] for k, f in direct.items()}
+        fast = []
+        for pt in points:
+            try:
+                fast.append((base.with_(**{direct[k]: v for k, v in pt.items()}), dy0))
+            except ParameterError as exc:  # in the FMU variable's terms, as the general path
+                named = exc.renamed(by_field[exc.name]) if exc.name in by_field else exc
+                raise ScenarioError([f"{sweep.path}: grid point {pt}: {named}"]) from exc
+            except TetherSatError as exc:
+                raise ScenarioError([f"{sweep.path}: grid point {pt}: {exc}"]) from exc
+        return fast
     out = []
     for pt in points:
         try:
