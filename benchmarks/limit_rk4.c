@@ -44,15 +44,17 @@ int main(void) {
     for (int i = 0; i < 4 * NROWS; i++) if (scanf("%lf", &C[i]) != 1) return 2;
     struct timespec w0, w1;
     clock_gettime(CLOCK_MONOTONIC, &w0);
+    double ch = cos(0.5 * h), sh = sin(0.5 * h), c1 = cos(h), s1 = sin(h);
     for (long k = 0; k < n; k++) {
-        double t = t0 + k * h, cm = cos(t + 0.5 * h), sm = sin(t + 0.5 * h);
-        deriv(cos(t), sin(t), s, a);
+        double t = t0 + k * h, ct = cos(t), st = sin(t);
+        double cm = ct * ch - st * sh, sm = st * ch + ct * sh;
+        deriv(ct, st, s, a);
         for (int i = 0; i < 6; i++) tmp[i] = s[i] + 0.5 * h * a[i];
         deriv(cm, sm, tmp, b);
         for (int i = 0; i < 6; i++) tmp[i] = s[i] + 0.5 * h * b[i];
         deriv(cm, sm, tmp, c);
         for (int i = 0; i < 6; i++) tmp[i] = s[i] + h * c[i];
-        deriv(cos(t + h), sin(t + h), tmp, d);
+        deriv(ct * c1 - st * s1, st * c1 + ct * s1, tmp, d);
         for (int i = 0; i < 6; i++) s[i] += h / 6.0 * (a[i] + 2.0 * (b[i] + c[i]) + d[i]);
     }
     clock_gettime(CLOCK_MONOTONIC, &w1);

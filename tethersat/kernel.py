@@ -8,8 +8,9 @@ installed (a dependency of tethersat) :func:`load` compiles them, cached on disk
 equilibrium search run it once it is loaded, ``simulate`` too when the process has loaded it
 or the run repays loading it (:data:`PAYS_OFF_STEPS`); the FMUs keep integrate.rk4 (README,
 Benchmarks). The arithmetic follows
-:func:`tethersat.dynamics.derivatives` operation for operation, with no fast-math reordering, so
-the compiled, the pure and the numpy paths agree to rounding (tests/test_kernel.py).
+:func:`tethersat.dynamics.derivatives` operation for operation, with no fast-math reordering,
+except that a step's later stages take cos and sin from the angle-sum formulas: the compiled,
+the pure and the numpy paths agree to rounding (tests/test_kernel.py).
 
 An atmosphere enters as ``(kind, ap, coef)`` (:func:`atmosphere_form`): no air, the US76
 cubic-in-ln(rho) table, the exponential model, or a density held from outside. A step that
@@ -133,13 +134,14 @@ def rk4_point(t0, s, h, n, k, kind, ap, coef):
     x, y, z, u, v, w = s[0], s[1], s[2], s[3], s[4], s[5]
     h2 = 0.5 * h
     h6 = h / 6.0
+    # the stages' cos and sin from those at t by the angle-sum formulas (one cos and one sin
+    # per step instead of three of each; within a rounding of the direct values)
+    ch, sh, c1h, s1h = math.cos(h2), math.sin(h2), math.cos(h), math.sin(h)
     for j in range(n):
         t = t0 + j * h
-        tm = t + h2
-        cm, sm = math.cos(tm), math.sin(tm)
-        a1, a2, a3, a4, a5, a6, ok, alt = _deriv(
-            math.cos(t), math.sin(t), x, y, z, u, v, w, k, kind, ap, coef
-        )
+        ct, st = math.cos(t), math.sin(t)
+        cm, sm = ct * ch - st * sh, st * ch + ct * sh
+        a1, a2, a3, a4, a5, a6, ok, alt = _deriv(ct, st, x, y, z, u, v, w, k, kind, ap, coef)
         if not ok:
             return OUT_OF_RANGE, alt
         b1, b2, b3, b4, b5, b6, ok, alt = _deriv(
@@ -174,10 +176,9 @@ def rk4_point(t0, s, h, n, k, kind, ap, coef):
         )
         if not ok:
             return OUT_OF_RANGE, alt
-        t1 = t + h
         d1, d2, d3, d4, d5, d6, ok, alt = _deriv(
-            math.cos(t1),
-            math.sin(t1),
+            ct * c1h - st * s1h,
+            st * c1h + ct * s1h,
             x + h * c1,
             y + h * c2,
             z + h * c3,

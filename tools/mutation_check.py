@@ -29,10 +29,42 @@ TESTS = [
     "tests/test_perturbation.py",
     "tests/test_against_paper.py",
     "tests/test_properties.py",
+    "tests/test_kernel.py",
 ]
 
 # (name, file, the text as it is, the mutated text)
 MUTANTS = [
+    # the compiled kernel's own transcription (tethersat/kernel.py)
+    (
+        "kernel: drag x sign (Eq. 5)",
+        "tethersat/kernel.py",
+        "- t_l * dx - drag * u",
+        "- t_l * dx + drag * u",
+    ),
+    (
+        "kernel: cross-wind sign (Eq. 22)",
+        "tethersat/kernel.py",
+        "wz = w + r * k[WIND_Z] * cos_t",
+        "wz = w - r * k[WIND_Z] * cos_t",
+    ),
+    (
+        "kernel: Coriolis sign in y (Eq. 18)",
+        "tethersat/kernel.py",
+        "dv = -2.0 * u - t_l * dy",
+        "dv = 2.0 * u - t_l * dy",
+    ),
+    (
+        "kernel: stage angle-sum sign",
+        "tethersat/kernel.py",
+        "cm, sm = ct * ch - st * sh, st * ch + ct * sh",
+        "cm, sm = ct * ch + st * sh, st * ch + ct * sh",
+    ),
+    (
+        "kernel: orbiter offset in the batch's Delta y_e (Eq. 4)",
+        "tethersat/kernel.py",
+        "y_B = -2.0 * k[E_PI_L]",
+        "y_B = 2.0 * k[E_PI_L]",
+    ),
     (
         "drag x sign (Eq. 5)",
         "tethersat/dynamics.py",
