@@ -8,7 +8,6 @@ Time inside a run is ``t0 + j*h`` from the step counter, never accumulated.
 from __future__ import annotations
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from .dynamics import derivatives, rhs
 
@@ -58,6 +57,8 @@ def rk4(t0: float, state, h: float, n: int, k, delta, f=derivatives):
 
 def dop853(t_span, state0, k, delta, t_eval=None, rtol=1e-10, atol=1e-13):
     """The reference path: scipy solve_ivp DOP853 on the same right-hand side (one trajectory)."""
+    from scipy.integrate import solve_ivp  # imported here: 0.3-0.6 s that a run does not need
+
     sol = solve_ivp(
         lambda t, s: rhs(t, s, k, delta),
         t_span,
