@@ -98,3 +98,42 @@ def test_reproduce_json_lists_claims(tmp_path):
     routh = next(c for c in cs if "Routh" in c["claim"])
     assert routh["paper"] == -2.7e-3 and routh["tethersat"] == pytest.approx(-2.654e-3, rel=1e-3)
     assert "| claim | paper |" in (tmp_path / "r.md").read_text()
+
+
+def test_version_and_every_argument_has_help_and_every_command_examples():
+    from tethersat import __version__
+    from tethersat.cli import EXAMPLES, parser
+
+    r = tethersat("--version")
+    assert r.returncode == 0 and r.stdout.strip() == f"tethersat {__version__}"
+    sub = next(a for a in parser()._actions if a.dest == "command")
+    assert set(sub.choices) == set(EXAMPLES)
+    for name, p in sub.choices.items():
+        for action in p._actions:
+            assert action.help, f"tethersat {name} {action.dest} has no help"
+        assert "examples:" in p.format_help()
+        for line in EXAMPLES[name].splitlines():
+            assert line.strip().split()[1] == name  # each example runs this command
+
+
+def test_check_reports_every_problem_once_with_suggestions_and_unit_hints(tmp_path):
+    f = tmp_path / "bad.toml"
+    f.write_text(
+        "[experiment]\nstop_orbits = 1\nstep_s = 10.0\nstepsize = 3\n"
+        '[components.orbit]\nfmu = "Orbit"\nparameters = { e0 = 0.5, i0 = 90 }\n'
+        '[components.tether]\nfmu = "TetherSat"\nparameters = { mass = 500.0, R0 = 6578 }\n'
+    )
+    r = tethersat("check", str(f))
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert lines[-1] == f"{f}: 5 problem(s)"
+    expected = [
+        "experiment: unknown key 'stepsize' (did you mean 'step_s'?)",
+        "tether.mass: no such variable in TetherSat.fmu (did you mean 'm'?)",
+        "components.orbit.parameters: e0 must be in [0, 0.01], got 0.5",
+        "i0 must be in [0, 3.14159] rad, got 90 (90 looks like deg: 90 deg = 1.5708 rad)",
+        "R0 must be in [6.45814e+06, 8.37814e+06] m, got 6578 (6578 looks like km: "
+        "6578 km = 6.578e+06 m)",
+    ]
+    for e in expected:
+        assert sum(e in line for line in lines) == 1, (e, lines)

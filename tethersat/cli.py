@@ -292,7 +292,9 @@ def cmd_sweep(a) -> int:
     sw = load_sweep(a.file, a.build_dir, mode=a.mode)
     if a.workers is not None and a.workers < 1:
         raise ScenarioError([f"--workers must be >= 1, got {a.workers}"])
-    bar = Progress(not a.json)
+    # points in-process and in fmu mode, chunks of points on a Dask cluster in batched mode
+    on_dask = sw.mode == "batched" and (a.scheduler or a.workers)
+    bar = Progress(not a.json, "chunk" if on_dask else "point", f"sweep {sw.scenario.name}")
     with _claim(a, Path("results") / f"sweep_{sw.scenario.name}") as folder:
         if sw.mode == "batched":
             records = run_batched(sw, progress=bar, scheduler=a.scheduler, workers=a.workers)
@@ -306,23 +308,53 @@ def cmd_sweep(a) -> int:
     return 0
 
 
+EXAMPLES = {
+    "linear": "tethersat linear --length-km 100 --mass-kg 500\n"
+    "  tethersat linear --length-km 61 --mass-kg 500 --json",
+    "simulate": "tethersat simulate --length-km 100 --mass-kg 500 --inclination-deg 90\n"
+    "  tethersat simulate --length-km 60 --mass-kg 500 --orbits 1000 --out results/long",
+    "reproduce": "tethersat reproduce\n  tethersat reproduce --json > claims.json",
+    "build": "tethersat build\n  tethersat build TetherSat --out /tmp/fmus",
+    "check": "tethersat check scenarios/default.toml\n  tethersat check default.ssp",
+    "run": "tethersat run scenarios/default.toml\n"
+    "  tethersat run scenarios/fig8_polar_90km.toml --out results/fig8 --force",
+    "export-ssp": "tethersat export-ssp scenarios/default.toml -o default.ssp",
+    "sweep": "tethersat sweep sweeps/fig9.toml\n"
+    "  tethersat sweep sweeps/fig9.toml --workers 2\n"
+    "  tethersat sweep sweeps/fig5.toml --mode fmu --scheduler tcp://10.0.0.5:8786",
+}
+
+
+def _sub(sub, name: str, help: str) -> argparse.ArgumentParser:
+    """A subcommand whose help ends with its examples."""
+    return sub.add_parser(
+        name,
+        help=help,
+        description=help,
+        epilog="examples:\n  " + EXAMPLES[name],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+
+
 def parser() -> argparse.ArgumentParser:
+    from . import __version__
     from .schema import BY_NAME
 
     ap = argparse.ArgumentParser(
         prog="tethersat",
         description="Tethered subsatellite dynamics (de Matteis & de Socio) and its FMUs.",
     )
+    ap.add_argument("--version", action="version", version=f"tethersat {__version__}")
     ap.add_argument(
         "--debug",
         action="store_true",
         help="show the Python traceback of an error (for a bug report)",
     )
     sub = ap.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("linear", help="equilibrium, modes and Routh stability (e = 0, i = 0)")
+    p = _sub(sub, "linear", "equilibrium, modes and Routh stability (e = 0, i = 0)")
     _system_args(p, orbit=False)
     p.set_defaults(func=cmd_linear)
-    p = sub.add_parser("simulate", help="one nonlinear run in-process")
+    p = _sub(sub, "simulate", "one nonlinear run in-process")
     _system_args(p, orbit=True)
     p.add_argument("--orbits", type=float, default=11.0, help="duration in orbits, 2 pi each (11)")
     p.add_argument(
@@ -345,19 +377,19 @@ def parser() -> argparse.ArgumentParser:
         help="replace the results of another run in --out (refused otherwise)",
     )
     p.set_defaults(func=cmd_simulate)
-    p = sub.add_parser("reproduce", help="the paper's claims next to tethersat's values")
-    p.add_argument("--json", action="store_true")
+    p = _sub(sub, "reproduce", "the paper's claims next to tethersat's values")
+    p.add_argument("--json", action="store_true", help="print the claims as JSON")
     p.add_argument("--markdown", default="docs/reproduction.md", help="markdown report path")
     p.set_defaults(func=cmd_reproduce)
-    p = sub.add_parser("build", help="build the FMUs")
+    p = _sub(sub, "build", "build the FMUs")
     p.add_argument("names", nargs="*", metavar="NAME", help="TetherSat, Orbit, Atmosphere (all)")
     p.add_argument("--out", default="build", help="output folder (build)")
     p.set_defaults(func=cmd_build)
-    p = sub.add_parser("check", help="check a scenario (.toml) or SSP (.ssp) file")
-    p.add_argument("file")
+    p = _sub(sub, "check", "check a scenario (.toml) or SSP (.ssp) file")
+    p.add_argument("file", help="a scenario (.toml) or SSP (.ssp) file")
     p.set_defaults(func=cmd_check)
-    p = sub.add_parser("run", help="run a scenario (.toml) or SSP (.ssp) with the FMUs")
-    p.add_argument("file")
+    p = _sub(sub, "run", "run a scenario (.toml) or SSP (.ssp) with the FMUs")
+    p.add_argument("file", help="a scenario (.toml) or SSP (.ssp) file")
     p.add_argument(
         "--out",
         default=None,
@@ -371,13 +403,13 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--build-dir", default="build", help="where our FMUs are built (build)")
     p.set_defaults(func=cmd_run)
-    p = sub.add_parser("export-ssp", help="write a scenario as an SSP 1.0 package")
-    p.add_argument("file")
+    p = _sub(sub, "export-ssp", "write a scenario as an SSP 1.0 package")
+    p.add_argument("file", help="a scenario (.toml) file")
     p.add_argument("-o", "--output", required=True, help="target .ssp file")
     p.add_argument("--build-dir", default="build", help="where our FMUs are built (build)")
     p.set_defaults(func=cmd_export_ssp)
-    p = sub.add_parser("sweep", help="a scenario over a parameter grid (batched or FMU on Dask)")
-    p.add_argument("file")
+    p = _sub(sub, "sweep", "a scenario over a parameter grid (batched or FMU on Dask)")
+    p.add_argument("file", help="a sweep file: a scenario with a [sweep] table")
     p.add_argument(
         "--mode", choices=("batched", "fmu"), default=None, help="override the file's sweep.mode"
     )

@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import brentq
 
 from . import kernel
 from .dynamics import Coefficients, derivatives
@@ -329,8 +330,6 @@ def critical_length_m(
     p: SystemParams, atmosphere, lo_m: float = 20e3, hi_m: float | None = None, n_scan: int = 60
 ) -> float:
     """The shortest tether length [m] with R = 0 for p's mass (the stability limit of Fig. 3)."""
-    from scipy.optimize import brentq  # here: importing scipy.optimize costs ~0.3 s
-
     hi_m = min(hi_m or p.max_length_m * 0.999, p.max_length_m * 0.999)
     grid = np.linspace(lo_m, hi_m, n_scan)
 

@@ -109,7 +109,10 @@ def check_system(system: System, where: str = "system", own=()) -> list[str]:
         for pname in c.parameters:
             v = vars_.get(pname)
             if v is None:
-                problems.append(f"{where}: {c.name}.{pname}: no such variable in {c.fmu.name}")
+                problems.append(
+                    f"{where}: {c.name}.{pname}: no such variable in {c.fmu.name}"
+                    f"{_suggest(c, pname, vars_)}"
+                )
             elif v.causality not in ("parameter", "input"):
                 problems.append(f"{where}: {c.name}.{pname}: is an {v.causality}, not a parameter")
             else:
@@ -143,6 +146,22 @@ def check_system(system: System, where: str = "system", own=()) -> list[str]:
             )
         seen[key] = con
     return problems
+
+
+def _suggest(c: Component, name: str, vars_: dict) -> str:
+    """' (did you mean 'm'?)': the closest parameter by its FMU name, or for our FMUs by the
+    core name it stands for (mass -> mass_kg -> m)."""
+    import difflib
+
+    params = [n for n, v in vars_.items() if v.causality in ("parameter", "input")]
+    close = difflib.get_close_matches(name, params, n=1, cutoff=0.6)
+    if not close and c.ours is not None:
+        from ..schema import for_fmu
+
+        core = {p.name: var for p, var, _ in for_fmu(c.ours)}
+        hit = difflib.get_close_matches(name, list(core), n=1, cutoff=0.5)
+        close = [core[hit[0]]] if hit else []
+    return f" (did you mean {close[0]!r}?)" if close else ""
 
 
 def _check_value(where, inst, v, value, ranges: bool = True) -> list[str]:

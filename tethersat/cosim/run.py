@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -21,23 +22,37 @@ TETHER_VARS = ("x", "y", "z", "u", "v", "w", "pitch", "roll", "tension", "altitu
 
 
 class Progress:
-    """A one-line progress bar on stderr (only when it is a terminal)."""
+    """A progress bar on stderr with rate and ETA (tqdm), shown only on a terminal; called as
+    ``progress(k, n)`` after each of n units (steps, points, chunks) of work."""
 
-    def __init__(self, enabled):
+    def __init__(self, enabled: bool, unit: str = "step", desc: str | None = None):
         self.enabled = enabled and sys.stderr.isatty()
-        self.last = -1
+        self.unit, self.desc = unit, desc
+        self.bar: Any = None  # a tqdm bar while one is shown
 
-    def __call__(self, k, n):
+    def __call__(self, k: int, n: int) -> None:
         if not self.enabled:
             return
-        pct = int(100 * k / n)
-        if pct != self.last:
-            self.last = pct
-            bar = "#" * (pct // 4)
-            sys.stderr.write(f"\r[{bar:<25}] {pct:3d}% ({k}/{n} steps)")
-            if k == n:
-                sys.stderr.write("\n")
-            sys.stderr.flush()
+        if self.bar is None or self.bar.total != n:
+            from tqdm import tqdm
+
+            self.close()
+            self.bar = tqdm(
+                total=n,
+                unit=self.unit,
+                desc=self.desc,
+                file=sys.stderr,
+                dynamic_ncols=True,
+                mininterval=0.2,
+            )
+        self.bar.update(k - self.bar.n)
+        if k >= n:
+            self.close()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
 
 
 def record_list(sc: Scenario) -> list[str]:
@@ -62,9 +77,9 @@ def simulate_scenario(sc: Scenario, progress: bool = False, csv_path: Path | Non
         output_every=sc.output_every,
     )
     if csv_path is None:
-        return master.run(sc.stop_s, progress=Progress(progress))
+        return master.run(sc.stop_s, progress=Progress(progress, "step", sc.name))
     with CSVSink(csv_path, ["time_s", *master.columns()]) as csv:
-        return master.run(sc.stop_s, progress=Progress(progress), sink=csv)
+        return master.run(sc.stop_s, progress=Progress(progress, "step", sc.name), sink=csv)
 
 
 def tether_run(sc: Scenario, res) -> Run | None:

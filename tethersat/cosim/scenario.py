@@ -21,6 +21,7 @@
 
 from __future__ import annotations
 
+import difflib
 import math
 import sys
 from dataclasses import dataclass, field
@@ -31,7 +32,7 @@ from ..errors import FMUError, ParameterError, ScenarioError, TetherSatError
 from ..fmu.tables import FMU_NAMES
 from ..frame import orbit_rate_rad_s
 from ..limits import MAX_ORBITS, MAX_POINTS_PER_RUN
-from ..schema import check_range
+from ..schema import DISPLAY_UNITS, check_range, for_fmu
 from .archive import archive_problem
 from .master import ALGORITHMS, Component, Connection, System, check_system, variables
 
@@ -92,10 +93,19 @@ def _is(value, types) -> bool:
     return isinstance(value, types) and not (isinstance(value, bool) and bool not in types)
 
 
+def did_you_mean(name: str, known) -> str:
+    """' (did you mean 'x'?)' for the closest known name, or ''."""
+    close = difflib.get_close_matches(str(name), list(known), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
 def _typed(problems, where, table, spec, required=()):
     for k, v in table.items():
         if k not in spec:
-            problems.append(f"{where}: unknown key {k!r} (allowed: {', '.join(sorted(spec))})")
+            problems.append(
+                f"{where}: unknown key {k!r}{did_you_mean(k, spec)} (allowed: "
+                f"{', '.join(sorted(spec))})"
+            )
         elif not _is(v, spec[k]):
             t = spec[k] if isinstance(spec[k], tuple) else (spec[k],)
             problems.append(f"{where}.{k}: expected {'/'.join(x.__name__ for x in t)}, got {v!r}")
@@ -172,7 +182,9 @@ def from_data(data: dict, text: str, path, build_dir="build", build=True) -> Sce
         )
     components, fmu_names = _components(problems, f, path, data, build_dir, build)
     system = System(components, _connections(problems, f, data))
-    if not problems:
+    # every problem at once: the system's own checks run whatever else is wrong in the file
+    # (they see only the components and connections that could be read)
+    if components:
         ours = {n for n, fmu in fmu_names.items() if fmu is not None}
         problems += [
             p.replace("system: ", f"{f}: ") for p in check_system(system, "system", own=ours)
@@ -185,8 +197,6 @@ def from_data(data: dict, text: str, path, build_dir="build", build=True) -> Sce
     ]
     plots = _plots(problems, f, data)
     stop_s, step_s, algorithm, output_every = _experiment(problems, f, exp, system, fmu_names)
-    if problems:
-        raise ScenarioError(problems)
     by_name = {c.name: c for c in components}
     for ref in record:
         if ref.partition(".")[0] not in by_name:
@@ -194,7 +204,10 @@ def from_data(data: dict, text: str, path, build_dir="build", build=True) -> Sce
     for j, pl in enumerate(plots):  # a plotted variable is recorded: it must exist and be Real
         for ref in pl.get("variables", []) if isinstance(pl.get("variables"), list) else []:
             inst, _, var = str(ref).partition(".")
-            v = variables(by_name[inst]).get(var) if inst in by_name else None
+            try:
+                v = variables(by_name[inst]).get(var) if inst in by_name else None
+            except Exception:  # an unreadable FMU: reported with its component already
+                continue
             if v is None or v.type != "Real":
                 problems.append(
                     f"{f}: plots[{j}].variables: {ref!r} is no Real variable of this scenario"
@@ -364,12 +377,37 @@ def check_physics(f, system, fmu_names) -> list[str]:
         name = fmu_names.get(c.name)
         if name is None:
             continue
+        where = f"{f}: components.{c.name}.parameters"
         values = {**default_values(SPECS[name]), **c.parameters}
-        try:
+        ranges = []  # each value by its own range first, every one reported
+        for p, var, _ in for_fmu(name):
+            if var in c.parameters and p.type != "Boolean":
+                try:
+                    p.check(values[var], name=var)
+                except ParameterError as exc:
+                    ranges.append(f"{where}: {exc}{unit_hint(p, values[var])}")
+        problems += ranges
+        if ranges:
+            continue
+        try:  # then the rules across values (a tether too long for the orbit, ...)
             check_values(name, values)
         except (TetherSatError, ValueError) as exc:
-            problems.append(f"{f}: components.{c.name}.parameters: {exc}")
+            problems.append(f"{where}: {exc}")
     return problems
+
+
+def unit_hint(p, value) -> str:
+    """A hint when an out-of-range value would fit in the parameter's display unit (degrees
+    for an angle in rad, km for a length in m): ' (90 looks like deg: 90 deg = 1.5708 rad)'."""
+    if p.display_unit is None or not isinstance(value, (int, float)) or isinstance(value, bool):
+        return ""
+    si = value / DISPLAY_UNITS[p.display_unit][1]
+    lo = -math.inf if p.min is None else p.min
+    hi = math.inf if p.max is None else p.max
+    if (si > lo or (si == lo and not p.min_open)) and si <= hi:
+        unit = p.display_unit
+        return f" ({value!r} looks like {unit}: {value!r} {unit} = {si:.6g} {p.unit})"
+    return ""
 
 
 def check_step_bounds(f, system, fmu_names, step_s: float) -> list[str]:
