@@ -156,3 +156,34 @@ assert not kernel.COMPILED
 p = SystemParams(length_m=100e3, eccentricity=1.5e-4, inclination_rad=math.pi / 2)
 print(json.dumps(simulate(p, orbits=11).states[-1].tolist()))
 """
+
+
+def test_an_atmosphere_the_kernel_does_not_know_runs_on_the_pure_paths():
+    class Scaled:  # a user's own density model: US76 times 1.3, the DensityModel interface
+        name = "scaled US76"
+
+        def __init__(self):
+            self.base = default_us76()
+            self.h_min_m, self.h_max_m = self.base.h_min_m, self.base.h_max_m
+
+        def delta(self, h):
+            return 1.3 * self.base.delta(h)
+
+        def delta_array(self, h):
+            return 1.3 * self.base.delta_array(h)
+
+        def density(self, h):
+            return 1.3 * self.base.density(h)
+
+        def log_gradient(self, h):
+            return self.base.log_gradient(h)
+
+    assert kernel.loaded() and not kernel.supports(Scaled())
+    ps = _grid()[:3]
+    kw = dict(duration_s=2 * 2 * math.pi / ps[0].omega, output_step_s=10.0, perturbation_m=0.0)
+    b = simulate_batch(ps, atmosphere=Scaled(), keep_states=True, **kw)
+    one = simulate(ps[1], atmosphere=Scaled(), **kw)
+    assert np.abs(b.states[:, 1] - one.states).max() <= 1e-12 * np.abs(one.states).max()
+    # denser air, other answer: the model was used, not silently replaced by US76
+    us76 = simulate(ps[1], **kw)
+    assert np.abs(us76.states[-1] - one.states[-1]).max() > 1e-9

@@ -69,7 +69,7 @@ def simulate_batch(
     k = Coefficients.stack(ps)
     delta = atmosphere.delta_array if any(p.aero for p in ps) else no_air
     s0, _ = initial_states(ps, atmosphere, perturbation_m)
-    if kernel.load():
+    if kernel.supports(atmosphere) and kernel.load():
         return _compiled(
             ps,
             k,

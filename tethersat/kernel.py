@@ -56,6 +56,13 @@ def coefficients(k) -> np.ndarray:
     return np.ascontiguousarray(np.array(tuple(k), dtype=float).T)
 
 
+def supports(model) -> bool:
+    """Whether the kernel has a form for this density model (else the pure paths run)."""
+    from .atmosphere import US76, Exponential, HeldDensity
+
+    return isinstance(model, (US76, Exponential, HeldDensity))
+
+
 def atmosphere_form(model, aero: bool = True):
     """(kind, ap, coef) of a density model (tethersat.atmosphere) for the kernel."""
     from .atmosphere import US76, Exponential, HeldDensity

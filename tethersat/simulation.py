@@ -185,8 +185,6 @@ class Propagator:
         check_range(
             "internal_step_s", internal_step_s, MIN_INTERNAL_STEP_S, MAX_INTERNAL_STEP_S, unit="s"
         )
-        # RK4 by the compiled kernel (when it loads) or by integrate.rk4: equal to rounding
-        self.compiled = compiled and kernel.load()
         self._forms: tuple | None = None
         self.params = p
         self.k = Coefficients.of(p)
@@ -194,6 +192,8 @@ class Propagator:
         self.state = tuple(float(c) for c in state)
         self.time_s = float(time_s)
         self.atmosphere = atmosphere or default_us76()
+        # RK4 by the compiled kernel (when it loads) or by integrate.rk4: equal to rounding
+        self.compiled = compiled and kernel.supports(self.atmosphere) and kernel.load()
         # (rho, drho_dh, h_ref) when the density comes from outside
         self.held: tuple[float, ...] | None = None
         self.rhs_evaluations = 0

@@ -96,7 +96,8 @@ def equilibria(ps: list[SystemParams], atmosphere) -> Equilibria:
         y, z = lateral(x, search_delta)
         return x * x + y * y + z * z - l_s * l_s
 
-    if kernel.loaded():  # the same bisection compiled (tethersat.kernel), one point per core
+    compiled = kernel.loaded() and (not aero or kernel.supports(atmosphere))
+    if compiled:  # the same bisection compiled (tethersat.kernel)
         x, good = _compiled_x(k, l_s, atmosphere, aero)
         bad = ~good
     else:
@@ -108,7 +109,7 @@ def equilibria(ps: list[SystemParams], atmosphere) -> Equilibria:
             f"no stationary equilibrium: drag exceeds the gravity gradient "
             f"for a {p.length_m / 1e3:g} km tether and a {p.mass_kg:g} kg subsatellite"
         )
-    if not kernel.loaded():
+    if not compiled:
         for _ in range(64):  # 2^-64 of the bracket: to the last bit
             mid = 0.5 * (lo + hi)
             neg = residual(mid) <= 0.0
