@@ -26,6 +26,7 @@ from importlib.util import find_spec
 
 import numpy as np
 
+from .dynamics import Coefficients
 from .frame import altitude_m
 
 # Compiled where numba is installed, unless TETHERSAT_PURE_KERNEL is set (tests run the same
@@ -47,8 +48,11 @@ CLIPPED = 4  # added to TABLE or EXPONENTIAL: altitudes held inside the model's 
 OK, OUT_OF_RANGE, NON_FINITE = 0, 1, 2
 _EMPTY = np.zeros((0, 4))
 
-# the order of tethersat.dynamics.Coefficients' fields
-PI_L, PI_S, PI_A, PI_OMEGA, E, L_U, R0, E_PI_L, WIND_Y, WIND_Z, SIN2_I = range(11)
+# positions in the kernel's coefficient array: tethersat.dynamics.Coefficients' field order
+_FIELD = Coefficients._fields.index
+PI_L, PI_S, PI_A, PI_OMEGA = _FIELD("Pi_l"), _FIELD("Pi_s"), _FIELD("Pi_A"), _FIELD("Pi_Omega")
+E, L_U, R0, E_PI_L = _FIELD("e"), _FIELD("l_u"), _FIELD("R0"), _FIELD("e_Pi_l")
+WIND_Y, WIND_Z, SIN2_I = _FIELD("wind_y"), _FIELD("wind_z"), _FIELD("sin2_i")
 
 
 def coefficients(k) -> np.ndarray:
