@@ -52,6 +52,18 @@ def test_compiled_rk4_equals_the_pure_path_over_eleven_orbits(name, model, aero)
     assert np.abs(s - pure).max() <= 1e-11 * np.abs(pure).max()
 
 
+def _in_a_pure_process(code: str):
+    """What ``code`` prints as JSON, run in a process without the compiled kernel."""
+    r = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "TETHERSAT_PURE_KERNEL": "1"},
+    )
+    assert r.returncode == 0, r.stderr
+    return json.loads(r.stdout)
+
+
 def _grid():
     return [
         SystemParams(length_m=L, mass_kg=m, inclination_rad=i, eccentricity=e)
@@ -77,14 +89,7 @@ def test_batched_equals_single_and_the_numpy_batch():
         f"b = simulate_batch(ps, duration_s={kw['duration_s']!r}, output_step_s=10.0, "
         "perturbation_m=0.0)\nprint(json.dumps([b.delta_z.tolist(), b.delta_y_e.tolist()]))"
     )
-    r = subprocess.run(
-        [sys.executable, "-c", code],
-        capture_output=True,
-        text=True,
-        env={**os.environ, "TETHERSAT_PURE_KERNEL": "1"},
-    )
-    assert r.returncode == 0, r.stderr
-    dz, dye = (np.array(v) for v in json.loads(r.stdout))
+    dz, dye = (np.array(v) for v in _in_a_pure_process(code))
     assert np.allclose(b.delta_z, dz, rtol=1e-9, atol=1e-15)
     assert np.allclose(b.delta_y_e, dye, rtol=1e-9, atol=1e-15)
 
@@ -135,15 +140,7 @@ def test_a_propagator_on_the_compiled_kernel_follows_the_pure_one_step_by_step()
 def test_simulate_takes_the_compiled_kernel_once_it_is_loaded_and_agrees_with_the_pure_path():
     assert kernel.loaded()  # by this module's skip condition
     mine = simulate(POLAR, orbits=11)
-    code = _SIM_PURE
-    r = subprocess.run(
-        [sys.executable, "-c", code],
-        capture_output=True,
-        text=True,
-        env={**os.environ, "TETHERSAT_PURE_KERNEL": "1"},
-    )
-    assert r.returncode == 0, r.stderr
-    pure = np.array(json.loads(r.stdout))
+    pure = np.array(_in_a_pure_process(_SIM_PURE))
     assert np.abs(mine.states[-1] - pure).max() <= 1e-11 * np.abs(pure).max()
 
 

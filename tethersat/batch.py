@@ -93,19 +93,12 @@ def simulate_batch(
     for j in range(n_out):
         t0 = j * output_step_s
         dt = min(output_step_s, duration_s - t0)
-        n = max(1, math.ceil(dt / internal_step_s - 1e-9))  # as Propagator.advance
+        n = steps_per_advance(dt, internal_step_s)  # as Propagator.advance
         try:
             state = rk4(omega * t0, state, omega * dt / n, n, k, delta)
         except AtmosphereRangeError as exc:
             h = altitude_m(k.R0, state[0], k.l_u, 1.0)  # lowest possible, over a pole
-            j_bad = int(np.argmin(h))
-            p = ps[j_bad]
-            raise SimulationError(
-                f"point {j_bad} (length_m={p.length_m!r}, mass_kg={p.mass_kg!r}, "
-                f"eccentricity={p.eccentricity!r}, inclination_rad={p.inclination_rad!r}) left "
-                f"the atmosphere's range in the step from t={t0!r} s: {exc}",
-                index=j_bad,
-            ) from exc
+            raise _left_range(ps, int(np.argmin(h)), t0, str(exc)) from exc
         steps += n
         t1 = t0 + dt
         times.append(t1)
@@ -122,6 +115,17 @@ def simulate_batch(
         raise SimulationError(f"point {j_bad}: its state became non-finite", index=j_bad)
     return BatchRun(
         ps, np.array(times), np.array(kept) if keep_states else None, dz, dye, steps * len(ps)
+    )
+
+
+def _left_range(ps, j: int, t0: float, reason: str) -> SimulationError:
+    """Point j left the atmosphere's range in the output step from t0 [s]: by its parameters."""
+    p = ps[j]
+    return SimulationError(
+        f"point {j} (length_m={p.length_m!r}, mass_kg={p.mass_kg!r}, "
+        f"eccentricity={p.eccentricity!r}, inclination_rad={p.inclination_rad!r}) left "
+        f"the atmosphere's range in the step from t={t0!r} s: {reason}",
+        index=j,
     )
 
 
@@ -168,7 +172,7 @@ def _compiled(
     bad = np.flatnonzero(status != kernel.OK)
     if len(bad):
         j = int(bad[0])
-        p, t0 = ps[j], float(fail_k[j]) * output_step_s
+        t0 = float(fail_k[j]) * output_step_s
         if status[j] == kernel.NON_FINITE:
             raise SimulationError(f"point {j}: its state became non-finite", index=j)
         try:
@@ -176,18 +180,10 @@ def _compiled(
             reason = f"altitude {float(fail_h[j])!r} m"
         except AtmosphereRangeError as exc:
             reason = str(exc)
-        raise SimulationError(
-            f"point {j} (length_m={p.length_m!r}, mass_kg={p.mass_kg!r}, "
-            f"eccentricity={p.eccentricity!r}, inclination_rad={p.inclination_rad!r}) left "
-            f"the atmosphere's range in the step from t={t0!r} s: {reason}",
-            index=j,
-        )
+        raise _left_range(ps, j, t0, reason)
     times = np.minimum(np.arange(n_out + 1) * output_step_s, duration_s)
     steps = sum(
-        max(
-            1,
-            math.ceil(min(output_step_s, duration_s - j * output_step_s) / internal_step_s - 1e-9),
-        )
+        steps_per_advance(min(output_step_s, duration_s - j * output_step_s), internal_step_s)
         for j in range(n_out)
     )
     return BatchRun(ps, times, kept if keep_states else None, dz, dye, steps * N)
