@@ -4,8 +4,10 @@ import json
 import subprocess
 import sys
 
-import numpy as np
 import pytest
+
+from tethersat import __version__
+from tethersat.record import read_results
 
 
 def tethersat(*args, cwd=None):
@@ -20,7 +22,7 @@ def test_linear_json_has_the_documented_keys():
     d = json.loads(r.stdout)
     assert set(d["equilibrium"]) >= {"x_m", "y_m", "pitch_rad", "tension_N", "altitude_m"}
     for mode in ("libration", "elastic"):
-        assert set(d["modes"][mode]) >= {"eigenvalue", "frequency_rad_s", "damping_ratio"}
+        assert set(d["modes"][mode]) >= {"eigenvalue_omega", "frequency_rad_s", "damping_ratio"}
     assert d["routh_discriminant"] == pytest.approx(-2.654e-3, rel=1e-3)
     assert d["stable"] is False
     assert d["modes"]["elastic"]["frequency_rad_s"] == pytest.approx(0.0200, rel=1e-2)
@@ -46,13 +48,24 @@ def test_simulate_writes_results_and_summary(tmp_path):
         "max_abs_roll_rad",
         "max_abs_z_dev_m",
         "tension_N",
-        "pitch_semi_axes",
+        "pitch_semi_axis_rad",
+        "pitch_rate_semi_axis_omega",
+        "provenance",
     }
-    assert s["pitch_semi_axes"][0] == pytest.approx(100 / 60e3, rel=0.03)
-    head = (tmp_path / "results.csv").read_text().splitlines()[0]
-    assert head == ("time_s,pitch_rad,roll_rad,tension_N,x_m,y_m,z_m,u_m_s,v_m_s,w_m_s,altitude_m")
-    data = np.loadtxt(tmp_path / "results.csv", delimiter=",", skiprows=1)
-    assert data[0, 0] == 0.0 and data[1, 0] == 10.0
+    assert s["pitch_semi_axis_rad"] == pytest.approx(100 / 60e3, rel=0.03)
+    lines = (tmp_path / "results.csv").read_text().splitlines()
+    head = next(line for line in lines if not line.startswith("#"))
+    assert head == (
+        "time [s],pitch [rad],roll [rad],tension [N],x [m],y [m],z [m],"
+        "u [m/s],v [m/s],w [m/s],altitude [m]"
+    )
+    res = read_results(tmp_path / "results.csv")
+    assert res.units["tension"] == "N" and res.units["u"] == "m/s"
+    assert res.data["time"][0] == 0.0 and res.data["time"][1] == 10.0
+    # the provenance opens the file, as in summary.json
+    assert res.provenance["tethersat_version"] == __version__
+    assert res.provenance["command"].startswith("tethersat simulate --length-km")
+    assert s["provenance"]["command"] == res.provenance["command"]
     assert json.loads((tmp_path / "summary.json").read_text()) == s
 
 

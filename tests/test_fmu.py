@@ -16,6 +16,7 @@ from lxml import etree
 from tethersat.cosim.master import Component, Connection, Master, System
 from tethersat.fmu.build import private_package
 from tethersat.fmu.tables import DEFAULT_EXPERIMENTS, SPECS
+from tethersat.record import read_results
 
 W = math.sqrt(3.986004418e14 / 6.5779e6**3)
 ELEVEN_ORBITS_S = 2 * math.pi * 11 / W
@@ -124,21 +125,21 @@ def test_tethersat_alone_matches_tethersat_simulate(fmus, tmp_path, length_km, e
         text=True,
     )
     assert r.returncode == 0, r.stderr
-    cli = np.genfromtxt(out / "results.csv", delimiter=",", names=True)
+    cli = read_results(out / "results.csv").data
     dy0 = 100.0 if inc_deg == 0 else 0.0  # the CLI's docs/model.md default
     res = simulate_fmu(
         str(fmus["TetherSat"]),
-        stop_time=cli["time_s"][-1],
+        stop_time=cli["time"][-1],
         output_interval=10.0,
         start_values={"l_u": length_km * 1e3, "e": e, "i": math.radians(inc_deg), "dy0": dy0},
         output=["pitch", "roll", "tension"],
     )
-    np.testing.assert_allclose(res["time"], cli["time_s"], rtol=0, atol=1e-9)
-    for fmu_name, col in [("pitch", "pitch_rad"), ("roll", "roll_rad"), ("tension", "tension_N")]:
+    np.testing.assert_allclose(res["time"], cli["time"], rtol=0, atol=1e-9)
+    for fmu_name, col in [("pitch", "pitch"), ("roll", "roll"), ("tension", "tension")]:
         scale = max(np.abs(cli[col]).max(), 1e-300)
         assert np.abs(res[fmu_name] - cli[col]).max() <= 1e-9 * scale, fmu_name
     if inc_deg:
-        assert np.abs(cli["roll_rad"]).max() > 1e-4  # the comparison covered a real roll
+        assert np.abs(cli["roll"]).max() > 1e-4  # the comparison covered a real roll
 
 
 def coupled(fmus, e0=1.5e-4, l_u=100e3):

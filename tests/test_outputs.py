@@ -5,7 +5,7 @@ import subprocess
 import sys
 
 SMALL = (
-    'name = "small"\n[experiment]\nstop_s = 100\nstep_s = 10\n'
+    'name = "small"\n[experiment]\nstop_s = 600\nstep_s = 10\n'
     '[components.t]\nfmu = "TetherSat"\nparameters = { l_u = 60e3 }\n'
 )
 

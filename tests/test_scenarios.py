@@ -1,6 +1,5 @@
 """Scenario files, the master, SSP round trip, bad files and failures mid-run."""
 
-import csv
 import json
 import math
 import re
@@ -15,6 +14,7 @@ from tethersat.cosim.run import run_scenario, simulate_scenario
 from tethersat.cosim.scenario import load, tether_params
 from tethersat.cosim.ssp import export_ssp, load_ssp, validate_ssp
 from tethersat.errors import ScenarioError
+from tethersat.record import read_results
 from tethersat.simulation import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -40,15 +40,15 @@ def test_every_scenario_checks_and_runs(path, build_dir, tmp_path):
     assert list(tmp_path.glob("*.png"))
     assert summ["samples"] == 121 and summ["tension_N"]["min"] > 0
     # the co-simulation against the core: the same case in-process
-    rows = list(csv.reader((tmp_path / "results.csv").open()))
-    head, data = rows[0], np.array(rows[1:], dtype=float)
-    np.testing.assert_array_equal(data[:, 0], np.arange(121) * sc.step_s)  # t_k = k h
+    results = read_results(tmp_path / "results.csv")
+    np.testing.assert_array_equal(results.data["time"], np.arange(121) * sc.step_s)  # t_k = k h
     p, dy0 = tether_params(sc)
     internal = sc.component(sc.tether).parameters.get("internal_step", 5.0)
     ref = simulate(
         p, duration_s=1200.0, output_step_s=sc.step_s, perturbation_m=dy0, internal_step_s=internal
     )
-    pitch = data[:, head.index(f"{sc.tether}.pitch")]
+    pitch = results.data[f"{sc.tether}.pitch"]
+    assert results.units[f"{sc.tether}.pitch"] == "rad"
     external = sc.component(sc.tether).parameters.get("external_atmosphere", False)
     # the embedded US76 gives the core's numbers; an Atmosphere FMU, through the held density
     # and its gradient, a little less
@@ -83,6 +83,57 @@ def test_default_scenario_toml_and_exported_ssp_agree(build_dir, tmp_path):
     assert np.ptp(a["tether.pitch"]) > 1e-3
 
 
+def test_an_exported_ssp_describes_itself_to_another_tool(build_dir, tmp_path):
+    """What a graphical SSP tool reads without tethersat: connector descriptions and units as
+    the FMUs declare them, units on parameter values defined in their own file, boxes left to
+    right in signal order with inputs left and outputs right, the generating tool and date, and
+    the communication step as an annotation of the DefaultExperiment."""
+    import zipfile
+
+    from fmpy import read_model_description
+    from lxml import etree
+
+    from tethersat import __version__
+    from tethersat.cosim.ssp import NS, STEP_ANNOTATION
+
+    sc = load(ROOT / "scenarios" / "default.toml", build_dir)
+    ssp = export_ssp(sc, tmp_path / "d.ssp")
+    with zipfile.ZipFile(ssp) as z:
+        root = etree.fromstring(z.read("SystemStructure.ssd"))
+    assert root.get("generationTool") == f"tethersat {__version__}"
+    assert re.fullmatch(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ", root.get("generationDateAndTime"))
+    x1 = {}
+    for comp in root.iterfind(".//ssd:Component", NS):
+        md = read_model_description(str(build_dir / Path(comp.get("source")).name))
+        declared = {v.name: v for v in md.modelVariables}
+        for con in comp.iterfind("ssd:Connectors/ssd:Connector", NS):
+            v = declared[con.get("name")]
+            assert con.get("description") == v.description
+            real = con.find("ssc:Real", NS)
+            if real is not None:
+                assert real.get("unit") == v.unit
+            geo = con.find("ssd:ConnectorGeometry", NS)
+            if con.get("kind") in ("input", "output"):
+                assert float(geo.get("x")) == (0.0 if con.get("kind") == "input" else 1.0)
+                assert 0.0 < float(geo.get("y")) < 1.0
+        for par in comp.iterfind(".//ssv:Parameter", NS):
+            val = par[0]
+            if etree.QName(val).localname == "Real" and declared[par.get("name")].unit:
+                unit = val.get("unit")
+                assert unit == declared[par.get("name")].unit
+                defined = par.getparent().getparent().find("ssv:Units", NS)
+                assert unit in [u.get("name") for u in defined]
+        g = comp.find("ssd:ElementGeometry", NS)
+        x1[comp.get("name")] = float(g.get("x1"))
+        assert float(g.get("x2")) > x1[comp.get("name")] and float(g.get("y2")) > 0.0
+    # signal order: the orbit feeds the tether, which feeds the atmosphere
+    assert x1["orbit"] < x1["tether"] < x1["atmosphere"]
+    ann = root.find("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation", NS)
+    assert ann.get("type") == STEP_ANNOTATION
+    assert float(ann[0].get("communicationStepSize")) == sc.step_s and ann[0].get("unit") == "s"
+    assert ann[0].get("algorithm") == "gauss-seidel"
+
+
 def test_run_cli_on_an_ssp_gives_the_toml_summary(build_dir, tmp_path):
     toml = ROOT / "scenarios" / "fig3_circular.toml"
     r1 = tethersat(
@@ -95,10 +146,14 @@ def test_run_cli_on_an_ssp_gives_the_toml_summary(build_dir, tmp_path):
     )
     assert r2.returncode == 0 and r3.returncode == 0, r2.stderr + r3.stderr
     s2, s3 = json.loads(r2.stdout), json.loads(r3.stdout)
+    p2, p3 = s2.pop("provenance"), s3.pop("provenance")
     assert s2 == s3
+    # the provenance names what each run read: the package or the TOML file, the same FMUs
+    assert p2["scenario"]["file"].endswith("f3.ssp") and p3["scenario"]["file"] == str(toml)
+    assert p2["fmus"] == p3["fmus"]
     # Fig. 3, e = 0: the ellipse of the paper (1.6e-3, 2.8e-3)
-    assert s3["pitch_semi_axes"][0] == pytest.approx(1.6e-3, rel=0.03)
-    assert s3["pitch_semi_axes"][1] == pytest.approx(2.8e-3, rel=0.03)
+    assert s3["pitch_semi_axis_rad"] == pytest.approx(1.6e-3, rel=0.03)
+    assert s3["pitch_rate_semi_axis_omega"] == pytest.approx(2.8e-3, rel=0.03)
 
 
 BAD = {
@@ -177,8 +232,8 @@ def test_fmu_failing_mid_run_keeps_partial_results_and_says_where(build_dir, tmp
     assert "t: fmi2SetReal failed at t = 2650.0 s" in r.stderr
     assert "status 3 (error)" in r.stderr
     assert "i must be in [0, 3.14159] rad, got 3.147890552628" in r.stderr
-    data = np.genfromtxt(tmp_path / "o" / "results.csv", delimiter=",", names=True)
-    assert data["time_s"][-1] == 2650.0 and len(data) == 266
+    data = read_results(tmp_path / "o" / "results.csv").data
+    assert data["time"][-1] == 2650.0 and len(data["time"]) == 266
     summ = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert "fmi2SetReal" in summ["error"]
     assert "stopped early" in (tmp_path / "o" / "report.html").read_text()
@@ -222,6 +277,11 @@ def _tampered_ssp(build_dir, tmp_path, edit) -> Path:
             "stop time inf",
             lambda t: re.sub(r'stopTime="[^"]+"', 'stopTime="INF"', t),
             "DefaultExperiment/stopTime must be a finite number > 0 s, got 'INF'",
+        ),
+        (
+            "communication step zero",
+            lambda t: re.sub(r'communicationStepSize="[^"]+"', 'communicationStepSize="0"', t),
+            "communicationStepSize must be a finite number > 0 s, got '0'",
         ),
         (
             "a mass run would refuse",

@@ -25,7 +25,9 @@ def pitch_semi_axes(run: Run) -> tuple[float, float]:
 
 
 def summary(run: Run) -> dict:
-    """The figures of `tethersat simulate --json`."""
+    """The figures of `tethersat simulate --json` and of summary.json. Every dimensional key
+    ends in its SI unit; ``_omega`` marks a rate in units of the orbit rate omega (d/d(omega t),
+    the paper's dimensionless time); counts have no suffix."""
     o = run.out
     th, thd = pitch_semi_axes(run)
     s = {
@@ -33,7 +35,10 @@ def summary(run: Run) -> dict:
         "max_abs_roll_rad": float(np.abs(o["roll_rad"]).max()),
         "max_abs_z_dev_m": float(np.abs(o["z_m"] - o["z_m"][0]).max()),
         "tension_N": {"min": float(o["tension_N"].min()), "max": float(o["tension_N"].max())},
-        "pitch_semi_axes": [th, thd],
+        "pitch_semi_axis_rad": th,
+        "pitch_rate_semi_axis_omega": thd,
+        "pitch_rate_semi_axis_rad_s": thd * run.params.omega,
+        "orbit_rate_rad_s": run.params.omega,
         "duration_s": float(run.time_s[-1]),
         "samples": int(run.samples or len(run.time_s)),
         "equilibrium_pitch_rad": float(run.eq.pitch_rad),
@@ -43,6 +48,27 @@ def summary(run: Run) -> dict:
     if run.error:
         s["error"] = run.error
     return s
+
+
+def pitch_growth(run: Run) -> dict | None:
+    """The measured growth of the pitch response: max |theta - theta_s| in each whole orbit
+    and the least-squares slope of its logarithm against time from the second orbit on (the
+    first holds the start's transient) [1/s]; None for runs of fewer than three orbits. For a
+    free libration this is the real part of its eigenvalue times omega (Eq. 12)."""
+    T = 2.0 * math.pi / run.params.omega
+    n = int(run.time_s[-1] // T + 1e-9)
+    if n < 3:
+        return None
+    theta = np.abs(run.out["pitch_rad"] - run.eq.pitch_rad)
+    k = np.floor(run.time_s / T).astype(int)
+    amp = np.array([theta[k == j].max() for j in range(n)])
+    mid = (np.arange(n) + 0.5) * T
+    rate = float(np.polyfit(mid[1:], np.log(np.maximum(amp[1:], 1e-300)), 1)[0])
+    return {
+        "growth_rate_1_s": rate,
+        "orbit_max_pitch_dev_rad": [float(a) for a in amp],
+        "initial_pitch_dev_rad": float(theta[0]),
+    }
 
 
 def spectrum(t, signal, pad: int = 8):

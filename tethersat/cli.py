@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import shlex
 import signal
 import sys
 from pathlib import Path
@@ -97,7 +98,7 @@ def cmd_linear(a) -> int:
         f" rad, tension = {eq['tension_N']:.4g} N, altitude = {eq['altitude_m'] / 1e3:.3f} km"
     )
     for name, m in res["modes"].items():
-        re, im = m["eigenvalue"]
+        re, im = m["eigenvalue_omega"]
         print(
             f"{name:9s}: sigma = {re:.4g} {im:+.4g}i (omega), {m['frequency_rad_s']:.4g} rad/s, "
             f"zeta = {m['damping_ratio']:.4g}"
@@ -154,7 +155,8 @@ def cmd_simulate(a) -> int:
     from .analysis import summary
     from .errors import ParameterError
     from .limits import MAX_ORBITS, MAX_POINTS_PER_RUN
-    from .record import CSVSink
+    from .provenance import header_lines, provenance
+    from .record import CSVSink, key_header
     from .schema import BY_NAME
     from .simulation import initial_state, orbit_duration_s, simulate
 
@@ -170,9 +172,11 @@ def cmd_simulate(a) -> int:
         if exc.name != "perturbation_m":
             raise
         raise exc.renamed("--perturbation-m") from None
+    prov = provenance(a.command)
+    header = [key_header(c) for c in ("time_s", *RESULT_COLUMNS)]
     with (
         _claim(a, Path("results") / "simulate") as folder,
-        CSVSink(folder.path / "results.csv", ("time_s", *RESULT_COLUMNS)) as csv,
+        CSVSink(folder.path / "results.csv", header, header_lines(prov)) as csv,
     ):
         out = folder.path
         folder.failed = True  # until the summary is written
@@ -184,7 +188,7 @@ def cmd_simulate(a) -> int:
             perturbation_m=a.perturbation_m,
             sink=_results_writer(csv, p),
         )
-        s = summary(run)
+        s = {**summary(run), "provenance": prov}
         (out / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
         folder.failed = run.error is not None
     if a.json:
@@ -192,7 +196,8 @@ def cmd_simulate(a) -> int:
     else:
         print(f"{s['samples']} samples to t = {run.time_s[-1]:.1f} s -> {out}/results.csv")
         for k, v in s.items():
-            print(f"  {k}: {v}")
+            if k != "provenance":
+                print(f"  {k}: {v}")
     if run.error:
         print(f"tethersat: error: run stopped early: {run.error}", file=sys.stderr)
         return 1
@@ -262,7 +267,7 @@ def cmd_run(a) -> int:
 
     with _scenario(a.file, a.build_dir) as sc, _claim(a, Path("results") / sc.name) as folder:
         out = folder.path
-        summ = run_scenario(sc, out, progress=not a.json)
+        summ = run_scenario(sc, out, progress=not a.json, command=a.command)
         folder.failed = "error" in summ
     if a.json:
         print(json.dumps(summ, indent=2))
@@ -444,6 +449,8 @@ def main(argv=None) -> int:
     from .errors import ScenarioError, TetherSatError
 
     args = parser().parse_args(argv)
+    # the command as typed, for the provenance of what it writes
+    args.command = shlex.join(["tethersat", *(sys.argv[1:] if argv is None else argv)])
     # SIGTERM unwinds like Ctrl-C: scratch folders removed, the output folder marked INCOMPLETE
     signal.signal(signal.SIGTERM, signal.default_int_handler)
     try:

@@ -10,6 +10,7 @@ at 10 s are 5,841) are kept whole.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import NamedTuple
 
 import numpy as np
 
@@ -70,10 +71,81 @@ class Recorder:
         return kept.copy()
 
 
+# unit suffixes of tethersat's keys (summary.json, the CSV columns of `simulate`) and the units
+# they stand for, longest first (_rad_s before _s); _omega: a rate in units of the orbit rate
+_SUFFIX_UNITS = (
+    ("_m_s", "m/s"),
+    ("_rad_s", "rad/s"),
+    ("_1_s", "1/s"),
+    ("_kg_m3", "kg/m3"),
+    ("_rad", "rad"),
+    ("_kg", "kg"),
+    ("_N", "N"),
+    ("_m", "m"),
+    ("_s", "s"),
+    ("_omega", "omega"),
+    ("_orbits", "orbits"),
+)
+
+
+def split_key(key: str) -> tuple[str, str | None]:
+    """(name, unit) of a key that ends in its unit: ``u_m_s`` -> (``u``, ``m/s``),
+    ``growth_rate_1_s`` -> (``growth_rate``, ``1/s``); (key, None) without a suffix."""
+    for suffix, unit in _SUFFIX_UNITS:
+        if key.endswith(suffix) and len(key) > len(suffix):
+            return key[: -len(suffix)], unit
+    return key, None
+
+
+def column_header(name: str, unit: str | None) -> str:
+    """A results.csv column header: the name, then the unit in brackets (``tether.pitch [rad]``,
+    ``time [s]``); a variable without a unit keeps its bare name."""
+    return f"{name} [{unit}]" if unit else name
+
+
+def key_header(key: str) -> str:
+    """The header of a key that carries its unit as a suffix: ``pitch_rad`` -> ``pitch [rad]``."""
+    return column_header(*split_key(key))
+
+
+def split_header(header: str) -> tuple[str, str | None]:
+    """(name, unit) of a column header written by :func:`column_header`."""
+    name, sep, rest = header.partition(" [")
+    return (name, rest[:-1]) if sep and rest.endswith("]") else (header, None)
+
+
+class Results(NamedTuple):
+    """A results.csv as read back: columns by name (without units), their units, and the
+    provenance lines that open the file."""
+
+    data: dict  # name -> np.ndarray
+    units: dict  # name -> unit or None
+    provenance: dict  # flattened key -> value string
+
+
+def read_results(path) -> Results:
+    """Read a results.csv written by ``tethersat run`` or ``tethersat simulate``: the ``# ``
+    provenance lines, the header with units, the rows (any reader that skips ``#`` lines does
+    the same: ``pandas.read_csv(path, comment="#")``)."""
+    from .provenance import read_provenance
+
+    prov = read_provenance(path)
+    with open(path) as fh:
+        skip = 1 + len(prov)
+        for _ in range(len(prov)):
+            fh.readline()
+        header = fh.readline().rstrip("\n").split(",")
+    rows = np.loadtxt(path, delimiter=",", skiprows=skip, ndmin=2)
+    cols = [split_header(h) for h in header]
+    data = {n: rows[:, j] for j, (n, _) in enumerate(cols)}
+    return Results(data, dict(cols), prov)
+
+
 class CSVSink:
     """A CSV file that rows are appended to as a run makes them (a :class:`Recorder` sink):
-    ``preamble`` lines first (each written after "# "), then the header, then every chunk, each
-    value with 17 significant digits (it reads back to the same double)."""
+    ``preamble`` lines first (each written after "# ": the provenance), then the header (units
+    in brackets, :func:`column_header`), then every chunk, each value with 17 significant
+    digits (it reads back to the same double)."""
 
     def __init__(self, path, header: Sequence[str], preamble: Sequence[str] = ()):
         self._fh = open(path, "w", newline="")

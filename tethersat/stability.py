@@ -210,7 +210,7 @@ class Mode:
 
     def as_dict(self) -> dict:
         return {
-            "eigenvalue": [self.eigenvalue.real, self.eigenvalue.imag],
+            "eigenvalue_omega": [self.eigenvalue.real, self.eigenvalue.imag],
             "frequency_rad_s": self.frequency_rad_s,
             "damping_ratio": self.damping_ratio,
         }
@@ -343,4 +343,124 @@ def critical_length_m(
             return float(brentq(R, a, b, xtol=1e-3))
     raise SimulationError(
         f"R does not change sign in length_m [{lo_m:g}, {hi_m:g}] m for mass_kg={p.mass_kg!r}"
+    )
+
+
+def orbit_case(p: SystemParams) -> SystemParams:
+    """The circular equatorial case that stands for p's own orbit in the linear analysis: the
+    along-track wind of p's inclination (the air's rotation seen along the orbit is
+    Omega R cos i everywhere on a circular orbit, Eq. 21), e = 0, frozen at the ascending node.
+    At i = 0 it is p's own circular equatorial case."""
+    return p.with_(
+        eccentricity=0.0,
+        inclination_rad=0.0,
+        earth_rate_rad_s=p.earth_rate_rad_s * math.cos(p.inclination_rad),
+    )
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """Is p's configuration stable, and why: the linear analysis of :func:`orbit_case`, the
+    density gradient that drives the instability, how fast it grows, the critical length for
+    this mass and what the analysis leaves out for p's orbit."""
+
+    params: SystemParams
+    analysis: LinearAnalysis
+    critical_length_m: float | None  # shortest unstable length for this mass (R = 0)
+    scale_height_m: float  # 1/lambda: -1/(d ln rho/dh) at the subsatellite [m]
+    node_altitude_m: float  # the subsatellite at the node, the lowest point of its orbit [m]
+    highest_altitude_m: float  # at the orbit's highest latitude over the oblate Earth [m]
+    density_ratio: float  # rho at the node / rho at the highest latitude [-]
+    neglects: tuple[str, ...]  # what the analysis leaves out for this orbit
+
+    @property
+    def stable(self) -> bool:
+        return self.analysis.stable
+
+    @property
+    def growth_rate_1_s(self) -> float:
+        return self.analysis.growth_rate_1_s
+
+    @property
+    def e_folding_s(self) -> float:
+        """Time for the amplitude to grow (unstable) or decay (stable) by e [s]."""
+        g = self.growth_rate_1_s
+        return math.inf if g == 0.0 else 1.0 / abs(g)
+
+    @property
+    def orbit_period_s(self) -> float:
+        return 2.0 * math.pi / self.params.omega
+
+    @property
+    def margin_m(self) -> float | None:
+        """Critical length minus this tether's length [m]: > 0 means shorter than critical."""
+        if self.critical_length_m is None:
+            return None
+        return self.critical_length_m - self.params.length_m
+
+    @property
+    def case(self) -> str:
+        i_deg = math.degrees(self.params.inclination_rad)
+        if self.params.inclination_rad == 0.0 and self.params.eccentricity == 0.0:
+            return "circular equatorial orbit (Eqs. 10-13, exact for this orbit)"
+        return (
+            f"circular orbit with the along-track wind of i = {i_deg:.4g} deg "
+            "(Eqs. 10-13 with Omega cos i), frozen at the ascending node"
+        )
+
+    def as_dict(self) -> dict:
+        return {
+            "analysis": self.case,
+            "stable": self.stable,
+            "routh_discriminant": self.analysis.routh,
+            "growth_rate_1_s": self.growth_rate_1_s,
+            "e_folding_s": self.e_folding_s,
+            "e_folding_orbits": self.e_folding_s / self.orbit_period_s,
+            "libration_eigenvalue_omega": [
+                self.analysis.libration.eigenvalue.real,
+                self.analysis.libration.eigenvalue.imag,
+            ],
+            "critical_length_m": self.critical_length_m,
+            "margin_m": self.margin_m,
+            "scale_height_m": self.scale_height_m,
+            "node_altitude_m": self.node_altitude_m,
+            "highest_altitude_m": self.highest_altitude_m,
+            "density_ratio_node_to_highest": self.density_ratio,
+            "neglects": list(self.neglects),
+        }
+
+
+def verdict(p: SystemParams, atmosphere) -> Verdict:
+    """The stability verdict for p's own orbit (see :class:`Verdict`)."""
+    q = orbit_case(p)
+    la = linear_analysis(q, atmosphere)
+    try:
+        crit: float | None = critical_length_m(q, atmosphere)
+    except SimulationError:  # R keeps one sign over the lengths this mass allows
+        crit = None
+    eq = la.equilibrium
+    h0 = eq.altitude_m
+    h1 = altitude_m(p.orbit_radius_m, eq.x, p.length_m, math.sin(p.inclination_rad) ** 2)
+    ratio = 1.0
+    if p.aero and h0 != h1:
+        ratio = float(atmosphere.density(h0) / atmosphere.density(min(h1, atmosphere.h_max_m)))
+    neglects = []
+    if p.inclination_rad:
+        neglects.append(
+            "the cross-track wind Omega R sin i cos(u), which drives roll and the out-of-plane "
+            "motion once per orbit"
+        )
+        neglects.append(
+            f"the subsatellite's rise over the oblate Earth, from {h0 / 1e3:.1f} km at the nodes "
+            f"to {h1 / 1e3:.1f} km at latitude {math.degrees(p.inclination_rad):.3g} deg, where "
+            f"the air is {ratio:.3g} times thinner: a forcing twice per orbit"
+        )
+    if p.eccentricity:
+        neglects.append(
+            f"the orbiter's motion on its ellipse (Eq. 4, e = {p.eccentricity:g}), a forcing "
+            "once per orbit"
+        )
+    lam = eq.lambda_l / p.length_m
+    return Verdict(
+        p, la, crit, math.inf if lam == 0.0 else 1.0 / lam, h0, h1, ratio, tuple(neglects)
     )

@@ -1,168 +1,264 @@
-"""Plots (matplotlib, headless) and the HTML report of a scenario run."""
+"""The HTML report of a scenario run: is the configuration safe, and why.
+
+It opens with the verdict for the scenario's own orbit (tethersat.stability.verdict): stable or
+not, the mechanism (the density gradient at the subsatellite against the drag's damping), the
+e-folding time, the margin to the critical tether length for this mass, what the analysis
+neglects for this orbit, and how the simulated pitch response compares. Then the plots, the
+summary and the parameters as tables with units, the connections, and the provenance.
+"""
 
 from __future__ import annotations
 
 import html
-import json
-from dataclasses import replace
+import math
 from pathlib import Path
 
-from ..analysis import spectrum
-from ..simulation import Run, pitch_rate
+from ..record import split_key
+from ..schema import DISPLAY_UNITS
+
+CSS = """
+body{font-family:system-ui,sans-serif;max-width:60em;margin:1.5em auto;padding:0 1em;
+line-height:1.4;color:#222}
+h1{font-size:1.6em;margin-bottom:.2em}h2{font-size:1.25em;margin-top:1.6em;
+border-bottom:1px solid #ccc}
+img{max-width:100%;height:auto}figure{margin:1em 0}figcaption{font-size:.9em;color:#444}
+table{border-collapse:collapse;max-width:100%;font-size:.92em}
+td,th{border:1px solid #bbb;padding:2px 6px;text-align:left;vertical-align:top;
+overflow-wrap:break-word}
+th,td.unit{white-space:nowrap}
+td.num{font-variant-numeric:tabular-nums}
+pre,code{overflow-wrap:anywhere;white-space:pre-wrap}
+pre{background:#f6f6f6;padding:.6em;max-width:100%;box-sizing:border-box}
+.verdict{border:2px solid;border-radius:6px;padding:.3em 1em;margin:1em 0}
+.verdict.stable{border-color:#2a7a2a;background:#f1f8f1}
+.verdict.unstable{border-color:#b22;background:#fcf1f1}
+.verdict .big{font-size:1.2em;font-weight:bold}
+.error{color:#b00}
+"""
 
 
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    # Agg renders a long path in pieces of this many vertices: a phase plane that loops over
-    # itself thousands of times then costs ~10 MB instead of ~100 MB while it is drawn
-    matplotlib.rcParams["agg.path.chunksize"] = 2000
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _default_plots(sc):
-    if sc.tether is None:
-        return [{"kind": "time", "variables": list(sc.record)}] if sc.record else []
-    t = sc.tether
-    return [
-        {"kind": "time", "variables": [f"{t}.pitch", f"{t}.roll", f"{t}.tension"]},
-        {"kind": "phase"},
-        {"kind": "spectrum", "variables": [f"{t}.pitch", f"{t}.z"]},
-    ]
-
-
-PLOT_SAMPLES = 20_000  # a figure 800 px wide shows no more; spectra keep a uniform grid
+def fmt(v, digits: int = 4) -> str:
+    """A number as a reader wants it: ``digits`` significant digits, thousands separated,
+    exponents only below 1e-3 and from 1e7 on."""
+    if isinstance(v, bool) or v is None:
+        return str(v).lower() if isinstance(v, bool) else "-"
+    if isinstance(v, int):
+        return f"{v:,}"
+    if isinstance(v, float):
+        if not math.isfinite(v):
+            return "infinite" if math.isinf(v) else "-"
+        if v == 0.0:
+            return "0"
+        v = float(f"{v:.{digits - 1}e}")  # rounded to its significant digits
+        e = math.floor(math.log10(abs(v)))
+        if -3 <= e < 7:
+            return f"{v:,.{max(0, digits - 1 - e)}f}"
+        return f"{v:.{digits - 1}e}"
+    if isinstance(v, (list, tuple)):
+        return ", ".join(fmt(x, digits) for x in v)
+    return str(v)
 
 
-def _thinned(res, run):
-    """The result and run at every k-th sample, k the smallest giving <= PLOT_SAMPLES."""
-    k = -(-len(res.time_s) // PLOT_SAMPLES)
-    if k <= 1:
-        return res, run
-    res = replace(res, time_s=res.time_s[::k], data={n: v[::k] for n, v in res.data.items()})
-    if run is not None:
-        run = Run(run.params, run.time_s[::k], run.states[::k], run.eq, samples=run.samples)
-    return res, run
+def _e(s) -> str:
+    return html.escape(str(s))
 
 
-def plots(sc, res, run, lin, out: Path) -> list[tuple[str, str]]:
-    """Write the PNGs; returns (file name, caption) pairs."""
-    plt = _plt()
-    res, run = _thinned(res, run)
-    images = []
-    for j, spec in enumerate(sc.plots or _default_plots(sc)):
-        kind = spec["kind"]
-        if len(res.time_s) < 8 or (kind == "phase" and run is None):
-            continue
-        fig = plt.figure(figsize=(8, 4.5), dpi=100)
-        name = f"plot{j + 1}_{kind}.png"
-        draw = {"time": _time_plot, "phase": _phase_plot}.get(kind, _spectrum_plot)
-        caption = draw(fig, spec, res, run, lin)
-        fig.suptitle(spec.get("title", f"{sc.name}: {caption}"), fontsize=9)
-        fig.tight_layout()
-        fig.savefig(out / name)
-        plt.close(fig)
-        images.append((name, caption))
-    return images
-
-
-def _time_plot(fig, spec, res, run, lin) -> str:
-    vars_ = spec.get("variables", [])
-    axes = fig.subplots(len(vars_), 1, sharex=True, squeeze=False)[:, 0]
-    for a, v in zip(axes, vars_):
-        a.plot(res.time_s / 3600.0, res[v], lw=0.8)
-        a.set_ylabel(v, fontsize=8)
-        a.grid(alpha=0.3)
-    axes[-1].set_xlabel("time [h]")
-    return "time histories: " + ", ".join(vars_)
-
-
-def _phase_plot(fig, spec, res, run, lin) -> str:
-    ax = fig.subplots()
-    theta = run.out["pitch_rad"] - run.eq.pitch_rad
-    ax.plot(theta, pitch_rate(run.params, run.t, run.states), lw=0.6)
-    ax.set_xlabel("theta - theta_s [rad]")
-    ax.set_ylabel("d theta / dt [omega]")
-    ax.grid(alpha=0.3)
-    return "pitch phase plane"
-
-
-def _spectrum_plot(fig, spec, res, run, lin) -> str:
-    omega = run.params.omega if run is not None else None
-    t = res.time_s * omega if omega else res.time_s
-    vars_ = spec.get("variables", [])
-    marks = {"orbital 1": 1.0, "roll 2": 2.0}
-    if lin is not None:
-        marks["libration"] = lin["modes"]["libration"]["eigenvalue"][1]
-        marks["elastic"] = lin["modes"]["elastic"]["eigenvalue"][1]
-    axes = fig.subplots(len(vars_), 1, sharex=True, squeeze=False)[:, 0]
-    for a, v in zip(axes, vars_):
-        f, amp = spectrum(t, res[v] - res[v][0])
-        a.semilogy(f, amp + 1e-30, lw=0.8)
-        a.set_ylabel(f"|FFT| {v}", fontsize=8)
-        a.grid(alpha=0.3)
-        for fm in marks.values():
-            a.axvline(fm, color="k", ls=":", lw=0.8)
-    for label, fm in marks.items():  # labels once, on the top panel
-        axes[0].text(
-            fm,
-            1.02,
-            label,
-            rotation=90,
-            va="bottom",
-            fontsize=7,
-            transform=axes[0].get_xaxis_transform(),
-        )
-    axes[-1].set_xlim(0, 1.3 * max(marks.values()))
-    axes[-1].set_xlabel("frequency [omega]" if omega else "frequency [rad/s]")
-    return "spectra with the libration, elastic, orbital (and roll) frequencies"
-
-
-def write_report(sc, res, summ, lin, images, out: Path) -> Path:
-    rows = "".join(
-        f"<tr><td>{html.escape(c.name)}</td><td>{html.escape(Path(c.fmu).name)}</td>"
-        f"<td>{html.escape(', '.join(f'{k} = {v!r}' for k, v in c.parameters.items()))}</td></tr>"
-        for c in sc.system.components
+def _table(head, rows) -> str:
+    th = "".join(f"<th>{_e(h)}</th>" for h in head)
+    body = "".join(
+        "<tr>" + "".join(f'<td class="{c}">{v}</td>' for c, v in row) + "</tr>" for row in rows
     )
-    cons = "".join(f"<li><code>{html.escape(str(c))}</code></li>" for c in sc.system.connections)
+    return f"<table><tr>{th}</tr>{body}</table>"
+
+
+def _flatten(d: dict, prefix: str = "", unit: str | None = None):
+    """(dotted key, value, unit) of a nested summary; a key's unit is its suffix's, or its
+    parent's (tension_N.min is in N)."""
+    for k, v in d.items():
+        name, u = split_key(k)
+        u = u or unit
+        if isinstance(v, dict):
+            yield from _flatten(v, f"{prefix}{k}.", u)
+        else:
+            yield f"{prefix}{k}", v, u
+
+
+def summary_table(summ: dict) -> str:
+    rows = []
+    for key, v, unit in _flatten({k: v for k, v in summ.items() if k != "provenance"}):
+        if key.endswith("neglects") or key.endswith("analysis"):
+            continue  # prose, in the verdict
+        rows.append(
+            [("", f"<code>{_e(key)}</code>"), ("num", _e(fmt(v))), ("unit", _e(unit or "-"))]
+        )
+    return _table(["key", "value", "unit"], rows)
+
+
+def _display(value, unit, display) -> str:
+    if (
+        display in DISPLAY_UNITS
+        and DISPLAY_UNITS[display][0] == unit
+        and isinstance(value, (int, float))
+        and not isinstance(value, bool)
+    ):
+        return f"{fmt(float(value) * DISPLAY_UNITS[display][1])} {display}"
+    return ""
+
+
+def parameter_table(sc) -> str:
+    """Every parameter the scenario sets, with its SI unit, its display value and meaning."""
+    from .master import variables
+
+    rows = []
+    for c in sc.system.components:
+        vars_ = variables(c)
+        for name, value in c.parameters.items():
+            v = vars_.get(name)
+            unit = getattr(v, "unit", None)
+            display = getattr(v, "display_unit", None) or getattr(v, "displayUnit", None)
+            shown = fmt(value, 6)
+            rows.append(
+                [
+                    ("", _e(c.name)),
+                    ("", f"<code>{_e(name)}</code>"),
+                    ("num", _e(shown)),
+                    ("unit", _e(unit or "-")),
+                    ("num unit", _e(_display(value, unit, display))),
+                    ("", _e(getattr(v, "description", "") or "")),
+                ]
+            )
+    head = ["instance", "parameter", "value", "unit", "display", "meaning"]
+    return _table(head, rows) + (
+        "<p>Parameters not listed keep their FMU's default (its documentation).</p>"
+    )
+
+
+def provenance_table(prov: dict) -> str:
+    from ..provenance import header_lines
+
+    rows = []
+    for line in header_lines(prov):
+        k, _, v = line.partition(": ")
+        rows.append([("", f"<code>{_e(k)}</code>"), ("", f"<code>{_e(v)}</code>")])
+    return _table(["key", "value"], rows)
+
+
+def _f(v) -> str:  # numbers in prose: three significant digits
+    return fmt(v, 3)
+
+
+def verdict_html(ver, summ: dict) -> str:
+    """The answer to "is this configuration safe, and why", in five sentences."""
+    if ver is None:
+        return "<p>No TetherSat component: no stability verdict.</p>"
+    p = ver.params
+    T = ver.orbit_period_s
+    la = ver.analysis
+    L_km, m = p.length_m / 1e3, p.mass_kg
+    cls = "stable" if ver.stable else "unstable"
+    if not p.aero:
+        head = (
+            "NO DRAG: without aerodynamics (aero = false) the libration is neither damped nor "
+            "driven; the linear modes are neutral oscillations."
+        )
+        why = ""
+    elif ver.stable:
+        head = (
+            f"STABLE: a disturbance of the libration decays by a factor e every "
+            f"{_f(ver.e_folding_s)} s ({_f(ver.e_folding_s / T)} orbits)."
+        )
+        why = "the drag's damping removes energy faster than the density gradient feeds it"
+    else:
+        head = (
+            f"UNSTABLE: the libration grows by a factor e every {_f(ver.e_folding_s)} s "
+            f"({_f(ver.e_folding_s / T)} orbits)."
+        )
+        why = "the density gradient feeds the libration faster than the drag's damping removes it"
+    items = []
+    if p.aero:
+        items.append(
+            f"<b>Why.</b> At the subsatellite ({_f(ver.node_altitude_m / 1e3)} km at the node) "
+            f"the density falls by a factor e every {_f(ver.scale_height_m / 1e3)} km "
+            f"(lambda = {_f(1.0 / ver.scale_height_m)} 1/m). As the tether swings, the "
+            f"subsatellite dips into denser and rises into thinner air, so the drag changes "
+            f"with the swing (the lambda term of Eq. 13c); {why}: the Routh discriminant is "
+            f"R = {_f(la.routh)} ({'> 0' if la.routh > 0 else '< 0'})."
+        )
+    if ver.critical_length_m is not None:
+        crit = ver.critical_length_m / 1e3
+        margin = ver.margin_m / 1e3 if ver.margin_m is not None else 0.0
+        side = (
+            f"this {_f(L_km)} km tether is {_f(margin)} km shorter: a margin of "
+            f"{_f(100 * margin / crit)} %"
+            if margin > 0
+            else f"this {_f(L_km)} km tether is {_f(-margin)} km too long"
+        )
+        items.append(
+            f"<b>Safe length.</b> For a {_f(m)} kg subsatellite, tethers shorter than "
+            f"{_f(crit)} km are stable (R = 0 there); {side}."
+        )
+    elif p.aero:
+        items.append(
+            f"<b>Safe length.</b> R keeps one sign over every length a {_f(m)} kg subsatellite "
+            f"allows (20 km to the longest with an equilibrium): no critical length."
+        )
+    neg = (
+        " It neglects " + "; ".join(_e(n) for n in ver.neglects) + "."
+        if ver.neglects
+        else " Nothing of this orbit is left out but the nonlinear terms."
+    )
+    items.append(f"<b>Analysis.</b> The linear analysis of the {_e(ver.case)}.{neg}")
+    meas = summ.get("measured")
+    if meas is not None:
+        amps = meas["orbit_max_pitch_dev_rad"]
+        g = meas["growth_rate_1_s"]
+        ratio = g / ver.growth_rate_1_s if ver.growth_rate_1_s else math.nan
+        text = (
+            f"<b>Simulated.</b> The largest pitch deviation in each orbit goes from "
+            f"{_f(math.degrees(amps[1]))} deg (orbit 2) to {_f(math.degrees(amps[-1]))} deg "
+            f"(orbit {len(amps)}): a fitted growth rate of {_f(g)} 1/s against the linear "
+            f"prediction of {_f(ver.growth_rate_1_s)} 1/s (ratio {_f(ratio)})."
+        )
+        if ver.neglects and not 0.5 < ratio < 2.0:
+            text += (
+                " The simulated response is dominated by what the analysis neglects (above): "
+                "a forced response, not the free libration alone."
+            )
+        items.append(text)
+    lis = "".join(f"<li>{i}</li>" for i in items)
+    return f'<div class="verdict {cls}"><p class="big">{_e(head)}</p><ul>{lis}</ul></div>'
+
+
+def write_report(sc, res, summ, ver, images, out: Path) -> Path:
+    cons = "".join(f"<li><code>{_e(c)}</code></li>" for c in sc.system.connections)
     imgs = "".join(
-        f'<figure><img src="{n}" alt="{html.escape(cap)}"><figcaption>'
-        f"{html.escape(cap)}</figcaption></figure>"
+        f'<figure><img src="{n}" alt="{_e(cap)}" width="800"><figcaption>{_e(cap)}'
+        f"</figcaption></figure>"
         for n, cap in images
     )
     err = (
-        f'<p style="color:#b00"><b>The run stopped early:</b> {html.escape(res.error)}. '
+        f'<p class="error"><b>The run stopped early:</b> {_e(res.error)}. '
         f"Results up to t = {res.time_s[-1]:.1f} s are kept.</p>"
         if res.error
         else ""
     )
-    verdict = ""
-    if lin is not None:
-        lib, ela = lin["modes"]["libration"], lin["modes"]["elastic"]
-        verdict = (
-            f"<p>Circular equatorial case of the same tether (Eq. 12): "
-            f"<b>{'stable' if lin['stable'] else 'unstable'}</b>, Routh discriminant "
-            f"R = {lin['routh_discriminant']:.4g}; libration sigma = "
-            f"{lib['eigenvalue'][0]:.3g} {lib['eigenvalue'][1]:+.4g}i (zeta = "
-            f"{lib['damping_ratio']:.3g}), elastic sigma = {ela['eigenvalue'][0]:.3g} "
-            f"{ela['eigenvalue'][1]:+.4g}i (zeta = {ela['damping_ratio']:.3g}).</p>"
-        )
+    T = ver.orbit_period_s if ver is not None else None
+    span = f" ({fmt(sc.stop_s / T)} orbits)" if T else ""
     page = f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>{html.escape(sc.name)}</title>
-<style>body{{font-family:sans-serif;max-width:64em;margin:2em auto}}img{{max-width:100%}}
-td,th{{border:1px solid #aaa;padding:2px 6px}}table{{border-collapse:collapse}}</style></head>
-<body><h1>{html.escape(sc.name)}</h1><p>{html.escape(sc.description)}</p>{err}
-<h2>Experiment</h2><p>stop {sc.stop_s:.6g} s, communication step {sc.step_s:g} s,
-{sc.algorithm}, {res.samples or len(res.time_s)} samples.</p>
-<h2>Components</h2><table><tr><th>instance</th><th>FMU</th><th>parameters</th></tr>{rows}</table>
-<h2>Connections</h2><ul>{cons}</ul>
-<h2>Linear stability</h2>{verdict or "<p>no TetherSat component</p>"}
-<h2>Summary</h2><pre>{html.escape(json.dumps(summ, indent=2))}</pre>
-<h2>Plots</h2>{imgs}
-<h2>Scenario file</h2><pre>{html.escape(sc.text)}</pre>
+<html lang="en"><head><meta charset="utf-8">
+<meta name="viewport" content="width=device-width, initial-scale=1">
+<title>{_e(sc.name)}: tethersat report</title><style>{CSS}</style></head>
+<body><h1>{_e(sc.name)}</h1><p>{_e(sc.description)}</p>{err}
+<h2>Verdict</h2>{verdict_html(ver, summ)}
+<h2>Plots</h2>{imgs or "<p>no plots (too few samples)</p>"}
+<h2>Summary</h2>{summary_table(summ)}
+<h2>Experiment</h2><p>Stop time {fmt(sc.stop_s)} s{span}, communication step {fmt(sc.step_s)} s,
+{_e(sc.algorithm)}, {fmt(res.samples or len(res.time_s))} samples
+(results.csv; its header gives every column's unit).</p>
+<h2>Parameters</h2>{parameter_table(sc)}
+<h2>Connections</h2><ul>{cons or "<li>none</li>"}</ul>
+<h2>Provenance</h2>{provenance_table(summ.get("provenance", {}))}
+<h2>Scenario file</h2><pre>{_e(sc.text)}</pre>
 </body></html>
 """
     path = out / "report.html"

@@ -9,13 +9,15 @@ from typing import Any
 
 import numpy as np
 
+from ..analysis import pitch_growth
 from ..analysis import summary as run_summary
 from ..atmosphere import default_us76
 from ..frame import state_scales_si
-from ..record import CSVSink
+from ..provenance import file_sha256, header_lines, provenance, scenario_file
+from ..record import CSVSink, column_header
 from ..simulation import Run
-from ..stability import equilibrium, linear_analysis
-from .master import Master
+from ..stability import equilibrium, verdict
+from .master import Master, describe, variables
 from .scenario import Scenario, tether_params
 
 TETHER_VARS = ("x", "y", "z", "u", "v", "w", "pitch", "roll", "tension", "altitude")
@@ -66,9 +68,35 @@ def record_list(sc: Scenario) -> list[str]:
     return list(dict.fromkeys(rec))
 
 
-def simulate_scenario(sc: Scenario, progress: bool = False, csv_path: Path | None = None):
+def run_provenance(sc: Scenario, command: str | None = None) -> dict:
+    """The provenance of a run of ``sc`` (tethersat.provenance): the scenario file's hash, and
+    each component's FMU file, GUID and hash."""
+    fmus = {}
+    for c in sc.system.components:
+        fmus[c.name] = {
+            "fmu": Path(c.fmu).name,
+            "guid": describe(Path(c.fmu)).guid,
+            "sha256": file_sha256(c.fmu),
+        }
+    return provenance(command, scenario=scenario_file(sc.path), fmus=fmus)
+
+
+def column_units(sc: Scenario, columns) -> list[str | None]:
+    """The unit of each recorded ``instance.variable`` (its FMU's table or model
+    description)."""
+    out = []
+    for col in columns:
+        inst, _, name = col.partition(".")
+        v = variables(sc.component(inst)).get(name)
+        out.append(getattr(v, "unit", None))
+    return out
+
+
+def simulate_scenario(
+    sc: Scenario, progress: bool = False, csv_path: Path | None = None, preamble=()
+):
     """The scenario through the master; with ``csv_path``, every recorded row is written
-    there as the run goes (results.csv)."""
+    there as the run goes (results.csv: the ``preamble`` lines, then the header with units)."""
     master = Master(
         sc.system,
         sc.step_s,
@@ -78,7 +106,10 @@ def simulate_scenario(sc: Scenario, progress: bool = False, csv_path: Path | Non
     )
     if csv_path is None:
         return master.run(sc.stop_s, progress=Progress(progress, "step", sc.name))
-    with CSVSink(csv_path, ["time_s", *master.columns()]) as csv:
+    cols = master.columns()
+    header = [column_header("time", "s")]
+    header += [column_header(c, u) for c, u in zip(cols, column_units(sc, cols))]
+    with CSVSink(csv_path, header, preamble) as csv:
         return master.run(sc.stop_s, progress=Progress(progress, "step", sc.name), sink=csv)
 
 
@@ -92,20 +123,31 @@ def tether_run(sc: Scenario, res) -> Run | None:
     return Run(p, res.time_s, st, equilibrium(p, default_us76()), samples=res.samples)
 
 
-def run_scenario(sc: Scenario, out: Path, progress: bool = True) -> dict:
-    """Run, write everything into ``out``; returns the summary (with ``error`` on failure)."""
+def run_scenario(
+    sc: Scenario, out: Path, progress: bool = True, command: str | None = None
+) -> dict:
+    """Run, write everything into ``out``; returns the summary (with ``error`` on failure):
+    the run's figures, the stability verdict for its orbit (``stability``), the measured pitch
+    growth (``measured``) and the provenance, the same as results.csv's opening lines."""
     out.mkdir(parents=True, exist_ok=True)
-    res = simulate_scenario(sc, progress, out / "results.csv")
+    prov = run_provenance(sc, command)
+    res = simulate_scenario(sc, progress, out / "results.csv", header_lines(prov))
     run = tether_run(sc, res)
     summ = run_summary(run) if run is not None else {}
     if res.error:
         summ["error"] = res.error
-    lin = None
+    ver = None
     if run is not None:
-        lin = linear_analysis(run.params, default_us76()).as_dict()
+        ver = verdict(run.params, default_us76())
+        summ["stability"] = ver.as_dict()
+        growth = pitch_growth(run)
+        if growth is not None:
+            summ["measured"] = growth
+    summ["provenance"] = prov
     (out / "summary.json").write_text(json.dumps(summ, indent=2) + "\n")
-    from .report import plots, write_report
+    from .plots import scenario_plots
+    from .report import write_report
 
-    images = plots(sc, res, run, lin, out)
-    write_report(sc, res, summ, lin, images, out)
+    images = scenario_plots(sc, res, run, ver, out)
+    write_report(sc, res, summ, ver, images, out)
     return summ

@@ -59,7 +59,16 @@ EXPERIMENT_KEYS = {
     "orbit_radius_m": (int, float),
 }
 COMPONENT_KEYS = {"fmu": str, "parameters": dict}
-PLOT_KEYS = {"kind": str, "variables": list, "title": str}
+PLOT_KEYS = {
+    "kind": str,
+    "variables": list,
+    "title": str,
+    "units": str,  # "display" (deg, km: the default) or "si"
+    "relative_to": str,  # time plots: "equilibrium" or "start"
+    "max_frequency_omega": (int, float),  # spectra: the x axis's end [omega]
+}
+MAX_FREQUENCY_OMEGA = 4.0  # spectra's default x range: the paper's peaks lie in 0-4 omega
+PLOT_CHOICES = {"units": ("display", "si"), "relative_to": ("equilibrium", "start")}
 PLOT_KINDS = ("time", "phase", "spectrum")
 
 
@@ -305,6 +314,14 @@ def _plots(problems, f, data) -> list[dict]:
             problems.append(
                 f"{where}.kind: must be one of {', '.join(PLOT_KINDS)}, got {pl.get('kind')!r}"
             )
+        for key, allowed in PLOT_CHOICES.items():
+            if key in pl and pl[key] not in allowed:
+                problems.append(
+                    f"{where}.{key}: must be one of {', '.join(allowed)}, got {pl[key]!r}"
+                )
+        fmax = pl.get("max_frequency_omega", MAX_FREQUENCY_OMEGA)
+        if _is(fmax, (int, float)) and not 0.0 < fmax <= 100.0:
+            problems.append(f"{where}.max_frequency_omega: must be in (0, 100], got {fmax!r}")
         plots.append(pl)
     return plots
 

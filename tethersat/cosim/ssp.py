@@ -1,9 +1,14 @@
 """SSP 1.0 out and in: a package with the FMUs under resources/ and SystemStructure.ssd with
-connectors, connections, parameter bindings and the default experiment.
+connectors (typed, with units and descriptions), connections, parameter bindings with units,
+element geometry (left to right in signal order, inputs on the left edge, outputs on the
+right), the generating tool and date, and the default experiment.
 
-What SSP 1.0 has no element for (the communication step, the algorithm, what to record, the
-plots) travels in an ``ssc:Annotation`` of type ``org.tethersat.experiment`` (JSON), so that
-``tethersat run X.ssp`` reproduces the TOML run exactly; other tools ignore it.
+SSP 1.0 has no attribute for the communication step or the co-simulation algorithm: they
+travel as an annotation of the ``DefaultExperiment`` (where the standard allows annotations),
+type ``org.tethersat.fixedstep``, as plain XML attributes any tool can read. What SSP has no
+place for at all (what to record, the plots) travels in a system-level annotation of type
+``org.tethersat.experiment`` (JSON), so that ``tethersat run X.ssp`` reproduces the TOML run
+exactly; other tools ignore both.
 """
 
 from __future__ import annotations
@@ -36,7 +41,10 @@ NS = {
     "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
 }
 ANNOTATION = "org.tethersat.experiment"
+STEP_ANNOTATION = "org.tethersat.fixedstep"
 TS_NS = "urn:org.tethersat:experiment"  # our element inside the annotation (lax content)
+# element geometry: boxes this wide and high, this far apart, left to right in signal order
+BOX_W, BOX_H, BOX_GAP = 120.0, 80.0, 80.0
 
 
 def _q(prefix, tag):
@@ -49,17 +57,45 @@ def _value_element(parent, prefix, typ, value):
     return el
 
 
+def _units(parent, prefix: str, units) -> None:
+    """A Units element defining each unit by its SI base-unit exponents."""
+    el = etree.SubElement(parent, _q(prefix, "Units"))
+    for u in sorted(units):
+        unit = etree.SubElement(el, _q("ssc", "Unit"), name=u)
+        etree.SubElement(
+            unit, _q("ssc", "BaseUnit"), **{k: str(e) for k, e in UNITS.get(u, {}).items()}
+        )
+
+
+def _geometry(conns_el, connectors) -> None:
+    """Inputs spread down the left edge, outputs down the right (SSP's unit box)."""
+    for kind, x in (("input", 0.0), ("output", 1.0)):
+        side = [c for c in connectors if c.get("kind") == kind]
+        for j, con in enumerate(side):
+            geo = etree.Element(_q("ssd", "ConnectorGeometry"), x=repr(x))
+            geo.set("y", repr(round(1.0 - (j + 1) / (len(side) + 1), 6)))
+            con.append(geo)
+
+
 def export_ssp(sc: Scenario, target: Path) -> Path:
     """Write ``target`` (.ssp) from a loaded scenario."""
+    import datetime
+
+    from .. import __version__
+    from .master import step_order
+
     root = etree.Element(
         _q("ssd", "SystemStructureDescription"), nsmap=NS, version="1.0", name=sc.name
     )
     root.set("description", sc.description) if sc.description else None
-    root.set("generationTool", "tethersat")
+    root.set("generationTool", f"tethersat {__version__}")
+    now = datetime.datetime.now(datetime.timezone.utc).replace(microsecond=0)
+    root.set("generationDateAndTime", now.isoformat().replace("+00:00", "Z"))
     system = etree.SubElement(root, _q("ssd", "System"), name=sc.name)
     elements = etree.SubElement(system, _q("ssd", "Elements"))
     used_units = set()
     sources = {}
+    column = {n: j for j, n in enumerate(step_order(sc.system))}
     for c in sc.system.components:
         md = describe(c.fmu)
         src = f"resources/{Path(c.fmu).name}"
@@ -77,10 +113,22 @@ def export_ssp(sc: Scenario, target: Path) -> Path:
                 continue
             kind = v.causality
             con = etree.SubElement(conns, _q("ssd", "Connector"), name=v.name, kind=kind)
+            if v.description:
+                con.set("description", v.description)
             t = etree.SubElement(con, _q("ssc", v.type))
             if v.type == "Real" and v.unit:
                 t.set("unit", v.unit)
                 used_units.add(v.unit)
+        _geometry(conns, list(conns))
+        x1 = column[c.name] * (BOX_W + BOX_GAP)
+        etree.SubElement(
+            comp,
+            _q("ssd", "ElementGeometry"),
+            x1=repr(x1),
+            y1="0.0",
+            x2=repr(x1 + BOX_W),
+            y2=repr(BOX_H),
+        )
         if c.parameters:
             pb = etree.SubElement(comp, _q("ssd", "ParameterBindings"))
             b = etree.SubElement(pb, _q("ssd", "ParameterBinding"))
@@ -88,9 +136,15 @@ def export_ssp(sc: Scenario, target: Path) -> Path:
             ps = etree.SubElement(pv, _q("ssv", "ParameterSet"), version="1.0", name=c.name)
             params = etree.SubElement(ps, _q("ssv", "Parameters"))
             vars_ = {v.name: v for v in md.modelVariables}
+            p_units = set()
             for name, value in c.parameters.items():
                 p = etree.SubElement(params, _q("ssv", "Parameter"), name=name)
-                _value_element(p, "ssv", vars_[name].type, value)
+                el = _value_element(p, "ssv", vars_[name].type, value)
+                if vars_[name].type == "Real" and vars_[name].unit:
+                    el.set("unit", vars_[name].unit)
+                    p_units.add(vars_[name].unit)
+            if p_units:  # SSV: a value's unit is defined in its own file's Units
+                _units(ps, "ssv", p_units)
     cons = etree.SubElement(system, _q("ssd", "Connections")) if sc.system.connections else None
     for con in sc.system.connections:
         etree.SubElement(
@@ -101,14 +155,22 @@ def export_ssp(sc: Scenario, target: Path) -> Path:
             endElement=con.dst,
             endConnector=con.dst_var,
         )
-    units = etree.SubElement(root, _q("ssd", "Units"))
-    for u in sorted(used_units):
-        unit = etree.SubElement(units, _q("ssc", "Unit"), name=u)
-        etree.SubElement(
-            unit, _q("ssc", "BaseUnit"), **{k: str(e) for k, e in UNITS.get(u, {}).items()}
-        )
-    etree.SubElement(
+    _units(root, "ssd", used_units)
+    exp = etree.SubElement(
         root, _q("ssd", "DefaultExperiment"), startTime="0.0", stopTime=repr(sc.stop_s)
+    )
+    step = etree.SubElement(
+        etree.SubElement(exp, _q("ssd", "Annotations")),
+        _q("ssc", "Annotation"),
+        type=STEP_ANNOTATION,
+    )
+    etree.SubElement(
+        step,
+        f"{{{TS_NS}}}FixedStep",
+        nsmap={"ts": TS_NS},
+        communicationStepSize=repr(sc.step_s),
+        unit="s",
+        algorithm=sc.algorithm,
     )
     ann = etree.SubElement(
         etree.SubElement(root, _q("ssd", "Annotations")), _q("ssc", "Annotation"), type=ANNOTATION
@@ -117,8 +179,6 @@ def export_ssp(sc: Scenario, target: Path) -> Path:
     payload.text = etree.CDATA(
         json.dumps(
             {
-                "step_s": sc.step_s,
-                "algorithm": sc.algorithm,
                 "output_every": sc.output_every,
                 "record": sc.record,
                 "plots": sc.plots,
@@ -231,10 +291,16 @@ def load_ssp(path: Path, workdir: Path) -> Scenario:
                 meta.update(json.loads(a.find(f"{{{TS_NS}}}Experiment").text))
             except (AttributeError, TypeError, ValueError) as exc:
                 problems.append(f"{path}: annotation {ANNOTATION}: not the JSON we write: {exc}")
+    for a in root.findall("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation", NS):
+        fixed = a.find(f"{{{TS_NS}}}FixedStep") if a.get("type") == STEP_ANNOTATION else None
+        if fixed is not None:
+            meta["step_s"] = fixed.get("communicationStepSize")
+            meta["algorithm"] = fixed.get("algorithm", meta["algorithm"])
     step = _finite(meta["step_s"])
     if step is None or step <= 0:
         problems.append(
-            f"{path}: annotation {ANNOTATION}: step_s must be a finite number > 0 s, "
+            f"{path}: annotation {STEP_ANNOTATION}: communicationStepSize must be a finite "
+            f"number > 0 s, "
             f"got {meta['step_s']!r}"
         )
     system_ = System(comps, cons)

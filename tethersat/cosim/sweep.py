@@ -446,66 +446,20 @@ def run_fmu(
 
 
 def write_outputs(sweep: Sweep, records: list[dict], out: Path) -> list[Path]:
+    """sweep.csv (grid columns with their units in brackets, metrics with theirs as key
+    suffixes), sweep.json and the plots."""
+    from ..record import column_header
+    from .run import column_units
+
     out.mkdir(parents=True, exist_ok=True)
     keys = list(sweep.grid) + list(sweep.metrics)
+    units = column_units(sweep.scenario, list(sweep.grid))
     with open(out / "sweep.csv", "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(keys)
+        w.writerow([column_header(k, u) for k, u in zip(sweep.grid, units)] + list(sweep.metrics))
         for r in records:
             w.writerow([repr(r[k]) for k in keys])
     (out / "sweep.json").write_text(json.dumps(records, indent=1) + "\n")
-    return [out / "sweep.csv"] + plot_sweep(sweep, records, out)
+    from .plots import sweep_plots
 
-
-def plot_sweep(sweep: Sweep, records: list[dict], out: Path) -> list[Path]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    axes = list(sweep.grid)
-    kind = sweep.plot or (
-        "map" if len(axes) == 2 and all(len(v) >= 10 for v in sweep.grid.values()) else "lines"
-    )
-    paths = []
-    for m in sweep.metrics:
-        fig, ax = plt.subplots(figsize=(8, 5), dpi=100)
-        if kind == "map" and len(axes) == 2:
-            xs, ys = sweep.grid[axes[0]], sweep.grid[axes[1]]
-            Z = np.array([r[m] for r in records]).reshape(len(xs), len(ys)).T
-            both = np.nanmin(Z) < 0.0 < np.nanmax(Z)
-            norm = matplotlib.colors.TwoSlopeNorm(vcenter=0.0) if both else None
-            im = ax.pcolormesh(
-                xs, ys, Z, shading="auto", norm=norm, cmap="RdBu_r" if both else "viridis"
-            )
-            fig.colorbar(im, ax=ax, label=m)
-            if "routh_discriminant" in sweep.metrics:
-                R = np.array([r["routh_discriminant"] for r in records]).reshape(len(xs), len(ys)).T
-                cs = ax.contour(xs, ys, R, levels=[0.0], colors="k", linewidths=1.5)
-                ax.clabel(cs, fmt={0.0: "R = 0"}, fontsize=8)
-            ax.set_xlabel(axes[0])
-            ax.set_ylabel(axes[1])
-        else:
-            x = axes[0]
-            others = axes[1:]
-            groups: dict[tuple, list] = {}
-            for r in records:
-                groups.setdefault(tuple(r[o] for o in others), []).append((r[x], r[m]))
-            for g, pts in groups.items():
-                pts.sort()
-                label = ", ".join(f"{o} = {v:g}" for o, v in zip(others, g)) or None
-                ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=3, label=label)
-            if any(r[m] > 0 for r in records) and m == "delta_z_m":
-                ax.set_yscale("log")
-            ax.set_xlabel(x)
-            ax.set_ylabel(m)
-            if others:
-                ax.legend(fontsize=7)
-            ax.grid(alpha=0.3)
-        ax.set_title(f"{sweep.scenario.name}: {m}", fontsize=9)
-        fig.tight_layout()
-        p = out / f"sweep_{m}.png"
-        fig.savefig(p)
-        plt.close(fig)
-        paths.append(p)
-    return paths
+    return [out / "sweep.csv"] + sweep_plots(sweep, records, out)

@@ -1,0 +1,259 @@
+"""What a reader sees: the stability verdict for a scenario's own orbit, the report, the units and
+provenance of the files, and the figures (units on every axis, labels that never overlap, only
+panels that carry information, the frequencies that apply to the case)."""
+
+import hashlib
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import read_model_description
+
+from tethersat.analysis import pitch_growth
+from tethersat.constants import WGS84_A_M, WGS84_B_M
+from tethersat.cosim.master import Result
+from tethersat.cosim.plots import overlapping_texts, pyplot, scenario_figures, sweep_figures
+from tethersat.cosim.run import run_scenario
+from tethersat.cosim.scenario import load
+from tethersat.cosim.sweep import load_sweep, run_batched
+from tethersat.params import SystemParams
+from tethersat.provenance import header_lines
+from tethersat.record import read_results, split_key
+from tethersat.simulation import simulate
+from tethersat.stability import linear_analysis, verdict
+
+ROOT = Path(__file__).resolve().parents[1]
+TSS2 = SystemParams(length_m=100e3, mass_kg=500.0)
+
+
+def test_the_equatorial_verdict_is_its_linear_analysis_and_the_nonlinear_run_grows_at_its_rate(
+    us76,
+):
+    v = verdict(TSS2, us76)
+    la = linear_analysis(TSS2, us76)
+    assert v.analysis.routh == la.routh and not v.stable and v.neglects == ()
+    # the figures of the issue: e-folding ~40,000 s (7.6 orbits), critical length 63.2 km
+    assert v.e_folding_s == pytest.approx(1.0 / la.growth_rate_1_s, rel=1e-12)
+    assert v.e_folding_s == pytest.approx(40_320, rel=1e-3)
+    assert v.e_folding_s / v.orbit_period_s == pytest.approx(7.594, rel=1e-3)
+    assert v.critical_length_m == pytest.approx(63_238, rel=1e-3)
+    assert v.margin_m == pytest.approx(v.critical_length_m - 100e3, rel=1e-12)
+    # at the critical length R changes sign, on either side of it
+    for dL, stable in ((-200.0, True), (200.0, False)):
+        q = TSS2.with_(length_m=v.critical_length_m + dL)
+        assert linear_analysis(q, us76).stable is stable
+    # the scale height against a central difference of the density
+    h = v.node_altitude_m
+    dlnrho = (math.log(us76.density(h + 50.0)) - math.log(us76.density(h - 50.0))) / 100.0
+    assert v.scale_height_m == pytest.approx(-1.0 / dlnrho, rel=1e-3)
+    # the nonlinear run: the per-orbit pitch maximum grows at the libration's rate (Eq. 12)
+    g = pitch_growth(simulate(TSS2, orbits=11, output_step_s=10.0))
+    assert g["growth_rate_1_s"] == pytest.approx(v.growth_rate_1_s, rel=5e-3)
+    assert np.all(np.diff(g["orbit_max_pitch_dev_rad"]) > 0.0)
+
+
+def test_a_polar_verdict_uses_the_along_track_wind_and_names_what_it_neglects(us76):
+    p = TSS2.with_(inclination_rad=math.pi / 2)
+    v = verdict(p, us76)
+    # at i = 90 deg the air's rotation is all cross-track: in the orbit plane the air stands
+    still = linear_analysis(TSS2.with_(earth_rate_rad_s=0.0), us76)
+    assert v.analysis.routh == pytest.approx(still.routh, rel=1e-9)
+    assert v.analysis.routh < linear_analysis(TSS2, us76).routh < 0.0  # less stable than i = 0
+    assert v.critical_length_m == pytest.approx(61_600, rel=1e-3)
+    # over the poles the subsatellite is higher by the ellipsoid's a - b
+    assert v.highest_altitude_m - v.node_altitude_m == pytest.approx(WGS84_A_M - WGS84_B_M)
+    ratio = us76.density(v.node_altitude_m) / us76.density(v.highest_altitude_m)
+    assert v.density_ratio == pytest.approx(ratio, rel=1e-12) and v.density_ratio > 10.0
+    assert len(v.neglects) == 2
+    assert "cross-track" in v.neglects[0] and "oblate" in v.neglects[1]
+    ecc = verdict(TSS2.with_(eccentricity=1.5e-4), us76)
+    assert len(ecc.neglects) == 1 and "ellipse" in ecc.neglects[0]
+
+
+def test_a_stable_configuration_says_so_with_its_margin(us76):
+    v = verdict(TSS2.with_(length_m=40e3), us76)
+    assert v.stable and v.growth_rate_1_s < 0.0 and v.margin_m > 20e3
+
+
+def _leaf_keys(d, unit=None, prefix=""):
+    for k, v in d.items():
+        u = split_key(k)[1] or unit
+        if isinstance(v, dict):
+            yield from _leaf_keys(v, u, f"{prefix}{k}.")
+        else:
+            yield f"{prefix}{k}", u
+
+
+# counts, flags, dimensionless groups and prose: the keys that carry no unit suffix
+UNITLESS = {
+    "samples",
+    "stable",
+    "routh_discriminant",
+    "density_ratio_node_to_highest",
+    "neglects",
+    "analysis",
+}
+
+
+def test_a_run_report_answers_is_it_safe_and_why_and_its_files_carry_units_and_provenance(
+    build_dir, tmp_path
+):
+    path = ROOT / "scenarios" / "fig4_circular.toml"
+    sc = load(path, build_dir)
+    sc.stop_s = 4 * 2 * math.pi / TSS2.omega  # four orbits: growth measured over three
+    summ = run_scenario(sc, tmp_path, progress=False, command="tethersat run fig4_circular.toml")
+    page = (tmp_path / "report.html").read_text()
+    # the verdict in numbers a reader can check against the paper's Fig. 4a
+    for needle in (
+        "UNSTABLE",
+        "40,300 s (7.59 orbits)",
+        "tethers shorter than 63.2 km are stable",
+        "36.8 km too long",
+        "lambda = ",
+        "<b>Simulated.</b>",
+    ):
+        assert needle in page, needle
+    st, me = summ["stability"], summ["measured"]
+    assert me["growth_rate_1_s"] == pytest.approx(st["growth_rate_1_s"], rel=2e-2)
+    # every key of summary.json carries its unit, or is a count, flag or dimensionless group
+    on_disk = json.loads((tmp_path / "summary.json").read_text())
+    assert on_disk == summ
+    for key, unit in _leaf_keys({k: v for k, v in summ.items() if k != "provenance"}):
+        assert unit is not None or key.rpartition(".")[2] in UNITLESS, key
+    # the provenance: this version, the command, the files' hashes and the FMUs' GUIDs
+    prov = summ["provenance"]
+    assert prov["command"] == "tethersat run fig4_circular.toml"
+    assert prov["scenario"]["sha256"] == hashlib.sha256(path.read_bytes()).hexdigest()
+    fmu = build_dir / "TetherSat.fmu"
+    assert prov["fmus"]["tether"]["guid"] == read_model_description(str(fmu)).guid
+    assert prov["fmus"]["tether"]["sha256"] == hashlib.sha256(fmu.read_bytes()).hexdigest()
+    assert prov["fmus"]["tether"]["guid"] in page
+    # results.csv opens with the same provenance and names each column's unit as the FMU does
+    res = read_results(tmp_path / "results.csv")
+    assert res.provenance == dict(line.split(": ", 1) for line in header_lines(prov))
+    declared = {v.name: v.unit for v in read_model_description(str(fmu)).modelVariables}
+    assert res.units["time"] == "s"
+    for col, unit in res.units.items():
+        if col != "time":
+            assert unit == declared[col.partition(".")[2]], col
+    assert len(res.data["time"]) == summ["samples"]
+
+
+def _core_result(path, us76, orbits=11.0):
+    """A scenario's TetherSat case run in-process, its outputs as the master's Result would
+    hold them."""
+    from tethersat.cosim.scenario import tether_params
+
+    sc = load(path, build=False)
+    p, dy0 = tether_params(sc)
+    run = simulate(p, orbits=orbits, output_step_s=sc.step_s, perturbation_m=dy0)
+    o = run.out
+    data = {
+        f"tether.{k}": o[f"{k}_{u}"]
+        for k, u in (("x", "m"), ("y", "m"), ("z", "m"), ("pitch", "rad"), ("roll", "rad"))
+    }
+    data["tether.tension"] = o["tension_N"]
+    return sc, Result(run.time_s, data), run, verdict(run.params, us76)
+
+
+def _texts(ax):
+    return [t.get_text().strip() for t in ax.texts]
+
+
+def _every_axis_has_units(fig):
+    for ax in fig.axes:
+        for label in (ax.get_xlabel(), ax.get_ylabel()):
+            if label:
+                assert label.endswith("]") and "[" in label, label
+
+
+def test_the_polar_spectra_mark_and_label_the_papers_peaks_without_overlap(us76):
+    """Figs. 6-7: z peaks at 1, 2, 3 omega; y at sqrt(3) (libration) and 2."""
+    sc, res, run, ver = _core_result(ROOT / "scenarios" / "fig6_7_polar_60km.toml", us76)
+    plt = pyplot()
+    ((_, kind, fig, caption),) = list(scenario_figures(sc, res, run, ver))
+    assert kind == "spectrum"
+    assert overlapping_texts(fig) == []
+    _every_axis_has_units(fig)
+    z_ax, y_ax = (ax for ax in fig.axes if ax.get_xlim()[0] == 0.0 and ax.get_ylabel())
+    assert z_ax.get_xlim() == (0.0, 4.0)
+    peaks_z = [float(t) for t in _texts(z_ax) if t[0].isdigit() and "(" not in t and "," not in t]
+    for f in (1.0, 2.0, 3.0):
+        assert min(abs(p - f) for p in peaks_z) < 0.03, (f, peaks_z)
+    peaks_y = [float(t) for t in _texts(y_ax) if t[0].isdigit() and "(" not in t and "," not in t]
+    for f in (math.sqrt(3.0), 2.0):
+        assert min(abs(p - f) for p in peaks_y) < 0.03, (f, peaks_y)
+    # the roll frequency is drawn where it applies: out of plane (z), not in plane (y)
+    assert any("roll" in t for t in _texts(z_ax)) and not any("roll" in t for t in _texts(y_ax))
+    assert any("1 (orbit)" in t for t in _texts(z_ax))
+    plt.close(fig)
+
+
+def test_an_equatorial_circular_case_draws_no_flat_panel_and_no_orbital_harmonics(us76):
+    sc, res, run, ver = _core_result(ROOT / "scenarios" / "fig4_circular.toml", us76)
+    sc.plots = []  # the default plots: time histories, phase plane, spectra
+    plt = pyplot()
+    figs = {kind: (fig, cap) for _, kind, fig, cap in scenario_figures(sc, res, run, ver)}
+    assert set(figs) == {"time", "phase", "spectrum"}
+    time_fig, time_cap = figs["time"]
+    # roll is zero throughout in the orbit plane: no panel, and the caption says so
+    assert [ax.get_ylabel() for ax in time_fig.axes if ax.get_ylabel()] == [
+        "pitch [deg]",
+        "tension [N]",
+    ]
+    assert "tether.roll constant throughout" in time_cap
+    spec_fig, spec_cap = figs["spectrum"]
+    assert "tether.z constant throughout" in spec_cap
+    texts = [t for ax in spec_fig.axes for t in _texts(ax)]
+    assert any("libration" in t for t in texts)
+    assert not any("orbit" in t or "roll" in t for t in texts)  # no periodic forcing here
+    # the phase plane: start, end and equilibrium marked, time on a colour bar
+    phase_fig, _ = figs["phase"]
+    ax = phase_fig.axes[0]
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["start", "end", "equilibrium"]
+    assert phase_fig.axes[1].get_ylabel() == "time [orbits]"
+    for fig, _ in figs.values():
+        _every_axis_has_units(fig)
+        assert overlapping_texts(fig) == []
+        plt.close(fig)
+
+
+def test_fig2_plots_x_and_y_about_the_equilibrium_in_metres(us76):
+    sc, res, run, ver = _core_result(ROOT / "scenarios" / "fig2.toml", us76)
+    plt = pyplot()
+    ((_, _, fig, _),) = list(scenario_figures(sc, res, run, ver))
+    axes = [ax for ax in fig.axes if ax.get_ylabel()]
+    assert [ax.get_ylabel() for ax in axes] == ["x - equilibrium [m]", "y - equilibrium [m]"]
+    L = run.params.length_m
+    y_line = axes[1].get_lines()[0].get_ydata()
+    np.testing.assert_allclose(y_line, res["tether.y"] - run.eq.y * L, rtol=0, atol=1e-9)
+    assert y_line[0] == pytest.approx(100.0, rel=1e-6)  # the 100 m lateral offset of fig2.toml
+    plt.close(fig)
+
+
+def test_a_stability_map_is_in_km_and_kg_with_both_sides_named(tmp_path):
+    sweep = load_sweep(ROOT / "sweeps" / "stability_map.toml", tmp_path)
+    sweep.grid = {k: list(v[::8]) for k, v in sweep.grid.items()}  # 25 x 25 of the 200 x 200
+    records = run_batched(sweep)
+    plt = pyplot()
+    figs = dict(sweep_figures(sweep, records))
+    fig = figs["growth_rate_1_s"]
+    ax = fig.axes[0]
+    assert ax.get_xlabel() == "tether.l_u [km]" and ax.get_ylabel() == "tether.m [kg]"
+    xs = np.asarray(sweep.grid["tether.l_u"]) / 1e3
+    ys = np.asarray(sweep.grid["tether.m"])
+    R = np.array([r["routh_discriminant"] for r in records]).reshape(len(xs), len(ys))
+    labels = {
+        t.get_text(): t.get_position() for t in ax.texts if t.get_text() in ("stable", "unstable")
+    }
+    assert set(labels) == {"stable", "unstable"}
+    for name, (x, y) in labels.items():  # each written where its side is
+        i, j = np.argmin(abs(xs - x)), np.argmin(abs(ys - y))
+        assert (R[i, j] > 0.0) == (name == "stable")
+    ticks = fig.axes[1].get_yticks()
+    assert (ticks < 0).sum() >= 2 and (ticks > 0).sum() >= 2 and 0.0 in ticks
+    assert overlapping_texts(fig) == []
+    for f in figs.values():
+        plt.close(f)

@@ -1,0 +1,549 @@
+"""The figures of a scenario run and of a sweep (matplotlib, headless), in one style.
+
+Every axis carries its unit, taken from the variable's unit and display unit in its FMU's
+table (or model description); a panel whose signal never changes is not drawn (its caption says
+so). The kinds a scenario's ``[[plots]]`` can ask for:
+
+* ``time``: time histories, one panel a variable; ``relative_to = "equilibrium"`` (the paper's
+  Fig. 2: x and y about the equilibrium) or ``"start"``; ``units = "si"`` or ``"display"`` (the
+  default: deg for angles, km for x);
+* ``phase``: the pitch phase plane theta - theta_s against d theta/dt / omega, coloured by
+  time, start, end and equilibrium marked (Figs. 3-4);
+* ``spectrum``: amplitude spectra of v - v(0) over 0 to ``max_frequency_omega`` (default 4)
+  times omega, the elastic peak in a panel of its own, measured peaks labelled with their
+  frequency, and the frequencies that apply to this case drawn: its libration and elastic
+  modes (its own linear analysis), the orbital harmonics 1-3 (eccentric or inclined orbits)
+  and the roll frequency 2 (out-of-plane variables of inclined orbits) (Figs. 6-7).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..analysis import spectrum, spectrum_peaks
+from ..record import split_key
+from ..schema import DISPLAY_UNITS
+from ..simulation import Run, pitch_rate
+from .scenario import MAX_FREQUENCY_OMEGA
+
+# the one style of tethersat's figures
+STYLE = {
+    "figure.dpi": 100,
+    "savefig.dpi": 100,
+    "font.size": 10,
+    "axes.titlesize": 10,
+    "axes.labelsize": 10,
+    "xtick.labelsize": 9,
+    "ytick.labelsize": 9,
+    "legend.fontsize": 8,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "lines.linewidth": 1.0,
+    "figure.constrained_layout.use": True,
+    # Agg renders a long path in pieces of this many vertices: a phase plane that loops over
+    # itself thousands of times then costs ~10 MB instead of ~100 MB while it is drawn
+    "agg.path.chunksize": 2000,
+}
+FIGSIZE = (8.0, 5.0)
+PLOT_SAMPLES = 20_000  # a figure 800 px wide shows no more; spectra keep a uniform grid
+OUT_OF_PLANE = ("z", "w", "roll")  # the variables a roll mode shows in
+
+
+def pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def figure(plt, nrows_hint: int = 1):
+    h = FIGSIZE[1] if nrows_hint <= 3 else 1.6 * nrows_hint
+    return plt.figure(figsize=(FIGSIZE[0], h))
+
+
+class VarInfo:
+    """How a recorded variable is shown: its label, the unit it is drawn in and the factor
+    from its SI value."""
+
+    def __init__(self, ref: str, unit: str | None, display: str | None, units: str = "display"):
+        self.ref = ref
+        self.inst, _, self.name = ref.partition(".")
+        self.factor = 1.0
+        self.unit = unit
+        if units == "display" and display in DISPLAY_UNITS and DISPLAY_UNITS[display][0] == unit:
+            self.unit, self.factor = display, DISPLAY_UNITS[display][1]
+
+    def label(self, what: str | None = None, short: bool = False) -> str:
+        name = self.name if short else self.ref
+        unit = "-" if self.unit in (None, "1") else self.unit
+        return f"{what or name} [{unit}]"
+
+
+def var_info(sc, ref: str, units: str = "display") -> VarInfo:
+    """The unit and display unit of ``instance.variable`` in the scenario."""
+    from .master import variables
+
+    inst, _, name = ref.partition(".")
+    v = variables(sc.component(inst)).get(name)
+    unit = getattr(v, "unit", None)
+    return VarInfo(
+        ref, unit, getattr(v, "display_unit", None) or getattr(v, "displayUnit", None), units
+    )
+
+
+def thinned(res, run):
+    """The result and run at every k-th sample, k the smallest giving <= PLOT_SAMPLES."""
+    k = -(-len(res.time_s) // PLOT_SAMPLES)
+    if k <= 1:
+        return res, run
+    res = replace(res, time_s=res.time_s[::k], data={n: v[::k] for n, v in res.data.items()})
+    if run is not None:
+        run = Run(run.params, run.time_s[::k], run.states[::k], run.eq, samples=run.samples)
+    return res, run
+
+
+def _moves(v: np.ndarray) -> bool:
+    """Whether a signal carries information (it changes beyond rounding)."""
+    v = np.asarray(v, dtype=float)
+    return bool(
+        np.isfinite(v).any()
+        and np.nanmax(v) - np.nanmin(v) > 1e-12 * max(1.0, np.nanmax(np.abs(v)))
+    )
+
+
+def default_plots(sc) -> list[dict]:
+    if sc.tether is None:
+        return [{"kind": "time", "variables": list(sc.record)}] if sc.record else []
+    t = sc.tether
+    return [
+        {"kind": "time", "variables": [f"{t}.pitch", f"{t}.roll", f"{t}.tension"]},
+        {"kind": "phase"},
+        {"kind": "spectrum", "variables": [f"{t}.pitch", f"{t}.z"]},
+    ]
+
+
+def scenario_figures(sc, res, run, verdict):
+    """(index, kind, figure, caption) of each plot of the scenario that has something to
+    show, in the scenario's order; the caller saves and closes each figure."""
+    plt = pyplot()
+    res, run = thinned(res, run)
+    with plt.style.context(STYLE):
+        for j, spec in enumerate(sc.plots or default_plots(sc)):
+            kind = spec["kind"]
+            if len(res.time_s) < 8 or (kind == "phase" and run is None):
+                continue
+            draw = {"time": time_plot, "phase": phase_plot, "spectrum": spectrum_plot}[kind]
+            fig = figure(plt, len(spec.get("variables", [])))
+            caption = draw(fig, sc, spec, res, run, verdict)
+            if caption is None:  # nothing to draw
+                plt.close(fig)
+                continue
+            fig.suptitle(spec.get("title", f"{sc.name}: {caption.split(';')[0]}"))
+            yield j, kind, fig, caption
+
+
+def scenario_plots(sc, res, run, verdict, out: Path) -> list[tuple[str, str]]:
+    """Write the scenario's PNGs into ``out``; returns (file name, caption) pairs."""
+    plt = pyplot()
+    images = []
+    with plt.style.context(STYLE):
+        for j, kind, fig, caption in scenario_figures(sc, res, run, verdict):
+            name = f"plot{j + 1}_{kind}.png"
+            fig.savefig(out / name)
+            plt.close(fig)
+            images.append((name, caption))
+    return images
+
+
+def _orbit_axis(ax, run):
+    """A top axis in orbits beside the bottom one in hours."""
+    if run is None:
+        return
+    T_h = 2.0 * math.pi / run.params.omega / 3600.0
+    top = ax.secondary_xaxis("top", functions=(lambda h: h / T_h, lambda n: n * T_h))
+    top.set_xlabel("orbits")
+
+
+def _reference(spec, sc, run, info: VarInfo, values) -> float:
+    """The value subtracted from a time history: the equilibrium's or the start's [SI]."""
+    rel = spec.get("relative_to")
+    if rel == "equilibrium" and run is not None and info.inst == sc.tether:
+        eq = run.eq
+        L = run.params.length_m
+        known = {"x": eq.x * L, "y": eq.y * L, "z": eq.z * L, "pitch": eq.pitch_rad}
+        known["tension"] = eq.tension_N
+        if info.name in known:
+            return known[info.name]
+    if rel in ("equilibrium", "start"):
+        return float(values[0])
+    return 0.0
+
+
+def _panels(sc, spec, res) -> tuple[list[VarInfo], list[str]]:
+    """The plot's variables that change (one panel each), and those that never do."""
+    infos = [var_info(sc, v, spec.get("units", "display")) for v in spec.get("variables", [])]
+    shown = [i for i in infos if _moves(res[i.ref])]
+    return shown, [i.ref for i in infos if i not in shown]
+
+
+def time_plot(fig, sc, spec, res, run, verdict) -> str | None:
+    shown, flat = _panels(sc, spec, res)
+    if not shown:
+        return None
+    axes = fig.subplots(len(shown), 1, sharex=True, squeeze=False)[:, 0]
+    rel = spec.get("relative_to")
+    for a, info in zip(axes, shown):
+        ref = _reference(spec, sc, run, info, res[info.ref])
+        a.plot(res.time_s / 3600.0, (res[info.ref] - ref) * info.factor)
+        what = info.name if info.inst == sc.tether else info.ref
+        if rel:
+            what += " - " + ("equilibrium" if rel == "equilibrium" else "start")
+        a.set_ylabel(info.label(what))
+    axes[-1].set_xlabel("time [h]")
+    _orbit_axis(axes[0], run)
+    fig.align_ylabels(axes)
+    caption = "time histories of " + ", ".join(i.ref for i in shown)
+    if rel:
+        caption += f" about the {'equilibrium' if rel == 'equilibrium' else 'start'}"
+    if flat:
+        caption += "; " + ", ".join(flat) + " constant throughout (not drawn)"
+    return caption
+
+
+def phase_plot(fig, sc, spec, res, run, verdict) -> str:
+    from matplotlib.collections import LineCollection
+
+    units = spec.get("units", "display")
+    info = var_info(sc, f"{sc.tether}.pitch", units)
+    ax = fig.subplots()
+    theta = (run.out["pitch_rad"] - run.eq.pitch_rad) * info.factor
+    rate = pitch_rate(run.params, run.t, run.states)
+    orbits = run.t / (2.0 * math.pi)
+    pts = np.column_stack([theta, rate]).reshape(-1, 1, 2)
+    lc = LineCollection(list(np.concatenate([pts[:-1], pts[1:]], axis=1)), cmap="viridis")
+    lc.set_array(orbits[:-1])
+    lc.set_linewidth(0.8)
+    ax.add_collection(lc)
+    ax.autoscale()
+    fig.colorbar(lc, ax=ax, label="time [orbits]")
+    ax.plot(theta[0], rate[0], "o", color="tab:green", ms=7, label="start")
+    ax.plot(theta[-1], rate[-1], "s", color="tab:red", ms=7, label="end")
+    ax.plot(0.0, 0.0, "+", color="k", ms=12, mew=2, label="equilibrium")
+    ax.legend(loc="upper right")
+    ax.set_xlabel(info.label("theta - theta_s"))
+    ax.set_ylabel("d theta/dt / omega [-]")
+    return "pitch phase plane, coloured by time"
+
+
+def _marks(sc, run, verdict, info: VarInfo) -> list[tuple[float, str]]:
+    """(frequency [omega], label) of what applies to this variable in this case."""
+    marks: list[tuple[float, str]] = []
+    p = run.params if run is not None else None
+    if verdict is not None:
+        marks.append((abs(verdict.analysis.libration.eigenvalue.imag), "libration"))
+        marks.append((abs(verdict.analysis.elastic.eigenvalue.imag), "elastic"))
+    if p is not None and (p.eccentricity or p.inclination_rad):
+        marks += [(1.0, "1 (orbit)"), (2.0, "2"), (3.0, "3")]
+    if p is not None and p.inclination_rad and info.name in OUT_OF_PLANE:
+        marks.append((2.0, "roll"))
+    return marks
+
+
+def _merged(marks, span: float) -> list[tuple[float, str]]:
+    """Marks closer than 3 % of the axis span share one line and one label (no overlap)."""
+    out: list[tuple[float, str]] = []
+    for f, lab in sorted(marks):
+        if out and f - out[-1][0] < 0.03 * span:
+            out[-1] = (out[-1][0], f"{out[-1][1]}, {lab}")
+        else:
+            out.append((f, lab))
+    return out
+
+
+def spectrum_plot(fig, sc, spec, res, run, verdict) -> str | None:
+    shown, flat = _panels(sc, spec, res)
+    if not shown:
+        return None
+    omega = run.params.omega if run is not None else None
+    t = res.time_s * omega if omega else res.time_s
+    fmax = float(spec.get("max_frequency_omega", MAX_FREQUENCY_OMEGA))
+    f_el = abs(verdict.analysis.elastic.eigenvalue.imag) if verdict is not None else math.inf
+    sigs = [(res[i.ref] - res[i.ref][0]) * i.factor for i in shown]
+    spectra = [spectrum(t, sig) for sig in sigs]
+    if not ((spectra[0][0] > 0.1) & (spectra[0][0] < fmax)).any():
+        return None  # a run too short to resolve any frequency in range
+    # six decades below each panel's highest peak in range: the rest is window leakage
+    floors = [amp[(f > 0.1) & (f < fmax)].max() * 1e-6 for f, amp in spectra]
+    # the elastic peak beyond the range gets a panel of its own, where it stands above the floor
+    inset = (
+        f_el > fmax
+        and math.isfinite(f_el)
+        and any(
+            amp[(f > 0.9 * f_el) & (f < 1.1 * f_el)].max() > 10.0 * fl
+            for (f, amp), fl in zip(spectra, floors)
+        )
+    )
+    grid = fig.add_gridspec(len(shown), 2 if inset else 1, width_ratios=[4, 1] if inset else [1])
+    axes: list[tuple[Any, Any]] = []
+    for r, info in enumerate(shown):
+        ax = fig.add_subplot(grid[r, 0], sharex=axes[0][0] if axes else None)
+        axe = fig.add_subplot(grid[r, 1], sharey=ax) if inset else None
+        axes.append((ax, axe))
+        sig, (f, amp), floor = sigs[r], spectra[r], floors[r]
+        ax.semilogy(f, np.maximum(amp, floor))
+        ax.set_xlim(0.0, fmax)
+        ax.set_ylim(bottom=floor)
+        what = info.name if info.inst == sc.tether else info.ref
+        ax.set_ylabel(info.label(f"{what} - {what}(0)"), fontsize=9)
+        marks = _merged(_marks(sc, run, verdict, info), fmax)
+        panels = [(ax, 0.0, fmax)]
+        if axe is not None:
+            panels.append((axe, 0.8 * f_el, 1.2 * f_el))
+        texts = []
+        for fm, lab in marks:  # this case's frequencies: labels at the foot, peaks stay clear
+            for a, lo, hi in panels:
+                if lo <= fm <= hi:
+                    a.axvline(fm, color="0.3", ls=":", lw=0.9)
+                    texts.append(
+                        a.text(
+                            fm,
+                            0.03,
+                            f"{lab} ",
+                            rotation=90,
+                            va="bottom",
+                            ha="right",
+                            fontsize=7,
+                            color="0.25",
+                            transform=a.get_xaxis_transform(),
+                        )
+                    )
+        peaks = spectrum_peaks(t, sig, n_peaks=4, min_freq=0.3)
+        if axe is not None:  # the elastic peak: the largest within 10 % of its frequency
+            peaks += [
+                pk
+                for pk in spectrum_peaks(t, sig, n_peaks=1, min_freq=0.9 * f_el)
+                if pk[0] < 1.1 * f_el
+            ]
+        top = floor
+        for fp, ap in peaks:
+            for a, lo, hi in panels:
+                if lo < fp < hi:
+                    top = max(top, ap)
+                    a.plot(fp, ap, "v", color="tab:red", ms=4)
+                    texts.append(
+                        a.annotate(
+                            f"{fp:.3g}",
+                            (fp, ap),
+                            xytext=(0, 4),
+                            textcoords="offset points",
+                            ha="center",
+                            va="bottom",
+                            fontsize=7,
+                            color="tab:red",
+                        )
+                    )
+        # head room above the highest peak for its label (three decades on a log axis)
+        ax.set_ylim(floor, max(top, amp[f <= fmax].max()) * 1e3 ** (1 / 3) * 3)
+        if axe is not None:
+            axe.semilogy(f, np.maximum(amp, floor))
+            axe.set_xlim(0.8 * f_el, 1.2 * f_el)
+            axe.tick_params(labelleft=False)
+        for tx in texts:
+            tx.set_in_layout(False)
+    axes[-1][0].set_xlabel("frequency [omega]" if omega else "frequency [rad/s]")
+    if inset:
+        axes[-1][1].set_xlabel("elastic [omega]")
+    for ax, axe in axes[:-1]:
+        ax.tick_params(labelbottom=False)
+        if axe is not None:
+            axe.tick_params(labelbottom=False)
+    declutter(fig)
+    caption = (
+        "amplitude spectra (Hann window) of "
+        + ", ".join(i.ref for i in shown)
+        + "; measured peaks in red with their frequency, this case's frequencies dotted"
+    )
+    if math.isfinite(f_el) and f_el > fmax and not inset:
+        caption += f"; the elastic mode ({f_el:.3g} omega) is not excited above the leakage"
+    if flat:
+        caption += "; " + ", ".join(flat) + " constant throughout (not drawn)"
+    return caption
+
+
+def _bbox(fig, t):
+    return t.get_window_extent(fig.canvas.get_renderer())
+
+
+def declutter(fig) -> None:
+    """Lift each annotation (a measured peak's label) until it overlaps no other text of its
+    axes: labels never cover each other."""
+    fig.canvas.draw()
+    for ax in fig.axes:
+        placed = [_bbox(fig, t) for t in ax.texts if not hasattr(t, "xyann")]
+        for t in [t for t in ax.texts if hasattr(t, "xyann")]:
+            for _ in range(40):
+                b = _bbox(fig, t)
+                if not any(b.overlaps(p) for p in placed):
+                    break
+                dx, dy = t.xyann
+                t.xyann = (dx, dy + 0.75 * b.height * 72.0 / fig.dpi)
+            placed.append(_bbox(fig, t))
+
+
+def overlapping_texts(fig) -> list[tuple[str, str]]:
+    """Pairs of texts in one axes whose boxes overlap (what :func:`declutter` prevents; the
+    tests check every figure with it)."""
+    fig.canvas.draw()
+    pairs = []
+    for ax in fig.axes:
+        ts = [t for t in ax.texts if t.get_visible() and t.get_text().strip()]
+        boxes = [_bbox(fig, t) for t in ts]
+        for i in range(len(ts)):
+            for j in range(i + 1, len(ts)):
+                if boxes[i].overlaps(boxes[j]):
+                    pairs.append((ts[i].get_text(), ts[j].get_text()))
+    return pairs
+
+
+# --- sweeps -----------------------------------------------------------------------------------
+
+
+STABLE_WHEN_POSITIVE = ("routh_discriminant",)
+
+
+def metric_label(m: str) -> str:
+    name, unit = split_key(m)
+    names = {
+        "growth_rate": "growth rate",
+        "routh_discriminant": "Routh discriminant R",
+        "delta_z": "max |z - z(0)|",
+        "delta_y_ratio": "Delta y_e ratio",
+    }
+    return f"{names.get(name, name)} [{unit or '-'}]"
+
+
+def _region_labels(ax, xs, ys, stable_mask):
+    """'stable' and 'unstable' written inside each region, where it is widest."""
+    from scipy.ndimage import distance_transform_edt
+
+    for mask, text in ((stable_mask, "stable"), (~stable_mask, "unstable")):
+        if not mask.any():
+            continue
+        d = distance_transform_edt(np.pad(mask, 1))[1:-1, 1:-1]
+        j, i = np.unravel_index(np.argmax(d), d.shape)
+        ax.text(
+            xs[i],
+            ys[j],
+            text,
+            ha="center",
+            va="center",
+            fontsize=12,
+            weight="bold",
+            bbox={"boxstyle": "round", "fc": "white", "alpha": 0.8},
+        )
+
+
+def sweep_plots(sweep, records: list[dict], out: Path) -> list[Path]:
+    """One PNG a metric (:func:`sweep_figures`)."""
+    plt = pyplot()
+    paths = []
+    with plt.style.context(STYLE):
+        for m, fig in sweep_figures(sweep, records):
+            p = out / f"sweep_{m}.png"
+            fig.savefig(p)
+            plt.close(fig)
+            paths.append(p)
+    return paths
+
+
+def sweep_figures(sweep, records: list[dict]):
+    """(metric, figure) for each metric: a map over two axes (symmetric-log colour, the R = 0
+    boundary, the stable and unstable sides named) or lines over the first axis."""
+    import matplotlib
+
+    plt = pyplot()
+    axes_ = list(sweep.grid)
+    kind = sweep.plot or (
+        "map" if len(axes_) == 2 and all(len(v) >= 10 for v in sweep.grid.values()) else "lines"
+    )
+    infos = {a: var_info(sweep.scenario, a) for a in axes_}
+    with plt.style.context(STYLE):
+        for m in sweep.metrics:
+            fig = figure(plt)
+            ax = fig.subplots()
+            if kind == "map" and len(axes_) == 2:
+                ix, iy = infos[axes_[0]], infos[axes_[1]]
+                xs = np.asarray(sweep.grid[axes_[0]]) * ix.factor
+                ys = np.asarray(sweep.grid[axes_[1]]) * iy.factor
+                Z = np.array([r[m] for r in records]).reshape(len(xs), len(ys)).T
+                M = float(np.nanmax(np.abs(Z))) or 1.0
+                both = np.nanmin(Z) < 0.0 < np.nanmax(Z)
+                if both:  # both signs over decades: a symmetric log scale, linear near zero
+                    pos, neg = float(np.nanmax(Z)), -float(np.nanmin(Z))
+                    lin = max(1e-3 * min(pos, neg), 1e-9 * M)  # the smaller side still shows
+                    norm = matplotlib.colors.SymLogNorm(linthresh=lin, vmin=-M, vmax=M)
+                    # red where the configuration is unstable: R > 0 is stable, a growth rate
+                    # > 0 unstable
+                    cmap = "RdBu" if m in STABLE_WHEN_POSITIVE else "RdBu_r"
+                else:
+                    norm, cmap = None, "viridis"
+                im = ax.pcolormesh(xs, ys, Z, shading="auto", norm=norm, cmap=cmap)
+                cb = fig.colorbar(im, ax=ax, label=metric_label(m))
+                if both:  # at most four decades a side, both halves ticked, and zero
+                    hi, lo = int(np.floor(np.log10(M))), int(np.ceil(np.log10(lin))) + 1
+                    step = max(1, -(-(hi - lo + 1) // 4))
+                    ticks = [10.0**d for d in range(hi, lo - 1, -step)]
+                    cb.set_ticks([-t for t in ticks] + [0.0] + ticks[::-1])
+                    cb.ax.yaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%.0e"))
+                    cb.ax.yaxis.set_minor_locator(matplotlib.ticker.NullLocator())
+                R = None
+                if "routh_discriminant" in sweep.metrics:
+                    R = np.array([r["routh_discriminant"] for r in records])
+                    R = R.reshape(len(xs), len(ys)).T
+                    stable = R > 0.0
+                elif m == "growth_rate_1_s":
+                    stable = Z < 0.0
+                else:
+                    stable = None
+                if R is not None and (R > 0).any() and (R < 0).any():
+                    cs = ax.contour(xs, ys, R, levels=[0.0], colors="k", linewidths=1.5)
+                    ax.clabel(cs, fmt={0.0: "R = 0"}, fontsize=8)
+                if stable is not None:
+                    _region_labels(ax, xs, ys, stable)
+                ax.set_xlabel(ix.label(short=False))
+                ax.set_ylabel(iy.label(short=False))
+            else:
+                x = axes_[0]
+                others = axes_[1:]
+                ix = infos[x]
+                groups: dict[tuple, list] = {}
+                for r in records:
+                    groups.setdefault(tuple(r[o] for o in others), []).append((r[x], r[m]))
+                for g, pts in groups.items():
+                    pts.sort()
+                    label = ", ".join(
+                        f"{o} = {v * infos[o].factor:g} {infos[o].unit or ''}".strip()
+                        for o, v in zip(others, g)
+                    )
+                    ax.plot(
+                        [p[0] * ix.factor for p in pts],
+                        [p[1] for p in pts],
+                        "o-",
+                        ms=3,
+                        label=label or None,
+                    )
+                if m == "delta_z_m" and any(r[m] > 0 for r in records):
+                    ax.set_yscale("log")
+                ax.set_xlabel(ix.label())
+                ax.set_ylabel(metric_label(m))
+                if others:
+                    ax.legend()
+            ax.set_title(f"{sweep.scenario.name}: {metric_label(m)}")
+            yield m, fig
