@@ -11,5 +11,7 @@ class Atmosphere(SlaveBase):
     model_class = AtmosphereModel
     fmu_name = "Atmosphere"
 
-    def on_set(self, name):
-        self.model.evaluate()  # outputs follow the altitude input at once
+    def refresh(self):
+        # the outputs follow the inputs at once, computed when read: a host that sets the
+        # altitude, latitude and longitude one by one costs one NRLMSIS evaluation, not three
+        self.model.evaluate()

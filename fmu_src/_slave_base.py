@@ -18,7 +18,7 @@ import json
 import math
 from collections.abc import Callable
 
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 
 from tethersat.errors import ParameterError, TetherSatError
 from tethersat.fmu.models import FMUModel
@@ -29,8 +29,8 @@ _CAUSALITY = {
     "output": Fmi2Causality.output,
 }
 _VARIABILITY = {"fixed": Fmi2Variability.fixed, "continuous": Fmi2Variability.continuous}
-_TYPES = {"Real": Real, "Boolean": Boolean, "Integer": Integer}
-_CAST = {"Real": float, "Boolean": bool, "Integer": int}
+_TYPES = {"Real": Real, "Boolean": Boolean, "Integer": Integer, "String": String}
+_CAST = {"Real": float, "Boolean": bool, "Integer": int, "String": str}
 
 # FMI 2.0 statuses as the front reads them
 ERROR, DISCARD = 3, 2
@@ -101,6 +101,10 @@ class SlaveBase(Fmi2Slave):
                     self.model.initialize(self.start_time)
                 except Exception:  # not reported here: exit reports the reason
                     self.model.ready = False
+            try:
+                self.refresh()
+            except Exception as exc:  # never into pythonfmu
+                _internal(f"fmi2GetReal({name})", exc)
             value = self.model.values[name]
             return value if isinstance(value, float) else math.nan
 
@@ -124,6 +128,10 @@ class SlaveBase(Fmi2Slave):
 
     def on_set(self, name):
         """Hook: a variable was set by the host."""
+
+    def refresh(self):
+        """Hook: an output is about to be read (a model that computes its outputs lazily from
+        its inputs does it here)."""
 
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         self.start_time = float(start_time)

@@ -374,13 +374,18 @@ def test_declared_output_dependencies_are_the_ones_a_perturbed_input_moves(fmus,
     """Direct feedthrough measured, not restated: after a step, set one input to another valid
     value and read the outputs without stepping; exactly the declared dependents change."""
     sl = Slave(fmus[name])
-    start = {"TetherSat": {"l_u": 80e3, "i": 1.0, "e": 1e-4}, "Atmosphere": {"altitude": 120e3}}
+    # the Atmosphere as NRLMSIS (model 3): there the place moves the density too
+    start = {
+        "TetherSat": {"l_u": 80e3, "i": 1.0, "e": 1e-4},
+        "Atmosphere": {"altitude": 120e3, "model": 3},
+    }
     sl.init(**start[name])
     sl.s.doStep(0.0, 700.0)  # t != 0: sin t, z and the roll are not zero
     md = sl.md
     outs = [u.variable.name for u in md.outputs]
     declared = {u.variable.name: {d.name for d in u.dependencies} for u in md.outputs}
     other = {"e": 5e-4, "i": 1.3, "rho": 1e-9, "drho_dh": -1e-13, "altitude": 150e3}
+    other.update(latitude=0.7, longitude=1.2)
     for v in md.modelVariables:
         if v.causality != "input":
             continue

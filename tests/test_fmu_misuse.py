@@ -138,7 +138,7 @@ def test_out_of_range_values_are_errors_naming_the_variable_value_and_range(buil
         "drho_dh must be a finite number, got inf",
         "aero must be fmi2True (1) or fmi2False (0), got 5",
         "l_u must be in [100, 118275] m for this orbit and tether",
-        "model must be in [1, 2], got 7",
+        "model must be in [1, 3], got 7",
         "altitude must be in [80000, 1e+06] m, got 50000.0",
     ):
         assert needle in text, needle

@@ -94,6 +94,7 @@ UNITLESS = {
     "density_ratio_node_to_highest",
     "neglects",
     "analysis",
+    "atmosphere",
 }
 
 

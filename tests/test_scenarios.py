@@ -44,15 +44,30 @@ def test_every_scenario_checks_and_runs(path, build_dir, tmp_path):
     np.testing.assert_array_equal(results.data["time"], np.arange(121) * sc.step_s)  # t_k = k h
     p, dy0 = tether_params(sc)
     internal = sc.component(sc.tether).parameters.get("internal_step", 5.0)
+    kw: dict = {}
+    air = next((c for c in sc.system.components if sc.fmu_names[c.name] == "Atmosphere"), None)
+    if air is not None and air.parameters.get("model") == 3:  # NRLMSIS along the orbit,
+        from tethersat.atmosphere import default_us76  # from TetherSat's US76 start
+        from tethersat.nrlmsis import NRLMSIS
+        from tethersat.simulation import initial_state
+
+        v = air.parameters
+        kw["atmosphere"] = NRLMSIS(v["epoch"], v["f107"], v["f107a"], v["ap"])
+        kw["state0"] = initial_state(p, default_us76(), dy0)[0]
     ref = simulate(
-        p, duration_s=1200.0, output_step_s=sc.step_s, perturbation_m=dy0, internal_step_s=internal
+        p,
+        duration_s=1200.0,
+        output_step_s=sc.step_s,
+        perturbation_m=dy0,
+        internal_step_s=internal,
+        **kw,
     )
     pitch = results.data[f"{sc.tether}.pitch"]
     assert results.units[f"{sc.tether}.pitch"] == "rad"
     external = sc.component(sc.tether).parameters.get("external_atmosphere", False)
     # the embedded US76 gives the core's numbers; an Atmosphere FMU, through the held density
     # and its gradient, a little less
-    tol = 1e-4 if external else 1e-9
+    tol = 1e-4 if external and "atmosphere" not in kw else 1e-9
     assert np.abs(pitch - ref.out["pitch_rad"]).max() <= tol * np.ptp(ref.out["pitch_rad"])
     assert summ["equilibrium_pitch_rad"] == pytest.approx(ref.eq.pitch_rad, rel=1e-12)
 
@@ -312,3 +327,29 @@ def test_a_path_that_cannot_be_written_is_a_message_and_debug_shows_the_tracebac
         "--debug", "simulate", "--length-km", "60", "--mass-kg", "500", "--out", "/dev/null"
     )
     assert r.returncode == 1 and "Traceback (most recent call last)" in r.stderr
+
+
+def test_the_default_coupling_error_is_second_order_and_under_a_tenth_of_a_percent(build_dir):
+    """benchmarks/bench_coupling.py's headline: Gauss-Seidel at the default 10 s step keeps the
+    pitch amplitude after 11 orbits within 0.1 % of the converged value (measured 0.023 %), and
+    the error falls as the square of the step (RK4 at 0.5 s in every run: only the coupling
+    changes)."""
+    from tethersat.atmosphere import default_us76
+    from tethersat.stability import equilibrium
+
+    sc = load(ROOT / "scenarios" / "default.toml", build_dir)
+    sc.component("tether").parameters["internal_step"] = 0.5
+    p, _ = tether_params(sc)
+    theta_s = equilibrium(p, default_us76()).pitch_rad
+    amp = {}
+    for h in (20.0, 10.0, 5.0):
+        sc.step_s = h
+        res = simulate_scenario(sc)
+        assert res.error is None
+        last = res.time_s >= 10.0 * 2.0 * math.pi / p.omega  # the eleventh orbit
+        amp[h] = float(np.abs(res["tether.pitch"][last] - theta_s).max())
+    d1, d2 = amp[20.0] - amp[10.0], amp[10.0] - amp[5.0]
+    assert d1 / d2 == pytest.approx(4.0, rel=0.15)  # second order: halving the step quarters it
+    converged = amp[5.0] - d2 / 3.0  # Richardson at order 2
+    error_10 = amp[10.0] / converged - 1.0
+    assert 1e-4 < error_10 < 5e-4  # 0.023 % in the benchmark; the tenth of a percent is 1e-3

@@ -38,16 +38,23 @@ def test_each_fmu_variable_of_an_entry_has_its_unit_bounds_and_start(p):
 
 
 def test_every_option_of_the_schema_is_on_the_command_line_with_its_range():
-    out = subprocess.run(
-        [sys.executable, "-m", "tethersat", "simulate", "--help"],
-        capture_output=True,
-        text=True,
-        check=True,
-    ).stdout
+    out = {
+        cmd: subprocess.run(
+            [sys.executable, "-m", "tethersat", cmd, "--help"],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
+        for cmd in ("simulate", "linear")
+    }
     for p in PARAMS:
-        if p.cli:
-            assert p.cli in out, p.cli
-    assert "[km], in [0.1, 1000]" in out and "[deg], in [0, 180]" in out
+        if p.cli:  # the place of NRLMSIS is linear's only: simulate follows the orbit
+            assert (
+                p.cli
+                in out["linear" if p.name in ("latitude_rad", "longitude_rad") else "simulate"]
+            ), p.cli
+    assert "[km], in [0.1, 1000]" in out["simulate"] and "[deg], in [0, 180]" in out["simulate"]
+    assert "[-90, 90]" in out["linear"]  # the latitude's range, in degrees
 
 
 def test_a_rule_across_parameters_reads_in_each_surfaces_own_terms(tmp_path):

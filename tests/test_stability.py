@@ -8,6 +8,7 @@ from tethersat.dynamics import rhs_inplane
 from tethersat.perturbation import jacobians
 from tethersat.stability import (
     characteristic_matrix,
+    critical_length_m,
     equilibrium,
     linear_analysis,
     routh_discriminant,
@@ -86,3 +87,18 @@ def test_characteristic_matrix_is_singular_at_the_eigenvalues(us76):
         assert abs(np.linalg.det(A)) < 1e-9 * abs(
             np.linalg.det(characteristic_matrix(la.equilibrium, sigma + 0.1))
         )
+
+
+def test_scaling_the_density_leaves_the_critical_length_where_it_is(us76):
+    """Every drag term of Eq. (13) is proportional to delta, so R's sign follows lambda alone:
+    1.3 times the air moves R = 0 by nothing (docs/reproduction.md), while the damping grows
+    by the factor."""
+    from tethersat.reproduce import _Scaled, _Shifted
+
+    p = case(60.0)
+    base, dense = us76, _Scaled(us76, 1.3)
+    assert critical_length_m(p, dense) == pytest.approx(critical_length_m(p, base), rel=1e-6)
+    lb, ld = linear_analysis(p, base).libration, linear_analysis(p, dense).libration
+    assert ld.eigenvalue.real == pytest.approx(1.3 * lb.eigenvalue.real, rel=0.05)
+    # a changed gradient does move it: the profile read 4 km lower
+    assert critical_length_m(p, _Shifted(us76, 4e3)) < critical_length_m(p, base) - 1e3

@@ -58,6 +58,84 @@ def _dest(p) -> str:
     return p.cli.lstrip("-").replace("-", "_")
 
 
+ATMOSPHERES = ("us76", "exponential", "nrlmsis")
+# NRLMSIS's options (tethersat/schema.py): the indices and the epoch; linear also the place
+_MSIS = ("f107", "f107a", "ap", "epoch")
+_PLACE = ("latitude_rad", "longitude_rad")
+
+
+def _atmosphere_args(ap: argparse.ArgumentParser, place: bool) -> None:
+    from .schema import BY_NAME
+
+    ap.add_argument(
+        "--atmosphere",
+        choices=ATMOSPHERES,
+        default="us76",
+        help="density model: us76 (the default), exponential (its defaults: 5.604e-7 kg/m3 at "
+        "100 km, scale height 6 km) or nrlmsis (NRLMSIS 2.1 at the F10.7, 81-day F10.7 and Ap "
+        + (
+            "given, at --latitude-deg, --longitude-deg and --epoch)"
+            if place
+            else "given, along the orbit from --epoch)"
+        ),
+    )
+    for name in _MSIS + (_PLACE if place else ()):
+        p = BY_NAME[name]
+        if p.type == "String":
+            ap.add_argument(
+                str(p.cli), default=None, help=f"nrlmsis: {p.description} ({p.default})"
+            )
+        else:
+            _option(ap, p)
+            ap.set_defaults(**{_dest(p): None})  # given or not: only nrlmsis takes them
+
+
+def _atmosphere(a, p=None):
+    """The density model the options name; with ``p`` (simulate) NRLMSIS varies along p's
+    orbit, without (linear) it is the column at --latitude-deg, --longitude-deg."""
+    from .atmosphere import Exponential, default_us76
+    from .errors import ParameterError
+    from .schema import BY_NAME
+
+    names = _MSIS + (() if p is not None else _PLACE)
+    given = {n: getattr(a, _dest(BY_NAME[n])) for n in names}
+    if a.atmosphere != "nrlmsis":
+        extra = [str(BY_NAME[n].cli) for n, v in given.items() if v is not None]
+        if extra:
+            raise ParameterError(f"{', '.join(extra)}: only with --atmosphere nrlmsis")
+        return default_us76() if a.atmosphere == "us76" else Exponential()
+    from .nrlmsis import NRLMSIS
+
+    vals: dict = {}
+    for n, v in given.items():
+        q = BY_NAME[n]
+        if v is None:
+            vals[n] = q.default
+        elif q.type == "String":
+            q.check(v, name=q.cli)
+            vals[n] = v
+        else:
+            q.check(v, name=q.cli, scale=q.cli_scale, unit=q.cli_unit)
+            vals[n] = v * q.cli_scale
+    msis = NRLMSIS(vals["epoch"], vals["f107"], vals["f107a"], vals["ap"])
+    if p is not None:
+        return msis
+    return msis.column(vals["latitude_rad"], vals["longitude_rad"])
+
+
+def _atmosphere_json(atm, eq) -> dict:
+    """What the JSON says of the atmosphere: the model and, at the equilibrium's altitude, the
+    density and lambda = d ln(rho)/dh."""
+    h = eq.altitude_m
+    d = atm.describe() if hasattr(atm, "describe") else {"model": atm.name}
+    return {
+        **d,
+        "altitude_m": h,
+        "rho_kg_m3": float(atm.density(h)),
+        "lambda_1_m": float(atm.log_gradient(h)),
+    }
+
+
 def _params(a):
     """SystemParams from the options; an error names the option as typed, in its unit."""
     from .errors import ParameterError
@@ -85,10 +163,11 @@ def _params(a):
 
 
 def cmd_linear(a) -> int:
-    from .atmosphere import default_us76
     from .stability import linear_analysis
 
-    res = linear_analysis(_params(a), default_us76()).as_dict()
+    atm = _atmosphere(a)
+    la = linear_analysis(_params(a), atm)
+    res = {**la.as_dict(), "atmosphere": _atmosphere_json(atm, la.equilibrium)}
     if a.json:
         print(json.dumps(res, indent=2))
         return 0
@@ -106,6 +185,11 @@ def cmd_linear(a) -> int:
     print(
         f"Routh discriminant R = {res['routh_discriminant']:.4g}: "
         f"{'stable' if res['stable'] else 'UNSTABLE'}"
+    )
+    air = res["atmosphere"]
+    print(
+        f"atmosphere {air['model']}: rho = {air['rho_kg_m3']:.4g} kg/m3, lambda = "
+        f"{air['lambda_1_m']:.4g} 1/m at {air['altitude_m'] / 1e3:.3f} km"
     )
     return 0
 
@@ -161,6 +245,7 @@ def cmd_simulate(a) -> int:
     from .simulation import initial_state, orbit_duration_s, simulate
 
     p = _params(a)
+    atm = _atmosphere(a, p)
     _range("--orbits", a.orbits, 0.0, MAX_ORBITS, low_open=True)
     BY_NAME["internal_step_s"].check(a.step_s, name="--step-s")
     duration = orbit_duration_s(p, a.orbits)
@@ -186,9 +271,11 @@ def cmd_simulate(a) -> int:
             output_step_s=a.output_step_s,
             internal_step_s=a.step_s,
             perturbation_m=a.perturbation_m,
+            atmosphere=atm,
             sink=_results_writer(csv, p),
         )
-        s = {**summary(run), "provenance": prov}
+        start = atm.start_column(p) if hasattr(atm, "start_column") else atm
+        s = {**summary(run), "atmosphere": _atmosphere_json(start, run.eq), "provenance": prov}
         (out / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
         folder.failed = run.error is not None
     if a.json:
@@ -196,7 +283,7 @@ def cmd_simulate(a) -> int:
     else:
         print(f"{s['samples']} samples to t = {run.time_s[-1]:.1f} s -> {out}/results.csv")
         for k, v in s.items():
-            if k != "provenance":
+            if k not in ("provenance", "atmosphere"):
                 print(f"  {k}: {v}")
     if run.error:
         print(f"tethersat: error: run stopped early: {run.error}", file=sys.stderr)
@@ -205,12 +292,12 @@ def cmd_simulate(a) -> int:
 
 
 def cmd_reproduce(a) -> int:
-    from .reproduce import claims, fmt, markdown, ratio
+    from .reproduce import atmosphere_study, claims, fmt, markdown, ratio
 
     cs = claims()
     md = Path(a.markdown)
     md.parent.mkdir(parents=True, exist_ok=True)
-    md.write_text(markdown(cs))
+    md.write_text(markdown(cs, atmosphere_study()))
     if a.json:
         print(json.dumps(cs, indent=2))
         return 0
@@ -315,9 +402,13 @@ def cmd_sweep(a) -> int:
 
 EXAMPLES = {
     "linear": "tethersat linear --length-km 100 --mass-kg 500\n"
-    "  tethersat linear --length-km 61 --mass-kg 500 --json",
+    "  tethersat linear --length-km 61 --mass-kg 500 --json\n"
+    "  tethersat linear --length-km 100 --mass-kg 500 --atmosphere nrlmsis --f107 250 "
+    "--f107a 250 --ap 50 --latitude-deg 45",
     "simulate": "tethersat simulate --length-km 100 --mass-kg 500 --inclination-deg 90\n"
-    "  tethersat simulate --length-km 60 --mass-kg 500 --orbits 1000 --out results/long",
+    "  tethersat simulate --length-km 60 --mass-kg 500 --orbits 1000 --out results/long\n"
+    "  tethersat simulate --length-km 100 --mass-kg 500 --inclination-deg 90 "
+    "--atmosphere nrlmsis --f107 70 --f107a 70 --ap 4",
     "reproduce": "tethersat reproduce\n  tethersat reproduce --json > claims.json",
     "build": "tethersat build\n  tethersat build TetherSat --out /tmp/fmus",
     "check": "tethersat check scenarios/default.toml\n  tethersat check default.ssp",
@@ -358,9 +449,11 @@ def parser() -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest="command", required=True)
     p = _sub(sub, "linear", "equilibrium, modes and Routh stability (e = 0, i = 0)")
     _system_args(p, orbit=False)
+    _atmosphere_args(p, place=True)
     p.set_defaults(func=cmd_linear)
     p = _sub(sub, "simulate", "one nonlinear run in-process")
     _system_args(p, orbit=True)
+    _atmosphere_args(p, place=False)
     p.add_argument("--orbits", type=float, default=11.0, help="duration in orbits, 2 pi each (11)")
     p.add_argument(
         "--perturbation-m",

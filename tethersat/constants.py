@@ -9,6 +9,7 @@ RHO_SEA_LEVEL_KG_M3 = 1.225  # sea-level density rho_L [kg/m^3], US76 (paper Sec
 PAPER_EA_N = 2e4  # tether axial stiffness EA [N]
 PAPER_R0_M = 6.5779e6  # reference orbit radius R0 [m] (orbiter at ~200 km)
 PAPER_EARTH_RATE_RAD_S = 7.3e-5  # Earth angular velocity Omega [rad/s]
+EARTH_ROTATION_RAD_S = 7.292115e-5  # WGS-84 Earth rotation rate [rad/s]: for ground tracks
 PAPER_CDS_M2 = 2.0  # drag coefficient times reference area C_D S [m^2]
 PAPER_ECCENTRICITY = 1.5e-4  # e of Figs. 2-5 [-]
 

@@ -57,3 +57,37 @@ def altitude_m(R0_m, x, l_u_m, sin2_phi=0.0):
     spherical (equatorial) case of Sec. II is sin2_phi = 0. One expression: the kernel's hot
     path calls it at every right-hand side."""
     return R0_m - _AB / (_B2 + _A2_MINUS_B2 * sin2_phi) ** 0.5 - x * l_u_m
+
+
+def geodetic_from_ecef(x_m, y_m, z_m) -> tuple[float, float, float]:
+    """(geodetic latitude [rad], east longitude [rad] in (-pi, pi], height [m]) over WGS-84 of an
+    Earth-fixed point (Bowring's iteration; five rounds reach 1e-12 rad for any height above
+    -100 km)."""
+    a, b = WGS84_A_M, WGS84_B_M
+    e2 = 1.0 - (b / a) ** 2
+    p = math.hypot(x_m, y_m)
+    lon = math.atan2(y_m, x_m)
+    lat = math.atan2(z_m, p * (1.0 - e2))
+    for _ in range(5):
+        n = a / math.sqrt(1.0 - e2 * math.sin(lat) ** 2)
+        h = p / math.cos(lat) - n if abs(lat) < 1.5 else z_m / math.sin(lat) - n * (1.0 - e2)
+        lat = math.atan2(z_m, p * (1.0 - e2 * n / (n + h)))
+    n = a / math.sqrt(1.0 - e2 * math.sin(lat) ** 2)
+    h = p / math.cos(lat) - n if abs(lat) < 1.5 else z_m / math.sin(lat) - n * (1.0 - e2)
+    return lat, lon, h
+
+
+def ground_point(R0_m, i_rad, raan_rad, u_rad, earth_angle_rad) -> tuple[float, float]:
+    """(geodetic latitude, east longitude) [rad] under the point at argument of latitude u of
+    the circular orbit of radius R0, inclination i and right ascension of the ascending node
+    raan, with the Earth turned by ``earth_angle_rad`` (the sidereal angle) from the inertial
+    frame."""
+    cu, su = math.cos(u_rad), math.sin(u_rad)
+    ci, si = math.cos(i_rad), math.sin(i_rad)
+    lam = raan_rad - earth_angle_rad  # the node's longitude
+    cl, sl = math.cos(lam), math.sin(lam)
+    x = R0_m * (cl * cu - sl * su * ci)
+    y = R0_m * (sl * cu + cl * su * ci)
+    z = R0_m * su * si
+    lat, lon, _ = geodetic_from_ecef(x, y, z)
+    return lat, lon

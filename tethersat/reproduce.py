@@ -278,6 +278,94 @@ def claims() -> list[dict]:
     return out
 
 
+class _Scaled:
+    """A density model times a constant (lambda unchanged), for the atmosphere study."""
+
+    def __init__(self, base, factor: float):
+        self.base, self.factor = base, factor
+        self.name = f"{base.name} x {factor:g}"
+        self.h_min_m, self.h_max_m = base.h_min_m, base.h_max_m
+
+    def delta(self, h):
+        return self.factor * self.base.delta(h)
+
+    def delta_array(self, h):
+        return self.factor * self.base.delta_array(h)
+
+    def density(self, h):
+        return self.factor * self.base.density(h)
+
+    def log_gradient(self, h):
+        return self.base.log_gradient(h)
+
+    def density_and_gradient(self, h):
+        rho, g = self.base.density_and_gradient(h)
+        return self.factor * rho, self.factor * g
+
+
+class _Shifted(_Scaled):
+    """A density model as if the subsatellite sat dh lower: rho(h) = base(h - dh)."""
+
+    def __init__(self, base, dh_m: float):
+        super().__init__(base, 1.0)
+        self.dh = dh_m
+        self.name = f"{base.name} as if {dh_m / 1e3:g} km lower: rho(h - {dh_m / 1e3:g} km)"
+        self.h_min_m, self.h_max_m = base.h_min_m + dh_m, base.h_max_m + dh_m
+
+    def delta(self, h):
+        return self.base.delta(h - self.dh)
+
+    def delta_array(self, h):
+        return self.base.delta_array(h - self.dh)
+
+    def density(self, h):
+        return self.base.density(h - self.dh)
+
+    def log_gradient(self, h):
+        return self.base.log_gradient(h - self.dh)
+
+    def density_and_gradient(self, h):
+        return self.base.density_and_gradient(h - self.dh)
+
+
+ACTIVITY = {  # (F10.7 and its 81-day mean, Ap) of issue #13's solar minimum, mean and maximum
+    "minimum": (70.0, 4.0),
+    "mean": (150.0, 15.0),
+    "maximum": (250.0, 50.0),
+}
+
+
+def atmosphere_study() -> list[dict]:
+    """The paper's R = 0 at 61 km (500 kg) and its 60 km libration damping (-4.7e-5) in other
+    plausible atmospheres: US76 scaled and shifted as the two readings of the paper suggest,
+    and NRLMSIS 2.1 at solar minimum, mean and maximum over the equator at local midnight and
+    noon of the epoch's day. Nothing is tuned: every row is a fixed, named atmosphere."""
+    from .nrlmsis import NRLMSIS
+    from .stability import critical_length_m, linear_analysis
+
+    us76 = default_us76()
+    atms: list = [us76, _Scaled(us76, 1.3), _Shifted(us76, 4e3)]
+    for level, (f107, ap) in ACTIVITY.items():
+        msis = NRLMSIS(f107=f107, f107a=f107, ap=ap)
+        for when, lon in (("midnight", 0.0), ("noon", math.pi)):
+            col = msis.column(0.0, lon, 0.0)
+            col.name = f"NRLMSIS 2.1, solar {level} (F10.7 = {f107:g}, Ap = {ap:g}), {when}"
+            atms.append(col)
+    p = case(60.0)
+    rows = []
+    for atm in atms:
+        la = linear_analysis(p, atm)
+        rows.append(
+            {
+                "atmosphere": atm.name,
+                "critical_length_m": critical_length_m(p, atm),
+                "libration_real_60km_omega": la.libration.eigenvalue.real,
+                "rho_139km_kg_m3": float(atm.density(139e3)),
+            }
+        )
+    return rows
+
+
 def fmt(v) -> str:
     if v is None:
         return "-"
@@ -293,7 +381,7 @@ def ratio(c: dict):
     return None
 
 
-def markdown(cs: list[dict]) -> str:
+def markdown(cs: list[dict], study: list[dict] | None = None) -> str:
     lines = [
         "# Reproduction of the paper's numbers",
         "",
@@ -309,4 +397,62 @@ def markdown(cs: list[dict]) -> str:
             f"| {c['claim']} | {fmt(c['paper'])} | {fmt(c['tethersat'])} | "
             f"{fmt(ratio(c))} | {c['unit']} | {c['note']} |"
         )
+    if study is not None:
+        lines += _study_markdown(study)
     return "\n".join(lines) + "\n"
+
+
+def _study_markdown(rows: list[dict]) -> list[str]:
+    us = rows[0]
+    msis = [r for r in rows if r["atmosphere"].startswith("NRLMSIS")]
+    lo = min(r["critical_length_m"] for r in msis) / 1e3
+    hi = max(r["critical_length_m"] for r in msis) / 1e3
+    closest = min(rows, key=lambda r: abs(r["critical_length_m"] - 61e3))
+    out = [
+        "",
+        "## What the paper's US76 hides: other atmospheres",
+        "",
+        "Does any plausible atmosphere give the paper's R = 0 at 61 km for 500 kg and its 60 km "
+        "libration damping (real part -4.7e-5 omega)? Both point to more air near 139 km than "
+        "our US76: about 1.3 times the density, or the profile 4 km lower. Below, each "
+        "atmosphere as it is (nothing tuned), the circular equatorial case at 200 km "
+        "(`tethersat reproduce` computes this table; `sweeps/critical_length.toml` draws R = 0 "
+        "against the mass for US76 and NRLMSIS at solar minimum, mean and maximum).",
+        "",
+        "| atmosphere | R = 0 at 500 kg [km] | 60 km libration, real part [omega] | "
+        "rho at 139 km [kg/m3] |",
+        "|---|---|---|---|",
+    ]
+    for r in rows:
+        out.append(
+            f"| {r['atmosphere']} | {r['critical_length_m'] / 1e3:.2f} | "
+            f"{r['libration_real_60km_omega']:.3g} | {r['rho_139km_kg_m3']:.3g} |"
+        )
+    scaled, shifted = rows[1], rows[2]
+    paper_lib = -4.7e-5
+    best_lib = min(rows, key=lambda r: abs(r["libration_real_60km_omega"] - paper_lib))
+    same = abs(scaled["critical_length_m"] - us["critical_length_m"]) < 1.0
+    out += [
+        "",
+        f"Found. Scaling US76 by 1.3 {'leaves' if same else 'moves'} R = 0 "
+        + ("where it is" if same else f"to {scaled['critical_length_m'] / 1e3:.2f} km")
+        + f" ({us['critical_length_m'] / 1e3:.2f} km in US76)"
+        + (
+            ": every drag term of Eq. (13) is proportional to delta, so the sign of R follows "
+            "lambda alone, not the amount of air. "
+            if same
+            else ". "
+        )
+        + f"US76 read as if the subsatellite flew 4 km lower puts R = 0 at "
+        f"{shifted['critical_length_m'] / 1e3:.2f} km, but its 60 km libration damping is "
+        f"{shifted['libration_real_60km_omega']:.3g}. "
+        f"NRLMSIS 2.1 puts it between {lo:.2f} and {hi:.2f} km over solar minimum to maximum and "
+        f"local midnight to noon; the closest to the paper's 61 km is "
+        f"{closest['atmosphere']} ({closest['critical_length_m'] / 1e3:.2f} km). The 60 km "
+        f"libration damping comes closest to the paper's -4.7e-5 in "
+        f"{best_lib['atmosphere']} ({best_lib['libration_real_60km_omega']:.3g}), "
+        f"{paper_lib / best_lib['libration_real_60km_omega']:.1f} times short of it. "
+        "No plausible atmosphere here reproduces both numbers; the paper's reading of the US76 "
+        "table remains the likelier cause (docs/model.md).",
+    ]
+    return out

@@ -21,6 +21,7 @@ from .constants import (
     PAPER_R0_M,
     WGS84_A_M,
 )
+from .epoch import DEFAULT_EPOCH, parse_epoch
 from .errors import ParameterError
 from .limits import MAX_INTERNAL_STEP_S, MIN_INTERNAL_STEP_S
 
@@ -41,7 +42,7 @@ class Param:
     name: str  # in the core: a SystemParams field, or a run's / an atmosphere's key
     unit: str | None  # SI, as FMI writes it: "kg", "m", "m2", "rad", "1"; None for flags
     description: str
-    default: float | bool | int
+    default: float | bool | int | str
     min: float | None = None
     max: float | None = None
     min_open: bool = False  # the lower bound itself is not allowed (a mass > 0)
@@ -49,7 +50,7 @@ class Param:
     fmu: dict[str, tuple[str, str]] = field(default_factory=dict)  # FMU -> (name, causality)
     cli: str | None = None  # the command-line option
     cli_unit: str | None = None  # the option's unit when not SI: a display unit (km, deg)
-    type: str = "Real"  # Real | Boolean | Integer (FMI types)
+    type: str = "Real"  # Real | Boolean | Integer | String (FMI types; a String is a UTC time)
 
     @property
     def cli_scale(self) -> float:
@@ -68,6 +69,9 @@ class Param:
         if self.type == "Boolean":
             if not isinstance(value, bool):
                 raise ParameterError(f"{name or self.name} must be true or false, got {value!r}")
+            return
+        if self.type == "String":  # the one kind of string parameter: a UTC time
+            parse_epoch(value, name or self.name)
             return
         lo = -math.inf if self.min is None else self.min / scale
         hi = math.inf if self.max is None else self.max / scale
@@ -220,17 +224,93 @@ PARAMS = (
         type="Boolean",
         fmu={_T: ("external_atmosphere", _PAR)},
     ),
+    Param(
+        "raan_rad",
+        "rad",
+        "right ascension of the ascending node at the epoch (fixes the ground track)",
+        0.0,
+        0.0,
+        2.0 * math.pi,
+        display_unit="deg",
+        fmu={_O: ("raan", _PAR)},
+    ),
+    Param(
+        "epoch",
+        None,
+        "UTC time of t = 0, ISO 8601 (the default: the TSS-1R deployment from STS-75)",
+        DEFAULT_EPOCH,
+        type="String",
+        fmu={_O: ("epoch", _PAR), _A: ("epoch", _PAR)},
+        cli="--epoch",
+    ),
     # --- the atmosphere ------------------------------------------------------------------
     Param(
         "model",
         None,
         "density model: 1 = US Standard Atmosphere 1976 (80-1000 km), "
-        "2 = exponential rho0 exp(-(h - h0)/H)",
+        "2 = exponential rho0 exp(-(h - h0)/H), 3 = NRLMSIS 2.1 at the place, time and solar "
+        "and geomagnetic activity given",
         1,
         1,
-        2,
+        3,
         type="Integer",
         fmu={_A: ("model", _PAR)},
+    ),
+    Param(
+        "f107",
+        "1",
+        "NRLMSIS: F10.7 solar radio flux of the previous day [sfu, 1e-22 W/(m2 Hz)]",
+        150.0,
+        0.0,
+        1000.0,
+        min_open=True,
+        fmu={_A: ("f107", _PAR)},
+        cli="--f107",
+    ),
+    Param(
+        "f107a",
+        "1",
+        "NRLMSIS: 81-day mean of F10.7, centred on the day [sfu]",
+        150.0,
+        0.0,
+        1000.0,
+        min_open=True,
+        fmu={_A: ("f107a", _PAR)},
+        cli="--f107a",
+    ),
+    Param(
+        "ap",
+        "1",
+        "NRLMSIS: daily geomagnetic Ap index",
+        4.0,
+        0.0,
+        400.0,
+        fmu={_A: ("ap", _PAR)},
+        cli="--ap",
+    ),
+    Param(
+        "latitude_rad",
+        "rad",
+        "geodetic latitude of the place (NRLMSIS)",
+        0.0,
+        -0.5 * math.pi,
+        0.5 * math.pi,
+        display_unit="deg",
+        fmu={_A: ("latitude", _IN)},
+        cli="--latitude-deg",
+        cli_unit="deg",
+    ),
+    Param(
+        "longitude_rad",
+        "rad",
+        "east longitude of the place (NRLMSIS)",
+        0.0,
+        -2.0 * math.pi,
+        2.0 * math.pi,
+        display_unit="deg",
+        fmu={_A: ("longitude", _IN)},
+        cli="--longitude-deg",
+        cli_unit="deg",
     ),
     Param(
         "rho0_kg_m3",

@@ -314,8 +314,15 @@ def simulate(
     the run goes; the Run keeps at most ``keep`` rows, evenly decimated, and the last.
     ``compiled``: RK4 by the compiled kernel (True), by integrate.rk4 as the FMUs (False), or
     (None) the kernel when this process has loaded it or the run repays loading it.
+    An atmosphere that varies along the orbit (``tethersat.nrlmsis.NRLMSIS``) is evaluated at
+    the subsatellite's altitude under the orbit at the start of each output step and held there
+    linear in altitude, as TetherSat holds an Atmosphere FMU's outputs.
     """
     atmosphere = atmosphere or default_us76()
+    local = None  # f(t_s, h_m) -> (rho, drho_dh) for an atmosphere that varies along the orbit
+    if hasattr(atmosphere, "along_orbit"):
+        local = atmosphere.along_orbit(p)
+        atmosphere = atmosphere.start_column(p)
     if perturbation_m is None:
         perturbation_m = default_perturbation_m(p)
     s0, eq = initial_state(p, atmosphere, perturbation_m)
@@ -345,6 +352,10 @@ def simulate(
     for k in range(n_out):
         t0 = k * output_step_s
         try:
+            if local is not None and p.aero:
+                h = float(prop.outputs()["altitude_m"])
+                rho, drho_dh = local(t0, h)
+                prop.hold_density(rho, drho_dh, h)
             prop.advance(t0, min(output_step_s, duration_s - t0))
         except SimulationError as exc:
             error = str(exc)

@@ -372,6 +372,7 @@ class Verdict:
     highest_altitude_m: float  # at the orbit's highest latitude over the oblate Earth [m]
     density_ratio: float  # rho at the node / rho at the highest latitude [-]
     neglects: tuple[str, ...]  # what the analysis leaves out for this orbit
+    atmosphere: str = "US76"  # the density model's name
 
     @property
     def stable(self) -> bool:
@@ -411,6 +412,7 @@ class Verdict:
     def as_dict(self) -> dict:
         return {
             "analysis": self.case,
+            "atmosphere": self.atmosphere,
             "stable": self.stable,
             "routh_discriminant": self.analysis.routh,
             "growth_rate_1_s": self.growth_rate_1_s,
@@ -462,5 +464,13 @@ def verdict(p: SystemParams, atmosphere) -> Verdict:
         )
     lam = eq.lambda_l / p.length_m
     return Verdict(
-        p, la, crit, math.inf if lam == 0.0 else 1.0 / lam, h0, h1, ratio, tuple(neglects)
+        p,
+        la,
+        crit,
+        math.inf if lam == 0.0 else 1.0 / lam,
+        h0,
+        h1,
+        ratio,
+        tuple(neglects),
+        getattr(atmosphere, "name", "US76"),
     )

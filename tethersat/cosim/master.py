@@ -165,10 +165,12 @@ def _suggest(c: Component, name: str, vars_: dict) -> str:
 
 
 def _check_value(where, inst, v, value, ranges: bool = True) -> list[str]:
-    kind = {"Real": (int, float), "Integer": (int,), "Boolean": (bool,)}.get(v.type, ())
+    kind = {"Real": (int, float), "Integer": (int,), "Boolean": (bool,), "String": (str,)}.get(
+        v.type, ()
+    )
     if isinstance(value, bool) and v.type != "Boolean" or not isinstance(value, kind):
         return [f"{where}: {inst}.{v.name}: expected {v.type}, got {value!r}"]
-    if ranges and v.type in ("Real", "Integer"):
+    if ranges and v.type in ("Real", "Integer") and not isinstance(value, str):
         lo = None if v.min is None else float(v.min)
         hi = None if v.max is None else float(v.max)
         if (
@@ -242,11 +244,11 @@ class _Instance:
             reason = f"; FMU log: {msgs[-1]}" if msgs else ""
             raise FMUError(f"{self.name}: {what} failed at t = {t!r} s ({exc}){reason}") from exc
 
-    _CONV = {"Real": float, "Integer": int, "Boolean": bool}
+    _CONV = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
 
     def set_many(self, names, values, t):
         """One fmi2Set<Type> call per type for these variables."""
-        for typ in ("Real", "Integer", "Boolean"):
+        for typ in self._CONV:
             sel = [
                 (self.vars[n].valueReference, self._CONV[typ](x))
                 for n, x in zip(names, values)
@@ -265,7 +267,7 @@ class _Instance:
     def get_many(self, names, t):
         """Values of these variables, one fmi2Get<Type> call per type."""
         out: dict[str, float] = {}
-        for typ in ("Real", "Integer", "Boolean"):
+        for typ in self._CONV:
             sel = [n for n in names if self.vars[n].type == typ]
             if sel:
                 fn = getattr(self.slave, f"get{typ}")

@@ -297,7 +297,8 @@ def spectrum_plot(fig, sc, spec, res, run, verdict) -> str | None:
         axe = fig.add_subplot(grid[r, 1], sharey=ax) if inset else None
         axes.append((ax, axe))
         sig, (f, amp), floor = sigs[r], spectra[r], floors[r]
-        ax.semilogy(f, np.maximum(amp, floor))
+        near = f <= 1.02 * fmax  # draw what the axes show: the spectrum runs to Nyquist
+        ax.semilogy(f[near], np.maximum(amp[near], floor))
         ax.set_xlim(0.0, fmax)
         ax.set_ylim(bottom=floor)
         what = info.name if info.inst == sc.tether else info.ref
@@ -352,7 +353,8 @@ def spectrum_plot(fig, sc, spec, res, run, verdict) -> str | None:
         # head room above the highest peak for its label (three decades on a log axis)
         ax.set_ylim(floor, max(top, amp[f <= fmax].max()) * 1e3 ** (1 / 3) * 3)
         if axe is not None:
-            axe.semilogy(f, np.maximum(amp, floor))
+            win = (f >= 0.78 * f_el) & (f <= 1.22 * f_el)
+            axe.semilogy(f[win], np.maximum(amp[win], floor))
             axe.set_xlim(0.8 * f_el, 1.2 * f_el)
             axe.tick_params(labelleft=False)
         for tx in texts:
@@ -384,7 +386,7 @@ def _bbox(fig, t):
 def declutter(fig) -> None:
     """Lift each annotation (a measured peak's label) until it overlaps no other text of its
     axes: labels never cover each other."""
-    fig.canvas.draw()
+    fig.draw_without_rendering()  # the layout, without rasterizing
     for ax in fig.axes:
         placed = [_bbox(fig, t) for t in ax.texts if not hasattr(t, "xyann")]
         for t in [t for t in ax.texts if hasattr(t, "xyann")]:
@@ -400,7 +402,7 @@ def declutter(fig) -> None:
 def overlapping_texts(fig) -> list[tuple[str, str]]:
     """Pairs of texts in one axes whose boxes overlap (what :func:`declutter` prevents; the
     tests check every figure with it)."""
-    fig.canvas.draw()
+    fig.draw_without_rendering()  # the layout, without rasterizing
     pairs = []
     for ax in fig.axes:
         ts = [t for t in ax.texts if t.get_visible() and t.get_text().strip()]
@@ -416,6 +418,7 @@ def overlapping_texts(fig) -> list[tuple[str, str]]:
 
 
 STABLE_WHEN_POSITIVE = ("routh_discriminant",)
+METRIC_DISPLAY = {"critical_length_m": ("km", 1e-3)}  # metric -> (unit drawn, factor from SI)
 
 
 def metric_label(m: str) -> str:
@@ -425,7 +428,9 @@ def metric_label(m: str) -> str:
         "routh_discriminant": "Routh discriminant R",
         "delta_z": "max |z - z(0)|",
         "delta_y_ratio": "Delta y_e ratio",
+        "critical_length": "critical tether length (R = 0)",
     }
+    unit = METRIC_DISPLAY.get(m, (unit, 1.0))[0]
     return f"{names.get(name, name)} [{unit or '-'}]"
 
 
@@ -523,18 +528,22 @@ def sweep_figures(sweep, records: list[dict]):
                 x = axes_[0]
                 others = axes_[1:]
                 ix = infos[x]
+                others += ["case"] if sweep.cases else []
                 groups: dict[tuple, list] = {}
                 for r in records:
                     groups.setdefault(tuple(r[o] for o in others), []).append((r[x], r[m]))
                 for g, pts in groups.items():
                     pts.sort()
                     label = ", ".join(
-                        f"{o} = {v * infos[o].factor:g} {infos[o].unit or ''}".strip()
+                        str(v)
+                        if o == "case"
+                        else f"{o} = {v * infos[o].factor:g} {infos[o].unit or ''}".strip()
                         for o, v in zip(others, g)
                     )
+                    mf = METRIC_DISPLAY.get(m, ("", 1.0))[1]
                     ax.plot(
                         [p[0] * ix.factor for p in pts],
-                        [p[1] for p in pts],
+                        [p[1] * mf for p in pts],
                         "o-",
                         ms=3,
                         label=label or None,

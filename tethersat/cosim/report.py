@@ -207,7 +207,10 @@ def verdict_html(ver, summ: dict) -> str:
         if ver.neglects
         else " Nothing of this orbit is left out but the nonlinear terms."
     )
-    items.append(f"<b>Analysis.</b> The linear analysis of the {_e(ver.case)}.{neg}")
+    items.append(
+        f"<b>Analysis.</b> The linear analysis of the {_e(ver.case)}, in the "
+        f"{_e(ver.atmosphere)} atmosphere.{neg}"
+    )
     meas = summ.get("measured")
     if meas is not None:
         amps = meas["orbit_max_pitch_dev_rad"]

@@ -113,6 +113,38 @@ def simulate_scenario(
         return master.run(sc.stop_s, progress=Progress(progress, "step", sc.name), sink=csv)
 
 
+def scenario_atmosphere(sc: Scenario, p):
+    """The density model the scenario's tether flies through, for its verdict: the Atmosphere
+    FMU feeding its rho (US76, exponential, or NRLMSIS where and when the orbit starts, with an
+    Orbit's raan), else the US76 TetherSat embeds."""
+    from ..atmosphere import Exponential
+    from ..fmu.models import default_values
+    from ..fmu.tables import SPECS
+
+    tether = sc.component(sc.tether).parameters if sc.tether else {}
+    src = next(
+        (
+            c.src
+            for c in sc.system.connections
+            if c.dst == sc.tether and c.dst_var == "rho" and sc.fmu_names.get(c.src) == "Atmosphere"
+        ),
+        None,
+    )
+    if src is None or not tether.get("external_atmosphere", False):
+        return default_us76()
+    v = {**default_values(SPECS["Atmosphere"]), **sc.component(src).parameters}
+    if v["model"] == 2:
+        return Exponential(float(v["rho0"]), float(v["h0"]), float(v["H"]))
+    if v["model"] == 3:
+        from ..nrlmsis import NRLMSIS
+
+        orbit = next((c for c in sc.system.components if sc.fmu_names.get(c.name) == "Orbit"), None)
+        raan = float(orbit.parameters.get("raan", 0.0)) if orbit is not None else 0.0
+        msis = NRLMSIS(v["epoch"], float(v["f107"]), float(v["f107a"]), float(v["ap"]))
+        return msis.start_column(p, raan)
+    return default_us76()
+
+
 def tether_run(sc: Scenario, res) -> Run | None:
     """The recorded TetherSat outputs as a core Run (for the summary and the phase plane)."""
     if sc.tether is None or len(res.time_s) < 2:
@@ -120,7 +152,7 @@ def tether_run(sc: Scenario, res) -> Run | None:
     p, _ = tether_params(sc)
     scales = state_scales_si(p.length_m, p.omega)
     st = np.column_stack([res[f"{sc.tether}.{v}"] / s for v, s in zip("xyzuvw", scales)])
-    return Run(p, res.time_s, st, equilibrium(p, default_us76()), samples=res.samples)
+    return Run(p, res.time_s, st, equilibrium(p, scenario_atmosphere(sc, p)), samples=res.samples)
 
 
 def run_scenario(
@@ -138,7 +170,7 @@ def run_scenario(
         summ["error"] = res.error
     ver = None
     if run is not None:
-        ver = verdict(run.params, default_us76())
+        ver = verdict(run.params, scenario_atmosphere(sc, run.params))
         summ["stability"] = ver.as_dict()
         growth = pitch_growth(run)
         if growth is not None:

@@ -410,7 +410,37 @@ def check_physics(f, system, fmu_names) -> list[str]:
             check_values(name, values)
         except (TetherSatError, ValueError) as exc:
             problems.append(f"{where}: {exc}")
+    return problems + _epochs_agree(f, system, fmu_names)
+
+
+def _epochs_agree(f, system, fmu_names) -> list[str]:
+    """An Orbit that feeds an Atmosphere its ground point must count time from the same epoch:
+    otherwise the atmosphere's sun and the orbit's Earth disagree."""
+    from ..epoch import parse_epoch
+    from ..schema import BY_NAME
+
+    default = BY_NAME["epoch"].default
+    problems = []
+    for con in system.connections:
+        if (fmu_names.get(con.src), fmu_names.get(con.dst)) != ("Orbit", "Atmosphere"):
+            continue
+        ea = system_component(system, con.src).parameters.get("epoch", default)
+        eb = system_component(system, con.dst).parameters.get("epoch", default)
+        try:
+            same = parse_epoch(ea) == parse_epoch(eb)
+        except (TetherSatError, ValueError):
+            continue  # reported with the parameter itself
+        if not same:
+            problems.append(
+                f"{f}: {con}: the orbit's epoch {ea!r} and the atmosphere's epoch {eb!r} "
+                f"must be the same time"
+            )
+            break
     return problems
+
+
+def system_component(system, name):
+    return next(c for c in system.components if c.name == name)
 
 
 def unit_hint(p, value) -> str:

@@ -53,7 +53,10 @@ def _q(prefix, tag):
 
 def _value_element(parent, prefix, typ, value):
     el = etree.SubElement(parent, _q(prefix, typ))
-    el.set("value", ("true" if value else "false") if typ == "Boolean" else repr(value))
+    if typ == "String":
+        el.set("value", value)
+    else:
+        el.set("value", ("true" if value else "false") if typ == "Boolean" else repr(value))
     return el
 
 
@@ -212,6 +215,8 @@ def _parse_value(el):
         return v == "true"
     if typ == "Integer":
         return int(v)
+    if typ == "String":
+        return v
     return float(v)
 
 

@@ -41,9 +41,16 @@ from ..scratch import scratch
 from .master import System, variables
 from .scenario import Scenario, ensure_built, from_data, read_toml, tether_params
 
-METRICS = ("delta_z_m", "delta_y_ratio", "routh_discriminant", "growth_rate_1_s")
+METRICS = (
+    "delta_z_m",
+    "delta_y_ratio",
+    "routh_discriminant",
+    "growth_rate_1_s",
+    "critical_length_m",
+)
+LINEAR_METRICS = ("routh_discriminant", "growth_rate_1_s", "critical_length_m")
 MODES = ("batched", "fmu")
-SWEEP_KEYS = {"mode": str, "metrics": list, "grid": dict, "plot": str}
+SWEEP_KEYS = {"mode": str, "metrics": list, "grid": dict, "plot": str, "cases": list}
 
 
 class Sweep:
@@ -55,13 +62,24 @@ class Sweep:
         mode: str,
         path: Path,
         plot: str | None = None,
+        cases: list[dict] | None = None,
     ):
         self.scenario, self.grid, self.metrics, self.mode = scenario, grid, metrics, mode
         self.path, self.plot = path, plot
+        # named parameter sets, one more axis: each {"case": label, "component.parameter": v}
+        self.cases = cases or []
 
     def points(self) -> list[dict]:
         keys = list(self.grid)
-        return [dict(zip(keys, vals)) for vals in itertools.product(*self.grid.values())]
+        grid = [dict(zip(keys, vals)) for vals in itertools.product(*self.grid.values())]
+        if not self.cases:
+            return grid
+        return [{**pt, **case} for pt in grid for case in self.cases]
+
+    @property
+    def columns(self) -> list[str]:
+        """The keys of a record before the metrics: the grid axes, then the case's label."""
+        return list(self.grid) + (["case"] if self.cases else [])
 
     def scenario_at(self, point: dict) -> Scenario:
         comps = []
@@ -170,9 +188,55 @@ def load_sweep(path, build_dir="build", mode: str | None = None) -> Sweep:
         )
     if mode == "batched" and sc.tether is None:
         problems.append(f"{f}: sweep.mode: batched needs a TetherSat component")
+    cases = _cases(
+        problems, f, sc, sw.get("cases", []) if isinstance(sw.get("cases"), list) else []
+    )
+    if cases and mode == "fmu":
+        problems.append(f"{f}: sweep.cases: batched mode only (its linear metrics)")
+    if cases and set(metrics) - set(LINEAR_METRICS):
+        problems.append(
+            f"{f}: sweep.cases: only with the linear metrics ({', '.join(LINEAR_METRICS)})"
+        )
     if problems:
         raise ScenarioError(problems)
-    return Sweep(sc, grid, metrics, mode, path, sw.get("plot"))
+    return Sweep(sc, grid, metrics, mode, path, sw.get("plot"), cases)
+
+
+def _cases(problems, f, sc, raw) -> list[dict]:
+    """[[sweep.cases]]: each a label and parameters ("component.parameter" = value), checked
+    as the scenario's own parameters are."""
+    from .master import check_system
+    from .scenario import check_physics
+
+    cases, labels = [], set()
+    for j, case in enumerate(raw):
+        where = f"{f}: sweep.cases[{j}]"
+        if not isinstance(case, dict) or not isinstance(case.get("label"), str):
+            problems.append(f"{where}: expected a table with a label, got {case!r}")
+            continue
+        if case["label"] in labels:
+            problems.append(f"{where}.label: {case['label']!r} is used twice")
+        labels.add(case["label"])
+        names = {c.name for c in sc.system.components}
+        params = {k: v for k, v in case.items() if k != "label"}
+        bad = [k for k in params if k.partition(".")[0] not in names or not k.partition(".")[2]]
+        if bad:
+            problems.append(f'{where}: {bad[0]!r}: expected "component.parameter" of this scenario')
+            continue
+        comps = []
+        for c in sc.system.components:
+            mine = {
+                k.partition(".")[2]: v for k, v in params.items() if k.partition(".")[0] == c.name
+            }
+            comps.append(replace(c, parameters={**c.parameters, **mine}))
+        system = System(comps, sc.system.connections)
+        found = check_system(system, where, own=set(sc.fmu_names) - {None})
+        found += check_physics(where, system, sc.fmu_names)
+        if found:
+            problems += found
+            continue
+        cases.append({"case": case["label"], **params})
+    return cases
 
 
 # --- batched: the core -----------------------------------------------------------------------
@@ -185,6 +249,8 @@ def _direct_fields(sweep: Sweep) -> dict[str, str] | None:
     from ..schema import SYSTEM_FIELDS, for_fmu
 
     tether = sweep.scenario.tether
+    if any(k.partition(".")[0] == tether for case in sweep.cases for k in case):
+        return None  # a case sets the tether's parameters too
     fed = {c.dst_var for c in sweep.scenario.system.connections if c.dst == tether}
     fields = {name: p.name for p, name, _ in for_fmu("TetherSat") if p.name in SYSTEM_FIELDS}
     out = {}
@@ -207,7 +273,7 @@ def _params_of(sweep: Sweep, points):
         fast = []
         for pt in points:
             try:
-                fast.append((base.with_(**{direct[k]: v for k, v in pt.items()}), dy0))
+                fast.append((base.with_(**{f: pt[k] for k, f in direct.items()}), dy0))
             except ParameterError as exc:  # in the FMU variable's terms, as the general path
                 named = exc.renamed(by_field[exc.name]) if exc.name in by_field else exc
                 raise ScenarioError([f"{sweep.path}: grid point {pt}: {named}"]) from exc
@@ -274,8 +340,6 @@ def run_batched(
     """Every grid point by the compiled batched core (see the module docstring): in-process on
     all cores, or in chunks over a Dask cluster (``client``, ``scheduler`` or a LocalCluster
     of ``workers``)."""
-    from ..stability import linear_analyses
-
     points = sweep.points()
     pd = _params_of(sweep, points)
     ps = [p for p, _ in pd]
@@ -288,6 +352,15 @@ def run_batched(
     internal = float(sc.component(sc.tether).parameters.get(step.fmu["TetherSat"][0], step.default))
     out: dict[str, Any] = {}
     if {"delta_z_m", "delta_y_ratio"} & set(sweep.metrics):
+        from .run import scenario_atmosphere
+
+        if scenario_atmosphere(sc, ps[0]) is not default_us76():
+            raise ScenarioError(
+                [
+                    f"{sweep.path}: batched mode simulates in US76 only; run delta_z_m and "
+                    f"delta_y_ratio in another atmosphere with --mode fmu"
+                ]
+            )
         kw = dict(
             duration_s=sc.stop_s,
             output_step_s=sc.step_s,
@@ -306,11 +379,36 @@ def run_batched(
             raise ScenarioError([f"{sweep.path}: {where}: {exc}"]) from exc
         out["delta_z_m"] = dz
         out["_trajectory_steps"] = steps
-    if {"routh_discriminant", "growth_rate_1_s"} & set(sweep.metrics):
-        la = linear_analyses(ps, default_us76())
-        out["routh_discriminant"] = la.routh
-        out["growth_rate_1_s"] = la.growth_rate_1_s
+    if set(LINEAR_METRICS) & set(sweep.metrics):
+        out.update(_linear_metrics(sweep, points, ps))
     return [dict(pt, **{m: float(out[m][j]) for m in sweep.metrics}) for j, pt in enumerate(points)]
+
+
+def _linear_metrics(sweep: Sweep, points, ps) -> dict:
+    """The linear metrics of every point, each in its own atmosphere (the scenario's, or its
+    case's: tethersat.cosim.run.scenario_atmosphere), all points of one atmosphere at once."""
+    from ..stability import critical_length_m, linear_analyses
+    from .run import scenario_atmosphere
+
+    groups: dict[str, list[int]] = {}
+    for j, pt in enumerate(points):
+        groups.setdefault(str(pt.get("case", "")), []).append(j)
+    n = len(points)
+    out = {m: np.full(n, np.nan) for m in LINEAR_METRICS}
+    for idx in groups.values():
+        pt = points[idx[0]]
+        atm = scenario_atmosphere(sweep.scenario_at(pt), ps[idx[0]])
+        if {"routh_discriminant", "growth_rate_1_s"} & set(sweep.metrics):
+            la = linear_analyses([ps[j] for j in idx], atm)
+            out["routh_discriminant"][idx] = la.routh
+            out["growth_rate_1_s"][idx] = la.growth_rate_1_s
+        if "critical_length_m" in sweep.metrics:
+            for j in idx:
+                try:
+                    out["critical_length_m"][j] = critical_length_m(ps[j], atm)
+                except SimulationError:  # R keeps one sign: no critical length (NaN)
+                    pass
+    return out
 
 
 # --- fmu: co-simulations on Dask --------------------------------------------------------------
@@ -406,8 +504,6 @@ def run_fmu(
     scheduler at ``scheduler``, else a LocalCluster of ``workers`` processes."""
     from dask.distributed import as_completed
 
-    from ..stability import linear_analyses
-
     points = sweep.points()
     sim_metrics = [m for m in sweep.metrics if m in ("delta_z_m", "delta_y_ratio")]
     ours = [c for c in sweep.scenario.system.components if c.ours is not None]
@@ -433,10 +529,9 @@ def run_fmu(
     errors = [f"grid point {pt}: {r['error']}" for pt, r in zip(points, results) if "error" in r]
     if errors:
         raise ScenarioError(errors)
-    lin = [m for m in sweep.metrics if m in ("routh_discriminant", "growth_rate_1_s")]
+    lin = [m for m in sweep.metrics if m in LINEAR_METRICS]
     if lin:
-        la = linear_analyses([p for p, _ in _params_of(sweep, points)], default_us76())
-        vals = {"routh_discriminant": la.routh, "growth_rate_1_s": la.growth_rate_1_s}
+        vals = _linear_metrics(sweep, points, [p for p, _ in _params_of(sweep, points)])
         for j, r in enumerate(results):
             r.update({m: float(vals[m][j]) for m in lin})
     return [dict(pt, **{m: r[m] for m in sweep.metrics}) for pt, r in zip(points, results)]
@@ -452,13 +547,14 @@ def write_outputs(sweep: Sweep, records: list[dict], out: Path) -> list[Path]:
     from .run import column_units
 
     out.mkdir(parents=True, exist_ok=True)
-    keys = list(sweep.grid) + list(sweep.metrics)
+    keys = sweep.columns + list(sweep.metrics)
     units = column_units(sweep.scenario, list(sweep.grid))
+    head = [column_header(k, u) for k, u in zip(sweep.grid, units)]
     with open(out / "sweep.csv", "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow([column_header(k, u) for k, u in zip(sweep.grid, units)] + list(sweep.metrics))
+        w.writerow(head + sweep.columns[len(head) :] + list(sweep.metrics))
         for r in records:
-            w.writerow([repr(r[k]) for k in keys])
+            w.writerow([r[k] if isinstance(r[k], str) else repr(r[k]) for k in keys])
     (out / "sweep.json").write_text(json.dumps(records, indent=1) + "\n")
     from .plots import sweep_plots
 

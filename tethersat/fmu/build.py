@@ -121,9 +121,9 @@ def source_files() -> list[Path]:
     return files + [p for p in sources_dir().glob("*.py")]
 
 
-def requirements() -> str:
-    """resources/requirements.txt: numpy and scipy as tethersat itself requires them, and the
-    interpreter the binary embeds."""
+def requirements(name: str) -> str:
+    """resources/requirements.txt: numpy and scipy as tethersat itself requires them (and
+    pymsis for the Atmosphere FMU's NRLMSIS), and the interpreter the binary embeds."""
     try:
         reqs = importlib.metadata.requires("tethersat") or []
     except importlib.metadata.PackageNotFoundError:
@@ -133,7 +133,8 @@ def requirements() -> str:
     pins = [
         r.split(";")[0].strip().split("#")[0].strip()
         for r in reqs
-        if re.match(r"(numpy|scipy)\b", r) and "extra ==" not in r
+        if re.match(r"(numpy|scipy)\b" + ("|pymsis" if name == "Atmosphere" else ""), r)
+        and "extra ==" not in r
     ]
     v = sys.version_info
     return (
@@ -160,7 +161,7 @@ def _stage(tmp: Path, name: str) -> Path:
         stage / "tethersat" / "data",
         ignore=shutil.ignore_patterns("__pycache__"),
     )
-    (stage / "requirements.txt").write_text(requirements())
+    (stage / "requirements.txt").write_text(requirements(name))
     return stage
 
 

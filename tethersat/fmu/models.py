@@ -17,8 +17,15 @@ import math
 from typing import Protocol
 
 from ..atmosphere import DensityModel, Exponential, default_us76
+from ..constants import EARTH_ROTATION_RAD_S
+from ..epoch import gmst_rad, parse_epoch
 from ..errors import ParameterError, TetherSatError
-from ..frame import altitude_m, orbit_rate_rad_s, orbiter_offset
+from ..frame import altitude_m, ground_point, orbit_rate_rad_s, orbiter_offset
+
+# imported here, not where model 3 is built: a host that frees the FMU (and removes its unzip
+# folder) and loads it again from another folder would find no late submodule of the private
+# package (its __path__ names the first folder). pymsis itself loads when model 3 is built.
+from ..nrlmsis import NRLMSIS
 from ..params import SystemParams
 from ..schema import SYSTEM_FIELDS, fmu_name, for_fmu
 from ..simulation import Propagator, initial_state
@@ -190,12 +197,17 @@ class TetherSatModel(_Model):
             self.prop.set_state(d["prop"])
 
 
-def orbit_outputs(R0_m: float, e: float, i_rad: float, t_s: float) -> dict:
-    """The Orbit FMU's outputs at time t_s [s]: Eq. (4) in SI and the orbiter altitude."""
+def orbit_outputs(
+    R0_m: float, e: float, i_rad: float, t_s: float, raan_rad: float = 0.0, gmst0_rad: float = 0.0
+) -> dict:
+    """The Orbit FMU's outputs at time t_s [s] after the epoch: Eq. (4) in SI, the orbiter
+    altitude, and the ground point of the reference point (the Earth's sidereal angle is
+    gmst0_rad at the epoch)."""
     omega = orbit_rate_rad_s(R0_m)
     t = omega * t_s
     x_B, y_B = (float(c) for c in orbiter_offset(e, 1.0, t))
     sin_phi = math.sin(i_rad) * math.sin(t)
+    lat, lon = ground_point(R0_m, i_rad, raan_rad, t, gmst0_rad + EARTH_ROTATION_RAD_S * t_s)
     return {
         "e": e,
         "i": i_rad,
@@ -203,6 +215,8 @@ def orbit_outputs(R0_m: float, e: float, i_rad: float, t_s: float) -> dict:
         "x_B": x_B * R0_m,
         "y_B": y_B * R0_m,
         "altitude": altitude_m(R0_m, x_B, R0_m, sin_phi * sin_phi),
+        "latitude": lat,
+        "longitude": lon,
     }
 
 
@@ -221,7 +235,12 @@ class OrbitModel(_Model):
 
     def _publish(self, t_s: float) -> None:
         v = self.values
-        v.update(orbit_outputs(float(v["R0"]), float(v["e0"]), float(v["i0"]), t_s))
+        gmst0 = gmst_rad(parse_epoch(v["epoch"]))
+        v.update(
+            orbit_outputs(
+                float(v["R0"]), float(v["e0"]), float(v["i0"]), t_s, float(v["raan"]), gmst0
+            )
+        )
 
 
 class AtmosphereModel(_Model):
@@ -232,53 +251,76 @@ class AtmosphereModel(_Model):
     def __init__(self):
         super().__init__()
         self.atm: DensityModel | None = None
+        self.msis = None  # model 3: a tethersat.nrlmsis.NRLMSIS
         self.error: str | None = None
-        self._at: float | None = None  # the altitude the outputs belong to
+        self.time_s = 0.0  # the time the outputs belong to [s after the epoch]
+        self._at: tuple[float, ...] | None = None  # (altitude, latitude, longitude, time)
 
     def initialize(self, start_time_s: float = 0.0) -> None:
         validate_values("Atmosphere", self.values)
         self._build()
+        self.time_s = float(start_time_s)
         self.ready = True
         self.evaluate()
 
     def _build(self) -> None:
         v = self.values
-        if v["model"] not in (1, 2):
-            raise ParameterError(f"model must be 1 (US76) or 2 (exponential), got {v['model']!r}")
-        self.atm = (
-            default_us76()
-            if v["model"] == 1
-            else Exponential(float(v["rho0"]), float(v["h0"]), float(v["H"]))
-        )
+        if v["model"] not in (1, 2, 3):
+            raise ParameterError(
+                f"model must be 1 (US76), 2 (exponential) or 3 (NRLMSIS 2.1), got {v['model']!r}"
+            )
+        self.atm = self.msis = None
+        if v["model"] == 1:
+            self.atm = default_us76()
+        elif v["model"] == 2:
+            self.atm = Exponential(float(v["rho0"]), float(v["h0"]), float(v["H"]))
+        else:
+            self.msis = NRLMSIS(v["epoch"], float(v["f107"]), float(v["f107a"]), float(v["ap"]))
         self._at = None
 
     def evaluate(self) -> None:
-        """Outputs from the current altitude; on a bad altitude they become NaN and
-        ``error`` says why (do_step then reports it)."""
-        if self.atm is None:
+        """Outputs from the current inputs (and, for NRLMSIS, the time); on a bad altitude
+        they become NaN and ``error`` says why (do_step then reports it)."""
+        if self.atm is None and self.msis is None:
             return
         v = self.values
         h = float(v["altitude"])
-        if h == self._at:
+        key: tuple[float, ...] = (h, float(v["latitude"]), float(v["longitude"]), self.time_s)
+        if self.msis is None:
+            key = key[:1]  # US76 and the exponential model depend on altitude alone
+        if key == self._at:
             return
-        self._at = h
+        self._at = key
         try:
-            v["rho"], v["drho_dh"] = self.atm.density_and_gradient(h)
+            if self.msis is not None:
+                v["rho"], v["drho_dh"] = self.msis.density_and_gradient_at(
+                    h, key[1], key[2], key[3]
+                )
+            else:
+                assert self.atm is not None
+                v["rho"], v["drho_dh"] = self.atm.density_and_gradient(h)
             self.error = None
         except TetherSatError as exc:
             v["rho"] = v["drho_dh"] = math.nan
             self.error = str(exc)
 
     def step(self, t_s: float, dt_s: float) -> None:
+        before = self.time_s
+        self.time_s = t_s + dt_s
         self.evaluate()
         if self.error:
+            self.time_s = before  # a refused step changes nothing
             raise TetherSatError(self.error)
+
+    def get_state(self) -> dict:
+        return {**super().get_state(), "time_s": self.time_s}
 
     def set_state(self, d: dict) -> None:
         super().set_state(d)
-        self.atm, self.error, self._at = None, None, None
+        self.atm, self.msis, self.error, self._at = None, None, None, None
+        self.time_s = float(d.get("time_s", 0.0))
         if self.ready:  # the model and its parameters as they were, then the outputs
-            self._build()  # for the restored altitude
+            self._build()  # for the restored inputs and time
             self.evaluate()
 
 

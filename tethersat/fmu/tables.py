@@ -27,7 +27,7 @@ class Var:
     causality: str  # parameter | input | output
     unit: str | None
     description: str
-    start: float | bool | int | None = None
+    start: float | bool | int | str | None = None
     min: float | None = None
     max: float | None = None
     depends: tuple[str, ...] = ()  # outputs: the inputs they depend on directly
@@ -135,6 +135,19 @@ ORBIT_VARS = (
     ),
     _output("y_B", "m", "orbiter offset opposite to the orbital velocity, -2 e R0 sin(omega t)"),
     _output("altitude", "m", "orbiter geometric altitude above the WGS-84 ellipsoid", display="km"),
+    _output(
+        "latitude",
+        "rad",
+        "geodetic latitude of the reference point's ground point (WGS-84)",
+        display="deg",
+    ),
+    _output(
+        "longitude",
+        "rad",
+        "east longitude of the reference point's ground point, in (-pi, pi]: the Earth turns "
+        "from its sidereal angle at the epoch",
+        display="deg",
+    ),
 )
 
 ATMOSPHERE_VARS = (
@@ -142,14 +155,19 @@ ATMOSPHERE_VARS = (
     _input(
         "altitude",
         "m",
-        "geometric altitude (both models hold in 80-1000 km)",
+        "geometric altitude (every model holds in 80-1000 km)",
         100e3,
         MIN_ALTITUDE_M,
         MAX_ALTITUDE_M,
         display="km",
     ),
-    _output("rho", "kg/m3", "density", ["altitude"]),
-    _output("drho_dh", "kg/m4", "density gradient with altitude", ["altitude"]),
+    _output("rho", "kg/m3", "density", ["altitude", "latitude", "longitude"]),
+    _output(
+        "drho_dh",
+        "kg/m4",
+        "density gradient with altitude",
+        ["altitude", "latitude", "longitude"],
+    ),
 )
 
 SPECS = {"TetherSat": TETHERSAT_VARS, "Orbit": ORBIT_VARS, "Atmosphere": ATMOSPHERE_VARS}
@@ -185,8 +203,13 @@ DESCRIPTIONS = {
     "over an oblate Earth (de Matteis & de Socio, Eqs. 1-8 and 17-24). SI units.",
     "Orbit": "Reference orbit of radius R0 with eccentricity e0 and inclination i0: the "
     "orbiter's offset from the reference circle to first order in e (Eq. 4 of de "
-    "Matteis & de Socio), its altitude over the WGS-84 ellipsoid. SI units.",
-    "Atmosphere": "Atmospheric density rho(h) and d rho/dh: the U.S. Standard Atmosphere 1976 "
-    "(80-1000 km, ln rho a C2 spline through the standard's table) or an "
-    "exponential model. Direct feedthrough from altitude. SI units.",
+    "Matteis & de Socio), its altitude over the WGS-84 ellipsoid, and the geodetic latitude "
+    "and longitude of its ground point (ascending node at right ascension raan at the epoch, "
+    "the Earth turning from its sidereal angle then). Time is seconds after the epoch. "
+    "SI units.",
+    "Atmosphere": "Atmospheric density rho and d rho/dh: the U.S. Standard Atmosphere 1976 "
+    "(80-1000 km, ln rho a C2 spline through the standard's table), an exponential model, or "
+    "NRLMSIS 2.1 (pymsis) at the latitude, longitude and time (seconds after the epoch) for "
+    "the F10.7, its 81-day mean and Ap given. Direct feedthrough from altitude, latitude and "
+    "longitude. SI units.",
 }
