@@ -2,7 +2,7 @@
 
 from _slave_base import SlaveBase, pin_namespace
 
-from tethersat.fmu.models import TetherSatModel
+from tethersat.fmu.models import ORBITER_INPUTS, TetherSatModel
 
 pin_namespace(globals())  # see _slave_base.pin_namespace: pythonfmu 0.7.0 workaround
 
@@ -12,5 +12,5 @@ class TetherSat(SlaveBase):
     fmu_name = "TetherSat"
 
     def on_set(self, name):
-        if name in ("e", "i"):
-            self.model.orbit_changed()  # direct feedthrough, as declared
+        if name in ("e", "i", *ORBITER_INPUTS):
+            self.model.orbit_changed(name)  # direct feedthrough, as declared

@@ -42,6 +42,35 @@ def test_lambda_has_no_jump_above_half_a_percent_in_80_to_400_km(us76):
     assert np.max(np.abs(left - right) / np.abs(left)) < 1e-6
 
 
+def test_lambda_is_smooth_between_the_published_altitudes(us76):
+    """The smoothed table (tools/make_us76_table.py): over every 4 km of 80-400 km lambda
+    follows a cubic to 3e-3 of itself (measured 2.0e-3; the table through the published values
+    before, like ussa1976's own profile, wiggled by 1.4e-2 at a 3 km wavelength)."""
+    h = np.arange(80e3, 400e3, 100.0)
+    lam = us76.log_gradient(h)
+    worst = 0.0
+    for c in np.arange(82e3, 398e3, 2e3):
+        sel = np.abs(h - c) <= 2e3
+        x, y = (h[sel] - c) / 1e3, lam[sel]
+        resid = y - np.polyval(np.polyfit(x, y, 3), x)
+        worst = max(worst, float(np.abs(resid).max() / np.abs(y).mean()))
+    assert worst < 3e-3
+
+
+def test_the_stability_boundary_bends_one_way(us76):
+    """R = 0 against the mass, 700-1500 kg (equilibria at 150-170 km, where the old table's
+    lambda bent the stability map's boundary at 35-48 km): convex, its second differences of
+    one sign (measured 10-29 m per 25 kg; the old table's ran from -390 to +450 m)."""
+    from tethersat.params import SystemParams
+    from tethersat.stability import critical_length_m
+
+    ms = np.arange(700.0, 1501.0, 25.0)
+    L = np.array([critical_length_m(SystemParams(length_m=60e3, mass_kg=m), us76) for m in ms])
+    d2 = np.diff(L, 2)
+    assert np.all(d2 > 0.0), d2
+    assert np.all(np.diff(L) < 0.0)  # heavier subsatellites: shorter safe tethers
+
+
 def test_lambda_is_the_derivative_of_ln_rho(us76):
     h = np.array([85e3, 120e3, 140e3, 250e3, 700e3])
     d = 1.0

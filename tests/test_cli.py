@@ -23,7 +23,7 @@ def test_linear_json_has_the_documented_keys():
     assert set(d["equilibrium"]) >= {"x_m", "y_m", "pitch_rad", "tension_N", "altitude_m"}
     for mode in ("libration", "elastic"):
         assert set(d["modes"][mode]) >= {"eigenvalue_omega", "frequency_rad_s", "damping_ratio"}
-    assert d["routh_discriminant"] == pytest.approx(-2.654e-3, rel=1e-3)
+    assert d["routh_discriminant"] == pytest.approx(-2.627e-3, rel=1e-3)
     assert d["stable"] is False
     assert d["modes"]["elastic"]["frequency_rad_s"] == pytest.approx(0.0200, rel=1e-2)
 
@@ -109,7 +109,7 @@ def test_reproduce_json_lists_claims(tmp_path):
     cs = json.loads(r.stdout)
     assert all(set(c) == {"claim", "paper", "tethersat", "unit", "note"} for c in cs)
     routh = next(c for c in cs if "Routh" in c["claim"])
-    assert routh["paper"] == -2.7e-3 and routh["tethersat"] == pytest.approx(-2.654e-3, rel=1e-3)
+    assert routh["paper"] == -2.7e-3 and routh["tethersat"] == pytest.approx(-2.627e-3, rel=1e-3)
     assert "| claim | paper |" in (tmp_path / "r.md").read_text()
 
 

@@ -93,7 +93,7 @@ def test_tethersat_declares_true_output_dependencies(fmus):
     md = read_model_description(str(fmus["TetherSat"]))
     deps = {u.variable.name: sorted(d.name for d in u.dependencies) for u in md.outputs}
     assert deps["x"] == [] and deps["u"] == []
-    assert deps["pitch"] == ["e"] and deps["altitude"] == ["i"]
+    assert deps["pitch"] == ["e", "x_B", "y_B"] and deps["altitude"] == ["arg_latitude", "i"]
     assert float(md.defaultExperiment.stopTime) == pytest.approx(ELEVEN_ORBITS_S, rel=1e-12)
     assert float(md.defaultExperiment.stepSize) == 10.0
     m = {v.name: v for v in md.modelVariables}
@@ -369,14 +369,20 @@ def test_the_readme_states_the_host_rules_of_the_fmu_documentation(fmus):
     assert len(HOST_RULES) >= 12 and all(r[1] in doc for r in HOST_RULES)
 
 
-@pytest.mark.parametrize("name", ["TetherSat", "Atmosphere"])
-def test_declared_output_dependencies_are_the_ones_a_perturbed_input_moves(fmus, name):
+@pytest.mark.parametrize(
+    "name, mode",
+    [("TetherSat", False), ("TetherSat", True), ("Atmosphere", None)],
+    ids=["TetherSat", "TetherSat-orbit_from_inputs", "Atmosphere"],
+)
+def test_declared_output_dependencies_are_the_ones_a_perturbed_input_moves(fmus, name, mode):
     """Direct feedthrough measured, not restated: after a step, set one input to another valid
-    value and read the outputs without stepping; exactly the declared dependents change."""
+    value and read the outputs without stepping; exactly the declared dependents change. The
+    TetherSat's orbiter inputs move its outputs only with orbit_from_inputs, its e only
+    without: in each mode the inputs it reads move exactly the declared outputs."""
     sl = Slave(fmus[name])
     # the Atmosphere as NRLMSIS (model 3): there the place moves the density too
     start = {
-        "TetherSat": {"l_u": 80e3, "i": 1.0, "e": 1e-4},
+        "TetherSat": {"l_u": 80e3, "i": 1.0, "e": 1e-4, "orbit_from_inputs": bool(mode)},
         "Atmosphere": {"altitude": 120e3, "model": 3},
     }
     sl.init(**start[name])
@@ -386,6 +392,8 @@ def test_declared_output_dependencies_are_the_ones_a_perturbed_input_moves(fmus,
     declared = {u.variable.name: {d.name for d in u.dependencies} for u in md.outputs}
     other = {"e": 5e-4, "i": 1.3, "rho": 1e-9, "drho_dh": -1e-13, "altitude": 150e3}
     other.update(latitude=0.7, longitude=1.2)
+    other.update(x_B=50.0, y_B=-80.0, u_B=0.1, v_B=-0.2, arg_latitude=0.4)
+    unread = {True: {"e"}, False: {"x_B", "y_B", "u_B", "v_B", "arg_latitude"}}.get(mode, set())
     for v in md.modelVariables:
         if v.causality != "input":
             continue
@@ -394,6 +402,52 @@ def test_declared_output_dependencies_are_the_ones_a_perturbed_input_moves(fmus,
         sl.s.setReal([sl.vr(v.name)], [other[v.name]])
         after = dict(zip(outs, sl.real(*outs)))
         moved = {o for o in outs if after[o] != before[o]}
-        assert moved == {o for o in outs if v.name in declared[o]}, v.name
+        expect = set() if v.name in unread else {o for o in outs if v.name in declared[o]}
+        assert moved == expect, v.name
         sl.s.setReal([sl.vr(v.name)], [was])
     assert any(declared.values())
+
+
+def _driven_error(fmus, step_s, algorithm):
+    """max |pitch|, |roll| difference over 3 orbits between TetherSat driven by the Orbit FMU
+    (orbit_from_inputs) and TetherSat's built-in Eq. (4), the same steps otherwise."""
+    T = 2 * math.pi / math.sqrt(3.986004418e14 / 6.5779e6**3)
+    runs = []
+    for driven in (False, True):
+        tether = {"l_u": 80e3, "internal_step": 2.5, "dy0": 100.0, "orbit_from_inputs": driven}
+        comps = [
+            Component("orbit", fmus["Orbit"], {"e0": 1.5e-4, "i0": 1.2}),
+            Component("tether", fmus["TetherSat"], tether),
+        ]
+        cons = [Connection("orbit", v, "tether", v) for v in ("e", "i")]
+        if driven:
+            names = ("x_B", "y_B", "u_B", "v_B", "arg_latitude")
+            cons += [Connection("orbit", v, "tether", v) for v in names]
+        m = Master(
+            System(comps, cons), step_s, algorithm=algorithm, record=["tether.pitch", "tether.roll"]
+        )
+        res = m.run(3 * T)
+        assert res.error is None, res.error
+        runs.append(res)
+    a, b = runs
+    return max(np.abs(b[f"tether.{v}"] - a[f"tether.{v}"]).max() for v in ("pitch", "roll"))
+
+
+def test_an_orbit_fmu_drives_the_tether_at_third_order_in_the_communication_step(fmus):
+    """orbit_from_inputs: the orbiter's offset and the argument of latitude from the Orbit FMU,
+    extrapolated inside each step (cubic through the last four points), against the built-in
+    Eq. (4). Under Jacobi the inputs are the values at each step's start, as FMI defines them:
+    halving the step divides the difference by ~8 (measured 7.7, 6.7, 6.2 from 40 to 5 s; the
+    first steps' lower-order start sets the order at 3)."""
+    e40, e20, e10 = (_driven_error(fmus, h, "jacobi") for h in (40.0, 20.0, 10.0))
+    assert e40 / e20 > 6.0 and e20 / e10 > 5.5
+    assert e10 < 1e-7  # rad, over three orbits of a 80 km tether in an eccentric inclined orbit
+
+
+def test_under_gauss_seidel_the_orbit_leads_by_a_step_and_the_drive_is_first_order(fmus):
+    """Gauss-Seidel steps the Orbit first and hands the tether its values at the step's end,
+    which TetherSat takes for the start: the difference halves with the step (first order,
+    6e-4 rad at 10 s). The README says to drive orbit_from_inputs with Jacobi."""
+    e20, e10 = (_driven_error(fmus, h, "gauss-seidel") for h in (20.0, 10.0))
+    assert e20 / e10 == pytest.approx(2.0, rel=0.1)
+    assert 1e-4 < e10 < 2e-3

@@ -36,8 +36,8 @@ def test_the_equatorial_verdict_is_its_linear_analysis_and_the_nonlinear_run_gro
     assert v.analysis.routh == la.routh and not v.stable and v.neglects == ()
     # the figures of the issue: e-folding ~40,000 s (7.6 orbits), critical length 63.2 km
     assert v.e_folding_s == pytest.approx(1.0 / la.growth_rate_1_s, rel=1e-12)
-    assert v.e_folding_s == pytest.approx(40_320, rel=1e-3)
-    assert v.e_folding_s / v.orbit_period_s == pytest.approx(7.594, rel=1e-3)
+    assert v.e_folding_s == pytest.approx(40_578, rel=1e-3)
+    assert v.e_folding_s / v.orbit_period_s == pytest.approx(7.643, rel=1e-3)
     assert v.critical_length_m == pytest.approx(63_238, rel=1e-3)
     assert v.margin_m == pytest.approx(v.critical_length_m - 100e3, rel=1e-12)
     # at the critical length R changes sign, on either side of it
@@ -109,7 +109,7 @@ def test_a_run_report_answers_is_it_safe_and_why_and_its_files_carry_units_and_p
     # the verdict in numbers a reader can check against the paper's Fig. 4a
     for needle in (
         "UNSTABLE",
-        "40,300 s (7.59 orbits)",
+        "40,600 s (7.64 orbits)",
         "tethers shorter than 63.2 km are stable",
         "36.8 km too long",
         "lambda = ",

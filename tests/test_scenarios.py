@@ -68,6 +68,8 @@ def test_every_scenario_checks_and_runs(path, build_dir, tmp_path):
     # the embedded US76 gives the core's numbers; an Atmosphere FMU, through the held density
     # and its gradient, a little less
     tol = 1e-4 if external and "atmosphere" not in kw else 1e-9
+    if sc.component(sc.tether).parameters.get("orbit_from_inputs", False):
+        tol = 2e-5  # the Orbit FMU's orbiter extrapolated in each step: 6e-8 rad at the start
     assert np.abs(pitch - ref.out["pitch_rad"]).max() <= tol * np.ptp(ref.out["pitch_rad"])
     assert summ["equilibrium_pitch_rad"] == pytest.approx(ref.eq.pitch_rad, rel=1e-12)
 

@@ -27,6 +27,7 @@ from .params import SystemParams
 __all__ = [
     "Coefficients",
     "derivatives",
+    "driven",
     "rhs",
     "rhs_inplane",
     "jacobi_integral",
@@ -96,6 +97,12 @@ def derivatives(
     sin_t = math.sin(t)
     dx = x - k.e_Pi_l * cos_t  # Eq. (4): x_B = e Pi_l cos t
     dy = y + k.e_Pi_l * (2.0 * sin_t)  # Eq. (4): y_B = -2 e Pi_l sin t
+    return _accelerations(cos_t, sin_t, dx, dy, x, z, u, v, w, k, delta)
+
+
+def _accelerations(cos_t, sin_t, dx, dy, x, z, u, v, w, k, delta):
+    """Eqs. (17)-(24) from the subsatellite's offset (dx, dy, z) from the orbiter and the
+    argument of latitude's cosine and sine: the arithmetic both orbiter paths share."""
     l = (dx * dx + dy * dy + z * z) ** 0.5  # Eqs. (3), (20)
     stretch = l - 1.0
     # eps = max(l - 1, 0): a slack tether pulls, it never pushes.
@@ -115,6 +122,21 @@ def derivatives(
     dv = -2.0 * u - t_l * dy - drag * wy  # Eq. (18)
     dw = -z - t_l * z - drag * wz  # Eq. (19)
     return u, v, w, du, dv, dw
+
+
+def driven(orbit: Callable[[float], tuple[float, float, float]]) -> Callable:
+    """:func:`derivatives` with the orbiter's offset from the reference circle and the argument
+    of latitude given by ``orbit(t) -> (x_B, y_B, u)`` ([-], [-], [rad]) instead of Eq. (4):
+    another team's orbiter (a propagator with manoeuvres, a recorded ephemeris) drives the
+    tether. ``orbit`` of Eq. (4) itself gives :func:`derivatives` to rounding."""
+
+    def f(t, x, y, z, u, v, w, k, delta):
+        x_B, y_B, arg = orbit(t)
+        return _accelerations(
+            math.cos(arg), math.sin(arg), x - x_B, y - y_B, x, z, u, v, w, k, delta
+        )
+
+    return f
 
 
 def rhs(t: float, state: np.ndarray, k: Coefficients, delta: Callable) -> np.ndarray:

@@ -110,6 +110,11 @@ def _fig2_spectrum(add, atm) -> None:
     add("forcing (orbital) frequency omega", 1.2e-3, forcing * w, "1/s", note_fft)
 
 
+# R = 0 for 500 kg with the US76 table that interpolated the published values (before the
+# smoothing of tools/make_us76_table.py), for the record of how far the smoothing moved it
+LC_INTERPOLATED_TABLE_M = 63238.2
+
+
 def _fig3_critical_length_and_ellipse(add, atm) -> None:
     """Fig. 3: R = 0 length and the e = 0 ellipse at 61 km."""
     Lc = critical_length_m(case(60), atm)
@@ -119,7 +124,10 @@ def _fig3_critical_length_and_ellipse(add, atm) -> None:
         Lc,
         "m",
         "R crosses zero where lambda and delta balance; sensitive to the density fit near "
-        "137-140 km, a few km is a few percent in lambda",
+        "137-140 km, a few km is a few percent in lambda. Smoothing the US76 table "
+        f"(tools/make_us76_table.py) moved it by {Lc - LC_INTERPOLATED_TABLE_M:+.1f} m from "
+        f"the {LC_INTERPOLATED_TABLE_M:.1f} m of the table through the published values (and R "
+        f"at 100 km by 1 %, from -2.654e-3)",
     )
     r3 = run_t(case(61), ORBITS_11)
     th, thd = analysis.pitch_semi_axes(r3)

@@ -225,6 +225,15 @@ PARAMS = (
         fmu={_T: ("external_atmosphere", _PAR)},
     ),
     Param(
+        "orbit_from_inputs",
+        None,
+        "take the orbiter's offset from the reference circle (x_B, y_B, u_B, v_B) and the "
+        "argument of latitude from the inputs instead of Eq. (4), extrapolated inside a step",
+        False,
+        type="Boolean",
+        fmu={_T: ("orbit_from_inputs", _PAR)},
+    ),
+    Param(
         "raan_rad",
         "rad",
         "right ascension of the ascending node at the epoch (fixes the ground track)",

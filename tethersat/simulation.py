@@ -15,7 +15,7 @@ import numpy as np
 
 from . import kernel
 from .atmosphere import HeldDensity, default_us76
-from .dynamics import Coefficients, no_air
+from .dynamics import Coefficients, driven, no_air
 from .errors import ParameterError, SimulationError
 from .frame import altitude_m, orbiter_offset, orbiter_velocity, state_scales_si
 from .integrate import rk4
@@ -111,21 +111,26 @@ ARRAY = _Ops(
 )
 
 
-def outputs(p: SystemParams, t, state) -> dict:
+def outputs(p: SystemParams, t, state, orbiter=None) -> dict:
     """SI outputs at dimensionless time t from the state (x, y, z, u, v, w): one float t with a
     sequence of six floats (the FMU's path, plain math), or an array t with states of shape
-    (..., 6). The same float-or-array rule as the kernel's (``dynamics.Num``)."""
+    (..., 6). The same float-or-array rule as the kernel's (``dynamics.Num``). ``orbiter``:
+    (x_B, y_B, u) [-, -, rad] from outside instead of Eq. (4) (``dynamics.driven``)."""
     ops = SCALAR if isinstance(t, float) else ARRAY
     if ops is ARRAY:
         s = np.asarray(state, dtype=float)
         x, y, z, u, v, w = (s[..., j] for j in range(6))
     else:
         x, y, z, u, v, w = state
-    eP = p.eccentricity * p.Pi_l
-    dx = x - eP * ops.cos(t)  # Eq. (4)
-    dy = y + 2.0 * eP * ops.sin(t)
+    if orbiter is None:
+        eP = p.eccentricity * p.Pi_l
+        dx = x - eP * ops.cos(t)  # Eq. (4)
+        dy = y + 2.0 * eP * ops.sin(t)
+        sin_u = ops.sin(t)
+    else:
+        dx, dy, sin_u = x - orbiter[0], y - orbiter[1], ops.sin(orbiter[2])
     l = ops.sqrt(dx * dx + dy * dy + z * z)
-    sin_phi = math.sin(p.inclination_rad) * ops.sin(t)
+    sin_phi = math.sin(p.inclination_rad) * sin_u
     L, _, _, vL, _, _ = state_scales_si(p.length_m, p.omega)
     return {
         "pitch_rad": ops.atan2(dy, dx),  # docs/model.md: seen from the orbiter
@@ -223,12 +228,17 @@ class Propagator:
     def steps_for(self, dt_s: float) -> int:
         return steps_per_advance(dt_s, self.internal_step_s)
 
-    def advance(self, t_start_s: float, dt_s: float) -> None:
-        """Integrate from t_start_s over dt_s [s] in n = ceil(dt/internal_step) equal steps.
-        On failure the state stays at t_start_s and the error says why."""
+    def advance(self, t_start_s: float, dt_s: float, orbit=None) -> None:
+        """Integrate from t_start_s over dt_s [s] in n = ceil(dt/internal_step) equal steps;
+        ``orbit(t) -> (x_B, y_B, u)`` drives the orbiter instead of Eq. (4)
+        (``dynamics.driven``, the pure path). On failure the state stays at t_start_s and the
+        error says why."""
         n = self.steps_for(dt_s)
         omega = self.params.omega
-        if self.compiled:
+        if orbit is not None:
+            f = driven(orbit)
+            new = rk4(omega * t_start_s, self.state, omega * dt_s / n, n, self.k, self._delta(), f)
+        elif self.compiled:
             new = self._advance_compiled(omega * t_start_s, omega * dt_s / n, n)
         else:
             new = rk4(omega * t_start_s, self.state, omega * dt_s / n, n, self.k, self._delta())
@@ -252,8 +262,8 @@ class Propagator:
             (held or self.atmosphere).delta(alt)  # raises the model's own error there
         return tuple(s.tolist())
 
-    def outputs(self) -> dict:
-        return outputs(self.params, self.params.omega * self.time_s, self.state)
+    def outputs(self, orbiter=None) -> dict:
+        return outputs(self.params, self.params.omega * self.time_s, self.state, orbiter)
 
     def get_state(self) -> dict:
         return {

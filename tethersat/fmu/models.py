@@ -20,7 +20,7 @@ from ..atmosphere import DensityModel, Exponential, default_us76
 from ..constants import EARTH_ROTATION_RAD_S
 from ..epoch import gmst_rad, parse_epoch
 from ..errors import ParameterError, TetherSatError
-from ..frame import altitude_m, ground_point, orbit_rate_rad_s, orbiter_offset
+from ..frame import altitude_m, ground_point, orbit_rate_rad_s, orbiter_offset, orbiter_velocity
 
 # imported here, not where model 3 is built: a host that frees the FMU (and removes its unzip
 # folder) and loads it again from another folder would find no late submodule of the private
@@ -118,45 +118,132 @@ class _Model:
         self.ready = bool(d["ready"])
 
 
+ORBIT_SAMPLES = 4  # the communication points the orbiter's extrapolation is fitted through
+ORBITER_INPUTS = ("x_B", "y_B", "arg_latitude")  # what orbit_from_inputs reads at every step
+
+
 class TetherSatModel(_Model):
-    """The TetherSat FMU: the nonlinear 3-D model (Eqs. 17-24 with Eq. 4) in SI."""
+    """The TetherSat FMU: the nonlinear 3-D model (Eqs. 17-24 with Eq. 4) in SI.
+
+    With ``orbit_from_inputs`` the orbiter's offset (x_B, y_B) and the argument of latitude come
+    from the inputs: each is taken at every communication point (as FMI defines inputs: the
+    values at the step's start) and extrapolated through the step by the polynomial through the
+    last four points (cubic; linear from the value and its rate at the first step, then linear
+    and quadratic through two and three points)."""
 
     spec = TETHERSAT_VARS
 
     def __init__(self):
         super().__init__()
         self.prop: Propagator | None = None
+        self.samples: list[list[float]] = []  # [tau, x_B, y_B, u] [-] at communication points
+        self._orbiter: tuple | None = None  # the (x_B, y_B, u) [-] of the outputs
 
     def params(self) -> SystemParams:
         return params_from_values(self.values)
 
     def initialize(self, start_time_s: float = 0.0) -> None:
         """Start at the initial state of docs/model.md; the equilibrium is always found with the
-        embedded US76 (the external density is not known before the first output exists)."""
+        embedded US76 (the external density is not known before the first output exists). With
+        orbit_from_inputs the start is placed about the orbiter the inputs give."""
         p = self.params()
         s0, _ = initial_state(p, default_us76(), float(self.values["dy0"]))
+        self.samples = []
+        if self.values["orbit_from_inputs"]:
+            s0 = self._about_input_orbiter(p, s0)
+            self._sample(p, start_time_s)
         self.prop = Propagator(
             p, s0, start_time_s, default_us76(), float(self.values["internal_step"])
         )
         self.ready = True
         self._publish()
 
-    def orbit_changed(self) -> None:
-        """The inputs e or i were set: the outputs that depend on them directly (pitch, roll,
-        tension on e through the orbiter's offset; altitude, latitude on i) follow at once, as
-        the model description declares. If the new orbit breaks a rule (a tether too long for
-        it), the outputs stay and the next step reports it."""
+    def _about_input_orbiter(self, p: SystemParams, s0) -> tuple:
+        """The docs/model.md start with the inputs' orbiter instead of Eq. (4)'s: the
+        equilibrium offset from the orbiter's position, moving with its velocity."""
+        v, L, vL = self.values, p.length_m, p.length_m * p.omega
+        x_B, y_B = p.eccentricity * p.Pi_l, 0.0  # Eq. (4) at t = 0, as initial_state placed it
+        u_B, v_B = 0.0, -2.0 * p.eccentricity * p.Pi_l
+        return (
+            s0[0] - x_B + float(v["x_B"]) / L,
+            s0[1] - y_B + float(v["y_B"]) / L,
+            s0[2],
+            s0[3] - u_B + float(v["u_B"]) / vL,
+            s0[4] - v_B + float(v["v_B"]) / vL,
+            s0[5],
+        )
+
+    def _sample(self, p: SystemParams, t_s: float) -> None:
+        """The orbiter inputs at t_s as a sample [-] (one per communication point)."""
+        v, L = self.values, p.length_m
+        row = [p.omega * t_s, float(v["x_B"]) / L, float(v["y_B"]) / L, float(v["arg_latitude"])]
+        if self.samples and self.samples[-1][0] >= row[0]:  # the same point again: the latest
+            self.samples[-1] = row
+        else:
+            self.samples = (self.samples + [row])[-ORBIT_SAMPLES:]
+        if len(self.samples) > 1:  # the angle continuous across its wrap at 2 pi
+            prev = self.samples[-2][3]
+            self.samples[-1][3] = prev + math.remainder(row[3] - prev, 2.0 * math.pi)
+
+    def _orbit(self, p: SystemParams):
+        """orbit(t) -> (x_B, y_B, u) [-] through the step: the polynomial through the samples
+        (with one sample, its value and rate: the inputs u_B, v_B and the orbit rate)."""
+        v = self.values
+        t_last = self.samples[-1][0]
+        if len(self.samples) == 1:
+            _, x0, y0, a0 = self.samples[0]
+            vL = p.length_m * p.omega
+            rx, ry = float(v["u_B"]) / vL, float(v["v_B"]) / vL
+
+            def linear(t: float) -> tuple[float, float, float]:
+                d = t - t_last
+                return x0 + rx * d, y0 + ry * d, a0 + d
+
+            return linear
+        tau = [row[0] - t_last for row in self.samples]
+        cols = list(zip(*(row[1:] for row in self.samples)))
+        coef = [_lagrange_coefficients(tau, col) for col in cols]
+
+        def poly(t: float) -> tuple[float, float, float]:
+            d = t - t_last
+            out = []
+            for c in coef:
+                acc = 0.0
+                for a in c:  # Horner, highest power first
+                    acc = acc * d + a
+                out.append(acc)
+            return out[0], out[1], out[2]
+
+        return poly
+
+    def _input_orbiter(self, p: SystemParams) -> tuple[float, float, float]:
+        v, L = self.values, p.length_m
+        return float(v["x_B"]) / L, float(v["y_B"]) / L, float(v["arg_latitude"])
+
+    def orbit_changed(self, name: str = "e") -> None:
+        """The inputs e or i (or, with orbit_from_inputs, the orbiter's) were set: the outputs
+        that depend on them directly (pitch, roll, tension on the orbiter's offset; altitude,
+        latitude on i and the argument of latitude) follow at once, as the model description
+        declares. If the new orbit breaks a rule (a tether too long for it), the outputs stay
+        and the next step reports it."""
         v, prop = self.values, self.prop
-        if prop is None or (v["e"], v["i"]) == (
-            prop.params.eccentricity,
-            prop.params.inclination_rad,
-        ):
+        if prop is None:
             return
-        try:
-            prop.set_params(self.params())
-        except TetherSatError:
+        if (v["e"], v["i"]) != (prop.params.eccentricity, prop.params.inclination_rad):
+            try:
+                prop.set_params(self.params())
+            except TetherSatError:
+                return
+        if not v["orbit_from_inputs"]:
+            if name in ("e", "i"):
+                self._publish()
             return
-        self._publish()
+        # the orbiter the outputs were made with, with the component that was set replaced
+        orbiter = list(self._orbiter or self._input_orbiter(prop.params))
+        if name in ORBITER_INPUTS:
+            j = ORBITER_INPUTS.index(name)
+            orbiter[j] = self._input_orbiter(prop.params)[j]
+        self._publish((orbiter[0], orbiter[1], orbiter[2]))
 
     def step(self, t_s: float, dt_s: float) -> None:
         v, prop = self.values, self.prop
@@ -166,12 +253,25 @@ class TetherSatModel(_Model):
             prop.set_params(self.params())
         if v["external_atmosphere"]:
             prop.hold_density(float(v["rho"]), float(v["drho_dh"]), float(v["altitude"]))
-        prop.advance(t_s, dt_s)
-        self._publish()
+        orbit = None
+        if v["orbit_from_inputs"]:
+            kept = [list(row) for row in self.samples]
+            self._sample(prop.params, t_s)
+            orbit = self._orbit(prop.params)
+        try:
+            prop.advance(t_s, dt_s, orbit)
+        except Exception:
+            if orbit is not None:
+                self.samples = kept  # a refused step changes nothing
+            raise
+        self._publish(orbit(prop.params.omega * prop.time_s) if orbit is not None else None)
 
-    def _publish(self) -> None:
+    def _publish(self, orbiter=None) -> None:
         assert self.prop is not None
-        out = self.prop.outputs()
+        if orbiter is None and self.values["orbit_from_inputs"]:
+            orbiter = self._input_orbiter(self.prop.params)
+        self._orbiter = orbiter
+        out = self.prop.outputs(orbiter)
         v = self.values
         v["pitch"], v["roll"], v["tension"] = out["pitch_rad"], out["roll_rad"], out["tension_N"]
         v["x"], v["y"], v["z"] = out["x_m"], out["y_m"], out["z_m"]
@@ -181,11 +281,13 @@ class TetherSatModel(_Model):
     def get_state(self) -> dict:
         d = super().get_state()
         d["prop"] = None if self.prop is None else self.prop.get_state()
+        d["samples"] = [list(row) for row in self.samples]
         return d
 
     def set_state(self, d: dict) -> None:
         super().set_state(d)
         self.prop = None
+        self.samples = [list(map(float, row)) for row in d.get("samples", [])]
         if d["prop"] is not None:  # rebuilt from the restored values: step, parameters, inputs
             self.prop = Propagator(
                 self.params(),
@@ -197,6 +299,15 @@ class TetherSatModel(_Model):
             self.prop.set_state(d["prop"])
 
 
+def _lagrange_coefficients(tau: list[float], values) -> list[float]:
+    """Coefficients, highest power first, of the polynomial through (tau_j, values_j)."""
+    import numpy as np
+
+    return [
+        float(c) for c in np.polyfit(np.array(tau), np.array(values, dtype=float), len(tau) - 1)
+    ]
+
+
 def orbit_outputs(
     R0_m: float, e: float, i_rad: float, t_s: float, raan_rad: float = 0.0, gmst0_rad: float = 0.0
 ) -> dict:
@@ -206,6 +317,7 @@ def orbit_outputs(
     omega = orbit_rate_rad_s(R0_m)
     t = omega * t_s
     x_B, y_B = (float(c) for c in orbiter_offset(e, 1.0, t))
+    u_B, v_B = (float(c) for c in orbiter_velocity(e, 1.0, t))
     sin_phi = math.sin(i_rad) * math.sin(t)
     lat, lon = ground_point(R0_m, i_rad, raan_rad, t, gmst0_rad + EARTH_ROTATION_RAD_S * t_s)
     return {
@@ -214,6 +326,8 @@ def orbit_outputs(
         "arg_latitude": math.fmod(t, 2.0 * math.pi),
         "x_B": x_B * R0_m,
         "y_B": y_B * R0_m,
+        "u_B": u_B * R0_m * omega,
+        "v_B": v_B * R0_m * omega,
         "altitude": altitude_m(R0_m, x_B, R0_m, sin_phi * sin_phi),
         "latitude": lat,
         "longitude": lon,

@@ -82,22 +82,33 @@ TETHERSAT_VARS = (
         "density gradient with altitude at the subsatellite (used when external_atmosphere)",
         0.0,
     ),
+    _input("x_B", "m", "orbiter offset toward the Earth (used when orbit_from_inputs)", 0.0),
+    _input("y_B", "m", "orbiter offset against the velocity (used when orbit_from_inputs)", 0.0),
+    _input("u_B", "m/s", "dx_B/dt (used when orbit_from_inputs)", 0.0),
+    _input("v_B", "m/s", "dy_B/dt (used when orbit_from_inputs)", 0.0),
+    _input(
+        "arg_latitude",
+        "rad",
+        "argument of latitude of the reference point (used when orbit_from_inputs)",
+        0.0,
+        display="deg",
+    ),
     _output(
         "pitch",
         "rad",
         "pitch: tether direction from the local vertical in the orbit "
         "plane, seen from the orbiter, atan2(y - y_B, x - x_B)",
-        ["e"],
+        ["e", "x_B", "y_B"],
         display="deg",
     ),
     _output(
         "roll",
         "rad",
         "roll: tether angle out of the orbit plane, asin((z - z_B)/l)",
-        ["e"],
+        ["e", "x_B", "y_B"],
         display="deg",
     ),
-    _output("tension", "N", "tether tension EA max(l/l_u - 1, 0)", ["e"]),
+    _output("tension", "N", "tether tension EA max(l/l_u - 1, 0)", ["e", "x_B", "y_B"]),
     _output(
         "x",
         "m",
@@ -113,10 +124,16 @@ TETHERSAT_VARS = (
         "altitude",
         "m",
         "subsatellite geometric altitude above the WGS-84 ellipsoid",
-        ["i"],
+        ["i", "arg_latitude"],
         display="km",
     ),
-    _output("latitude", "rad", "geocentric latitude under the orbit", ["i"], display="deg"),
+    _output(
+        "latitude",
+        "rad",
+        "geocentric latitude under the orbit",
+        ["i", "arg_latitude"],
+        display="deg",
+    ),
 )
 
 ORBIT_VARS = (
@@ -134,6 +151,8 @@ ORBIT_VARS = (
         "x_B", "m", "orbiter offset from the reference circle toward the Earth, e R0 cos(omega t)"
     ),
     _output("y_B", "m", "orbiter offset opposite to the orbital velocity, -2 e R0 sin(omega t)"),
+    _output("u_B", "m/s", "dx_B/dt, -e R0 omega sin(omega t)"),
+    _output("v_B", "m/s", "dy_B/dt, -2 e R0 omega cos(omega t)"),
     _output("altitude", "m", "orbiter geometric altitude above the WGS-84 ellipsoid", display="km"),
     _output(
         "latitude",
@@ -208,7 +227,8 @@ DESCRIPTIONS = {
     "the Earth turning from its sidereal angle then). Time is seconds after the epoch. "
     "SI units.",
     "Atmosphere": "Atmospheric density rho and d rho/dh: the U.S. Standard Atmosphere 1976 "
-    "(80-1000 km, ln rho a C2 spline through the standard's table), an exponential model, or "
+    "(80-1000 km, ln rho a smooth C2 spline within 0.11 % of the standard's table), an "
+    "exponential model, or "
     "NRLMSIS 2.1 (pymsis) at the latitude, longitude and time (seconds after the epoch) for "
     "the F10.7, its 81-day mean and Ap given. Direct feedthrough from altitude, latitude and "
     "longitude. SI units.",
