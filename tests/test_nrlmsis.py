@@ -180,10 +180,11 @@ def test_the_atmosphere_fmu_refuses_a_malformed_epoch_with_its_reason(fmus):
     assert "epoch must be an ISO 8601 UTC time" in res.error and "'yesterday'" in res.error
 
 
-def test_the_orbit_drives_nrlmsis_through_the_fmus_exactly_as_the_core_along_its_orbit(build_dir):
-    """default_solar_max: Orbit -> Atmosphere (ground point) and TetherSat -> Atmosphere
-    (altitude) through the master, against tethersat.simulate with NRLMSIS along the orbit,
-    from the same initial state: the same numbers to the bit."""
+def test_the_orbit_drives_the_tether_and_nrlmsis_through_the_fmus_as_the_core(build_dir):
+    """default_solar_max: the Orbit drives the tether's orbiter (orbit_from_inputs) and the
+    atmosphere's place, TetherSat -> Atmosphere the altitude, through the master (the tether
+    stepped first), against tethersat.simulate with NRLMSIS along the orbit, from the same
+    initial state: the same numbers to rounding (the orbiter's extrapolation inside a step)."""
     from tethersat.atmosphere import default_us76
     from tethersat.cosim.run import simulate_scenario
     from tethersat.cosim.scenario import load, tether_params
@@ -198,7 +199,7 @@ def test_the_orbit_drives_nrlmsis_through_the_fmus_exactly_as_the_core_along_its
     core = simulate(
         p, duration_s=3000.0, output_step_s=sc.step_s, atmosphere=msis, state0=s0, compiled=False
     )
-    np.testing.assert_array_equal(res["tether.pitch"], core.out["pitch_rad"])
+    np.testing.assert_allclose(res["tether.pitch"], core.out["pitch_rad"], rtol=0, atol=1e-12)
     assert np.ptp(core.out["pitch_rad"]) > 0.1
     # the orbit's ground point reaches the pole within the run
     assert np.abs(res["orbit.latitude"]).max() > math.radians(89.0)

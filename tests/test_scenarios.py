@@ -355,3 +355,16 @@ def test_the_default_coupling_error_is_second_order_and_under_a_tenth_of_a_perce
     converged = amp[5.0] - d2 / 3.0  # Richardson at order 2
     error_10 = amp[10.0] / converged - 1.0
     assert 1e-4 < error_10 < 5e-4  # 0.023 % in the benchmark; the tenth of a percent is 1e-3
+
+
+def test_an_experiment_order_must_name_every_component_once(tmp_path):
+    text = (ROOT / "scenarios" / "default_solar_max.toml").read_text()
+    bad = tmp_path / "bad.toml"
+    bad.write_text(
+        text.replace('order = ["tether", "orbit", "atmosphere"]', 'order = ["tether", "orbit"]')
+    )
+    r = tethersat("check", str(bad))
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert (
+        "experiment.order: must name every component once (orbit, tether, atmosphere)" in r.stderr
+    )

@@ -414,8 +414,14 @@ class Master:
         algorithm: str = "gauss-seidel",
         record: list[str] | None = None,
         output_every: int = 1,
+        order: list[str] | None = None,
     ):
         problems = check_system(system)
+        names_ = [c.name for c in system.components]
+        if order is not None and sorted(order) != sorted(names_):
+            problems.append(
+                f"order must name every component once ({', '.join(names_)}), got {order!r}"
+            )
         if not (isinstance(step_s, (int, float)) and step_s > 0 and math.isfinite(step_s)):
             problems.append(f"step_s must be > 0 s, got {step_s!r}")
         if algorithm not in ALGORITHMS:
@@ -441,6 +447,8 @@ class Master:
         self.system, self.step_s, self.algorithm = system, float(step_s), algorithm
         self.record = list(record or [])
         self.output_every = output_every
+        # Gauss-Seidel's order: the given one, or sources before their receivers
+        self.order = list(order) if order is not None else step_order(system)
 
     def run(
         self,
@@ -521,7 +529,7 @@ class Master:
         every input from the outputs as they stand at t_k, all read before any is written
         (a direct-feedthrough output reflects the input it was last given)."""
         n = max(1, math.ceil((stop_s - start_s) / self.step_s - 1e-9))
-        order = step_order(self.system)
+        order = self.order
         jacobi_plan = _Plan(self.system.connections, insts)
         into = {
             name: _Plan([c for c in self.system.connections if c.dst == name], insts)

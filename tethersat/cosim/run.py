@@ -103,6 +103,7 @@ def simulate_scenario(
         algorithm=sc.algorithm,
         record=record_list(sc),
         output_every=sc.output_every,
+        order=sc.order,
     )
     if csv_path is None:
         return master.run(sc.stop_s, progress=Progress(progress, "step", sc.name))

@@ -57,6 +57,7 @@ EXPERIMENT_KEYS = {
     "algorithm": str,
     "output_every": int,
     "orbit_radius_m": (int, float),
+    "order": list,  # Gauss-Seidel's stepping order (default: sources before receivers)
 }
 COMPONENT_KEYS = {"fmu": str, "parameters": dict}
 PLOT_KEYS = {
@@ -86,6 +87,7 @@ class Scenario:
     plots: list
     fmu_names: dict = field(default_factory=dict)  # component -> our FMU name (or None)
     text: str = ""
+    order: list | None = None  # Gauss-Seidel's stepping order, when not sources first
 
     def component(self, name):
         return next(c for c in self.system.components if c.name == name)
@@ -207,6 +209,12 @@ def from_data(data: dict, text: str, path, build_dir="build", build=True) -> Sce
     plots = _plots(problems, f, data)
     stop_s, step_s, algorithm, output_every = _experiment(problems, f, exp, system, fmu_names)
     by_name = {c.name: c for c in components}
+    order = exp.get("order")
+    if isinstance(order, list) and sorted(map(str, order)) != sorted(by_name):
+        problems.append(
+            f"{f}: experiment.order: must name every component once "
+            f"({', '.join(by_name)}), got {order!r}"
+        )
     for ref in record:
         if ref.partition(".")[0] not in by_name:
             problems.append(f"{f}: record: no component {ref.partition('.')[0]!r} in {ref!r}")
@@ -236,6 +244,7 @@ def from_data(data: dict, text: str, path, build_dir="build", build=True) -> Sce
         plots,
         fmu_names,
         text,
+        list(order) if isinstance(order, list) else None,
     )
 
 

@@ -183,6 +183,7 @@ def export_ssp(sc: Scenario, target: Path) -> Path:
         json.dumps(
             {
                 "output_every": sc.output_every,
+                "order": sc.order,
                 "record": sc.record,
                 "plots": sc.plots,
                 "description": sc.description,
@@ -289,6 +290,7 @@ def load_ssp(path: Path, workdir: Path) -> Scenario:
         "record": [],
         "plots": [],
         "description": root.get("description", ""),
+        "order": None,
     }
     for a in root.findall("ssd:Annotations/ssc:Annotation", NS):
         if a.get("type") == ANNOTATION:
@@ -332,4 +334,5 @@ def load_ssp(path: Path, workdir: Path) -> Scenario:
         list(meta["plots"]),
         fmu_names,
         (workdir / "SystemStructure.ssd").read_text(),
+        meta["order"] if isinstance(meta["order"], list) else None,
     )
