@@ -255,3 +255,9 @@ def test_linear_at_a_place_reports_the_nrlmsis_density_and_gradient():
     assert air["lambda_1_m"] == pytest.approx(float(col.log_gradient(air["altitude_m"])))
     p = SystemParams(length_m=100e3, mass_kg=500.0)
     assert d["routh_discriminant"] == pytest.approx(linear_analysis(p, col).routh, rel=1e-12)
+
+
+def test_nrlmsis_without_a_place_says_how_to_use_it():
+    p = SystemParams(length_m=60e3, mass_kg=500.0)
+    with pytest.raises(TypeError, match=r"use \.column\(lat_rad, lon_rad, t_s\)"):
+        linear_analysis(p, NRLMSIS())

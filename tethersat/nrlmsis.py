@@ -27,7 +27,6 @@ import numpy as np
 from .atmosphere import _RangeChecked
 from .constants import EARTH_ROTATION_RAD_S, RHO_SEA_LEVEL_KG_M3
 from .epoch import DEFAULT_EPOCH, gmst_rad, parse_epoch
-from .errors import AtmosphereRangeError
 from .frame import ground_point
 from .schema import BY_NAME, MAX_ALTITUDE_M, MIN_ALTITUDE_M
 
@@ -55,7 +54,7 @@ def _pymsis():
     return pymsis
 
 
-class NRLMSIS:
+class NRLMSIS(_RangeChecked):
     """NRLMSIS 2.1 at fixed solar and geomagnetic activity, time counted from ``epoch``."""
 
     name = "NRLMSIS 2.1"
@@ -87,13 +86,13 @@ class NRLMSIS:
             "ap": self.ap,
         }
 
-    def _check(self, h: np.ndarray) -> None:
-        if not (h.min() >= self.h_min_m and h.max() <= self.h_max_m):  # NaN fails too
-            bad = h[~((h >= self.h_min_m) & (h <= self.h_max_m))]
-            raise AtmosphereRangeError(
-                f"altitude_m must be in [{self.h_min_m:g}, {self.h_max_m:g}] m for the "
-                f"{self.name} atmosphere, got {float(bad.flat[0])!r}"
-            )
+    def _placeless(self, *_):
+        raise TypeError(
+            "NRLMSIS depends on the place and the time: use .column(lat_rad, lon_rad, t_s) "
+            "for a density of altitude alone, or pass it to simulate() to follow the orbit"
+        )
+
+    density = log_gradient = delta = delta_array = density_and_gradient = _placeless
 
     def density_at(self, h_m, lat_rad, lon_rad, t_s=0.0) -> np.ndarray:
         """Total mass density [kg/m^3] at geodetic altitude h_m [m], geodetic latitude and east
@@ -101,7 +100,7 @@ class NRLMSIS:
         h, lat, lon, t = np.broadcast_arrays(
             *(np.asarray(a, dtype=float) for a in (h_m, lat_rad, lon_rad, t_s))
         )
-        self._check(h)
+        self._check_array(h)
         n = h.size
         dates = self._t0 + np.round(t.ravel() * 1e6).astype("timedelta64[us]")
         out = self._msis.calculate(
@@ -121,7 +120,7 @@ class NRLMSIS:
         """(rho [kg/m^3], d ln rho/dh [1/m]) at altitudes h_m (a float or an array) at one place
         and time, from one pymsis call (the module docstring says how the gradient is taken)."""
         h = np.asarray(h_m, dtype=float)
-        self._check(h)
+        self._check_array(h)
         kind = np.where(
             h - 2 * GRADIENT_STEP_M < self.h_min_m,
             1,

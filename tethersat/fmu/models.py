@@ -16,6 +16,8 @@ from __future__ import annotations
 import math
 from typing import Protocol
 
+import numpy as np
+
 from ..atmosphere import DensityModel, Exponential, default_us76
 from ..constants import EARTH_ROTATION_RAD_S
 from ..epoch import gmst_rad, parse_epoch
@@ -301,8 +303,6 @@ class TetherSatModel(_Model):
 
 def _lagrange_coefficients(tau: list[float], values) -> list[float]:
     """Coefficients, highest power first, of the polynomial through (tau_j, values_j)."""
-    import numpy as np
-
     return [
         float(c) for c in np.polyfit(np.array(tau), np.array(values, dtype=float), len(tau) - 1)
     ]
