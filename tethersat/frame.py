@@ -67,14 +67,17 @@ def geodetic_from_ecef(x_m, y_m, z_m) -> tuple[float, float, float]:
     e2 = 1.0 - (b / a) ** 2
     p = math.hypot(x_m, y_m)
     lon = math.atan2(y_m, x_m)
-    lat = math.atan2(z_m, p * (1.0 - e2))
-    for _ in range(5):
+
+    def curvature_and_height(lat):  # prime vertical radius and height at a latitude [m]
         n = a / math.sqrt(1.0 - e2 * math.sin(lat) ** 2)
         h = p / math.cos(lat) - n if abs(lat) < 1.5 else z_m / math.sin(lat) - n * (1.0 - e2)
+        return n, h
+
+    lat = math.atan2(z_m, p * (1.0 - e2))
+    for _ in range(5):
+        n, h = curvature_and_height(lat)
         lat = math.atan2(z_m, p * (1.0 - e2 * n / (n + h)))
-    n = a / math.sqrt(1.0 - e2 * math.sin(lat) ** 2)
-    h = p / math.cos(lat) - n if abs(lat) < 1.5 else z_m / math.sin(lat) - n * (1.0 - e2)
-    return lat, lon, h
+    return lat, lon, curvature_and_height(lat)[1]
 
 
 def ground_point(R0_m, i_rad, raan_rad, u_rad, earth_angle_rad) -> tuple[float, float]:

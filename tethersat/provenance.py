@@ -55,11 +55,17 @@ def header_lines(prov: dict, prefix: str = "") -> list[str]:
 def read_provenance(path) -> dict:
     """The flattened provenance of a results.csv written by tethersat (its ``# key: value``
     lines), as {dotted key: value string}."""
-    out = {}
     with open(Path(path)) as fh:
-        for line in fh:
-            if not line.startswith("# "):
-                break
-            k, _, v = line[2:].rstrip("\n").partition(": ")
-            out[k] = v
-    return out
+        return read_header(fh)[0]
+
+
+def read_header(fh) -> tuple[dict, str | None]:
+    """From an open results.csv: its provenance ({dotted key: value string}) and the first line
+    after it (the column header; None for an empty file), the file left after that line."""
+    out: dict[str, str] = {}
+    for line in fh:
+        if not line.startswith("# "):
+            return out, line.rstrip("\n")
+        k, _, v = line[2:].rstrip("\n").partition(": ")
+        out[k] = v
+    return out, None

@@ -127,16 +127,12 @@ def read_results(path) -> Results:
     """Read a results.csv written by ``tethersat run`` or ``tethersat simulate``: the ``# ``
     provenance lines, the header with units, the rows (any reader that skips ``#`` lines does
     the same: ``pandas.read_csv(path, comment="#")``)."""
-    from .provenance import read_provenance
+    from .provenance import read_header
 
-    prov = read_provenance(path)
-    with open(path) as fh:
-        skip = 1 + len(prov)
-        for _ in range(len(prov)):
-            fh.readline()
-        header = fh.readline().rstrip("\n").split(",")
-    rows = np.loadtxt(path, delimiter=",", skiprows=skip, ndmin=2)
-    cols = [split_header(h) for h in header]
+    with open(path) as fh:  # one pass: the provenance, the header, then the rows
+        prov, header = read_header(fh)
+        rows = np.loadtxt(fh, delimiter=",", ndmin=2)
+    cols = [split_header(h) for h in (header or "").split(",")]
     data = {n: rows[:, j] for j, (n, _) in enumerate(cols)}
     return Results(data, dict(cols), prov)
 

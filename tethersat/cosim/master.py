@@ -56,6 +56,9 @@ class System:
     components: list
     connections: list
 
+    def component(self, name: str) -> Component:
+        return next(c for c in self.components if c.name == name)
+
 
 @dataclass
 class Result:
@@ -434,8 +437,7 @@ class Master:
             if inst not in names:
                 problems.append(f"record {r!r}: no component {inst!r}")
             else:
-                comp = next(c for c in system.components if c.name == inst)
-                v = variables(comp).get(var)
+                v = variables(system.component(inst)).get(var)
                 if v is None:
                     problems.append(f"record {r!r}: {inst} has no variable {var!r}")
                 elif v.type != "Real":

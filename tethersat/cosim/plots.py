@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis import spectrum, spectrum_peaks
+from ..analysis import peaks_of, spectrum
 from ..record import split_key
 from ..schema import DISPLAY_UNITS
 from ..simulation import Run, pitch_rate
@@ -296,7 +296,7 @@ def spectrum_plot(fig, sc, spec, res, run, verdict) -> str | None:
         ax = fig.add_subplot(grid[r, 0], sharex=axes[0][0] if axes else None)
         axe = fig.add_subplot(grid[r, 1], sharey=ax) if inset else None
         axes.append((ax, axe))
-        sig, (f, amp), floor = sigs[r], spectra[r], floors[r]
+        (f, amp), floor = spectra[r], floors[r]
         near = f <= 1.02 * fmax  # draw what the axes show: the spectrum runs to Nyquist
         ax.semilogy(f[near], np.maximum(amp[near], floor))
         ax.set_xlim(0.0, fmax)
@@ -325,11 +325,12 @@ def spectrum_plot(fig, sc, spec, res, run, verdict) -> str | None:
                             transform=a.get_xaxis_transform(),
                         )
                     )
-        peaks = spectrum_peaks(t, sig, n_peaks=4, min_freq=0.3)
+        T = float(t[-1] - t[0])  # the peaks of the spectrum drawn, not computed again
+        peaks = peaks_of(f, amp, T, n_peaks=4, min_freq=0.3)
         if axe is not None:  # the elastic peak: the largest within 10 % of its frequency
             peaks += [
                 pk
-                for pk in spectrum_peaks(t, sig, n_peaks=1, min_freq=0.9 * f_el)
+                for pk in peaks_of(f, amp, T, n_peaks=1, min_freq=0.9 * f_el)
                 if pk[0] < 1.1 * f_el
             ]
         top = floor

@@ -118,9 +118,9 @@ def scenario_atmosphere(sc: Scenario, p):
     """The density model the scenario's tether flies through, for its verdict: the Atmosphere
     FMU feeding its rho (US76, exponential, or NRLMSIS where and when the orbit starts, with an
     Orbit's raan), else the US76 TetherSat embeds."""
-    from ..atmosphere import Exponential
-    from ..fmu.models import default_values
+    from ..fmu.models import default_values, density_model
     from ..fmu.tables import SPECS
+    from ..nrlmsis import NRLMSIS
 
     tether = sc.component(sc.tether).parameters if sc.tether else {}
     src = next(
@@ -133,17 +133,12 @@ def scenario_atmosphere(sc: Scenario, p):
     )
     if src is None or not tether.get("external_atmosphere", False):
         return default_us76()
-    v = {**default_values(SPECS["Atmosphere"]), **sc.component(src).parameters}
-    if v["model"] == 2:
-        return Exponential(float(v["rho0"]), float(v["h0"]), float(v["H"]))
-    if v["model"] == 3:
-        from ..nrlmsis import NRLMSIS
-
-        orbit = next((c for c in sc.system.components if sc.fmu_names.get(c.name) == "Orbit"), None)
-        raan = float(orbit.parameters.get("raan", 0.0)) if orbit is not None else 0.0
-        msis = NRLMSIS(v["epoch"], float(v["f107"]), float(v["f107a"]), float(v["ap"]))
-        return msis.start_column(p, raan)
-    return default_us76()
+    model = density_model({**default_values(SPECS["Atmosphere"]), **sc.component(src).parameters})
+    if not isinstance(model, NRLMSIS):
+        return model
+    orbit = next((c for c in sc.system.components if sc.fmu_names.get(c.name) == "Orbit"), None)
+    raan = float(orbit.parameters.get("raan", 0.0)) if orbit is not None else 0.0
+    return model.start_column(p, raan)
 
 
 def tether_run(sc: Scenario, res) -> Run | None:

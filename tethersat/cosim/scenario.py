@@ -90,7 +90,7 @@ class Scenario:
     order: list | None = None  # Gauss-Seidel's stepping order, when not sources first
 
     def component(self, name):
-        return next(c for c in self.system.components if c.name == name)
+        return self.system.component(name)
 
     @property
     def tether(self) -> str | None:
@@ -433,8 +433,8 @@ def _epochs_agree(f, system, fmu_names) -> list[str]:
     for con in system.connections:
         if (fmu_names.get(con.src), fmu_names.get(con.dst)) != ("Orbit", "Atmosphere"):
             continue
-        ea = system_component(system, con.src).parameters.get("epoch", default)
-        eb = system_component(system, con.dst).parameters.get("epoch", default)
+        ea = system.component(con.src).parameters.get("epoch", default)
+        eb = system.component(con.dst).parameters.get("epoch", default)
         try:
             same = parse_epoch(ea) == parse_epoch(eb)
         except (TetherSatError, ValueError):
@@ -446,10 +446,6 @@ def _epochs_agree(f, system, fmu_names) -> list[str]:
             )
             break
     return problems
-
-
-def system_component(system, name):
-    return next(c for c in system.components if c.name == name)
 
 
 def unit_hint(p, value) -> str:

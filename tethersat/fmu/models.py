@@ -164,8 +164,9 @@ class TetherSatModel(_Model):
         """The docs/model.md start with the inputs' orbiter instead of Eq. (4)'s: the
         equilibrium offset from the orbiter's position, moving with its velocity."""
         v, L, vL = self.values, p.length_m, p.length_m * p.omega
-        x_B, y_B = p.eccentricity * p.Pi_l, 0.0  # Eq. (4) at t = 0, as initial_state placed it
-        u_B, v_B = 0.0, -2.0 * p.eccentricity * p.Pi_l
+        # Eq. (4) at t = 0, about which initial_state placed it
+        x_B, y_B = (float(c) for c in orbiter_offset(p.eccentricity, p.Pi_l, 0.0))
+        u_B, v_B = (float(c) for c in orbiter_velocity(p.eccentricity, p.Pi_l, 0.0))
         return (
             s0[0] - x_B + float(v["x_B"]) / L,
             s0[1] - y_B + float(v["y_B"]) / L,
@@ -339,6 +340,10 @@ class OrbitModel(_Model):
 
     spec = ORBIT_VARS
 
+    def __init__(self):
+        super().__init__()
+        self._gmst: tuple[str, float] | None = None  # (epoch, its sidereal angle [rad])
+
     def initialize(self, start_time_s: float = 0.0) -> None:
         validate_values("Orbit", self.values)
         self.ready = True
@@ -349,12 +354,29 @@ class OrbitModel(_Model):
 
     def _publish(self, t_s: float) -> None:
         v = self.values
-        gmst0 = gmst_rad(parse_epoch(v["epoch"]))
+        if self._gmst is None or self._gmst[0] != v["epoch"]:  # parsed once per epoch
+            self._gmst = (v["epoch"], gmst_rad(parse_epoch(v["epoch"])))
+        gmst0 = self._gmst[1]
         v.update(
             orbit_outputs(
                 float(v["R0"]), float(v["e0"]), float(v["i0"]), t_s, float(v["raan"]), gmst0
             )
         )
+
+
+def density_model(values: dict):
+    """The Atmosphere FMU's density model from its values: US76 (model 1), the exponential
+    model (2) or NRLMSIS 2.1 (3, a function of place and time too)."""
+    v = values
+    if v["model"] not in (1, 2, 3):
+        raise ParameterError(
+            f"model must be 1 (US76), 2 (exponential) or 3 (NRLMSIS 2.1), got {v['model']!r}"
+        )
+    if v["model"] == 1:
+        return default_us76()
+    if v["model"] == 2:
+        return Exponential(float(v["rho0"]), float(v["h0"]), float(v["H"]))
+    return NRLMSIS(v["epoch"], float(v["f107"]), float(v["f107a"]), float(v["ap"]))
 
 
 class AtmosphereModel(_Model):
@@ -378,18 +400,8 @@ class AtmosphereModel(_Model):
         self.evaluate()
 
     def _build(self) -> None:
-        v = self.values
-        if v["model"] not in (1, 2, 3):
-            raise ParameterError(
-                f"model must be 1 (US76), 2 (exponential) or 3 (NRLMSIS 2.1), got {v['model']!r}"
-            )
-        self.atm = self.msis = None
-        if v["model"] == 1:
-            self.atm = default_us76()
-        elif v["model"] == 2:
-            self.atm = Exponential(float(v["rho0"]), float(v["h0"]), float(v["H"]))
-        else:
-            self.msis = NRLMSIS(v["epoch"], float(v["f107"]), float(v["f107a"]), float(v["ap"]))
+        model = density_model(self.values)
+        self.atm, self.msis = (None, model) if isinstance(model, NRLMSIS) else (model, None)
         self._at = None
 
     def evaluate(self) -> None:
