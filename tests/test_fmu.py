@@ -451,3 +451,18 @@ def test_under_gauss_seidel_the_orbit_leads_by_a_step_and_the_drive_is_first_ord
     e20, e10 = (_driven_error(fmus, h, "gauss-seidel") for h in (20.0, 10.0))
     assert e20 / e10 == pytest.approx(2.0, rel=0.1)
     assert 1e-4 < e10 < 2e-3
+
+
+def test_the_atmosphere_fmu_reloaded_from_another_folder_still_finds_its_us76_table(fmus):
+    """fmpy's simulate_fmu unzips and removes the FMU each call; the modules of the first load
+    stay in the process. A first run as NRLMSIS (model 3) never touched the US76 table; a
+    second instance at model 1 must still have it (it read a removed folder before)."""
+    simulate_fmu(
+        str(fmus["Atmosphere"]),
+        stop_time=20.0,
+        output_interval=10.0,
+        start_values={"model": 3, "altitude": 150e3},
+    )
+    sl = Slave(fmus["Atmosphere"])
+    sl.init(altitude=120e3)
+    assert sl.real("rho")[0] == pytest.approx(2.222e-8, rel=0.01)

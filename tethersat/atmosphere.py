@@ -53,6 +53,18 @@ US76_PUBLISHED_KG_M3 = {
 _LN_RHO_L = math.log(RHO_SEA_LEVEL_KG_M3)
 
 
+def _read_us76_table() -> np.ndarray:
+    # by this package's own name: inside an FMU it is frozen under a private one
+    with resources.files(__package__).joinpath("data/us76_density.csv").open() as f:
+        return np.loadtxt(f, delimiter=",", comments="#", skiprows=2)
+
+
+# Read when the module loads (a few ms), not when US76 is first used: a host that frees an
+# FMU, removes its unzip folder and loads it again keeps the first load's modules, whose
+# folder is gone (docs/fmi-notes.md); data read late from it would not be found.
+_US76_TABLE = _read_us76_table()
+
+
 class DensityModel(Protocol):
     """What every atmosphere offers (US76, Exponential, HeldDensity)."""
 
@@ -103,10 +115,7 @@ class US76(_RangeChecked):
     def __init__(self):
         from scipy.interpolate import CubicSpline
 
-        # by this package's own name: inside an FMU it is frozen under a private one
-        with resources.files(__package__).joinpath("data/us76_density.csv").open() as f:
-            tab = np.loadtxt(f, delimiter=",", comments="#", skiprows=2)
-        h, ln_rho = tab[:, 0], tab[:, 1]
+        h, ln_rho = _US76_TABLE[:, 0], _US76_TABLE[:, 1]
         self.h_min_m, self.h_max_m = float(h[0]), float(h[-1])
         self._dh = float(h[1] - h[0])
         if not np.allclose(np.diff(h), self._dh):
