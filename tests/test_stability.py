@@ -102,3 +102,75 @@ def test_scaling_the_density_leaves_the_critical_length_where_it_is(us76):
     assert ld.eigenvalue.real == pytest.approx(1.3 * lb.eigenvalue.real, rel=0.05)
     # a changed gradient does move it: the profile read 4 km lower
     assert critical_length_m(p, _Shifted(us76, 4e3)) < critical_length_m(p, base) - 1e3
+
+
+def _grid_batch():
+    """A 6 x 5 grid of lengths and masses with the paper's other parameters, two orbits and
+    drag on and off: as a ParamBatch and as the SystemParams it stands for."""
+    from tethersat.params import ParamBatch, SystemParams
+
+    L, m = np.meshgrid(np.linspace(20e3, 105e3, 6), np.linspace(100.0, 1500.0, 5))
+    e = np.where(np.arange(L.size) % 3 == 0, 1.5e-4, 0.0)
+    i = np.where(np.arange(L.size) % 2 == 0, 0.5, 0.0)
+    aero = np.arange(L.size) % 7 != 0
+    batch = ParamBatch(
+        length_m=L.ravel(), mass_kg=m.ravel(), eccentricity=e, inclination_rad=i, aero=aero
+    )
+    points = [
+        SystemParams(
+            length_m=float(a),
+            mass_kg=float(b),
+            eccentricity=float(c),
+            inclination_rad=float(d),
+            aero=bool(f),
+        )
+        for a, b, c, d, f in zip(L.ravel(), m.ravel(), e, i, aero)
+    ]
+    return batch, points
+
+
+def test_a_param_batch_has_its_points_groups_to_the_bit():
+    from tethersat.dynamics import Coefficients
+
+    batch, points = _grid_batch()
+    assert list(batch) == points  # batch[j] is point j, validated
+    for name in ("omega", "Pi_l", "Pi_s", "Pi_A", "Pi_Omega", "stretched_length"):
+        np.testing.assert_array_equal(
+            getattr(batch, name), [getattr(p, name) for p in points], err_msg=name
+        )
+    k = Coefficients.of(batch)
+    for j, p in enumerate(points):
+        assert tuple(float(c[j]) for c in k) == tuple(Coefficients.of(p))
+    assert not batch.Pi_A[0] and batch.Pi_A[1] > 0.0  # point 0 has no drag
+
+
+def test_linear_analyses_of_a_batch_equal_those_of_its_points(us76):
+    from tethersat.stability import linear_analyses
+
+    batch, points = _grid_batch()
+    a, b = linear_analyses(batch, us76), linear_analyses(points, us76)
+    np.testing.assert_array_equal(a.equilibria.x, b.equilibria.x)
+    np.testing.assert_array_equal(a.eigenvalues, b.eigenvalues)
+    np.testing.assert_array_equal(a.routh, b.routh)
+    assert a.equilibria[4].params == points[4].with_(eccentricity=0.0, inclination_rad=0.0)
+
+
+def test_a_param_batch_refuses_a_point_as_system_params_would_naming_its_index():
+    from tethersat.errors import ParameterError
+    from tethersat.params import ParamBatch, SystemParams
+
+    L = np.full(12, 100e3)
+    L[7] = 150e3  # the subsatellite would sit below 80 km
+    with pytest.raises(ParameterError) as batch_err:
+        ParamBatch(length_m=L)
+    with pytest.raises(ParameterError) as point_err:
+        SystemParams(length_m=150e3)
+    assert str(batch_err.value) == str(point_err.value)
+    assert batch_err.value.index == 7
+    m = np.full(3, 500.0)
+    m[2] = np.nan
+    with pytest.raises(ParameterError, match="mass_kg must be in") as exc:
+        ParamBatch(mass_kg=m)
+    assert exc.value.index == 2
+    with pytest.raises(ParameterError, match="aero must be true or false"):
+        ParamBatch(aero=np.array([1, 0]))

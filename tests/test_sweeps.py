@@ -166,3 +166,17 @@ def test_bad_sweep_files_name_the_key(build_dir, tmp_path):
     text = "\n".join(exc.value.problems)
     assert "sweep.grid.tether.mass: tether has no parameter 'mass'" in text
     assert "sweep.metrics: unknown 'speed'" in text
+
+
+def test_a_batched_grid_point_that_breaks_a_rule_across_parameters_is_named(build_dir, tmp_path):
+    # each value is in its own range, but 140 km of tether puts the subsatellite below 80 km
+    f = tmp_path / "long.toml"
+    f.write_text(
+        SMALL_SWEEP.replace('mode = "fmu"', 'mode = "batched"')
+        .replace('["delta_z_m", "delta_y_ratio", "routh_discriminant"]', '["routh_discriminant"]')
+        .replace("[70e3, 90e3]", "[70e3, 140e3]")
+    )
+    with pytest.raises(ScenarioError) as exc:
+        run_batched(load_sweep(f, build_dir))
+    (problem,) = exc.value.problems
+    assert "grid point {'tether.l_u': 140000.0, 'tether.m': 500.0}: l_u must be in" in problem

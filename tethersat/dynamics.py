@@ -21,8 +21,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .frame import altitude_m, orbiter_offset, orbiter_velocity
-from .params import SystemParams
+from .frame import altitude_m, orbiter_offset, orbiter_velocity, per_distinct
+from .params import ParamBatch, SystemParams
 
 __all__ = [
     "Coefficients",
@@ -58,8 +58,16 @@ class Coefficients(NamedTuple):
     sin2_i: Num  # sin^2 i, for the latitude under the orbit
 
     @classmethod
-    def of(cls, p: SystemParams) -> Coefficients:
-        si, ci = math.sin(p.inclination_rad), math.cos(p.inclination_rad)
+    def of(cls, p: SystemParams | ParamBatch) -> Coefficients:
+        """Of one point (floats) or of a batch (arrays of shape (N,), each equal to its point's
+        to the bit)."""
+        i = p.inclination_rad
+        si: Num
+        ci: Num
+        if isinstance(i, np.ndarray):
+            si, ci = per_distinct(math.sin, i), per_distinct(math.cos, i)
+        else:
+            si, ci = math.sin(i), math.cos(i)
         return cls(
             p.Pi_l,
             p.Pi_s,
@@ -75,10 +83,9 @@ class Coefficients(NamedTuple):
         )
 
     @classmethod
-    def stack(cls, params: list[SystemParams]) -> Coefficients:
-        """Coefficients of a batch: each field an array of shape (N,)."""
-        rows = [cls.of(p) for p in params]
-        return cls._make(np.array(col, dtype=float) for col in zip(*rows))
+    def stack(cls, params) -> Coefficients:
+        """Coefficients of a batch (a ParamBatch or SystemParams): each field an array (N,)."""
+        return cls.of(params if isinstance(params, ParamBatch) else ParamBatch.of(params))
 
 
 def no_air(h):

@@ -31,6 +31,7 @@ class ParameterError(TetherSatError, ValueError):
         super().__init__(message)
         self.name, self.value, self.low, self.high = name, value, low, high
         self.low_open, self.unit, self.note = low_open, unit, note
+        self.index: int | None = None  # the failing point's position in a batch (ParamBatch)
 
     @classmethod
     def out_of_range(

@@ -22,8 +22,18 @@ _A2_MINUS_B2 = WGS84_A_M**2 - WGS84_B_M**2
 _AB = WGS84_A_M * WGS84_B_M
 
 
+def per_distinct(f, values: np.ndarray) -> np.ndarray:
+    """f (a function of one float) of every element, evaluated once per distinct value: a
+    batch's value equals its point's to the bit, whatever numpy's vector sin or pow would do."""
+    u, inv = np.unique(values, return_inverse=True)
+    return np.array([f(float(v)) for v in u], dtype=float)[inv].reshape(np.shape(values))
+
+
 def orbit_rate_rad_s(R0_m):
-    """omega = sqrt(mu / R0^3) [rad/s]; the paper's (1 - e^2)^3 factor is dropped (Sec. II)."""
+    """omega = sqrt(mu / R0^3) [rad/s]; the paper's (1 - e^2)^3 factor is dropped (Sec. II).
+    A float, or an array of radii (a batch)."""
+    if isinstance(R0_m, np.ndarray):
+        return per_distinct(orbit_rate_rad_s, R0_m)
     return math.sqrt(MU_EARTH_M3_S2 / R0_m**3)
 
 

@@ -270,8 +270,10 @@ def equilibrium_x(K, l_s, kind, ap, coef, x_out, ok):
     """x [-] of each point's static equilibrium by bisection on [l_s/2, l_s], as
     tethersat.stability.equilibria (the same halvings, 64 of them, to the last bit): y, z
     from Eqs. (18)-(19) at rest with Pi_s eps/l = 3. ``kind`` CLIPPED + the model for the
-    search; ``ok`` false where drag exceeds the gravity gradient (no equilibrium)."""
-    for p in range(K.shape[0]):
+    search; ``ok`` false where drag exceeds the gravity gradient (no equilibrium). Once the
+    bracket is two neighbouring floats the midpoint is one of them and nothing changes any more:
+    the search stops there, with the numpy path's result to the bit."""
+    for p in _prange(K.shape[0]):
         k = K[p]
         ls2 = l_s[p] * l_s[p]
         lo, hi = 0.5 * l_s[p], l_s[p]
@@ -286,6 +288,8 @@ def equilibrium_x(K, l_s, kind, ap, coef, x_out, ok):
                 ok[p] = neg
                 if not neg:
                     break
+            elif x == lo or x == hi:
+                break
             elif neg:
                 lo = x
             else:
@@ -296,7 +300,8 @@ def equilibrium_x(K, l_s, kind, ap, coef, x_out, ok):
 def load() -> bool:
     """Compile the kernel (or load it from numba's cache) once per process; True when the
     functions of this module are now the compiled ones."""
-    global _delta, _deriv, rk4_point, run_batch, equilibrium_x, _prange, _altitude, _loaded
+    global _delta, _deriv, rk4_point, run_batch, equilibrium_x, equilibrium_x_parallel
+    global _prange, _altitude, _loaded
     if not COMPILED:
         return False
     if not _loaded:
@@ -309,7 +314,11 @@ def load() -> bool:
         _altitude = inline(altitude_m)
         _prange = numba.prange
         _delta, _deriv, rk4_point = inline(_delta), inline(_deriv), jit(rk4_point)
-        equilibrium_x = jit(equilibrium_x)  # serial: a parallel launch costs more here
+        # serial for a few points (a parallel launch costs more), parallel for a map's many
+        equilibrium_x_parallel = numba.njit(
+            cache=True, nogil=True, parallel=True, error_model="numpy"
+        )(equilibrium_x)
+        equilibrium_x = jit(equilibrium_x)
         run_batch = numba.njit(cache=True, nogil=True, parallel=True, error_model="numpy")(
             run_batch
         )
@@ -317,6 +326,8 @@ def load() -> bool:
     return True
 
 
+equilibrium_x_parallel = equilibrium_x
+PARALLEL_POINTS = 1000  # points above which the equilibrium search runs on all cores
 _loaded = False
 
 

@@ -1,13 +1,15 @@
 """System parameters: one frozen dataclass, validated once, the paper's groups as properties.
 
 SI at the edges (the fields), the paper's dimensionless groups inside (the properties, Sec. II
-and the Nomenclature).
+and the Nomenclature). :class:`ParamBatch` holds many points as arrays (a stability map's
+40,000), validated at once by the same rules, with the same groups written once for both.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
@@ -21,63 +23,26 @@ def _default(name: str) -> float:
     return float(BY_NAME[name].default)
 
 
-@dataclass(frozen=True, slots=True)
-class SystemParams:
-    """The tethered system and its orbit [SI]; defaults are the paper's (Sec. II)."""
+class _Groups:
+    """The paper's groups of the fields, for one point (floats) or a batch (arrays) alike:
+    each formula written once (Sec. II, Nomenclature)."""
 
-    # defaults and bounds from the schema (tethersat/schema.py)
-    mass_kg: float = _default("mass_kg")  # subsatellite mass m [kg]
-    length_m: float = _default("length_m")  # unstretched tether length l_u [m]
-    ea_N: float = _default("ea_N")  # tether axial stiffness EA [N]
-    cds_m2: float = _default("cds_m2")  # C_D S of the subsatellite [m^2]
-    orbit_radius_m: float = _default("orbit_radius_m")  # reference orbit radius R0 [m]
-    earth_rate_rad_s: float = _default("earth_rate_rad_s")  # Earth rotation Omega [rad/s]
-    eccentricity: float = _default("eccentricity")  # orbit eccentricity e [-]
-    inclination_rad: float = _default("inclination_rad")  # orbit inclination i [rad]
-    aero: bool = bool(_default("aero"))  # aerodynamic drag on the subsatellite
+    __slots__ = ()
+    mass_kg: Any
+    length_m: Any
+    ea_N: Any
+    cds_m2: Any
+    orbit_radius_m: Any
+    earth_rate_rad_s: Any
+    eccentricity: Any
+    inclination_rad: Any
+    aero: Any
 
-    def __post_init__(self):
-        # numpy scalars pass the checks but make every later operation on them slow: keep floats
-        for name in SYSTEM_FIELDS[:-1]:  # the Real ones
-            value = getattr(self, name)
-            if isinstance(value, np.floating) or (isinstance(value, np.integer)):
-                object.__setattr__(self, name, float(value))
-        if isinstance(self.aero, np.bool_):
-            object.__setattr__(self, "aero", bool(self.aero))
-        for name in SYSTEM_FIELDS:  # the schema's bounds, by the schema's rule
-            BY_NAME[name].check(getattr(self, name))
-        if self.Pi_s <= 3.0:
-            # Pi_s eps / l = 3 at equilibrium (Eq. 1): a tether this soft stretches without bound.
-            ea_min = 3.0 * self.mass_kg * self.omega**2 * self.length_m
-            raise ParameterError.out_of_range(
-                "ea_N",
-                self.ea_N,
-                ea_min,
-                BY_NAME["ea_N"].max or math.inf,
-                low_open=True,
-                unit="N",
-                note="for this mass and tether length (Pi_s > 3)",
-            )
-        low, high = self.subsatellite_altitude_range_m
-        if low < MIN_ALTITUDE_M or high > MAX_ALTITUDE_M:
-            raise ParameterError.out_of_range(
-                "length_m",
-                self.length_m,
-                BY_NAME["length_m"].min or 0.0,
-                self.max_length_m,
-                low_open=BY_NAME["length_m"].min_open,
-                unit="m",
-                note=f"for this orbit and tether (the subsatellite would sit at {low / 1e3:.1f} "
-                f"to {high / 1e3:.1f} km; the atmosphere model holds in "
-                f"[{MIN_ALTITUDE_M / 1e3:g}, {MAX_ALTITUDE_M / 1e3:g}] km)",
-            )
-
-    # --- the paper's groups (Sec. II, Nomenclature) -------------------------------------------
     @property
     def omega(self) -> float:
         """Reference angular velocity omega = sqrt(mu/R0^3) [rad/s]; the paper's (1-e^2)^3
         factor is dropped (docs/model.md)."""
-        return orbit_rate_rad_s(self.orbit_radius_m)
+        return orbit_rate_rad_s(self.orbit_radius_m)  # float or array alike
 
     @property
     def Pi_l(self) -> float:
@@ -90,9 +55,8 @@ class SystemParams:
     @property
     def Pi_A(self) -> float:
         """rho_L C_D S l_u / (2 m) [-]; zero when aerodynamics is switched off."""
-        if not self.aero:
-            return 0.0
-        return RHO_SEA_LEVEL_KG_M3 * self.cds_m2 * self.length_m / (2.0 * self.mass_kg)
+        # times the flag (True/False, or a boolean array): the same rule for a point or a batch
+        return RHO_SEA_LEVEL_KG_M3 * self.cds_m2 * self.length_m / (2.0 * self.mass_kg) * self.aero
 
     @property
     def Pi_Omega(self) -> float:
@@ -129,6 +93,142 @@ class SystemParams:
         # l_u / (1 - k l_u) = drop_max  ->  l_u = drop_max / (1 + k drop_max)
         return drop_max / (1.0 + k * drop_max)
 
+    # --- the rules across fields (the schema bounds each field alone) ---------------------------
+    def _stiff_enough(self):
+        """Pi_s > 3: Pi_s eps / l = 3 at equilibrium (Eq. 1), a softer tether stretches without
+        bound."""
+        return self.Pi_s > 3.0
+
+    def _inside_atmosphere(self):
+        """The subsatellite stays within the atmosphere models' altitudes."""
+        low, high = self.subsatellite_altitude_range_m
+        return (low >= MIN_ALTITUDE_M) & (high <= MAX_ALTITUDE_M)
+
+
+@dataclass(frozen=True, slots=True)
+class SystemParams(_Groups):
+    """The tethered system and its orbit [SI]; defaults are the paper's (Sec. II)."""
+
+    # defaults and bounds from the schema (tethersat/schema.py)
+    mass_kg: float = _default("mass_kg")  # subsatellite mass m [kg]
+    length_m: float = _default("length_m")  # unstretched tether length l_u [m]
+    ea_N: float = _default("ea_N")  # tether axial stiffness EA [N]
+    cds_m2: float = _default("cds_m2")  # C_D S of the subsatellite [m^2]
+    orbit_radius_m: float = _default("orbit_radius_m")  # reference orbit radius R0 [m]
+    earth_rate_rad_s: float = _default("earth_rate_rad_s")  # Earth rotation Omega [rad/s]
+    eccentricity: float = _default("eccentricity")  # orbit eccentricity e [-]
+    inclination_rad: float = _default("inclination_rad")  # orbit inclination i [rad]
+    aero: bool = bool(_default("aero"))  # aerodynamic drag on the subsatellite
+
+    def __post_init__(self):
+        # numpy scalars pass the checks but make every later operation on them slow: keep floats
+        for name in SYSTEM_FIELDS[:-1]:  # the Real ones
+            value = getattr(self, name)
+            if isinstance(value, np.floating) or (isinstance(value, np.integer)):
+                object.__setattr__(self, name, float(value))
+        if isinstance(self.aero, np.bool_):
+            object.__setattr__(self, "aero", bool(self.aero))
+        for name in SYSTEM_FIELDS:  # the schema's bounds, by the schema's rule
+            BY_NAME[name].check(getattr(self, name))
+        if not self._stiff_enough():
+            ea_min = 3.0 * self.mass_kg * self.omega**2 * self.length_m
+            raise ParameterError.out_of_range(
+                "ea_N",
+                self.ea_N,
+                ea_min,
+                BY_NAME["ea_N"].max or math.inf,
+                low_open=True,
+                unit="N",
+                note="for this mass and tether length (Pi_s > 3)",
+            )
+        if not self._inside_atmosphere():
+            low, high = self.subsatellite_altitude_range_m
+            raise ParameterError.out_of_range(
+                "length_m",
+                self.length_m,
+                BY_NAME["length_m"].min or 0.0,
+                self.max_length_m,
+                low_open=BY_NAME["length_m"].min_open,
+                unit="m",
+                note=f"for this orbit and tether (the subsatellite would sit at {low / 1e3:.1f} "
+                f"to {high / 1e3:.1f} km; the atmosphere model holds in "
+                f"[{MIN_ALTITUDE_M / 1e3:g}, {MAX_ALTITUDE_M / 1e3:g}] km)",
+            )
+
     def with_(self, **changes) -> SystemParams:
         """A validated copy with some fields changed."""
         return replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class ParamBatch(_Groups):
+    """N parameter points as arrays of shape (N,) [SI]: the fields of :class:`SystemParams`, a
+    scalar standing for every point. Validated at once by the same rules: the first point that
+    breaks one raises SystemParams's own error, with ``index`` its position. The groups are
+    arrays. ``batch[j]`` is point j as a SystemParams. For grids of many points (a 200 x 200
+    stability map is 40,000, which as SystemParams would take seconds to validate)."""
+
+    mass_kg: Any = _default("mass_kg")
+    length_m: Any = _default("length_m")
+    ea_N: Any = _default("ea_N")
+    cds_m2: Any = _default("cds_m2")
+    orbit_radius_m: Any = _default("orbit_radius_m")
+    earth_rate_rad_s: Any = _default("earth_rate_rad_s")
+    eccentricity: Any = _default("eccentricity")
+    inclination_rad: Any = _default("inclination_rad")
+    aero: Any = bool(_default("aero"))
+    # the SystemParams the batch was made of (ParamBatch.of), returned by batch[j]
+    points: tuple | None = field(default=None, repr=False, compare=False)
+
+    def __post_init__(self):
+        raw = [np.asarray(getattr(self, f)) for f in SYSTEM_FIELDS]
+        for f, a in zip(SYSTEM_FIELDS, raw):
+            kinds = "b" if f == "aero" else "fiu"
+            if a.dtype.kind not in kinds or (f == "aero" and a.size == 0 and a.dtype != bool):
+                what = "true or false" if f == "aero" else "numbers"
+                raise ParameterError(f"{f} must be {what}, got an array of {a.dtype}", name=f)
+        cols = np.broadcast_arrays(*(a.astype(bool if a.dtype == bool else float) for a in raw))
+        for f, col in zip(SYSTEM_FIELDS, cols):
+            col = np.array(col, ndmin=1)  # own, contiguous, read-only
+            col.setflags(write=False)
+            object.__setattr__(self, f, col)
+        with np.errstate(all="ignore"):  # a point out of range gives NaN or inf here: refused
+            ok = np.ones(len(self), dtype=bool)
+            for f in SYSTEM_FIELDS[:-1]:
+                ok &= BY_NAME[f].within(getattr(self, f))
+            ok &= self._stiff_enough()
+            ok &= self._inside_atmosphere()
+        for j in np.flatnonzero(~ok):  # SystemParams says why, in its own words
+            try:
+                self._point(int(j))
+            except ParameterError as exc:
+                exc.index = int(j)
+                raise
+
+    @classmethod
+    def of(cls, ps) -> ParamBatch:
+        """The batch of these SystemParams (already valid: batch[j] is ps[j] itself)."""
+        ps = tuple(ps)
+        cols = {f: np.array([getattr(p, f) for p in ps], dtype=object) for f in SYSTEM_FIELDS}
+        return cls(
+            **{f: c.astype(bool if f == "aero" else float) for f, c in cols.items()}, points=ps
+        )
+
+    def __len__(self) -> int:
+        return len(self.mass_kg)
+
+    def __getitem__(self, j: int) -> SystemParams:
+        return self.points[j] if self.points is not None else self._point(j)
+
+    def __iter__(self):
+        return (self[j] for j in range(len(self)))
+
+    def _point(self, j: int) -> SystemParams:
+        kw: dict[str, Any] = {
+            f: (bool if f == "aero" else float)(getattr(self, f)[j]) for f in SYSTEM_FIELDS
+        }
+        return SystemParams(**kw)
+
+    def with_(self, **changes) -> ParamBatch:
+        """A validated copy with some fields changed (arrays or scalars)."""
+        return replace(self, points=None, **changes)

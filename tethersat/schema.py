@@ -14,6 +14,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from .constants import (
     PAPER_CDS_M2,
     PAPER_EA_N,
@@ -83,6 +85,14 @@ class Param:
             low_open=self.min_open,
             unit=(self.unit or "") if unit is None else unit,
         )
+
+    def within(self, values: np.ndarray) -> np.ndarray:
+        """:meth:`check`'s rule over an array of SI values (a Real parameter): True where the
+        value is finite and in range."""
+        lo = -math.inf if self.min is None else self.min
+        hi = math.inf if self.max is None else self.max
+        above = values > lo if self.min_open else values >= lo
+        return np.isfinite(values) & above & (values <= hi)
 
 
 def check_range(name: str, value, low: float, high: float, *, low_open=False, unit="") -> None:

@@ -16,7 +16,7 @@ from . import kernel
 from .dynamics import Coefficients, derivatives
 from .errors import SimulationError
 from .frame import altitude_m
-from .params import SystemParams
+from .params import ParamBatch, SystemParams
 
 
 @dataclass(frozen=True)
@@ -58,7 +58,7 @@ class Equilibria:
     l: np.ndarray
     delta: np.ndarray
     lambda_l: np.ndarray
-    params: list
+    params: ParamBatch
 
     def __len__(self):
         return len(self.params)
@@ -75,12 +75,14 @@ class Equilibria:
         )
 
 
-def equilibria(ps: list[SystemParams], atmosphere) -> Equilibria:
-    """Static equilibria of many parameter points at once, by bisection on x in
-    [l_s/2, l_s] (Eq. 1 at rest gives Pi_s eps/l = 3, so l = l_s and only x is unknown)."""
-    k = Coefficients.stack([p.with_(eccentricity=0.0) if p.eccentricity else p for p in ps])
-    l_s = np.array([p.stretched_length for p in ps])
-    aero = any(p.aero for p in ps)
+def equilibria(ps: list[SystemParams] | ParamBatch, atmosphere) -> Equilibria:
+    """Static equilibria of many parameter points (SystemParams, or a ParamBatch) at once, by
+    bisection on x in [l_s/2, l_s] (Eq. 1 at rest gives Pi_s eps/l = 3, so l = l_s and only x
+    is unknown)."""
+    batch = ps if isinstance(ps, ParamBatch) else ParamBatch.of(ps)
+    k = Coefficients.of(batch.with_(eccentricity=0.0) if batch.eccentricity.any() else batch)
+    l_s = np.asarray(batch.stretched_length)  # (the groups are typed as one point's)
+    aero = bool(batch.aero.any())
     lo_h, hi_h = (atmosphere.h_min_m, atmosphere.h_max_m) if aero else (0.0, 0.0)
 
     def search_delta(h):  # inside the search, probes may leave the table: hold its ends
@@ -104,7 +106,7 @@ def equilibria(ps: list[SystemParams], atmosphere) -> Equilibria:
         lo, hi = 0.5 * l_s, l_s.copy()
         bad = residual(lo) > 0.0
     if bad.any():
-        p = ps[int(np.flatnonzero(bad)[0])]
+        p = batch[int(np.flatnonzero(bad)[0])]
         raise SimulationError(
             f"no stationary equilibrium: drag exceeds the gravity gradient "
             f"for a {p.length_m / 1e3:g} km tether and a {p.mass_kg:g} kg subsatellite"
@@ -112,6 +114,8 @@ def equilibria(ps: list[SystemParams], atmosphere) -> Equilibria:
     if not compiled:
         for _ in range(64):  # 2^-64 of the bracket: to the last bit
             mid = 0.5 * (lo + hi)
+            if np.all((mid == lo) | (mid == hi)):  # every bracket two neighbouring floats
+                break
             neg = residual(mid) <= 0.0
             lo = np.where(neg, mid, lo)
             hi = np.where(neg, hi, mid)
@@ -123,7 +127,7 @@ def equilibria(ps: list[SystemParams], atmosphere) -> Equilibria:
     else:
         delta = lam = np.zeros_like(x)
     y, z = lateral(x, lambda hh: delta)
-    return Equilibria(x, y, z, l_s, delta, lam, list(ps))
+    return Equilibria(x, y, z, l_s, delta, lam, batch)
 
 
 def _compiled_x(k, l_s, atmosphere, aero):
@@ -131,7 +135,9 @@ def _compiled_x(k, l_s, atmosphere, aero):
     if kind in (kernel.TABLE, kernel.EXPONENTIAL):
         kind += kernel.CLIPPED
     x, ok = np.zeros(len(l_s)), np.zeros(len(l_s), dtype=np.bool_)
-    kernel.equilibrium_x(kernel.coefficients(k), np.ascontiguousarray(l_s), kind, ap, coef, x, ok)
+    many = len(l_s) > kernel.PARALLEL_POINTS
+    search = kernel.equilibrium_x_parallel if many else kernel.equilibrium_x
+    search(kernel.coefficients(k), np.ascontiguousarray(l_s), kind, ap, coef, x, ok)
     return x, ok
 
 
@@ -171,7 +177,13 @@ def state_matrix(eq: Equilibrium) -> np.ndarray:
         return np.array([v])
 
     batch = Equilibria(
-        one(eq.x), one(eq.y), one(eq.z), one(eq.l), one(eq.delta), one(eq.lambda_l), [eq.params]
+        one(eq.x),
+        one(eq.y),
+        one(eq.z),
+        one(eq.l),
+        one(eq.delta),
+        one(eq.lambda_l),
+        ParamBatch.of([eq.params]),
     )
     return state_matrices(batch)[0]
 
@@ -295,16 +307,13 @@ class LinearAnalyses:
         )
 
 
-def linear_analyses(ps: list[SystemParams], atmosphere) -> LinearAnalyses:
+def linear_analyses(ps: list[SystemParams] | ParamBatch, atmosphere) -> LinearAnalyses:
     """Equilibria, eigenvalues, modes and Routh discriminants of many circular equatorial
-    cases at once."""
-    ps0 = [
-        p.with_(eccentricity=0.0, inclination_rad=0.0)
-        if (p.eccentricity or p.inclination_rad)
-        else p
-        for p in ps
-    ]
-    eq = equilibria(ps0, atmosphere)
+    cases (SystemParams, or a ParamBatch) at once."""
+    batch = ps if isinstance(ps, ParamBatch) else ParamBatch.of(ps)
+    if batch.eccentricity.any() or batch.inclination_rad.any():
+        batch = batch.with_(eccentricity=0.0, inclination_rad=0.0)
+    eq = equilibria(batch, atmosphere)
     J = state_matrices(eq)
     coeffs = characteristic_polynomials(J)
     sig = np.linalg.eigvals(J)
@@ -318,7 +327,7 @@ def linear_analyses(ps: list[SystemParams], atmosphere) -> LinearAnalyses:
     lib = np.where(oscillatory, top[:, 0], nan)
     ela = np.where(oscillatory, top[:, 1], nan)
     return LinearAnalyses(
-        eq, J, coeffs, sig, lib, ela, routh_discriminant(coeffs.T), np.array([p.omega for p in ps])
+        eq, J, coeffs, sig, lib, ela, routh_discriminant(coeffs.T), np.asarray(batch.omega)
     )
 
 

@@ -36,7 +36,7 @@ import numpy as np
 from ..atmosphere import default_us76
 from ..errors import ParameterError, ScenarioError, SimulationError
 from ..limits import MAX_FMU_GRID_POINTS, MAX_GRID_POINTS
-from ..schema import BY_NAME, check_range
+from ..schema import BY_NAME, SYSTEM_FIELDS, check_range
 from ..scratch import scratch
 from .master import System, variables
 from .scenario import Scenario, ensure_built, from_data, read_toml, tether_params
@@ -263,30 +263,31 @@ def _direct_fields(sweep: Sweep) -> dict[str, str] | None:
 
 
 def _params_of(sweep: Sweep, points):
-    """(SystemParams, dy0) of every grid point."""
+    """(the parameters of every grid point, a ParamBatch or a list of SystemParams; the set of
+    their dy0 [m])."""
     from ..errors import TetherSatError
+    from ..params import ParamBatch
 
     direct = _direct_fields(sweep)
-    if direct is not None:  # the fast path: 40,000 points in ~0.5 s instead of ~3 s
+    if direct is not None:  # the fast path: one validated batch, 40,000 points in ~10 ms
         base, dy0 = tether_params(sweep.scenario)
         by_field = {f: k.partition(".")[2] for k, f in direct.items()}
-        fast = []
-        for pt in points:
-            try:
-                fast.append((base.with_(**{f: pt[k] for k, f in direct.items()}), dy0))
-            except ParameterError as exc:  # in the FMU variable's terms, as the general path
-                named = exc.renamed(by_field[exc.name]) if exc.name in by_field else exc
-                raise ScenarioError([f"{sweep.path}: grid point {pt}: {named}"]) from exc
-            except TetherSatError as exc:
-                raise ScenarioError([f"{sweep.path}: grid point {pt}: {exc}"]) from exc
-        return fast
+        fields_ = {f: getattr(base, f) for f in SYSTEM_FIELDS}
+        for key, f in direct.items():
+            fields_[f] = np.array([pt[key] for pt in points], dtype=float)
+        try:
+            return ParamBatch(**fields_), {dy0}
+        except ParameterError as exc:  # in the FMU variable's terms, as the general path
+            named = exc.renamed(by_field[exc.name]) if exc.name in by_field else exc
+            pt = points[exc.index] if exc.index is not None else "?"
+            raise ScenarioError([f"{sweep.path}: grid point {pt}: {named}"]) from exc
     out = []
     for pt in points:
         try:
             out.append(tether_params(sweep.scenario_at(pt)))
         except TetherSatError as exc:
             raise ScenarioError([f"{sweep.path}: grid point {pt}: {exc}"]) from exc
-    return out
+    return [p for p, _ in out], {d for _, d in out}
 
 
 DASK_CHUNK_POINTS = 250  # points per Dask task in batched mode (one compiled pass each)
@@ -341,12 +342,10 @@ def run_batched(
     all cores, or in chunks over a Dask cluster (``client``, ``scheduler`` or a LocalCluster
     of ``workers``)."""
     points = sweep.points()
-    pd = _params_of(sweep, points)
-    ps = [p for p, _ in pd]
-    dy0 = {d for _, d in pd}
-    if len(dy0) != 1:
+    ps, dy0s = _params_of(sweep, points)
+    if len(dy0s) != 1:
         raise ScenarioError([f"{sweep.path}: batched mode needs one dy0 for all points"])
-    dy0 = dy0.pop()
+    dy0 = dy0s.pop()
     sc = sweep.scenario
     step = BY_NAME["internal_step_s"]
     internal = float(sc.component(sc.tether).parameters.get(step.fmu["TetherSat"][0], step.default))
@@ -354,6 +353,7 @@ def run_batched(
     if {"delta_z_m", "delta_y_ratio"} & set(sweep.metrics):
         from .run import scenario_atmosphere
 
+        ps = list(ps)  # the simulations take SystemParams
         if scenario_atmosphere(sc, ps[0]) is not default_us76():
             raise ScenarioError(
                 [
@@ -381,7 +381,21 @@ def run_batched(
         out["_trajectory_steps"] = steps
     if set(LINEAR_METRICS) & set(sweep.metrics):
         out.update(_linear_metrics(sweep, points, ps))
-    return [dict(pt, **{m: float(out[m][j]) for m in sweep.metrics}) for j, pt in enumerate(points)]
+    columns = [np.asarray(out[m], dtype=float).tolist() for m in sweep.metrics]
+    for pt, row in zip(points, zip(*columns)):  # the records: each point with its metrics
+        pt.update(zip(sweep.metrics, row))
+    return points
+
+
+def _subset(ps, idx: list[int]):
+    """These points of a ParamBatch (as a batch) or of a list."""
+    from ..params import ParamBatch
+
+    if isinstance(ps, ParamBatch):
+        if len(idx) == len(ps):
+            return ps
+        return ps.with_(**{f: getattr(ps, f)[idx] for f in SYSTEM_FIELDS})
+    return [ps[j] for j in idx]
 
 
 def _linear_metrics(sweep: Sweep, points, ps) -> dict:
@@ -391,15 +405,18 @@ def _linear_metrics(sweep: Sweep, points, ps) -> dict:
     from .run import scenario_atmosphere
 
     groups: dict[str, list[int]] = {}
-    for j, pt in enumerate(points):
-        groups.setdefault(str(pt.get("case", "")), []).append(j)
+    if sweep.cases:
+        for j, pt in enumerate(points):
+            groups.setdefault(str(pt["case"]), []).append(j)
+    else:
+        groups[""] = list(range(len(points)))
     n = len(points)
     out = {m: np.full(n, np.nan) for m in LINEAR_METRICS}
     for idx in groups.values():
         pt = points[idx[0]]
         atm = scenario_atmosphere(sweep.scenario_at(pt), ps[idx[0]])
         if {"routh_discriminant", "growth_rate_1_s"} & set(sweep.metrics):
-            la = linear_analyses([ps[j] for j in idx], atm)
+            la = linear_analyses(_subset(ps, idx), atm)
             out["routh_discriminant"][idx] = la.routh
             out["growth_rate_1_s"][idx] = la.growth_rate_1_s
         if "critical_length_m" in sweep.metrics:
@@ -531,7 +548,7 @@ def run_fmu(
         raise ScenarioError(errors)
     lin = [m for m in sweep.metrics if m in LINEAR_METRICS]
     if lin:
-        vals = _linear_metrics(sweep, points, [p for p, _ in _params_of(sweep, points)])
+        vals = _linear_metrics(sweep, points, _params_of(sweep, points)[0])
         for j, r in enumerate(results):
             r.update({m: float(vals[m][j]) for m in lin})
     return [dict(pt, **{m: r[m] for m in sweep.metrics}) for pt, r in zip(points, results)]
