@@ -60,7 +60,7 @@ def main():
                 ],
                 [],
             )
-            t_fmu = best(3, lambda alone=alone: Master(alone, 10.0, record=rec).run(STOP))
+            t_fmu = best(5, lambda alone=alone: Master(alone, 10.0, record=rec).run(STOP))
 
             coupled = System(
                 [
@@ -80,7 +80,7 @@ def main():
                     Connection("atm", "drho_dh", "tether", "drho_dh"),
                 ],
             )
-            t_cpl = best(3, lambda coupled=coupled: Master(coupled, 10.0, record=rec).run(STOP))
+            t_cpl = best(5, lambda coupled=coupled: Master(coupled, 10.0, record=rec).run(STOP))
             steps = math.ceil(STOP / 10.0)
             print(
                 f"{h:11.1f} s {t_in:10.3f} {t_fmu:10.3f} {t_fmu / t_in:6.2f} {t_cpl:8.3f} "

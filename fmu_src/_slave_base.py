@@ -16,6 +16,7 @@ not only the registered variables that pythonfmu saves by default.
 import ctypes
 import json
 import math
+from array import array
 from collections.abc import Callable
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
@@ -53,6 +54,14 @@ def _thread_dict() -> dict:
 STATE_FORMAT = "tethersat-fmu-state/1"
 
 
+# The key under which the slave hands the front (mirror, do_step, set_real) at instantiation:
+# the mirror is an array of doubles, [0] non-zero when current, [1 + vr] the Real output with
+# value reference vr (see SlaveBase._publish); the front answers fmi2GetReal of outputs from it
+# and calls do_step and set_real itself, skipping pythonfmu's ~3.5 us per call
+# (docs/fmi-notes.md). set_real is pythonfmu's own (Fmi2Slave.set_real).
+FAST_KEY = "tethersat.fmu.fast"
+
+
 def report(status: int, message: str) -> None:
     """Tell the C front that the current FMI call failed (fmi2Error or fmi2Discard) and why."""
     _thread_dict()[REPORT_KEY] = (int(status), str(message))
@@ -86,6 +95,16 @@ class SlaveBase(Fmi2Slave):
                     setter=self._setter(var),
                 )
             )
+        # The Real outputs by value reference (pythonfmu numbers the variables as registered),
+        # mirrored for the front, which answers fmi2GetReal from here without entering Python.
+        refs = {v.name: v.value_reference for v in self.vars.values()}
+        self._mirrored = [
+            (1 + refs[v.name], v.name)
+            for v in self.model.spec
+            if v.causality == "output" and v.type == "Real"
+        ]
+        self._mirror = array("d", bytes(8 * (1 + max(refs.values(), default=0) + 1)))
+        _thread_dict()[FAST_KEY] = (self._mirror, self.do_step, self.set_real)
 
     def _getter(self, var):
         name = var.name
@@ -105,6 +124,8 @@ class SlaveBase(Fmi2Slave):
                 self.refresh()
             except Exception as exc:  # never into pythonfmu
                 _internal(f"fmi2GetReal({name})", exc)
+            if not self._mirror[0]:
+                self._publish()
             value = self.model.values[name]
             return value if isinstance(value, float) else math.nan
 
@@ -126,6 +147,15 @@ class SlaveBase(Fmi2Slave):
 
         return set_
 
+    def _publish(self):
+        """The outputs into the mirror, marked current (the front marks it stale before it
+        forwards any call)."""
+        m, values = self._mirror, self.model.values
+        for j, name in self._mirrored:
+            x = values[name]
+            m[j] = x if type(x) is float else math.nan
+        m[0] = 1.0
+
     def on_set(self, name):
         """Hook: a variable was set by the host."""
 
@@ -140,6 +170,7 @@ class SlaveBase(Fmi2Slave):
         try:
             self.model.initialize(self.start_time)
             self.initialized = True
+            self._publish()
         except TetherSatError as exc:
             self.model.ready = False
             report(ERROR, f"fmi2ExitInitializationMode: {exc}")
@@ -152,6 +183,7 @@ class SlaveBase(Fmi2Slave):
         # returns the status reported
         try:
             self.model.step(float(current_time), float(step_size))
+            self._publish()
         except ParameterError as exc:  # a request the model refuses
             report(ERROR, f"fmi2DoStep from t = {current_time!r} s: {exc}")
         except TetherSatError as exc:  # the physics cannot go on from here

@@ -466,3 +466,68 @@ def test_the_atmosphere_fmu_reloaded_from_another_folder_still_finds_its_us76_ta
     sl = Slave(fmus["Atmosphere"])
     sl.init(altitude=120e3)
     assert sl.real("rho")[0] == pytest.approx(2.222e-8, rel=0.01)
+
+
+def _the_slave(instance_name: str):
+    """The Python slave object behind the instance of this name (fmpy loads it into this
+    process)."""
+    import gc
+
+    (slave,) = [
+        o
+        for o in gc.get_objects()
+        if type(o).__name__ in SPECS and getattr(o, "instance_name", None) == instance_name
+    ]
+    return slave
+
+
+def test_outputs_come_from_the_mirror_and_it_is_never_stale(fmus):
+    sl = Slave(fmus["TetherSat"], "mirror")
+    slave = _the_slave("mirror")
+    reads = []
+    refresh = slave.refresh
+    slave.refresh = lambda: (reads.append(1), refresh())[1]
+    sl.s.setupExperiment(startTime=0.0)
+    sl.s.enterInitializationMode()
+    sl.inst.set("l_u", 80e3, 0.0)
+    a = sl.real("x")
+    sl.inst.set("l_u", 90e3, 0.0)  # initialization mode: the outputs follow the parameters
+    b = sl.real("x")
+    assert b[0] == pytest.approx(a[0] * 9 / 8, rel=1e-3)
+    sl.s.exitInitializationMode()
+    run_steps(sl, 0.0, 3)
+    state, saved = sl.s.getFMUstate(), sl.real("pitch", "tension")
+    n = len(reads)
+    after = run_steps(sl, 30.0, 2)
+    assert len(reads) == n  # after a step the front answers from the mirror, Python untouched
+    sl.inst.set("e", 1e-3, 50.0)  # a direct-feedthrough input: the outputs move at once
+    moved = sl.real("pitch", "tension")
+    assert len(reads) > n and moved[0] != after[-1][0]
+    sl.s.setFMUstate(state)  # the restored outputs, not the mirror's last ones
+    assert sl.real("pitch", "tension") == saved
+    sl.s.reset()  # pythonfmu makes the slave anew: the front takes the new one's mirror
+    sl.init(l_u=80e3)
+    fresh = Slave(fmus["TetherSat"], "fresh")
+    fresh.init(l_u=80e3)
+    assert run_steps(sl, 0.0, 5) == run_steps(fresh, 0.0, 5)
+
+
+def test_a_set_that_changes_nothing_does_not_reach_the_slave(fmus):
+    sl = Slave(fmus["TetherSat"], "sets")
+    slave = _the_slave("sets")
+    seen = []
+    on_set = slave.on_set
+    slave.on_set = lambda name: (seen.append(name), on_set(name))[1]
+    sl.init(l_u=80e3, external_atmosphere=True)
+    state = sl.s.getFMUstate()
+    seen.clear()
+    sl.inst.set_many(["e", "rho"], [1e-4, 1e-10], 0.0)
+    sl.inst.set_many(["e", "rho"], [1e-4, 2e-10], 0.0)  # e as it is: only rho goes on
+    sl.inst.set_many(["e", "rho"], [1e-4, 2e-10], 0.0)  # nothing changes: nothing goes on
+    assert seen == ["e", "rho", "rho"]
+    sl.s.setFMUstate(state)  # the state's values: what was set last is not known any more
+    sl.inst.set("e", 1e-4, 0.0)
+    assert seen[-1] == "e"
+    # one variable twice in a call: every value goes on, in order, the last one holds
+    sl.s.setReal([sl.vr("rho"), sl.vr("rho")], [3e-10, 2e-10])
+    assert seen[-2:] == ["rho", "rho"] and slave.model.values["rho"] == 2e-10

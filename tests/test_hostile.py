@@ -288,7 +288,7 @@ def test_sigterm_leaves_no_scratch_folder_and_marks_the_run_incomplete(tmp_path,
     )
     # wait until the master has unpacked the FMUs into its scratch folder, then terminate
     for _ in range(600):
-        if any(tmp.glob("tethersat_cosim_*/fmu0")):
+        if any(tmp.glob("tethersat_fmus_*/*")):
             break
         p.poll()
         assert p.returncode is None, p.stderr.read()

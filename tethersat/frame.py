@@ -44,15 +44,24 @@ def state_scales_si(l_u_m: float, omega_rad_s: float) -> tuple[float, ...]:
     return (L, L, L, vL, vL, vL)
 
 
+def _cos_sin(t):
+    """cos t, sin t of a float (math: numpy's scalar call costs ~1 us) or of an array."""
+    if isinstance(t, float):
+        return math.cos(t), math.sin(t)
+    return np.cos(t), np.sin(t)
+
+
 def orbiter_offset(e, Pi_l, t):
     """Orbiter position on its relative ellipse, first order in e [-]: Eq. (4), perigee at
     t = 0: x_B = e Pi_l cos t, y_B = -2 e Pi_l sin t."""
-    return e * Pi_l * np.cos(t), -2.0 * e * Pi_l * np.sin(t)
+    c, s = _cos_sin(t)
+    return e * Pi_l * c, -2.0 * e * Pi_l * s
 
 
 def orbiter_velocity(e, Pi_l, t):
     """d/dt of Eq. (4) [-]."""
-    return -e * Pi_l * np.sin(t), -2.0 * e * Pi_l * np.cos(t)
+    c, s = _cos_sin(t)
+    return -e * Pi_l * s, -2.0 * e * Pi_l * c
 
 
 def earth_radius_m(sin2_phi):
@@ -86,7 +95,9 @@ def geodetic_from_ecef(x_m, y_m, z_m) -> tuple[float, float, float]:
     lat = math.atan2(z_m, p * (1.0 - e2))
     for _ in range(5):
         n, h = curvature_and_height(lat)
-        lat = math.atan2(z_m, p * (1.0 - e2 * n / (n + h)))
+        lat, last = math.atan2(z_m, p * (1.0 - e2 * n / (n + h))), lat
+        if lat == last:  # a fixed point: further rounds give it again, to the bit
+            break
     return lat, lon, curvature_and_height(lat)[1]
 
 

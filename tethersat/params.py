@@ -119,6 +119,8 @@ class SystemParams(_Groups):
     eccentricity: float = _default("eccentricity")  # orbit eccentricity e [-]
     inclination_rad: float = _default("inclination_rad")  # orbit inclination i [rad]
     aero: bool = bool(_default("aero"))  # aerodynamic drag on the subsatellite
+    # omega, computed once: the FMU's every step needs it three times (0.5 us each)
+    _omega: float = field(init=False, repr=False, compare=False, default=0.0)
 
     def __post_init__(self):
         # numpy scalars pass the checks but make every later operation on them slow: keep floats
@@ -130,6 +132,7 @@ class SystemParams(_Groups):
             object.__setattr__(self, "aero", bool(self.aero))
         for name in SYSTEM_FIELDS:  # the schema's bounds, by the schema's rule
             BY_NAME[name].check(getattr(self, name))
+        object.__setattr__(self, "_omega", _Groups.omega.fget(self))  # type: ignore[attr-defined]
         if not self._stiff_enough():
             ea_min = 3.0 * self.mass_kg * self.omega**2 * self.length_m
             raise ParameterError.out_of_range(
@@ -154,6 +157,10 @@ class SystemParams(_Groups):
                 f"to {high / 1e3:.1f} km; the atmosphere model holds in "
                 f"[{MIN_ALTITUDE_M / 1e3:g}, {MAX_ALTITUDE_M / 1e3:g}] km)",
             )
+
+    @property
+    def omega(self) -> float:
+        return self._omega
 
     def with_(self, **changes) -> SystemParams:
         """A validated copy with some fields changed."""

@@ -116,26 +116,27 @@ def outputs(p: SystemParams, t, state, orbiter=None) -> dict:
     sequence of six floats (the FMU's path, plain math), or an array t with states of shape
     (..., 6). The same float-or-array rule as the kernel's (``dynamics.Num``). ``orbiter``:
     (x_B, y_B, u) [-, -, rad] from outside instead of Eq. (4) (``dynamics.driven``)."""
-    ops = SCALAR if isinstance(t, float) else ARRAY
-    if ops is ARRAY:
+    scalar = isinstance(t, float)
+    # the functions as locals: the FMU computes these at every communication step
+    sin, cos, sqrt, atan2, asin, pos, unit = SCALAR if scalar else ARRAY
+    if scalar:
+        x, y, z, u, v, w = state
+    else:
         s = np.asarray(state, dtype=float)
         x, y, z, u, v, w = (s[..., j] for j in range(6))
-    else:
-        x, y, z, u, v, w = state
     if orbiter is None:
-        eP = p.eccentricity * p.Pi_l
-        dx = x - eP * ops.cos(t)  # Eq. (4)
-        dy = y + 2.0 * eP * ops.sin(t)
-        sin_u = ops.sin(t)
+        eP, sin_u = p.eccentricity * p.Pi_l, sin(t)
+        dx = x - eP * cos(t)  # Eq. (4)
+        dy = y + 2.0 * eP * sin_u
     else:
-        dx, dy, sin_u = x - orbiter[0], y - orbiter[1], ops.sin(orbiter[2])
-    l = ops.sqrt(dx * dx + dy * dy + z * z)
+        dx, dy, sin_u = x - orbiter[0], y - orbiter[1], sin(orbiter[2])
+    l = sqrt(dx * dx + dy * dy + z * z)
     sin_phi = math.sin(p.inclination_rad) * sin_u
     L, _, _, vL, _, _ = state_scales_si(p.length_m, p.omega)
     return {
-        "pitch_rad": ops.atan2(dy, dx),  # docs/model.md: seen from the orbiter
-        "roll_rad": ops.asin(ops.unit(z / l)),
-        "tension_N": p.ea_N * ops.pos(l - 1.0),
+        "pitch_rad": atan2(dy, dx),  # docs/model.md: seen from the orbiter
+        "roll_rad": asin(unit(z / l)),
+        "tension_N": p.ea_N * pos(l - 1.0),
         "x_m": x * L,
         "y_m": y * L,
         "z_m": z * L,
@@ -143,7 +144,7 @@ def outputs(p: SystemParams, t, state, orbiter=None) -> dict:
         "v_m_s": v * vL,
         "w_m_s": w * vL,
         "altitude_m": altitude_m(p.orbit_radius_m, x, L, sin_phi * sin_phi),
-        "latitude_rad": ops.asin(sin_phi),
+        "latitude_rad": asin(sin_phi),
     }
 
 

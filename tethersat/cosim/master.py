@@ -16,7 +16,9 @@ bindings and accumulates time (docs/fmi-notes.md). This master:
 
 from __future__ import annotations
 
+import itertools
 import math
+import shutil
 from ctypes import byref
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,7 +28,7 @@ import numpy as np
 from ..errors import FMUError, ScenarioError
 from ..limits import KEEP_SAMPLES
 from ..record import Recorder
-from ..scratch import scratch
+from ..scratch import process_scratch
 from .archive import archive_problem
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
@@ -286,15 +288,20 @@ class _Instance:
     def set(self, name, value, t):
         self.set_many([name], [value], t)
 
-    # The hot path: preallocated value-reference and value buffers, the FMU's own C functions
-    # (fmpy's wrappers cost ~10 us a call in Python), the status checked as fmpy does.
+    # The hot path: the FMU's own C functions (fmpy's wrappers cost ~10 us a call in Python),
+    # called with arguments that are ctypes objects already, made once (ctypes converting a
+    # buffer through a POINTER argtype costs ~1 us a call), the status checked as fmpy does.
     def bind(self):
-        from ctypes import c_double, c_int, c_uint
+        """The hot path's functions and arguments; after fmi2Instantiate (the component)."""
+        from ctypes import c_double, c_int, c_size_t, c_uint, c_void_p
 
-        self._c_uint, self._c_double = c_uint, c_double
-        self._get = self.slave.dll.fmi2GetReal
-        self._set = self.slave.dll.fmi2SetReal
-        self._step = self.slave.dll.fmi2DoStep
+        self._c_uint, self._c_double, self._c_size_t = c_uint, c_double, c_size_t
+        dll = self.slave.dll
+        # private function objects (dll[name] makes a new one): fmpy's keep their argtypes
+        self._get, self._set, self._step = dll["fmi2GetReal"], dll["fmi2SetReal"], dll["fmi2DoStep"]
+        for fn in (self._get, self._set, self._step):
+            fn.restype = c_int
+        self._component = c_void_p(self.slave.component)
         self._true = c_int(1)
 
     def real_port(self, names):
@@ -303,7 +310,7 @@ class _Instance:
             names,
             (self._c_uint * n)(*[self.vars[x].valueReference for x in names]),
             (self._c_double * n)(),
-            n,
+            self._c_size_t(n),
         )
 
     def _status(self, what, t, status):
@@ -313,17 +320,24 @@ class _Instance:
             self.call(what, t, _raise, FMICallException(what, status))
 
     def read(self, port, t):
-        names, vr, val, n = port
-        self._status("fmi2GetReal", t, self._get(self.slave.component, vr, n, val))
+        _, vr, val, n = port
+        status = self._get(self._component, vr, n, val)
+        if status > 1:
+            self._status("fmi2GetReal", t, status)
         return val[:]
 
     def write(self, port, values, t):
-        names, vr, val, n = port
+        _, vr, val, n = port
         val[:] = values
-        self._status("fmi2SetReal", t, self._set(self.slave.component, vr, n, val))
+        status = self._set(self._component, vr, n, val)
+        if status > 1:
+            self._status("fmi2SetReal", t, status)
 
     def do_step(self, t, h):
-        self._status("fmi2DoStep", t, self._step(self.slave.component, t, h, self._true))
+        c_double = self._c_double
+        status = self._step(self._component, c_double(t), c_double(h), self._true)
+        if status > 1:
+            self._status("fmi2DoStep", t, status)
 
     def feedthrough(self, output: str, input_: str) -> bool:
         """Does ``output`` depend directly on ``input_``? (no information: assume yes)"""
@@ -333,6 +347,32 @@ class _Instance:
                     return True
                 return any(d.name == input_ for d in u.dependencies)
         return True
+
+
+_UNZIPPED: dict[tuple, str] = {}  # (file, mtime, size) -> its extraction, for this process
+MAX_UNZIPPED = 16  # extractions kept (an FMU-mode sweep worker gets a new file per task)
+_serial = itertools.count()
+
+
+def unzipped(fmu: Path) -> str:
+    """The folder the FMU file is extracted to, once per process and version of the file
+    (extracting costs ~15 ms a run); its archive checked first (tethersat.cosim.archive)."""
+    from fmpy import extract
+
+    path = Path(fmu).resolve()
+    st = path.stat()
+    key = (str(path), st.st_mtime_ns, st.st_size)
+    folder = _UNZIPPED.get(key)
+    if folder is not None and Path(folder).is_dir():
+        return folder
+    bad = archive_problem(path)
+    if bad:
+        raise FMUError(bad)
+    if len(_UNZIPPED) >= MAX_UNZIPPED:  # the oldest goes
+        shutil.rmtree(_UNZIPPED.pop(next(iter(_UNZIPPED))), ignore_errors=True)
+    target = process_scratch("fmus") / f"{path.stem}_{next(_serial)}"
+    _UNZIPPED[key] = folder = extract(str(path), unzipdir=str(target))
+    return folder
 
 
 def exchange_stages(system: System, instances: dict) -> list[list[Connection]]:
@@ -469,17 +509,16 @@ class Master:
         rec = Recorder(1 + len(order_rec), sink, keep)
         error = None
         insts: dict[str, _Instance] = {}
-        with scratch("cosim") as tmp:
-            try:
-                self._load(insts, tmp, log)
-                self._initialize(insts, start_s, stop_s)
-                rec.add([start_s, *self._sample(insts, start_s)])
-                self._steps(insts, start_s, stop_s, rec, progress)
-            except FMUError as exc:
-                error = str(exc)
-            finally:
-                self._release(insts)
-                rec.flush()
+        try:
+            self._load(insts, log)
+            self._initialize(insts, start_s, stop_s)
+            rec.add([start_s, *self._sample(insts, start_s)])
+            self._steps(insts, start_s, stop_s, rec, progress)
+        except FMUError as exc:
+            error = str(exc)
+        finally:
+            self._release(insts)
+            rec.flush()
         table = rec.rows()
         data = {r: table[:, 1 + order_rec.index(r)] for r in self.record}
         return Result(table[:, 0], data, error, log, rec.count)
@@ -488,21 +527,14 @@ class Master:
         """The recorded variables in the order of the rows given to a sink (after time)."""
         return [f"{i}.{v}" for i, vs in self._record_groups() for v in vs]
 
-    def _load(self, insts: dict, tmp: Path, log: list) -> None:
-        """Each FMU file extracted once; one instance object per component."""
-        from fmpy import extract
-
-        unzipped: dict[str, str] = {}
+    def _load(self, insts: dict, log: list) -> None:
+        """One instance object per component, of its FMU extracted once per process."""
         for c in self.system.components:
-            key = str(Path(c.fmu).resolve())
-            if key not in unzipped:
-                bad = archive_problem(Path(c.fmu))
-                if bad:
-                    raise FMUError(f"{c.name}: {bad}")
-                unzipped[key] = extract(str(c.fmu), unzipdir=str(tmp / f"fmu{len(unzipped)}"))
-        for c in self.system.components:
-            insts[c.name] = _Instance(c, unzipped[str(Path(c.fmu).resolve())], log)
-            insts[c.name].bind()
+            try:
+                folder = unzipped(c.fmu)
+            except FMUError as exc:
+                raise FMUError(f"{c.name}: {exc}") from None
+            insts[c.name] = _Instance(c, folder, log)
 
     def _initialize(self, insts: dict, start_s: float, stop_s: float) -> None:
         """Instantiate, set the parameters in initialization mode, propagate the connected
@@ -513,6 +545,7 @@ class Master:
             inst = insts[c.name]
             inst.call("fmi2Instantiate", t, inst.slave.instantiate, False, inst.callbacks, True)
             inst.alive = True
+            inst.bind()
             inst.call("fmi2SetupExperiment", t, inst.slave.setupExperiment, None, start_s, stop_s)
             inst.call("fmi2EnterInitializationMode", t, inst.slave.enterInitializationMode)
             for name, value in c.parameters.items():
@@ -538,16 +571,18 @@ class Master:
             for name in order
         }
         sample = [(insts[i], insts[i].real_port(v)) for i, v in self._record_groups()]
-        steppers = [insts[name] for name in order]
         jacobi = self.algorithm == "jacobi"
+        # (the exchange into it just before it steps, or None; the instance), in stepping order
+        steppers = [(None if jacobi or not into[x].cons else into[x], insts[x]) for x in order]
+        step_s = self.step_s
         for k in range(n):
-            t = start_s + k * self.step_s
-            h = min(self.step_s, stop_s - t)
+            t = start_s + k * step_s
+            h = min(step_s, stop_s - t)
             if jacobi:
                 jacobi_plan.run(insts, t)
-            for name, inst in zip(order, steppers):
-                if not jacobi:
-                    into[name].run(insts, t)
+            for plan, inst in steppers:
+                if plan is not None:
+                    plan.run(insts, t)
                 inst.do_step(t, h)
             t_next = t + h
             if (k + 1) % self.output_every == 0 or k == n - 1:

@@ -18,6 +18,15 @@
  *     holding the GIL across the call, and reads the failure that the Python slave reports
  *     through the thread state's dict ("tethersat.fmu.report"): the slave never raises, so
  *     pythonfmu never sees a Python exception, and the front returns fmi2Error or fmi2Discard;
+ *   - keeps the hot calls short (pythonfmu 0.7.0 spends ~3.5 us on every call it forwards,
+ *     docs/fmi-notes.md): at instantiation the slave hands the front ("tethersat.fmu.fast" in
+ *     the same dict) a mirror of its Real outputs, a buffer of doubles ([0] non-zero when
+ *     current, [1 + vr] output vr) that it rewrites after each step and the front marks stale
+ *     before any call it forwards, its do_step and its set_real; the front answers
+ *     fmi2GetReal of outputs from the mirror without entering Python, calls do_step and
+ *     set_real itself (pythonfmu's fmi2DoStep and fmi2SetReal only call them too, and flush a
+ *     log queue our slaves do not use), and does not pass on the values of an fmi2SetReal
+ *     that a variable already has (a co-simulation master sets constant inputs every step);
  *   - makes the binary loadable in any host: it links libpython, promotes it to the global
  *     symbol scope (numpy's extensions need that) and, in a host that is not Python, starts the
  *     interpreter itself so that pythonfmu never finalizes it (scipy does not survive an
@@ -163,6 +172,13 @@ typedef struct Instance {
     int broken;            /* pythonfmu answered fmi2Fatal: never call it again */
     Mode mode;
     double start, time;
+    Py_buffer view;        /* the slave's mirror of its Real outputs, when it gave one */
+    double *mirror;        /* view.buf: [0] != 0 when current, [1 + vr] output vr */
+    size_t nmirror;
+    PyObject *do_step;     /* the slave's do_step(t, h), when it gave one (a reference) */
+    PyObject *set_real;    /* and its set_real(vrs, values), the same as pythonfmu's */
+    double last[TS_NVARS]; /* the value each Real variable was last set to (by TS_VARS index) */
+    unsigned char known[TS_NVARS];
 } Instance;
 
 typedef struct State {
@@ -268,6 +284,46 @@ static void clear_report(void) {
     PyErr_Clear();
 }
 
+static const char FAST_KEY[] = "tethersat.fmu.fast";
+static PyObject *fast_key;
+
+static void drop_fast(Instance *in) {
+    if (in->mirror) PyBuffer_Release(&in->view);
+    in->mirror = NULL;
+    in->nmirror = 0;
+    Py_CLEAR(in->do_step);
+    Py_CLEAR(in->set_real);
+}
+
+/* What the slave left in the dict during the call, (mirror, do_step, set_real): at
+ * instantiation, or when fmi2Reset made pythonfmu create the slave anew. Take it, letting go of
+ * the previous one; what is not a buffer of doubles and two callables is ignored (then every
+ * call is forwarded). */
+static void take_fast(Instance *in) {
+    PyObject *d = PyThreadState_GetDict();
+    if (!fast_key) fast_key = PyUnicode_InternFromString(FAST_KEY);
+    PyObject *f = (d && fast_key) ? PyDict_GetItem(d, fast_key) : NULL; /* borrowed */
+    if (!f) return;
+    drop_fast(in);
+    if (PyTuple_Check(f) && PyTuple_Size(f) == 3 && PyCallable_Check(PyTuple_GetItem(f, 1))
+        && PyCallable_Check(PyTuple_GetItem(f, 2))
+        && PyObject_GetBuffer(PyTuple_GetItem(f, 0), &in->view,
+                              PyBUF_WRITABLE | PyBUF_FORMAT | PyBUF_C_CONTIGUOUS) == 0) {
+        if (in->view.itemsize == sizeof(double) && in->view.format
+            && !strcmp(in->view.format, "d") && in->view.len >= (Py_ssize_t)sizeof(double)) {
+            in->mirror = in->view.buf;
+            in->nmirror = (size_t)in->view.len / sizeof(double);
+            in->mirror[0] = 0.0;
+            in->do_step = Py_NewRef(PyTuple_GetItem(f, 1));
+            in->set_real = Py_NewRef(PyTuple_GetItem(f, 2));
+        } else {
+            PyBuffer_Release(&in->view);
+        }
+    }
+    PyDict_DelItem(d, fast_key);
+    PyErr_Clear();
+}
+
 static fmi2Status take_report(Instance *in, const char *fn, fmi2Status st) {
     if (st == fmi2Fatal) {
         in->broken = 1;
@@ -275,7 +331,8 @@ static fmi2Status take_report(Instance *in, const char *fn, fmi2Status st) {
              "used any more (free it)", fn);
         return fmi2Fatal;
     }
-    char msg[4096] = "";
+    char msg[4096];
+    msg[0] = 0;
     fmi2Status rs = fmi2OK;
     PyObject *d = PyThreadState_GetDict();
     PyObject *r = (d && key()) ? PyDict_GetItem(d, report_key) : NULL; /* borrowed */
@@ -287,6 +344,7 @@ static fmi2Status take_report(Instance *in, const char *fn, fmi2Status st) {
     }
     if (r) PyDict_DelItem(d, report_key);
     PyErr_Clear();                   /* before the host's logger runs (it may be Python) */
+    take_fast(in);
     if (rs != fmi2OK) {
         fail(in, rs, "%s", msg);
         if (rs > st) st = rs;
@@ -294,9 +352,11 @@ static fmi2Status take_report(Instance *in, const char *fn, fmi2Status st) {
     return st;
 }
 
+/* Any forwarded call may change the outputs: the mirror is stale until the slave rewrites it. */
 #define FORWARD(in, fn, call) ({ \
     PyGILState_STATE g_ = PyGILState_Ensure(); \
     clear_report(); \
+    if ((in)->mirror) (in)->mirror[0] = 0.0; \
     fmi2Status s_ = (call); \
     s_ = take_report((in), (fn), s_); \
     PyGILState_Release(g_); \
@@ -332,6 +392,36 @@ static const TsVar *var_of(fmi2ValueReference vr) {
         if (TS_VARS[k].vr == vr) return &TS_VARS[k];
     return NULL;
 }
+
+/* The outputs asked for from the mirror, when it is current and holds them all. */
+static int from_mirror(const Instance *in, const fmi2ValueReference vr[], size_t nvr,
+                       fmi2Real value[]) {
+    if (!in->mirror || in->mirror[0] == 0.0) return 0;
+    for (size_t k = 0; k < nvr; k++) {
+        const TsVar *v = var_of(vr[k]);
+        if (v->causality != C_OUTPUT || (size_t)vr[k] + 1 >= in->nmirror) return 0;
+    }
+    for (size_t k = 0; k < nvr; k++) value[k] = in->mirror[vr[k] + 1];
+    return 1;
+}
+
+/* Whether an fmi2SetReal gives this variable the value it was last given (bit for bit). */
+static int repeats(const Instance *in, fmi2ValueReference vr, const fmi2Real *value) {
+    size_t j = (size_t)(var_of(vr) - TS_VARS);
+    return in->known[j] && !memcmp(&in->last[j], value, sizeof(double));
+}
+
+/* After a forwarded fmi2SetReal: its values are known when it succeeded, unknown otherwise. */
+static void remember(Instance *in, const fmi2ValueReference vr[], size_t nvr,
+                     const fmi2Real value[], fmi2Status st) {   /* in call order: the last wins */
+    for (size_t k = 0; k < nvr; k++) {
+        size_t j = (size_t)(var_of(vr[k]) - TS_VARS);
+        in->known[j] = st <= fmi2Warning;
+        in->last[j] = value[k];
+    }
+}
+
+static void forget(Instance *in) { memset(in->known, 0, sizeof in->known); }
 
 /* every value reference known and of this type; 0 or the error already logged */
 static int check_refs(Instance *in, const char *fn, const fmi2ValueReference vr[], size_t nvr,
@@ -468,6 +558,7 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
     clear_report();
     in->inner = inner.Instantiate(name, type, guid, resources, cb, visible, loggingOn);
     fmi2Status st = take_report(in, "fmi2Instantiate", fmi2OK);
+    if (!in->inner || st > fmi2Warning) drop_fast(in);
     PyGILState_Release(g);
     if (!in->inner || st > fmi2Warning) {
         if (!in->inner) say0(cb, name, "fmi2Instantiate: pythonfmu could not create the instance");
@@ -490,6 +581,7 @@ void fmi2FreeInstance(fmi2Component c) {
     pthread_mutex_unlock(&lock);
     if (!in->broken) {
         PyGILState_STATE g = PyGILState_Ensure();
+        drop_fast(in);
         inner.FreeInstance(in->inner);
         clear_report();
         PyGILState_Release(g);
@@ -533,6 +625,7 @@ static fmi2Status transition(fmi2Component c, const char *fn, unsigned allowed,
     Instance *in = enter(c, fn, allowed, &st);
     if (!in) return st;
     st = FORWARD(in, fn, call(in->inner));
+    if (next == S_INSTANTIATED) forget(in);   /* fmi2Reset: the start values again */
     if (st <= fmi2Warning) {
         in->mode = next;
         if (next == S_STEP) in->time = in->start;
@@ -562,19 +655,19 @@ fmi2Status fmi2Reset(fmi2Component c) {
 #define M_GET (MASK(S_INIT) | MASK(S_STEP) | MASK(S_TERMINATED))
 #define M_SET (MASK(S_INSTANTIATED) | MASK(S_INIT) | MASK(S_STEP))
 
-#define GETTER(Type, T, ctype) \
+#define GETTER(Type, T, ctype, fast) \
 fmi2Status fmi2Get##Type(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, ctype value[]) { \
     fmi2Status st; \
     Instance *in = enter(c, "fmi2Get" #Type, M_GET, &st); \
     if (!in) return st; \
     if (!check_refs(in, "fmi2Get" #Type, vr, nvr, value, T, &st)) return st; \
-    if (nvr == 0) return fmi2OK; \
+    if (nvr == 0 || fast) return fmi2OK; \
     return FORWARD(in, "fmi2Get" #Type, inner.Get##Type(in->inner, vr, nvr, value)); \
 }
-GETTER(Real, T_REAL, fmi2Real)
-GETTER(Integer, T_INTEGER, fmi2Integer)
-GETTER(Boolean, T_BOOLEAN, fmi2Boolean)
-GETTER(String, T_STRING, fmi2String)
+GETTER(Real, T_REAL, fmi2Real, from_mirror(in, vr, nvr, value))
+GETTER(Integer, T_INTEGER, fmi2Integer, 0)
+GETTER(Boolean, T_BOOLEAN, fmi2Boolean, 0)
+GETTER(String, T_STRING, fmi2String, 0)
 
 /* Every value of a fmi2Set* call checked before any is forwarded: all or nothing. */
 static int check_sets(Instance *in, const char *fn, const fmi2ValueReference vr[], size_t nvr,
@@ -619,10 +712,72 @@ fmi2Status fmi2Set##Type(fmi2Component c, const fmi2ValueReference vr[], size_t 
     if (nvr == 0) return fmi2OK; \
     return FORWARD(in, "fmi2Set" #Type, inner.Set##Type(in->inner, vr, nvr, value)); \
 }
-SETTER(Real, T_REAL, fmi2Real)
 SETTER(Integer, T_INTEGER, fmi2Integer)
 SETTER(Boolean, T_BOOLEAN, fmi2Boolean)
 SETTER(String, T_STRING, fmi2String)
+
+fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                       const fmi2Real value[]) {
+    fmi2Status st;
+    Instance *in = enter(c, "fmi2SetReal", M_SET, &st);
+    if (!in) return st;
+    if (!check_sets(in, "fmi2SetReal", vr, nvr, value, T_REAL, &st)) return st;
+    /* only the values that change go on (setting a variable to its value changes nothing) */
+    fmi2ValueReference vr_small[16], *vr_new = vr_small;
+    fmi2Real value_small[16], *value_new = value_small;
+    if (nvr > 16) {
+        vr_new = malloc(nvr * sizeof *vr_new);
+        value_new = malloc(nvr * sizeof *value_new);
+        if (!vr_new || !value_new) {
+            free(vr_new);
+            free(value_new);
+            return fail(in, fmi2Error, "fmi2SetReal: out of memory");
+        }
+    }
+    size_t n = 0;
+    int twice = 0;   /* a variable set twice in one call: all go on, in order */
+    for (size_t k = 0; k < nvr && !twice; k++)
+        for (size_t j = 0; j < k; j++) twice |= vr[j] == vr[k];
+    for (size_t k = 0; k < nvr; k++) {
+        if (twice || !repeats(in, vr[k], &value[k])) {
+            vr_new[n] = vr[k];
+            value_new[n++] = value[k];
+        }
+    }
+    if (n > 0 && in->set_real) {   /* the slave's set_real, as pythonfmu would call it */
+        PyGILState_STATE g = PyGILState_Ensure();
+        clear_report();
+        in->mirror[0] = 0.0;
+        PyObject *vrs = PyTuple_New((Py_ssize_t)n), *xs = PyTuple_New((Py_ssize_t)n), *r = NULL;
+        int built = vrs && xs;
+        for (size_t k = 0; built && k < n; k++) {
+            PyObject *a = PyLong_FromUnsignedLong(vr_new[k]), *b = PyFloat_FromDouble(value_new[k]);
+            built = a && b;
+            if (a) PyTuple_SET_ITEM(vrs, (Py_ssize_t)k, a);
+            if (b) PyTuple_SET_ITEM(xs, (Py_ssize_t)k, b);
+        }
+        if (built) r = PyObject_CallFunctionObjArgs(in->set_real, vrs, xs, NULL);
+        Py_XDECREF(vrs);
+        Py_XDECREF(xs);
+        if (!r) {
+            PyErr_Clear();
+            st = fail(in, fmi2Error, "fmi2SetReal: internal error: set_real raised (please "
+                      "report it)");
+        }
+        Py_XDECREF(r);
+        st = take_report(in, "fmi2SetReal", r ? fmi2OK : st);
+        PyGILState_Release(g);
+        remember(in, vr_new, n, value_new, st);
+    } else if (n > 0) {
+        st = FORWARD(in, "fmi2SetReal", inner.SetReal(in->inner, vr_new, n, value_new));
+        remember(in, vr_new, n, value_new, st);
+    }
+    if (nvr > 16) {
+        free(vr_new);
+        free(value_new);
+    }
+    return st;
+}
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior) {
     char a[40], b[40];
@@ -639,7 +794,25 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
                     "time %s s, got %s s", real_text(in->time, a), real_text(t, b));
     if (!isfinite(t + h))
         return fail(in, fmi2Error, "fmi2DoStep: t + h overflows");
-    st = FORWARD(in, "fmi2DoStep", inner.DoStep(in->inner, t, h, noSetPrior));
+    if (in->do_step) {   /* the slave's do_step, as pythonfmu would call it */
+        PyGILState_STATE g = PyGILState_Ensure();
+        clear_report();
+        in->mirror[0] = 0.0;
+        PyObject *a = PyFloat_FromDouble(t), *b = PyFloat_FromDouble(h);
+        PyObject *r = (a && b) ? PyObject_CallFunctionObjArgs(in->do_step, a, b, NULL) : NULL;
+        Py_XDECREF(a);
+        Py_XDECREF(b);
+        if (!r) {   /* the slave never raises: this is a bug, said as such */
+            PyErr_Clear();
+            st = fail(in, fmi2Error, "fmi2DoStep: internal error: do_step raised (please "
+                      "report it)");
+        }
+        Py_XDECREF(r);
+        st = take_report(in, "fmi2DoStep", r ? fmi2OK : st);
+        PyGILState_Release(g);
+    } else {
+        st = FORWARD(in, "fmi2DoStep", inner.DoStep(in->inner, t, h, noSetPrior));
+    }
     if (st <= fmi2Warning) in->time = t + h;    /* Discard or Error: the state stays at t */
     return st;
 }
@@ -713,6 +886,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
         return fail(in, fmi2Error, "fmi2SetFMUstate: not a state of this FMU (another FMU's, "
                     "a freed one, or one made by another copy of this binary)");
     st = FORWARD(in, "fmi2SetFMUstate", inner.SetFMUstate(in->inner, s->inner));
+    forget(in);                               /* the state's values, not the last set */
     if (st <= fmi2Warning) {
         in->mode = s->mode;
         in->start = s->start;

@@ -232,13 +232,14 @@ class TetherSatModel(_Model):
         v, prop = self.values, self.prop
         if prop is None:
             return
-        if (v["e"], v["i"]) != (prop.params.eccentricity, prop.params.inclination_rad):
+        changed = (v["e"], v["i"]) != (prop.params.eccentricity, prop.params.inclination_rad)
+        if changed:
             try:
                 prop.set_params(self.params())
             except TetherSatError:
                 return
         if not v["orbit_from_inputs"]:
-            if name in ("e", "i"):
+            if changed:
                 self._publish()
             return
         # the orbiter the outputs were made with, with the component that was set replaced
