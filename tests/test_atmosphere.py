@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tethersat.atmosphere import US76_PUBLISHED_KG_M3, Exponential
+from tethersat.atmosphere import US76_PUBLISHED_KG_M3, Exponential, default_us76
 from tethersat.errors import AtmosphereRangeError
 
 # U.S. Standard Atmosphere 1976, Table I [km -> kg/m^3]: the authority the table is made from
@@ -110,3 +110,21 @@ def test_committed_table_regenerates_from_its_script(tmp_path):
         root / "tethersat" / "data" / "us76_density.csv", delimiter=",", skiprows=2
     )
     np.testing.assert_allclose(committed, fresh, rtol=1e-12, atol=0)
+
+
+def test_the_shipped_spline_is_scipys_cubic_spline_of_the_shipped_table():
+    """US76 evaluates the coefficients tools/make_us76_table.py wrote (no scipy.interpolate at
+    run time): they must be those of scipy's not-a-knot CubicSpline of the table, and the
+    density and lambda US76 gives must be the spline's."""
+    from scipy.interpolate import CubicSpline
+
+    data = Path(__file__).resolve().parents[1] / "tethersat" / "data"
+    tab = np.loadtxt(data / "us76_density.csv", delimiter=",", skiprows=2)
+    shipped = np.loadtxt(data / "us76_spline.csv", delimiter=",", skiprows=2)
+    spline = CubicSpline(tab[:, 0], tab[:, 1])
+    np.testing.assert_array_equal(shipped, spline.c.T)
+    h = np.linspace(80e3, 1000e3, 9001)
+    atm = default_us76()
+    np.testing.assert_allclose(atm.density(h), np.exp(spline(h)), rtol=1e-13)
+    np.testing.assert_allclose(atm.log_gradient(h), spline.derivative()(h), rtol=1e-11)
+    assert atm.density(100e3) == pytest.approx(5.604e-7, rel=2e-3)  # the published value

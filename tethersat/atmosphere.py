@@ -53,16 +53,19 @@ US76_PUBLISHED_KG_M3 = {
 _LN_RHO_L = math.log(RHO_SEA_LEVEL_KG_M3)
 
 
-def _read_us76_table() -> np.ndarray:
+def _read_data(name: str) -> np.ndarray:
     # by this package's own name: inside an FMU it is frozen under a private one
-    with resources.files(__package__).joinpath("data/us76_density.csv").open() as f:
+    with resources.files(__package__).joinpath(f"data/{name}").open() as f:
         return np.loadtxt(f, delimiter=",", comments="#", skiprows=2)
 
 
 # Read when the module loads (a few ms), not when US76 is first used: a host that frees an
 # FMU, removes its unzip folder and loads it again keeps the first load's modules, whose
-# folder is gone (docs/fmi-notes.md); data read late from it would not be found.
-_US76_TABLE = _read_us76_table()
+# folder is gone (docs/fmi-notes.md); data read late from it would not be found. The spline's
+# coefficients are scipy's CubicSpline of the table, written by tools/make_us76_table.py (and
+# checked against it by the tests): importing scipy.interpolate costs every process 0.5 s.
+_US76_TABLE = _read_data("us76_density.csv")
+_US76_SPLINE = _read_data("us76_spline.csv")
 
 
 class DensityModel(Protocol):
@@ -113,17 +116,14 @@ class US76(_RangeChecked):
     name = "US76"
 
     def __init__(self):
-        from scipy.interpolate import CubicSpline
-
-        h, ln_rho = _US76_TABLE[:, 0], _US76_TABLE[:, 1]
+        h = _US76_TABLE[:, 0]
         self.h_min_m, self.h_max_m = float(h[0]), float(h[-1])
         self._dh = float(h[1] - h[0])
-        if not np.allclose(np.diff(h), self._dh):
+        if not np.allclose(np.diff(h), self._dh) or len(_US76_SPLINE) != len(h) - 1:
             raise ValueError("US76 table must be on a uniform grid")  # a packaging defect
-        self._spline = CubicSpline(h, ln_rho)  # not-a-knot: C2 everywhere
-        self._dspline = self._spline.derivative()
-        # Polynomial per interval in s = h - h_k, the constant term shifted to give rho/rho_L.
-        c = self._spline.c.T.copy()
+        # The not-a-knot cubic spline (C2 everywhere) of ln rho: per interval the polynomial in
+        # s = h - h_k, the constant term shifted to give rho/rho_L.
+        c = _US76_SPLINE.copy()
         c[:, 3] -= _LN_RHO_L
         self._coef_rows = [tuple(map(float, row)) for row in c]
         self._cols = tuple(np.ascontiguousarray(c[:, j]) for j in range(4))
@@ -155,27 +155,27 @@ class US76(_RangeChecked):
         rho = RHO_SEA_LEVEL_KG_M3 * math.exp(((c0 * s + c1) * s + c2) * s + c3)
         return rho, rho * ((3.0 * c0 * s + 2.0 * c1) * s + c2)
 
-    def delta_array(self, h: np.ndarray) -> np.ndarray:
-        """rho(h)/rho_L [-] for an array of altitudes h [m]."""
+    def _polynomials(self, h: np.ndarray):
+        """(s, c0, c1, c2, c3) of every altitude h [m] (checked): its interval's polynomial."""
         self._check_array(h)
         q = (h - self.h_min_m) * self._inv_dh
         k = np.minimum(q.astype(np.intp), self._last)
-        s = (q - k) * self._dh
-        c0, c1, c2, c3 = (col.take(k) for col in self._cols)
+        return ((q - k) * self._dh, *(col.take(k) for col in self._cols))
+
+    def delta_array(self, h: np.ndarray) -> np.ndarray:
+        """rho(h)/rho_L [-] for an array of altitudes h [m]."""
+        s, c0, c1, c2, c3 = self._polynomials(h)
         return np.exp(((c0 * s + c1) * s + c2) * s + c3)
 
     def density(self, h):
         """rho(h) [kg/m^3]."""
-        h = np.asarray(h, dtype=float)
-        self._check_array(h)
-        out = np.exp(self._spline(h))
+        out = RHO_SEA_LEVEL_KG_M3 * self.delta_array(np.asarray(h, dtype=float))
         return float(out) if out.ndim == 0 else out
 
     def log_gradient(self, h):
         """lambda = d ln(rho)/dh [1/m] (negative: density falls with height)."""
-        h = np.asarray(h, dtype=float)
-        self._check_array(h)
-        out = self._dspline(h)
+        s, c0, c1, c2, _ = self._polynomials(np.asarray(h, dtype=float))
+        out = (3.0 * c0 * s + 2.0 * c1) * s + c2
         return float(out) if out.ndim == 0 else out
 
 

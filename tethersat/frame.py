@@ -25,6 +25,10 @@ _AB = WGS84_A_M * WGS84_B_M
 def per_distinct(f, values: np.ndarray) -> np.ndarray:
     """f (a function of one float) of every element, evaluated once per distinct value: a
     batch's value equals its point's to the bit, whatever numpy's vector sin or pow would do."""
+    if np.size(values) <= 64:  # np.unique costs more than a few calls
+        return np.array([f(float(v)) for v in np.ravel(values)], dtype=float).reshape(
+            np.shape(values)
+        )
     u, inv = np.unique(values, return_inverse=True)
     return np.array([f(float(v)) for v in u], dtype=float)[inv].reshape(np.shape(values))
 

@@ -9,13 +9,6 @@ from __future__ import annotations
 
 import numpy as np
 
-# Imported with the module, not lazily: with scipy.integrate and scipy.optimize imported only
-# where used, a C host that exits without freeing an FMU instance (after an fmi2Error) crashed
-# at exit with heap corruption, in pythonfmu 0.7.0's exit sequence (valgrind: its
-# finalizePythonInterpreter reads a block freed by its static destructors). Until that is
-# fixed around pythonfmu, the FMU's Python keeps the module set it was tested with.
-from scipy.integrate import solve_ivp
-
 from .dynamics import derivatives, rhs
 
 
@@ -64,6 +57,8 @@ def rk4(t0: float, state, h: float, n: int, k, delta, f=derivatives):
 
 def dop853(t_span, state0, k, delta, t_eval=None, rtol=1e-10, atol=1e-13):
     """The reference path: scipy solve_ivp DOP853 on the same right-hand side (one trajectory)."""
+    from scipy.integrate import solve_ivp  # 0.5 s to import: only where used (the FMUs: below)
+
     sol = solve_ivp(
         lambda t, s: rhs(t, s, k, delta),
         t_span,

@@ -105,7 +105,7 @@ class _Groups:
         return (low >= MIN_ALTITUDE_M) & (high <= MAX_ALTITUDE_M)
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True)
 class SystemParams(_Groups):
     """The tethered system and its orbit [SI]; defaults are the paper's (Sec. II)."""
 
@@ -119,8 +119,6 @@ class SystemParams(_Groups):
     eccentricity: float = _default("eccentricity")  # orbit eccentricity e [-]
     inclination_rad: float = _default("inclination_rad")  # orbit inclination i [rad]
     aero: bool = bool(_default("aero"))  # aerodynamic drag on the subsatellite
-    # omega, computed once: the FMU's every step needs it three times (0.5 us each)
-    _omega: float = field(init=False, repr=False, compare=False, default=0.0)
 
     def __post_init__(self):
         # numpy scalars pass the checks but make every later operation on them slow: keep floats
@@ -132,6 +130,7 @@ class SystemParams(_Groups):
             object.__setattr__(self, "aero", bool(self.aero))
         for name in SYSTEM_FIELDS:  # the schema's bounds, by the schema's rule
             BY_NAME[name].check(getattr(self, name))
+        # omega once (an attribute, not a field): the FMU's every step needs it three times
         object.__setattr__(self, "_omega", _Groups.omega.fget(self))  # type: ignore[attr-defined]
         if not self._stiff_enough():
             ea_min = 3.0 * self.mass_kg * self.omega**2 * self.length_m
@@ -160,7 +159,7 @@ class SystemParams(_Groups):
 
     @property
     def omega(self) -> float:
-        return self._omega
+        return self._omega  # type: ignore[attr-defined]
 
     def with_(self, **changes) -> SystemParams:
         """A validated copy with some fields changed."""
@@ -188,17 +187,7 @@ class ParamBatch(_Groups):
     points: tuple | None = field(default=None, repr=False, compare=False)
 
     def __post_init__(self):
-        raw = [np.asarray(getattr(self, f)) for f in SYSTEM_FIELDS]
-        for f, a in zip(SYSTEM_FIELDS, raw):
-            kinds = "b" if f == "aero" else "fiu"
-            if a.dtype.kind not in kinds or (f == "aero" and a.size == 0 and a.dtype != bool):
-                what = "true or false" if f == "aero" else "numbers"
-                raise ParameterError(f"{f} must be {what}, got an array of {a.dtype}", name=f)
-        cols = np.broadcast_arrays(*(a.astype(bool if a.dtype == bool else float) for a in raw))
-        for f, col in zip(SYSTEM_FIELDS, cols):
-            col = np.array(col, ndmin=1)  # own, contiguous, read-only
-            col.setflags(write=False)
-            object.__setattr__(self, f, col)
+        self._arrays()
         with np.errstate(all="ignore"):  # a point out of range gives NaN or inf here: refused
             ok = np.ones(len(self), dtype=bool)
             for f in SYSTEM_FIELDS[:-1]:
@@ -212,14 +201,37 @@ class ParamBatch(_Groups):
                 exc.index = int(j)
                 raise
 
+    def _arrays(self) -> None:
+        """Every field as a read-only float (aero: bool) array of one shape; omega."""
+        raw = [np.asarray(getattr(self, f)) for f in SYSTEM_FIELDS]
+        for f, a in zip(SYSTEM_FIELDS, raw):
+            kinds = "b" if f == "aero" else "fiu"
+            if a.dtype.kind not in kinds or (f == "aero" and a.size == 0 and a.dtype != bool):
+                what = "true or false" if f == "aero" else "numbers"
+                raise ParameterError(f"{f} must be {what}, got an array of {a.dtype}", name=f)
+        cols = np.broadcast_arrays(*(a.astype(bool if a.dtype == bool else float) for a in raw))
+        for f, col in zip(SYSTEM_FIELDS, cols):
+            col = np.array(col, ndmin=1)  # own, contiguous, read-only
+            col.setflags(write=False)
+            object.__setattr__(self, f, col)
+        # omega once (an attribute, not a field): every group needs it
+        object.__setattr__(self, "_omega", _Groups.omega.fget(self))  # type: ignore[attr-defined]
+
     @classmethod
     def of(cls, ps) -> ParamBatch:
-        """The batch of these SystemParams (already valid: batch[j] is ps[j] itself)."""
+        """The batch of these SystemParams: valid already, so not checked again; batch[j] is
+        ps[j] itself."""
         ps = tuple(ps)
-        cols = {f: np.array([getattr(p, f) for p in ps], dtype=object) for f in SYSTEM_FIELDS}
-        return cls(
-            **{f: c.astype(bool if f == "aero" else float) for f, c in cols.items()}, points=ps
-        )
+        batch = cls.__new__(cls)
+        for f in SYSTEM_FIELDS:
+            object.__setattr__(batch, f, [getattr(p, f) for p in ps])
+        object.__setattr__(batch, "points", ps)
+        batch._arrays()
+        return batch
+
+    @property
+    def omega(self):
+        return self._omega  # type: ignore[attr-defined]
 
     def __len__(self) -> int:
         return len(self.mass_kg)

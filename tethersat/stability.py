@@ -10,7 +10,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from . import kernel
 from .dynamics import Coefficients, derivatives
@@ -79,8 +78,13 @@ def equilibria(ps: list[SystemParams] | ParamBatch, atmosphere) -> Equilibria:
     """Static equilibria of many parameter points (SystemParams, or a ParamBatch) at once, by
     bisection on x in [l_s/2, l_s] (Eq. 1 at rest gives Pi_s eps/l = 3, so l = l_s and only x
     is unknown)."""
-    batch = ps if isinstance(ps, ParamBatch) else ParamBatch.of(ps)
-    k = Coefficients.of(batch.with_(eccentricity=0.0) if batch.eccentricity.any() else batch)
+    if isinstance(ps, ParamBatch):
+        batch = ps
+        circular = batch.with_(eccentricity=0.0) if batch.eccentricity.any() else batch
+    else:  # each point made circular is valid, as its ellipse was: no batch check needed
+        batch = ParamBatch.of(ps)
+        circular = ParamBatch.of([p.with_(eccentricity=0.0) if p.eccentricity else p for p in ps])
+    k = Coefficients.of(circular)
     l_s = np.asarray(batch.stretched_length)  # (the groups are typed as one point's)
     aero = bool(batch.aero.any())
     lo_h, hi_h = (atmosphere.h_min_m, atmosphere.h_max_m) if aero else (0.0, 0.0)
@@ -349,6 +353,8 @@ def critical_length_m(
     vals = linear_analyses([p.with_(length_m=float(L)) for L in grid], atmosphere).routh
     for a, b, ra, rb in zip(grid[:-1], grid[1:], vals[:-1], vals[1:]):
         if ra > 0.0 >= rb:
+            from scipy.optimize import brentq  # only where used (the FMUs: _slave_base)
+
             return float(brentq(R, a, b, xtol=1e-3))
     raise SimulationError(
         f"R does not change sign in length_m [{lo_m:g}, {hi_m:g}] m for mass_kg={p.mass_kg!r}"
