@@ -2,9 +2,9 @@
 
     python benchmarks/bench_fmu.py
 
-Builds the FMUs into a temporary folder, then times (best of 3, after one warm-up run so that
-one-off imports are not counted) an 11-orbit run of the 100 km, e = 1.5e-4 case at a 10 s
-communication step, for several internal RK4 steps:
+Builds the FMUs into a temporary folder, then times (best of 5, after one warm-up run so that
+one-off imports and the FMU's extraction, once per process, are not counted) an 11-orbit run
+of the 100 km, e = 1.5e-4 case at a 10 s communication step, for several internal RK4 steps:
   * in-process: tethersat.simulation.simulate, output every 10 s;
   * TetherSat alone through fmpy (our master on FMU2Slave, recording pitch and tension);
   * Orbit + TetherSat (external atmosphere) + Atmosphere coupled (Gauss-Seidel).
@@ -34,11 +34,44 @@ def best(n, f):
     return min(ts)
 
 
+def call_limit(fmu: Path) -> float:
+    """us per ctypes call into the FMU that its C front answers alone (fmi2GetReal of two
+    outputs from the mirror): a communication step takes at least two calls (doStep, getReal)."""
+    import ctypes
+
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    s = FMU2Slave(
+        guid=md.guid,
+        unzipDirectory=extract(str(fmu)),
+        modelIdentifier=md.coSimulation.modelIdentifier,
+        instanceName="limit",
+    )
+    s.instantiate()
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.exitInitializationMode()
+    s.doStep(0.0, 10.0)
+    get = s.dll["fmi2GetReal"]
+    get.restype = ctypes.c_int
+    c, n = ctypes.c_void_p(s.component), ctypes.c_size_t(2)
+    refs = (ctypes.c_uint * 2)(vr["pitch"], vr["tension"])
+    vals = (ctypes.c_double * 2)()
+    calls = 20_000
+    t = best(5, lambda: [get(c, refs, n, vals) for _ in range(calls)])
+    s.terminate()
+    s.freeInstance()
+    return t / calls * 1e6
+
+
 def main():
     with tempfile.TemporaryDirectory() as d:
         fmus = {p.stem: p for p in build_fmus(Path(d))}
         rec = ["tether.pitch", "tether.tension"]
-        print("11 orbits, communication step 10 s; times in s (best of 3)")
+        print("11 orbits, communication step 10 s; times in s (best of 5)")
         print(
             f"{'internal step':>13s} {'in-process':>10s} {'TetherSat':>10s} {'ratio':>6s} "
             f"{'coupled':>8s} {'ratio':>6s}"
@@ -82,6 +115,12 @@ def main():
             )
             t_cpl = best(5, lambda coupled=coupled: Master(coupled, 10.0, record=rec).run(STOP))
             steps = math.ceil(STOP / 10.0)
+            if h == 5.0:
+                per_call = call_limit(fmus["TetherSat"])
+                print(
+                    f"{'':13s} limit: a ctypes call the C front answers alone {per_call:.2f} us; "
+                    f"a step takes two or more (doStep, getReal): {2 * per_call:.1f} us"
+                )
             print(
                 f"{h:11.1f} s {t_in:10.3f} {t_fmu:10.3f} {t_fmu / t_in:6.2f} {t_cpl:8.3f} "
                 f"{t_cpl / t_in:6.2f}   overhead per communication step: alone "

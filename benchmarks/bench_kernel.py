@@ -119,7 +119,7 @@ def one_run():
     lim = f"  {t_sim * 1e9 / n / ns_c:4.1f}x the limit" if ns_c else ""
     print(f"   simulate() in-process, whole          {t_sim * 1e3:8.2f} ms{lim}")
     print(
-        f"   pure Python (integrate.rk4, the FMUs) {t_pure * 1e3:8.2f} ms  "
+        f"   pure Python (integrate.rk4)           {t_pure * 1e3:8.2f} ms  "
         f"{t_pure / n * 1e9:6.0f} ns/step"
     )
     print(f"   `tethersat simulate` process, whole   {t_proc:8.2f} s")

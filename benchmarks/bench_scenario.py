@@ -35,6 +35,7 @@ def main():
         t_run = wall(
             tether
             + ["run", "scenarios/default.toml", "--out", f"{d}/run", "--build-dir", f"{d}/build"]
+            + ["--force"]  # the same folder each time
         )
         t_sim = wall(
             tether
@@ -48,6 +49,7 @@ def main():
                 "90",
                 "--out",
                 f"{d}/sim",
+                "--force",
             ]
         )
         from tethersat.cosim.run import simulate_scenario

@@ -3,8 +3,9 @@
     python benchmarks/bench_sweep.py
 
 1. Fig. 9 sweep, 1,000 points (l_u 60-100 km x m 500-1000 kg x i 17-90 deg), six orbits,
-   US76: the batched core against the same points one at a time in-process (the first 100 of
-   them, the cost per point scaled to 1,000), and the cost per trajectory-step.
+   US76: the batched core against the same points one at a time in-process, on the pure path
+   (the first 10) and on the compiled kernel (the first 100), the cost per point scaled to
+   1,000, and the cost per trajectory-step.
 2. FMU runs on a LocalCluster: 16 grid points (TetherSat, 6 orbits each) with 1 and 2
    workers, timed after a warm-up sweep on the same workers.
 3. The 200 x 200 stability map (sweeps/stability_map.toml), in-process.
@@ -53,20 +54,24 @@ def main():
     t0 = time.perf_counter()
     b = simulate_batch(ps, duration_s=T)
     t_batch = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    for p in ps[:100]:
-        simulate(p, duration_s=T)
-    t_single = (time.perf_counter() - t0) * len(ps) / 100
+    singles = {}
+    for compiled, n in ((False, 10), (True, 100)):  # the pure loop is slow: fewer points
+        t0 = time.perf_counter()
+        for p in ps[:n]:
+            simulate(p, duration_s=T, compiled=compiled)
+        singles[compiled] = (time.perf_counter() - t0) * len(ps) / n, n
     print(f"Fig. 9, {len(ps)} points, six orbits, US76 ({b.trajectory_steps:,} trajectory-steps)")
     print(
         f"  batched:          {t_batch:7.2f} s  {t_batch / b.trajectory_steps * 1e9:6.0f} ns "
         f"per trajectory-step"
     )
-    print(
-        f"  one at a time:    {t_single:7.2f} s  {t_single / b.trajectory_steps * 1e9:6.0f} ns "
-        f"per trajectory-step (100 points measured, scaled to {len(ps)})"
-    )
-    print(f"  speed-up:         {t_single / t_batch:7.1f} x")
+    for compiled, what in ((False, "pure Python (issue #14's baseline)"), (True, "compiled")):
+        t_single, n = singles[compiled]
+        print(
+            f"  one at a time, {what}: {t_single:7.2f} s  "
+            f"{t_single / b.trajectory_steps * 1e9:6.0f} ns per trajectory-step ({n} points "
+            f"measured, scaled to {len(ps)}): batched is {t_single / t_batch:5.1f}x faster"
+        )
 
     with tempfile.TemporaryDirectory() as d:
         from tethersat.fmu.build import build_fmus
@@ -97,9 +102,15 @@ def main():
 
         sw = load_sweep(ROOT / "sweeps" / "stability_map.toml", d)
         run_batched(sw)
-        t0 = time.perf_counter()
-        run_batched(sw)
-        print(f"stability map 200 x 200: {time.perf_counter() - t0:6.2f} s")
+        times_map = []
+        for _ in range(3):
+            t0 = time.perf_counter()
+            run_batched(sw)
+            times_map.append(time.perf_counter() - t0)
+        print(
+            f"stability map 200 x 200 (40,000 linear analyses): {min(times_map):6.2f} s "
+            f"(target 0.5 s)"
+        )
 
 
 if __name__ == "__main__":

@@ -68,6 +68,7 @@ STATE_FORMAT = "tethersat-fmu-state/1"
 # and calls do_step and set_real itself, skipping pythonfmu's ~3.5 us per call
 # (docs/fmi-notes.md). set_real is pythonfmu's own (Fmi2Slave.set_real).
 FAST_KEY = "tethersat.fmu.fast"
+EXPERIMENT_KEY = "tethersat.fmu.experiment"  # (start, stop or None) of fmi2SetupExperiment
 
 
 def report(status: int, message: str) -> None:
@@ -92,6 +93,7 @@ class SlaveBase(Fmi2Slave):
         self.initialized = False  # fmi2ExitInitializationMode has succeeded
         self._dirty = True
         self.start_time = 0.0
+        self.stop_time: float | None = None  # fmi2SetupExperiment's, when the host gave one
         for var in self.model.spec:
             self.register_variable(
                 _TYPES[var.type](
@@ -125,7 +127,7 @@ class SlaveBase(Fmi2Slave):
             if not self.initialized and self._dirty:
                 self._dirty = False
                 try:
-                    self.model.initialize(self.start_time)
+                    self.model.initialize(self.start_time, self.stop_time)
                 except Exception:  # not reported here: exit reports the reason
                     self.model.ready = False
             try:
@@ -173,10 +175,13 @@ class SlaveBase(Fmi2Slave):
 
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         self.start_time = float(start_time)
+        # pythonfmu passes the start time alone; the front leaves (start, stop or None) beside
+        exp = _thread_dict().pop(EXPERIMENT_KEY, None)
+        self.stop_time = float(exp[1]) if exp and exp[1] is not None else None
 
     def exit_initialization_mode(self):
         try:
-            self.model.initialize(self.start_time)
+            self.model.initialize(self.start_time, self.stop_time)
             self.initialized = True
             self._publish()
         except TetherSatError as exc:

@@ -531,3 +531,32 @@ def test_a_set_that_changes_nothing_does_not_reach_the_slave(fmus):
     # one variable twice in a call: every value goes on, in order, the last one holds
     sl.s.setReal([sl.vr("rho"), sl.vr("rho")], [3e-10, 2e-10])
     assert seen[-2:] == ["rho", "rho"] and slave.model.values["rho"] == 2e-10
+
+
+def test_a_run_long_enough_to_repay_it_steps_on_the_compiled_kernel(fmus):
+    """A TetherSat run whose stop time (fmi2SetupExperiment's) means more RK4 steps than
+    kernel.PAYS_OFF_COLD_STEPS compiles the kernel at initialization and steps on it: equal to
+    the core's compiled run, and so not to the pure path's (they part by ~1e-9 rad over a run
+    this long). A shorter one stays pure (no compile to wait for)."""
+    from tethersat import kernel
+    from tethersat.params import SystemParams
+    from tethersat.simulation import simulate
+
+    if not kernel.COMPILED:
+        pytest.skip("numba is not installed")
+    h = 0.5
+    stop = (kernel.PAYS_OFF_COLD_STEPS + 2000) * h
+    tether = Component("tether", fmus["TetherSat"], {"l_u": 100e3, "e": 1.5e-4, "internal_step": h})
+    r = Master(System([tether], []), 1000.0, record=["tether.pitch"]).run(stop)
+    p = SystemParams(length_m=100e3, eccentricity=1.5e-4)
+    kw = dict(duration_s=stop, output_step_s=1000.0, internal_step_s=h)
+    core = simulate(p, compiled=True, **kw).out["pitch_rad"]
+    pure = simulate(p, compiled=False, **kw).out["pitch_rad"]
+    assert r.error is None and len(r.time_s) == len(core)
+    np.testing.assert_allclose(r["tether.pitch"], core, rtol=0, atol=1e-12)
+    assert np.abs(r["tether.pitch"] - pure).max() > 1e-11
+    short = Slave(fmus["TetherSat"], "short")
+    short.s.setupExperiment(startTime=0.0, stopTime=6000.0)
+    short.s.enterInitializationMode()
+    short.s.exitInitializationMode()
+    assert _the_slave("short").model.prop.compiled is False

@@ -3,11 +3,11 @@ of Eq. 4), for one trajectory and for a batch of them in parallel.
 
 The functions below are plain Python on floats and small arrays, written once. With numba
 installed (a dependency of tethersat) :func:`load` compiles them, cached on disk
-(``cache=True``: the compile is paid once per installation); without it, or inside an FMU (see
-:data:`COMPILED`), the very same source runs as Python. The batched sweeps and the
-equilibrium search run it once it is loaded, ``simulate`` too when the process has loaded it
-or the run repays loading it (:data:`PAYS_OFF_STEPS`); the FMUs keep integrate.rk4 (README,
-Benchmarks). The arithmetic follows
+(``cache=True``: the compile is paid once per installation); without it the very same source
+runs as Python. The batched sweeps and the equilibrium search run it once it is loaded,
+``simulate`` too when the process has loaded it or the run repays loading it
+(:data:`PAYS_OFF_STEPS`), the TetherSat FMU when its run repays compiling it
+(:data:`PAYS_OFF_COLD_STEPS`; README, The FMUs). The arithmetic follows
 :func:`tethersat.dynamics.derivatives` operation for operation, with no fast-math reordering,
 except that a step's later stages take cos and sin from the angle-sum formulas: the compiled,
 the pure and the numpy paths agree to rounding (tests/test_kernel.py).
@@ -30,15 +30,11 @@ from .dynamics import Coefficients
 from .frame import altitude_m
 
 # Compiled where numba is installed, unless TETHERSAT_PURE_KERNEL is set (tests run the same
-# source as Python) or this is an FMU's frozen copy: numba's cache is keyed by the source
-# file's path, a fresh temporary folder at every extraction, so each process loading the FMU
-# would pay the whole compile. numba is imported on first use (:func:`load`), not with this
-# module: importing it costs ~0.5 s, more than a whole short run.
-COMPILED = (
-    find_spec("numba") is not None
-    and not __name__.startswith("_tethersat_")
-    and os.environ.get("TETHERSAT_PURE_KERNEL", "") == ""
-)
+# source as Python). numba is imported on first use (:func:`load`), not with this module:
+# importing it costs ~0.4 s, more than a whole short run. An FMU's frozen copy compiles too,
+# for runs long enough to repay it (PAYS_OFF_COLD_STEPS): numba caches next to the source, in
+# a folder the host extracted, so the first run from each extraction compiles afresh.
+COMPILED = find_spec("numba") is not None and os.environ.get("TETHERSAT_PURE_KERNEL", "") == ""
 _prange = range
 _altitude = altitude_m
 
@@ -297,36 +293,81 @@ def equilibrium_x(K, l_s, kind, ap, coef, x_out, ok):
         x_out[p] = 0.5 * (lo + hi)
 
 
+_COMPILED_NAMES = (
+    *("_altitude", "_prange", "_delta", "_deriv", "rk4_point", "run_batch"),
+    *("equilibrium_x", "equilibrium_x_parallel"),
+)
+
+
 def load() -> bool:
     """Compile the kernel (or load it from numba's cache) once per process; True when the
-    functions of this module are now the compiled ones."""
-    global _delta, _deriv, rk4_point, run_batch, equilibrium_x, equilibrium_x_parallel
-    global _prange, _altitude, _loaded
-    if not COMPILED:
+    functions of this module are now the compiled ones. Where numba cannot work here (not
+    installed, no cache folder it can write, a failed compile), False and the pure ones stay."""
+    global _loaded
+    if not COMPILED or _failed:
         return False
     if not _loaded:
-        import numba
-
-        # error_model numpy: no zero-division checks; inline: one function per RK4 step for
-        # LLVM (measured 472 -> 325 ns per step, the C limit 280)
-        jit = numba.njit(cache=True, nogil=True, error_model="numpy")
-        inline = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-        _altitude = inline(altitude_m)
-        _prange = numba.prange
-        _delta, _deriv, rk4_point = inline(_delta), inline(_deriv), jit(rk4_point)
-        # serial for a few points (a parallel launch costs more), parallel for a map's many
-        equilibrium_x_parallel = numba.njit(
-            cache=True, nogil=True, parallel=True, error_model="numpy"
-        )(equilibrium_x)
-        equilibrium_x = jit(equilibrium_x)
-        run_batch = numba.njit(cache=True, nogil=True, parallel=True, error_model="numpy")(
-            run_batch
-        )
+        # cached on disk; uncached where numba finds no folder for its cache (an FMU's frozen
+        # copy whose extraction folder a host removed and loaded again from another)
+        for cache in (True, False):
+            try:
+                compiled = _dispatchers(cache)
+                break
+            except Exception:  # numba missing or unusable here: the pure functions stay
+                continue
+        else:
+            _fail()
+            return False
+        globals().update(compiled)
         _loaded = True
     return True
 
 
+def _dispatchers(cache: bool) -> dict:
+    import numba
+
+    # error_model numpy: no zero-division checks; inline: one function per RK4 step for LLVM
+    # (measured 472 -> 325 ns per step, the C limit 280)
+    jit = numba.njit(cache=cache, nogil=True, error_model="numpy")
+    inline = numba.njit(cache=cache, nogil=True, error_model="numpy", inline="always")
+    parallel = numba.njit(cache=cache, nogil=True, parallel=True, error_model="numpy")
+    g = globals()
+    return {
+        "_altitude": inline(altitude_m),
+        "_prange": numba.prange,
+        "_delta": inline(g["_delta"]),
+        "_deriv": inline(g["_deriv"]),
+        "rk4_point": jit(g["rk4_point"]),
+        "run_batch": parallel(g["run_batch"]),
+        # serial for a few points (a parallel launch costs more), parallel for a map's many
+        "equilibrium_x": jit(g["equilibrium_x"]),
+        "equilibrium_x_parallel": parallel(g["equilibrium_x"]),
+    }
+
+
+def warm_up() -> bool:
+    """Compile rk4_point now (a call of no steps) rather than in the first step that needs it;
+    False, and the pure functions back, if the compile fails here."""
+    if not load():
+        return False
+    try:
+        rk4_point(0.0, np.zeros(6), 0.0, 0, np.zeros(len(Coefficients._fields)), HELD,
+                  np.zeros(4), _EMPTY)  # fmt: skip
+    except Exception:
+        globals().update(_PURE)
+        _fail()
+        return False
+    return True
+
+
+def _fail() -> None:
+    global _failed, _loaded
+    _failed, _loaded = True, False
+
+
 equilibrium_x_parallel = equilibrium_x
+_PURE = {name: globals()[name] for name in _COMPILED_NAMES}  # restored if a compile fails
+_failed = False
 PARALLEL_POINTS = 1000  # points above which the equilibrium search runs on all cores
 _loaded = False
 
@@ -339,3 +380,6 @@ def loaded() -> bool:
 # RK4 steps above which one run repays loading numba (~0.8 s measured: its import and the
 # cached kernel) at the pure path's ~15 us per step (benchmarks/bench_kernel.py)
 PAYS_OFF_STEPS = 50_000
+# ... and compiling it afresh (~6.5 s measured, numba's cache empty): an FMU's run, whose
+# extraction folder holds no cache the first time (benchmarks/bench_fmu.py)
+PAYS_OFF_COLD_STEPS = 400_000

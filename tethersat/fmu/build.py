@@ -130,17 +130,30 @@ def requirements(name: str) -> str:
         raise BuildError(
             "tethersat is not installed (pip install .): its requirements are what the FMUs need"
         ) from None
-    pins = [
-        r.split(";")[0].strip().split("#")[0].strip()
-        for r in reqs
-        if re.match(r"(numpy|scipy)\b" + ("|pymsis" if name == "Atmosphere" else ""), r)
-        and "extra ==" not in r
-    ]
+
+    def pin(pattern):
+        return [
+            r.split(";")[0].strip().split("#")[0].strip()
+            for r in reqs
+            if re.match(pattern, r) and "extra ==" not in r
+        ]
+
+    pins = pin(r"(numpy|scipy)\b" + ("|pymsis" if name == "Atmosphere" else ""))
+    optional = ""
+    if name == "TetherSat":  # without it every run takes the pure path
+        from ..kernel import PAYS_OFF_COLD_STEPS
+
+        optional = "".join(
+            f"{p}  # optional: the compiled kernel, for runs of more than "
+            f"{PAYS_OFF_COLD_STEPS:,} RK4 steps\n"
+            for p in pin(r"numba\b")
+        )
     v = sys.version_info
     return (
         f"# The FMU's binary embeds CPython {v.major}.{v.minor} "
         f"({sysconfig.get_config_var('INSTSONAME')}): install these into that Python\n"
         + "".join(p + "\n" for p in pins)
+        + optional
     )
 
 

@@ -352,6 +352,25 @@ static fmi2Status take_report(Instance *in, const char *fn, fmi2Status st) {
     return st;
 }
 
+/* One of the slave's own methods called as pythonfmu would call it, the GIL held by the
+ * caller: the mirror stale first, the slave's report read after. a and b are new references
+ * (stolen here; NULL when they could not be made). */
+static fmi2Status call_slave(Instance *in, const char *fn, PyObject *method, PyObject *a,
+                             PyObject *b) {
+    clear_report();
+    in->mirror[0] = 0.0;
+    PyObject *r = (a && b) ? PyObject_CallFunctionObjArgs(method, a, b, NULL) : NULL;
+    Py_XDECREF(a);
+    Py_XDECREF(b);
+    fmi2Status st = fmi2OK;
+    if (!r) {   /* the slave never raises: this is a bug, said as such */
+        PyErr_Clear();
+        st = fail(in, fmi2Error, "%s: internal error: the slave raised (please report it)", fn);
+    }
+    Py_XDECREF(r);
+    return take_report(in, fn, st);
+}
+
 /* Any forwarded call may change the outputs: the mirror is stale until the slave rewrites it. */
 #define FORWARD(in, fn, call) ({ \
     PyGILState_STATE g_ = PyGILState_Ensure(); \
@@ -611,8 +630,21 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefined, fmi2Real
     if (stopDefined && !(isfinite(stop) && stop >= start))
         return fail(in, fmi2Error, "fmi2SetupExperiment: stopTime must be finite and >= "
                     "startTime = %s s, got %s", real_text(start, a), real_text(stop, b));
+    /* pythonfmu passes the slave the start time alone: the stop time goes beside the call
+     * (the TetherSat model compiles its kernel only for a run long enough to repay it) */
+    PyGILState_STATE g = PyGILState_Ensure();
+    PyObject *d = PyThreadState_GetDict();
+    PyObject *e = stopDefined ? Py_BuildValue("(dd)", start, stop)
+                              : Py_BuildValue("(dO)", start, Py_None);
+    if (d && e) PyDict_SetItemString(d, "tethersat.fmu.experiment", e);
+    Py_XDECREF(e);
+    PyErr_Clear();
     st = FORWARD(in, "fmi2SetupExperiment",
                  inner.SetupExperiment(in->inner, tolDefined, tol, start, stopDefined, stop));
+    if (d && PyDict_GetItemString(d, "tethersat.fmu.experiment"))
+        PyDict_DelItemString(d, "tethersat.fmu.experiment");
+    PyErr_Clear();
+    PyGILState_Release(g);
     if (st <= fmi2Warning) in->start = in->time = start;
     return st;
 }
@@ -746,26 +778,19 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     }
     if (n > 0 && in->set_real) {   /* the slave's set_real, as pythonfmu would call it */
         PyGILState_STATE g = PyGILState_Ensure();
-        clear_report();
-        in->mirror[0] = 0.0;
-        PyObject *vrs = PyTuple_New((Py_ssize_t)n), *xs = PyTuple_New((Py_ssize_t)n), *r = NULL;
-        int built = vrs && xs;
-        for (size_t k = 0; built && k < n; k++) {
-            PyObject *a = PyLong_FromUnsignedLong(vr_new[k]), *b = PyFloat_FromDouble(value_new[k]);
-            built = a && b;
-            if (a) PyTuple_SET_ITEM(vrs, (Py_ssize_t)k, a);
-            if (b) PyTuple_SET_ITEM(xs, (Py_ssize_t)k, b);
+        PyObject *vrs = PyTuple_New((Py_ssize_t)n), *xs = PyTuple_New((Py_ssize_t)n);
+        for (size_t k = 0; vrs && xs && k < n; k++) {
+            PyObject *r = PyLong_FromUnsignedLong(vr_new[k]), *x = PyFloat_FromDouble(value_new[k]);
+            if (!r || !x) {
+                Py_XDECREF(r);
+                Py_XDECREF(x);
+                Py_CLEAR(vrs);
+                break;
+            }
+            PyTuple_SET_ITEM(vrs, (Py_ssize_t)k, r);
+            PyTuple_SET_ITEM(xs, (Py_ssize_t)k, x);
         }
-        if (built) r = PyObject_CallFunctionObjArgs(in->set_real, vrs, xs, NULL);
-        Py_XDECREF(vrs);
-        Py_XDECREF(xs);
-        if (!r) {
-            PyErr_Clear();
-            st = fail(in, fmi2Error, "fmi2SetReal: internal error: set_real raised (please "
-                      "report it)");
-        }
-        Py_XDECREF(r);
-        st = take_report(in, "fmi2SetReal", r ? fmi2OK : st);
+        st = call_slave(in, "fmi2SetReal", in->set_real, vrs, xs);
         PyGILState_Release(g);
         remember(in, vr_new, n, value_new, st);
     } else if (n > 0) {
@@ -796,19 +821,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
         return fail(in, fmi2Error, "fmi2DoStep: t + h overflows");
     if (in->do_step) {   /* the slave's do_step, as pythonfmu would call it */
         PyGILState_STATE g = PyGILState_Ensure();
-        clear_report();
-        in->mirror[0] = 0.0;
-        PyObject *a = PyFloat_FromDouble(t), *b = PyFloat_FromDouble(h);
-        PyObject *r = (a && b) ? PyObject_CallFunctionObjArgs(in->do_step, a, b, NULL) : NULL;
-        Py_XDECREF(a);
-        Py_XDECREF(b);
-        if (!r) {   /* the slave never raises: this is a bug, said as such */
-            PyErr_Clear();
-            st = fail(in, fmi2Error, "fmi2DoStep: internal error: do_step raised (please "
-                      "report it)");
-        }
-        Py_XDECREF(r);
-        st = take_report(in, "fmi2DoStep", r ? fmi2OK : st);
+        st = call_slave(in, "fmi2DoStep", in->do_step, PyFloat_FromDouble(t),
+                        PyFloat_FromDouble(h));
         PyGILState_Release(g);
     } else {
         st = FORWARD(in, "fmi2DoStep", inner.DoStep(in->inner, t, h, noSetPrior));

@@ -18,6 +18,7 @@ from typing import Protocol
 
 import numpy as np
 
+from .. import kernel
 from ..atmosphere import DensityModel, Exponential, default_us76
 from ..constants import EARTH_ROTATION_RAD_S
 from ..epoch import gmst_rad, parse_epoch
@@ -42,8 +43,9 @@ class FMUModel(Protocol):
     values: dict
     ready: bool  # initialize() has succeeded
 
-    def initialize(self, start_time_s: float = 0.0) -> None:
-        """Check the parameters and compute the initial outputs; ParameterError if refused."""
+    def initialize(self, start_time_s: float = 0.0, stop_time_s: float | None = None) -> None:
+        """Check the parameters and compute the initial outputs; ParameterError if refused.
+        The stop time [s] is the host's, when it gave one."""
 
     def step(self, t_s: float, dt_s: float) -> None:
         """Advance from t_s by dt_s [s]; on failure nothing changes."""
@@ -100,7 +102,7 @@ class _Model:
         self.values = default_values(self.spec)
         self.ready = False  # initialize() has succeeded
 
-    def initialize(self, start_time_s: float = 0.0) -> None:
+    def initialize(self, start_time_s: float = 0.0, stop_time_s: float | None = None) -> None:
         raise NotImplementedError
 
     def step(self, t_s: float, dt_s: float) -> None:
@@ -144,19 +146,24 @@ class TetherSatModel(_Model):
     def params(self) -> SystemParams:
         return params_from_values(self.values)
 
-    def initialize(self, start_time_s: float = 0.0) -> None:
+    def initialize(self, start_time_s: float = 0.0, stop_time_s: float | None = None) -> None:
         """Start at the initial state of docs/model.md; the equilibrium is always found with the
         embedded US76 (the external density is not known before the first output exists). With
-        orbit_from_inputs the start is placed about the orbiter the inputs give."""
+        orbit_from_inputs the start is placed about the orbiter the inputs give. The compiled
+        kernel steps a run whose known length repays compiling it (kernel.PAYS_OFF_COLD_STEPS
+        RK4 steps), compiled here rather than in the first step."""
         p = self.params()
         s0, _ = initial_state(p, default_us76(), float(self.values["dy0"]))
         self.samples = []
         if self.values["orbit_from_inputs"]:
             s0 = self._about_input_orbiter(p, s0)
             self._sample(p, start_time_s)
-        self.prop = Propagator(
-            p, s0, start_time_s, default_us76(), float(self.values["internal_step"])
+        h = float(self.values["internal_step"])
+        long_run = stop_time_s is not None and (
+            (stop_time_s - start_time_s) / h > kernel.PAYS_OFF_COLD_STEPS
         )
+        compiled = long_run and not self.values["orbit_from_inputs"] and kernel.warm_up()
+        self.prop = Propagator(p, s0, start_time_s, default_us76(), h, compiled=compiled)
         self.ready = True
         self._publish()
 
@@ -286,6 +293,7 @@ class TetherSatModel(_Model):
         d = super().get_state()
         d["prop"] = None if self.prop is None else self.prop.get_state()
         d["samples"] = [list(row) for row in self.samples]
+        d["compiled"] = self.prop is not None and bool(self.prop.compiled)
         return d
 
     def set_state(self, d: dict) -> None:
@@ -293,12 +301,13 @@ class TetherSatModel(_Model):
         self.prop = None
         self.samples = [list(map(float, row)) for row in d.get("samples", [])]
         if d["prop"] is not None:  # rebuilt from the restored values: step, parameters, inputs
-            self.prop = Propagator(
+            self.prop = Propagator(  # on the path it ran on: the two agree to ~1e-13 only
                 self.params(),
                 d["prop"]["state"],
                 d["prop"]["time_s"],
                 default_us76(),
                 float(self.values["internal_step"]),
+                compiled=bool(d.get("compiled", False)) and kernel.warm_up(),
             )
             self.prop.set_state(d["prop"])
 
@@ -345,7 +354,7 @@ class OrbitModel(_Model):
         super().__init__()
         self._gmst: tuple[str, float] | None = None  # (epoch, its sidereal angle [rad])
 
-    def initialize(self, start_time_s: float = 0.0) -> None:
+    def initialize(self, start_time_s: float = 0.0, stop_time_s: float | None = None) -> None:
         validate_values("Orbit", self.values)
         self.ready = True
         self._publish(start_time_s)
@@ -393,7 +402,7 @@ class AtmosphereModel(_Model):
         self.time_s = 0.0  # the time the outputs belong to [s after the epoch]
         self._at: tuple[float, ...] | None = None  # (altitude, latitude, longitude, time)
 
-    def initialize(self, start_time_s: float = 0.0) -> None:
+    def initialize(self, start_time_s: float = 0.0, stop_time_s: float | None = None) -> None:
         validate_values("Atmosphere", self.values)
         self._build()
         self.time_s = float(start_time_s)
