@@ -16,6 +16,7 @@ not only the registered variables that pythonfmu saves by default.
 import ctypes
 import json
 import math
+import sys
 from array import array
 from collections.abc import Callable
 
@@ -115,6 +116,7 @@ class SlaveBase(Fmi2Slave):
         ]
         self._mirror = array("d", bytes(8 * (1 + max(refs.values(), default=0) + 1)))
         _thread_dict()[FAST_KEY] = (self._mirror, self.do_step, self.set_real)
+        _one_resources_entry(self.resources)
 
     def _getter(self, var):
         name = var.name
@@ -250,6 +252,15 @@ class SlaveBase(Fmi2Slave):
         except Exception as exc:  # the front checked the checksum: this is not our format
             report(ERROR, f"fmi2DeSerializeFMUstate: not a serialized state of this FMU ({exc})")
             return None
+
+
+def _one_resources_entry(resources) -> None:
+    """pythonfmu 0.7.0 puts the resources folder first on sys.path at every instantiation: a
+    host that instantiates one extraction many times (our master's runs and sweeps) would grow
+    sys.path by one entry each time. Keep the first."""
+    if resources in sys.path:
+        first = sys.path.index(resources)
+        sys.path[first + 1 :] = [p for p in sys.path[first + 1 :] if p != resources]
 
 
 # pythonfmu 0.7.0's fmi2Instantiate re-executes the slave script to find its class and then

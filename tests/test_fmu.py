@@ -5,6 +5,7 @@ import re
 import subprocess
 import sys
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -560,3 +561,17 @@ def test_a_run_long_enough_to_repay_it_steps_on_the_compiled_kernel(fmus):
     short.s.enterInitializationMode()
     short.s.exitInitializationMode()
     assert _the_slave("short").model.prop.compiled is False
+
+
+def test_instances_of_one_extraction_leave_one_entry_on_sys_path(fmus):
+    """pythonfmu puts the resources folder on sys.path at every instantiation; the master
+    instantiates one extraction per run (and a sweep thousands of times)."""
+    folder = extract(str(fmus["Orbit"]))
+    for k in range(5):
+        from tethersat.cosim.master import _Instance
+
+        inst = _Instance(Component(f"path{k}", fmus["Orbit"]), folder, [])
+        inst.slave.instantiate(callbacks=inst.callbacks)
+        inst.slave.freeInstance()
+    resources = str(Path(folder) / "resources")
+    assert sys.path.count(resources) == 1
