@@ -166,7 +166,7 @@ class SystemParams(_Groups):
         return replace(self, **changes)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # arrays: equal and hashed by identity, as numpy's
 class ParamBatch(_Groups):
     """N parameter points as arrays of shape (N,) [SI]: the fields of :class:`SystemParams`, a
     scalar standing for every point. Validated at once by the same rules: the first point that
@@ -205,11 +205,12 @@ class ParamBatch(_Groups):
         """Every field as a read-only float (aero: bool) array of one shape; omega."""
         raw = [np.asarray(getattr(self, f)) for f in SYSTEM_FIELDS]
         for f, a in zip(SYSTEM_FIELDS, raw):
-            kinds = "b" if f == "aero" else "fiu"
-            if a.dtype.kind not in kinds or (f == "aero" and a.size == 0 and a.dtype != bool):
+            if a.size and a.dtype.kind not in ("b" if f == "aero" else "fiu"):
                 what = "true or false" if f == "aero" else "numbers"
                 raise ParameterError(f"{f} must be {what}, got an array of {a.dtype}", name=f)
-        cols = np.broadcast_arrays(*(a.astype(bool if a.dtype == bool else float) for a in raw))
+        cols = np.broadcast_arrays(
+            *(a.astype(bool if f == "aero" else float) for f, a in zip(SYSTEM_FIELDS, raw))
+        )
         for f, col in zip(SYSTEM_FIELDS, cols):
             col = np.array(col, ndmin=1)  # own, contiguous, read-only
             col.setflags(write=False)
