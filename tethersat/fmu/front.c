@@ -105,6 +105,7 @@ static struct {
     fmi2SerializeFMUstateTYPE *SerializeFMUstate;
     fmi2DeSerializeFMUstateTYPE *DeSerializeFMUstate;
     fmi2DoStepTYPE *DoStep;
+    void (*finalize)(void);   /* pythonfmu's finalizePythonInterpreter, when it exports one */
 } inner;
 
 static pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
@@ -118,6 +119,17 @@ __attribute__((destructor)) static void ts_unload(void) {
         dlclose(inner.lib);
         inner.lib = NULL;
     }
+}
+
+/* pythonfmu 0.7.0 keeps its interpreter state in a static shared_ptr that it also resets from
+ * its library destructor: at process exit the static's destructor frees the state, then the
+ * library destructor assigns to the destroyed pointer and frees it again (valgrind: an invalid
+ * read in finalizePythonInterpreter of a block freed by the exit handlers; "corrupted
+ * double-linked list" when the freed block has been reused). Resetting it ourselves first, when
+ * no instance of ours holds it and before those destructors run, leaves both with nothing to
+ * free. The state is made again for the next instance (pythonfmu's ensurePyStateAlive). */
+static void release_py_state(void) {
+    if (inner.lib && inner.finalize) inner.finalize();
 }
 
 /* pythonfmu's library beside this one; NULL and the reason in *why when it cannot be loaded */
@@ -148,7 +160,10 @@ static int load_inner(char *why, size_t n) {
         SYM(FreeFMUstate) SYM(SerializedFMUstateSize) SYM(SerializeFMUstate)
         SYM(DeSerializeFMUstate) SYM(DoStep)
 #undef SYM
+        *(void **)&inner.finalize = dlsym(lib, "finalizePythonInterpreter");
         inner.lib = lib;
+        /* registered after pythonfmu's static constructors ran: runs before its destructors */
+        atexit(release_py_state);
         ok = 1;
     }
 done:
@@ -607,6 +622,10 @@ void fmi2FreeInstance(fmi2Component c) {
     }   /* a broken one is leaked: pythonfmu has freed its objects already */
     free(in->name);
     free(in);
+    pthread_mutex_lock(&lock);
+    int last = instances == NULL;
+    pthread_mutex_unlock(&lock);
+    if (last) release_py_state();   /* the last instance: see release_py_state */
 }
 
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cats[]) {
