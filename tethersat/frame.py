@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from .constants import MU_EARTH_M3_S2, WGS84_A_M, WGS84_B_M
+from .constants import EARTH_ROTATION_RAD_S, MU_EARTH_M3_S2, WGS84_A_M, WGS84_B_M
 
 _B2 = WGS84_B_M**2
 _A2_MINUS_B2 = WGS84_A_M**2 - WGS84_B_M**2
@@ -119,3 +119,11 @@ def ground_point(R0_m, i_rad, raan_rad, u_rad, earth_angle_rad) -> tuple[float, 
     z = R0_m * su * si
     lat, lon, _ = geodetic_from_ecef(x, y, z)
     return lat, lon
+
+
+def ground_point_at(R0_m, i_rad, raan_rad, t_s, gmst0_rad) -> tuple[float, float]:
+    """:func:`ground_point` t_s [s] after the epoch, on the circular orbit (u = omega t_s from
+    the ascending node) and the Earth turning from its sidereal angle gmst0_rad at the epoch:
+    what the Orbit FMU outputs and where NRLMSIS is evaluated along the orbit."""
+    earth = gmst0_rad + EARTH_ROTATION_RAD_S * t_s
+    return ground_point(R0_m, i_rad, raan_rad, orbit_rate_rad_s(R0_m) * t_s, earth)

@@ -293,12 +293,6 @@ def equilibrium_x(K, l_s, kind, ap, coef, x_out, ok):
         x_out[p] = 0.5 * (lo + hi)
 
 
-_COMPILED_NAMES = (
-    *("_altitude", "_prange", "_delta", "_deriv", "rk4_point", "run_batch"),
-    *("equilibrium_x", "equilibrium_x_parallel"),
-)
-
-
 def load() -> bool:
     """Compile the kernel (or load it from numba's cache) once per process; True when the
     functions of this module are now the compiled ones. Where numba cannot work here (not
@@ -318,6 +312,7 @@ def load() -> bool:
         else:
             _fail()
             return False
+        _PURE.update({name: globals()[name] for name in compiled})  # restored if a compile fails
         globals().update(compiled)
         _loaded = True
     return True
@@ -366,7 +361,7 @@ def _fail() -> None:
 
 
 equilibrium_x_parallel = equilibrium_x
-_PURE = {name: globals()[name] for name in _COMPILED_NAMES}  # restored if a compile fails
+_PURE: dict = {}  # the pure functions load() replaced
 _failed = False
 PARALLEL_POINTS = 1000  # points above which the equilibrium search runs on all cores
 _loaded = False

@@ -25,9 +25,9 @@ import math
 import numpy as np
 
 from .atmosphere import _RangeChecked
-from .constants import EARTH_ROTATION_RAD_S, RHO_SEA_LEVEL_KG_M3
+from .constants import RHO_SEA_LEVEL_KG_M3
 from .epoch import DEFAULT_EPOCH, gmst_rad, parse_epoch
-from .frame import ground_point
+from .frame import ground_point_at
 from .schema import BY_NAME, MAX_ALTITUDE_M, MIN_ALTITUDE_M
 
 MSIS_VERSION = 2.1
@@ -145,8 +145,9 @@ class NRLMSIS(_RangeChecked):
     def ground_point(self, p, t_s: float, raan_rad: float = 0.0) -> tuple[float, float]:
         """(geodetic latitude, east longitude) [rad] under the reference point of p's circular
         orbit at t_s after the epoch, as the Orbit FMU computes them."""
-        earth = gmst_rad(self.epoch) + EARTH_ROTATION_RAD_S * t_s
-        return ground_point(p.orbit_radius_m, p.inclination_rad, raan_rad, p.omega * t_s, earth)
+        return ground_point_at(
+            p.orbit_radius_m, p.inclination_rad, raan_rad, t_s, gmst_rad(self.epoch)
+        )
 
     def along_orbit(self, p, raan_rad: float = 0.0):
         """f(t_s, h_m) -> (rho, d rho/dh) at altitude h_m under p's orbit at t_s: what

@@ -8,7 +8,6 @@ from __future__ import annotations
 import datetime
 import hashlib
 import platform
-from pathlib import Path
 
 
 def file_sha256(path) -> str:
@@ -50,13 +49,6 @@ def header_lines(prov: dict, prefix: str = "") -> list[str]:
         elif v is not None:
             lines.append(f"{prefix}{k}: " + " ".join(str(v).splitlines()))
     return lines
-
-
-def read_provenance(path) -> dict:
-    """The flattened provenance of a results.csv written by tethersat (its ``# key: value``
-    lines), as {dotted key: value string}."""
-    with open(Path(path)) as fh:
-        return read_header(fh)[0]
 
 
 def read_header(fh) -> tuple[dict, str | None]:

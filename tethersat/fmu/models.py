@@ -20,10 +20,15 @@ import numpy as np
 
 from .. import kernel
 from ..atmosphere import DensityModel, Exponential, default_us76
-from ..constants import EARTH_ROTATION_RAD_S
 from ..epoch import gmst_rad, parse_epoch
 from ..errors import ParameterError, TetherSatError
-from ..frame import altitude_m, ground_point, orbit_rate_rad_s, orbiter_offset, orbiter_velocity
+from ..frame import (
+    altitude_m,
+    ground_point_at,
+    orbit_rate_rad_s,
+    orbiter_offset,
+    orbiter_velocity,
+)
 
 # imported here, not where model 3 is built: a host that frees the FMU (and removes its unzip
 # folder) and loads it again from another folder would find no late submodule of the private
@@ -185,8 +190,7 @@ class TetherSatModel(_Model):
 
     def _sample(self, p: SystemParams, t_s: float) -> None:
         """The orbiter inputs at t_s as a sample [-] (one per communication point)."""
-        v, L = self.values, p.length_m
-        row = [p.omega * t_s, float(v["x_B"]) / L, float(v["y_B"]) / L, float(v["arg_latitude"])]
+        row = [p.omega * t_s, *self._input_orbiter(p)]
         if self.samples and self.samples[-1][0] >= row[0]:  # the same point again: the latest
             self.samples[-1] = row
         else:
@@ -330,7 +334,7 @@ def orbit_outputs(
     x_B, y_B = (float(c) for c in orbiter_offset(e, 1.0, t))
     u_B, v_B = (float(c) for c in orbiter_velocity(e, 1.0, t))
     sin_phi = math.sin(i_rad) * math.sin(t)
-    lat, lon = ground_point(R0_m, i_rad, raan_rad, t, gmst0_rad + EARTH_ROTATION_RAD_S * t_s)
+    lat, lon = ground_point_at(R0_m, i_rad, raan_rad, t_s, gmst0_rad)
     return {
         "e": e,
         "i": i_rad,
