@@ -29,7 +29,7 @@ import scipy.integrate  # noqa: F401
 import scipy.optimize  # noqa: F401
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 
-from tethersat.errors import ParameterError, TetherSatError
+from tethersat.errors import ParameterError, PhysicalEvent, TetherSatError
 from tethersat.fmu.models import FMUModel
 
 _CAUSALITY = {
@@ -71,9 +71,10 @@ FAST_KEY = "tethersat.fmu.fast"
 EXPERIMENT_KEY = "tethersat.fmu.experiment"  # (start, stop or None) of fmi2SetupExperiment
 
 
-def report(status: int, message: str) -> None:
-    """Tell the C front that the current FMI call failed (fmi2Error or fmi2Discard) and why."""
-    _thread_dict()[REPORT_KEY] = (int(status), str(message))
+def report(status: int, message: str, terminal: bool = False) -> None:
+    """Tell the C front that the current FMI call failed (fmi2Error or fmi2Discard) and why;
+    ``terminal``: a Discard after which the run cannot go on (fmi2Terminated true)."""
+    _thread_dict()[REPORT_KEY] = (int(status), str(message), bool(terminal))
 
 
 def _internal(where: str, exc: BaseException) -> None:
@@ -200,6 +201,13 @@ class SlaveBase(Fmi2Slave):
             self._publish()
         except ParameterError as exc:  # a request the model refuses
             report(ERROR, f"fmi2DoStep from t = {current_time!r} s: {exc}")
+        except PhysicalEvent as exc:  # a result: the run ends here, no host may retry it
+            report(
+                DISCARD,
+                f"fmi2DoStep from t = {current_time!r} s: {exc}; the run has ended (the state "
+                f"stays at t = {current_time!r} s)",
+                terminal=True,
+            )
         except TetherSatError as exc:  # the physics cannot go on from here
             report(
                 DISCARD,

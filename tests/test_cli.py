@@ -1,6 +1,7 @@
 """The command line: JSON keys, files, bad input exits 2 with name, value and range."""
 
 import json
+import math
 import subprocess
 import sys
 
@@ -26,6 +27,35 @@ def test_linear_json_has_the_documented_keys():
     assert d["routh_discriminant"] == pytest.approx(-2.627e-3, rel=1e-3)
     assert d["stable"] is False
     assert d["modes"]["elastic"]["frequency_rad_s"] == pytest.approx(0.0200, rel=1e-2)
+
+
+def test_linear_gives_the_floquet_answer_of_the_orbit_flown():
+    base = ("linear", "--length-km", "100", "--mass-kg", "500", "--json")
+    eq = json.loads(tethersat(*base).stdout)
+    polar = tethersat(*base, "--inclination-deg", "90")
+    assert polar.returncode == 0, polar.stderr
+    d = json.loads(polar.stdout)
+    fl = d["floquet"]
+    for key in (
+        "growth_rate_1_s",
+        "multiplier_abs",
+        "mode",
+        "period_s",
+        "periodic_pitch_amplitude_rad",
+        "periodic_roll_amplitude_rad",
+    ):
+        assert key in fl, key
+    assert fl["mode"] == "pitch" and fl["classification"] == "unstable"
+    assert fl["multiplier_abs"] == pytest.approx(1.05516, rel=1e-4)
+    # the equilibrium and modes stay the circular equatorial analysis, Floquet follows the orbit
+    assert d["routh_discriminant"] == eq["routh_discriminant"]
+    omega = 2.0 * math.pi / fl["period_s"]
+    sigma = eq["modes"]["libration"]["eigenvalue_omega"][0]
+    assert eq["floquet"]["growth_rate_1_s"] == pytest.approx(sigma * omega, rel=1e-3)
+    nodrag = json.loads(tethersat(*base, "--no-aero").stdout)
+    assert nodrag["floquet"]["classification"] == "neutral"
+    light = tethersat("linear", "--length-km", "100", "--mass-kg", "100", "--inclination-deg", "90")
+    assert light.returncode == 0 and "no periodic motion found" in light.stdout
 
 
 def test_simulate_writes_results_and_summary(tmp_path):

@@ -100,6 +100,28 @@ def test_c_host_runs_tethersat_one_orbit_like_fmpy(fmus, c_host, tmp_path):
     assert np.ptp(host[:, 2]) > 1e-4  # a real roll, not a constant
 
 
+def test_a_c_host_that_retries_discarded_steps_stops_when_the_physics_ends_the_run(
+    fmus, c_host, tmp_path
+):
+    """As the reference importer (fmusim) does: retry from fmi2LastSuccessfulTime until
+    fmi2Terminated; a tether stretched below the 80 km floor ends the run at t = 1940 s."""
+    fmu = fmus["TetherSat"]
+    d = unzip(fmu, tmp_path / "TetherSat")
+    v = vrs(fmu)
+    r = subprocess.run(
+        [
+            str(c_host), str(d), "TetherSat", "5000", "10", "--retry",
+            "--guid", read_model_description(str(fmu)).guid,
+            "--set", f"{v['l_u']}=115e3", "--set", f"{v['dy0']}=40e3",
+        ],
+        capture_output=True, text=True, env=host_env(), timeout=300,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "terminated at t = 1940" in r.stdout
+    assert r.stderr.count("the subsatellite reached the atmosphere's floor at 80 km") == 1
+    assert "[LOG 2]" in r.stderr  # logged with status fmi2Discard
+
+
 def test_c_host_sees_the_logged_error_of_a_bad_parameter(fmus, c_host, tmp_path):
     fmu = fmus["TetherSat"]
     d = unzip(fmu, tmp_path / "TetherSat")

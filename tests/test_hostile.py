@@ -101,8 +101,8 @@ CASES = {
         "no stationary equilibrium: drag exceeds the gravity gradient for a 0.1 km tether and "
         "a 1 kg",
     ),
-    "perturbation": (
-        ("simulate", "--mass-kg", "500", "--length-km", "0.1"),
+    "perturbation": (  # typed by the user (the default for a short tether is a tenth of it)
+        ("simulate", "--mass-kg", "500", "--length-km", "0.1", "--perturbation-m", "100"),
         {},
         2,
         "--perturbation-m must be in [-50, 50] m (at most half the tether length), got 100.0",

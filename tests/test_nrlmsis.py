@@ -138,8 +138,8 @@ def test_a_polar_ground_track_reaches_the_pole_and_drifts_west_by_the_earth_rate
     assert math.degrees(top["latitude"]) == pytest.approx(90.0, abs=1e-9)
     # the node after one revolution lies west of the first by the Earth's turn in that time
     T = 2 * math.pi / omega
-    n0 = orbit_outputs(R0, 0.0, math.pi / 2, 0.0, 0.0, theta0)
-    n1 = orbit_outputs(R0, 0.0, math.pi / 2, T, 0.0, theta0)
+    n0 = orbit_outputs(R0, 0.0, math.pi / 2, 0.0, 0.0, theta0, EARTH_ROTATION_RAD_S)
+    n1 = orbit_outputs(R0, 0.0, math.pi / 2, T, 0.0, theta0, EARTH_ROTATION_RAD_S)
     assert n0["latitude"] == pytest.approx(0.0, abs=1e-12)
     west = math.remainder(n0["longitude"] - n1["longitude"], 2 * math.pi)
     assert west == pytest.approx(EARTH_ROTATION_RAD_S * T, rel=1e-9)

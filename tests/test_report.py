@@ -18,11 +18,13 @@ from tethersat.cosim.plots import overlapping_texts, pyplot, scenario_figures, s
 from tethersat.cosim.run import run_scenario
 from tethersat.cosim.scenario import load
 from tethersat.cosim.sweep import load_sweep, run_batched
+from tethersat.floquet import critical_length_flown_m
 from tethersat.params import SystemParams
 from tethersat.provenance import header_lines
 from tethersat.record import read_results, split_key
 from tethersat.simulation import simulate
-from tethersat.stability import linear_analysis, verdict
+from tethersat.stability import critical_length_m, linear_analysis
+from tethersat.verdict import verdict
 
 ROOT = Path(__file__).resolve().parents[1]
 TSS2 = SystemParams(length_m=100e3, mass_kg=500.0)
@@ -33,12 +35,15 @@ def test_the_equatorial_verdict_is_its_linear_analysis_and_the_nonlinear_run_gro
 ):
     v = verdict(TSS2, us76)
     la = linear_analysis(TSS2, us76)
-    assert v.analysis.routh == la.routh and not v.stable and v.neglects == ()
+    assert v.analysis == "eigenvalues" and v.floquet is None and v.mode == "pitch"
+    assert v.linear.routh == la.routh and v.classification == "unstable" and not v.stable
     # the figures of the issue: e-folding ~40,000 s (7.6 orbits), critical length 63.2 km
     assert v.e_folding_s == pytest.approx(1.0 / la.growth_rate_1_s, rel=1e-12)
     assert v.e_folding_s == pytest.approx(40_578, rel=1e-3)
     assert v.e_folding_s / v.orbit_period_s == pytest.approx(7.643, rel=1e-3)
+    # one critical length: the orbit flown's is the paper's R = 0 on this orbit
     assert v.critical_length_m == pytest.approx(63_238, rel=1e-3)
+    assert v.critical_length_m == v.equatorial_critical_length_m == critical_length_m(TSS2, us76)
     assert v.margin_m == pytest.approx(v.critical_length_m - 100e3, rel=1e-12)
     # at the critical length R changes sign, on either side of it
     for dL, stable in ((-200.0, True), (200.0, False)):
@@ -54,27 +59,69 @@ def test_the_equatorial_verdict_is_its_linear_analysis_and_the_nonlinear_run_gro
     assert np.all(np.diff(g["orbit_max_pitch_dev_rad"]) > 0.0)
 
 
-def test_a_polar_verdict_uses_the_along_track_wind_and_names_what_it_neglects(us76):
+def test_a_polar_verdict_is_the_floquet_answer_for_the_orbit_flown(us76):
     p = TSS2.with_(inclination_rad=math.pi / 2)
     v = verdict(p, us76)
-    # at i = 90 deg the air's rotation is all cross-track: in the orbit plane the air stands
-    still = linear_analysis(TSS2.with_(earth_rate_rad_s=0.0), us76)
-    assert v.analysis.routh == pytest.approx(still.routh, rel=1e-9)
-    assert v.analysis.routh < linear_analysis(TSS2, us76).routh < 0.0  # less stable than i = 0
-    assert v.critical_length_m == pytest.approx(61_600, rel=1e-3)
+    assert v.analysis == "floquet" and v.floquet is not None
+    assert v.growth_rate_1_s == v.floquet.growth_rate_1_s and v.mode == "pitch"
+    # the circular analysis frozen at the node says 2.4 times faster growth: not used
+    assert v.linear.growth_rate_1_s > 2.0 * v.growth_rate_1_s > 0.0
+    assert v.e_folding_s / v.orbit_period_s == pytest.approx(18.62, rel=1e-3)
+    # the critical length of this orbit (Floquet, the libration) and the paper's, both named
+    assert v.critical_length_m == pytest.approx(critical_length_flown_m(p, us76), rel=1e-12)
+    assert v.critical_length_m == pytest.approx(65_124, rel=1e-3)
+    assert v.equatorial_critical_length_m == critical_length_m(p, us76)
+    d = v.as_dict()
+    assert d["critical_length_m"] == v.critical_length_m
+    assert d["equatorial_critical_length_m"] == pytest.approx(63_238, rel=1e-3)
+    assert d["floquet"]["mode"] == "pitch" and d["analysis"] == "floquet"
     # over the poles the subsatellite is higher by the ellipsoid's a - b
     assert v.highest_altitude_m - v.node_altitude_m == pytest.approx(WGS84_A_M - WGS84_B_M)
     ratio = us76.density(v.node_altitude_m) / us76.density(v.highest_altitude_m)
     assert v.density_ratio == pytest.approx(ratio, rel=1e-12) and v.density_ratio > 10.0
-    assert len(v.neglects) == 2
-    assert "cross-track" in v.neglects[0] and "oblate" in v.neglects[1]
-    ecc = verdict(TSS2.with_(eccentricity=1.5e-4), us76)
-    assert len(ecc.neglects) == 1 and "ellipse" in ecc.neglects[0]
 
 
 def test_a_stable_configuration_says_so_with_its_margin(us76):
     v = verdict(TSS2.with_(length_m=40e3), us76)
-    assert v.stable and v.growth_rate_1_s < 0.0 and v.margin_m > 20e3
+    assert v.classification == "stable" and v.stable and v.growth_rate_1_s < 0.0
+    assert v.margin_m > 20e3
+
+
+def test_without_drag_the_verdict_is_neutral_not_unstable(us76):
+    for p in (TSS2.with_(aero=False), TSS2.with_(aero=False, inclination_rad=math.pi / 2)):
+        v = verdict(p, us76)
+        assert v.classification == "neutral" and v.stable
+        assert v.e_folding_s == math.inf
+        assert abs(v.growth_rate_1_s * v.orbit_period_s) < 1e-9
+
+
+def test_a_case_without_periodic_motion_gives_its_reason_never_a_number(us76):
+    v = verdict(TSS2.with_(mass_kg=100.0, inclination_rad=math.pi / 2), us76)
+    assert v.classification == "no periodic motion" and not v.stable
+    assert v.growth_rate_1_s is None and v.e_folding_s is None and v.mode is None
+    assert "no periodic motion" in v.no_periodic_motion
+    assert v.as_dict()["growth_rate_1_s"] is None
+
+
+@pytest.mark.parametrize(
+    "p, head",
+    [
+        (TSS2, "UNSTABLE: the libration (pitch, in the orbit plane) grows by a factor e every"),
+        (TSS2.with_(length_m=40e3), "STABLE: a disturbance of the libration"),
+        (TSS2.with_(aero=False), "NEUTRAL: without aerodynamics (aero = false)"),
+        (TSS2.with_(mass_kg=100.0, inclination_rad=math.pi / 2), "NO PERIODIC MOTION"),
+        (TSS2.with_(length_m=40e3, inclination_rad=math.pi / 2), "UNSTABLE: the roll"),
+    ],
+)
+def test_each_verdict_sentence_says_what_the_analysis_found(us76, p, head):
+    from tethersat.cosim.report import verdict_html
+
+    page = verdict_html(verdict(p, us76), {})
+    assert head in page
+    if p.inclination_rad:
+        assert "Floquet analysis of the periodic motion on the orbit flown" in page
+    else:
+        assert "eigenvalue analysis of the circular equatorial orbit" in page
 
 
 def _leaf_keys(d, unit=None, prefix=""):
@@ -90,6 +137,24 @@ def _leaf_keys(d, unit=None, prefix=""):
 UNITLESS = {
     "samples",
     "stable",
+    "classification",
+    "analysis_text",
+    "mode",
+    "multiplier_abs",
+    "multipliers",
+    "multiplier_modes",
+    "newton_iterations",
+    "equatorial_routh_discriminant",
+    "period_modal_amplitude",
+    "no_periodic_motion",
+    "kind",
+    "orbit",
+    "detail",
+    "events",
+    "rotation",
+    "rotation_end",
+    "slack",
+    "floor",
     "routh_discriminant",
     "density_ratio_node_to_highest",
     "neglects",
@@ -110,7 +175,7 @@ def test_a_run_report_answers_is_it_safe_and_why_and_its_files_carry_units_and_p
     for needle in (
         "UNSTABLE",
         "40,600 s (7.64 orbits)",
-        "tethers shorter than 63.2 km are stable",
+        "is stable on tethers shorter than 63.2 km",
         "36.8 km too long",
         "lambda = ",
         "<b>Simulated.</b>",
@@ -258,3 +323,27 @@ def test_a_stability_map_is_in_km_and_kg_with_both_sides_named(tmp_path):
     assert overlapping_texts(fig) == []
     for f in figs.values():
         plt.close(f)
+
+
+def test_a_1000_orbit_run_keeps_its_spectrum_on_decimated_records(us76, tmp_path):
+    from tethersat.cosim.scenario import tether_params
+
+    sc = load(ROOT / "scenarios" / "fig6_7_polar_60km.toml", build=False)
+    p, dy0 = tether_params(sc)
+    run = simulate(p, orbits=1000, output_step_s=sc.step_s, perturbation_m=dy0, keep=20_000)
+    assert run.samples > 20 * len(run.time_s) // 2  # decimated: the kept rows are ~10x apart
+    o = run.out
+    data = {f"tether.{k}": o[f"{k}_m"] for k in ("x", "y", "z")}
+    data.update({"tether.pitch": o["pitch_rad"], "tether.roll": o["roll_rad"]})
+    data["tether.tension"] = o["tension_N"]
+    res = Result(run.time_s, data, samples=run.samples)
+    ver = verdict(p, us76)
+    sc.plots = []  # the default plots: time histories, phase plane, spectra
+    plt = pyplot()
+    figs = {kind: (fig, cap) for _, kind, fig, cap in scenario_figures(sc, res, run, ver)}
+    assert set(figs) == {"time", "phase", "spectrum"}
+    _, cap = figs["spectrum"]
+    # 20,000 rows over 1000 orbits: Nyquist ~10 omega, below the elastic mode's 21.8 omega
+    assert "above the record's Nyquist frequency" in cap and "not resolved" in cap
+    for fig, _ in figs.values():
+        plt.close(fig)

@@ -368,3 +368,23 @@ def test_an_experiment_order_must_name_every_component_once(tmp_path):
     assert (
         "experiment.order: must name every component once (orbit, tether, atmosphere)" in r.stderr
     )
+
+
+def test_one_earth_rate_per_coupled_system(tmp_path):
+    for name in ("default", "default_solar_min", "default_solar_max", "orbit_driven"):
+        sc = load(ROOT / "scenarios" / f"{name}.toml", build=False)
+        rates = {c.name: c.parameters.get("Omega_E") for c in sc.system.components}
+        assert rates["orbit"] == rates["tether"] == 7.292115e-5, name  # WGS-84, both
+    text = (ROOT / "scenarios" / "default.toml").read_text()
+    bad = tmp_path / "two_earths.toml"
+    bad.write_text(
+        text.replace(
+            "external_atmosphere = true, Omega_E = 7.292115e-5", "external_atmosphere = true"
+        )
+    )
+    r = subprocess.run(
+        [sys.executable, "-m", "tethersat", "check", str(bad)], capture_output=True, text=True
+    )
+    assert r.returncode == 2
+    assert "one Earth rate for the whole system" in r.stdout + r.stderr
+    assert "orbit.Omega_E = 7.292115e-05, tether.Omega_E = 7.3e-05" in r.stdout + r.stderr

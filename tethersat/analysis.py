@@ -43,11 +43,23 @@ def summary(run: Run) -> dict:
         "samples": int(run.samples or len(run.time_s)),
         "equilibrium_pitch_rad": float(run.eq.pitch_rad),
     }
+    s.update(events_summary(run.events, run.ended_by, run.event_counts))
     if run.samples and run.samples > len(run.time_s):  # a long run: its kept rows are decimated
         s["summary_from_samples"] = int(len(run.time_s))
     if run.error:
         s["error"] = run.error
     return s
+
+
+def events_summary(events, ended_by=None, counts=None) -> dict:
+    """summary.json's ``events`` (a list of {kind, time_s, orbit, detail}), ``event_counts``
+    (every event of each kind, listed or not) and, when one ended the run, ``ended_by``."""
+    out: dict = {"events": [e.as_dict() for e in events]}
+    if counts:
+        out["event_counts"] = dict(counts)
+    if ended_by is not None:
+        out["ended_by"] = ended_by.as_dict()
+    return out
 
 
 def pitch_growth(run: Run) -> dict | None:

@@ -96,10 +96,12 @@ class _RangeChecked:
     def _out_of_range(self, h) -> AtmosphereRangeError:
         h = np.asarray(h, dtype=float)
         bad = h[~((h >= self.h_min_m) & (h <= self.h_max_m))]
-        return AtmosphereRangeError(
+        exc = AtmosphereRangeError(
             f"altitude_m must be in [{self.h_min_m:g}, {self.h_max_m:g}] m for the {self.name} "
             f"atmosphere, got {float(bad.flat[0])!r}"
         )
+        exc.altitude_m = float(bad.flat[0])
+        return exc
 
     def _check_array(self, h: np.ndarray) -> None:
         if not (h.min() >= self.h_min_m and h.max() <= self.h_max_m):  # NaN fails too
@@ -110,20 +112,17 @@ class _RangeChecked:
         return self.density(h) * self.log_gradient(h)
 
 
-class US76(_RangeChecked):
-    """U.S. Standard Atmosphere 1976 density, geometric altitude 80-1000 km."""
+class SplineTable(_RangeChecked):
+    """A density model of altitude alone: a cubic spline of ln rho on a uniform grid from
+    h_min_m [m] in steps of dh_m [m], ``coef`` (n, 4) its polynomials in s = h - h_k (cubic
+    first) per interval. The compiled kernel runs it (tethersat.kernel)."""
 
-    name = "US76"
-
-    def __init__(self):
-        h = _US76_TABLE[:, 0]
-        self.h_min_m, self.h_max_m = float(h[0]), float(h[-1])
-        self._dh = float(h[1] - h[0])
-        if not np.allclose(np.diff(h), self._dh) or len(_US76_SPLINE) != len(h) - 1:
-            raise ValueError("US76 table must be on a uniform grid")  # a packaging defect
-        # The not-a-knot cubic spline (C2 everywhere) of ln rho: per interval the polynomial in
-        # s = h - h_k, the constant term shifted to give rho/rho_L.
-        c = _US76_SPLINE.copy()
+    def __init__(self, name: str, h_min_m: float, dh_m: float, coef: np.ndarray):
+        self.name = name
+        self.h_min_m, self._dh = float(h_min_m), float(dh_m)
+        self.h_max_m = self.h_min_m + self._dh * len(coef)
+        # the constant term shifted to give rho/rho_L
+        c = np.array(coef, dtype=float)
         c[:, 3] -= _LN_RHO_L
         self._coef_rows = [tuple(map(float, row)) for row in c]
         self._cols = tuple(np.ascontiguousarray(c[:, j]) for j in range(4))
@@ -177,6 +176,27 @@ class US76(_RangeChecked):
         s, c0, c1, c2, _ = self._polynomials(np.asarray(h, dtype=float))
         out = (3.0 * c0 * s + 2.0 * c1) * s + c2
         return float(out) if out.ndim == 0 else out
+
+    @classmethod
+    def of_profile(cls, name: str, h_m: np.ndarray, ln_rho: np.ndarray) -> SplineTable:
+        """The not-a-knot cubic spline of ln rho [ln(kg/m^3)] through a profile on a uniform
+        altitude grid h_m [m] (scipy's CubicSpline, as tools/make_us76_table.py)."""
+        from scipy.interpolate import CubicSpline  # 0.5 s to import: only where used
+
+        h = np.asarray(h_m, dtype=float)
+        return cls(name, float(h[0]), float(h[1] - h[0]), CubicSpline(h, ln_rho).c.T)
+
+
+class US76(SplineTable):
+    """U.S. Standard Atmosphere 1976 density, geometric altitude 80-1000 km."""
+
+    def __init__(self):
+        h = _US76_TABLE[:, 0]
+        dh = float(h[1] - h[0])
+        if not np.allclose(np.diff(h), dh) or len(_US76_SPLINE) != len(h) - 1:
+            raise ValueError("US76 table must be on a uniform grid")  # a packaging defect
+        # the not-a-knot cubic spline (C2 everywhere) of ln rho, shipped
+        super().__init__("US76", float(h[0]), dh, _US76_SPLINE)
 
 
 class Exponential(_RangeChecked):

@@ -20,7 +20,12 @@ from .errors import AtmosphereRangeError, ParameterError, SimulationError
 from .frame import altitude_m, orbiter_offset
 from .integrate import rk4
 from .schema import BY_NAME, DEFAULT_INTERNAL_STEP_S
-from .simulation import DEFAULT_OUTPUT_STEP_S, initial_states, steps_per_advance
+from .simulation import (
+    DEFAULT_OUTPUT_STEP_S,
+    initial_states,
+    resolved_step_s,
+    steps_per_advance,
+)
 
 
 @dataclass
@@ -63,7 +68,9 @@ def simulate_batch(
             f"output_step_s must be in (0, {duration_s:g}] s, got {output_step_s!r}"
         )
     BY_NAME["internal_step_s"].check(internal_step_s)  # the bounds of simulate and the FMU
-    steps_per_advance(output_step_s, internal_step_s)  # bounded work per output step
+    # each point's own RK4 step (simulation.resolved_step_s): its result equals its own run
+    steps_s = np.array([resolved_step_s(p, internal_step_s) for p in ps])
+    steps_per_advance(output_step_s, float(steps_s.min()))  # bounded work per output step
     atmosphere = atmosphere or default_us76()
     omega = omegas.pop()
     k = Coefficients.stack(ps)
@@ -77,11 +84,13 @@ def simulate_batch(
             s0,
             duration_s,
             output_step_s,
-            internal_step_s,
+            steps_s,
             atmosphere,
             keep_states,
             progress,
         )
+    # the pure path (no numba) steps every point at the batch's finest step
+    internal_step_s = float(steps_s.min())
     state = tuple(s0[:, j].copy() for j in range(6))
     y0, z0 = s0[:, 1].copy(), s0[:, 2].copy()
     dz = np.zeros(len(ps))
@@ -134,7 +143,7 @@ CHUNK_POINTS = 256
 
 
 def _compiled(
-    ps, k, omega, s0, duration_s, output_step_s, internal_step_s, atmosphere, keep_states, progress
+    ps, k, omega, s0, duration_s, output_step_s, steps_s, atmosphere, keep_states, progress
 ) -> BatchRun:
     """simulate_batch by tethersat.kernel.run_batch: the points in parallel on every core."""
     N = len(ps)
@@ -155,7 +164,7 @@ def _compiled(
             omega,
             output_step_s,
             duration_s,
-            internal_step_s,
+            steps_s[a:b],
             n_out,
             kind,
             ap,
@@ -183,7 +192,8 @@ def _compiled(
         raise _left_range(ps, j, t0, reason)
     times = np.minimum(np.arange(n_out + 1) * output_step_s, duration_s)
     steps = sum(
-        steps_per_advance(min(output_step_s, duration_s - j * output_step_s), internal_step_s)
+        steps_per_advance(min(output_step_s, duration_s - j * output_step_s), float(h))
+        for h in steps_s
         for j in range(n_out)
     )
-    return BatchRun(ps, times, kept if keep_states else None, dz, dye, steps * N)
+    return BatchRun(ps, times, kept if keep_states else None, dz, dye, steps)

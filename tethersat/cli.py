@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import math
 import shlex
 import signal
 import sys
@@ -163,11 +164,17 @@ def _params(a):
 
 
 def cmd_linear(a) -> int:
+    from .floquet import NoPeriodicSolution, floquet
     from .stability import linear_analysis
 
     atm = _atmosphere(a)
-    la = linear_analysis(_params(a), atm)
+    p = _params(a)
+    la = linear_analysis(p, atm)
     res = {**la.as_dict(), "atmosphere": _atmosphere_json(atm, la.equilibrium)}
+    try:  # the orbit flown (at e = 0, i = 0 the same answer as the eigenvalues)
+        res["floquet"] = floquet(p, atm).as_dict()
+    except NoPeriodicSolution as exc:
+        res["floquet"] = {"error": str(exc)}
     if a.json:
         print(json.dumps(res, indent=2))
         return 0
@@ -184,8 +191,19 @@ def cmd_linear(a) -> int:
         )
     print(
         f"Routh discriminant R = {res['routh_discriminant']:.4g}: "
-        f"{'stable' if res['stable'] else 'UNSTABLE'}"
+        f"{'stable' if res['stable'] else 'UNSTABLE'} (circular equatorial orbit)"
     )
+    fl = res["floquet"]
+    if "error" in fl:
+        print(f"Floquet, orbit flown: no periodic motion: {fl['error']}")
+    else:
+        print(
+            f"Floquet, orbit flown (i = {math.degrees(p.inclination_rad):.4g} deg, "
+            f"e = {p.eccentricity:g}): |mu| = {fl['multiplier_abs']:.6f} per orbit, growth "
+            f"rate {fl['growth_rate_1_s']:.4g} 1/s ({fl['mode']}): {fl['classification']}; "
+            f"periodic pitch +-{math.degrees(fl['periodic_pitch_amplitude_rad']):.3g} deg, "
+            f"roll +-{math.degrees(fl['periodic_roll_amplitude_rad']):.3g} deg"
+        )
     air = res["atmosphere"]
     print(
         f"atmosphere {air['model']}: rho = {air['rho_kg_m3']:.4g} kg/m3, lambda = "
@@ -283,8 +301,9 @@ def cmd_simulate(a) -> int:
     else:
         print(f"{s['samples']} samples to t = {run.time_s[-1]:.1f} s -> {out}/results.csv")
         for k, v in s.items():
-            if k not in ("provenance", "atmosphere"):
+            if k not in ("provenance", "atmosphere", "events", "event_counts", "ended_by"):
                 print(f"  {k}: {v}")
+        _print_events(s)
     if run.error:
         print(f"tethersat: error: run stopped early: {run.error}", file=sys.stderr)
         return 1
@@ -349,6 +368,20 @@ def cmd_check(a) -> int:
     return 0
 
 
+def _print_events(summ: dict, first: int = 3) -> None:
+    """The run's events in words: the first few, the counts, and what ended the run."""
+    events = [e for e in summ.get("events", []) if e["kind"] not in ("floor", "ceiling")]
+    counts = summ.get("event_counts", {})
+    for e in events[:first]:
+        print(f"  event: {e['detail']}")
+    more = sum(counts.values()) - len(events[:first]) - ("ended_by" in summ)
+    if more > 0:
+        listed = ", ".join(f"{n} {k}" for k, n in counts.items())
+        print(f"  ... {more} more events ({listed}; summary.json lists them)")
+    if "ended_by" in summ:
+        print(f"  {summ['ended_by']['detail']}")
+
+
 def cmd_run(a) -> int:
     from .cosim.run import run_scenario
 
@@ -360,6 +393,7 @@ def cmd_run(a) -> int:
         print(json.dumps(summ, indent=2))
     else:
         print(f"wrote {out}/results.csv, summary.json, report.html")
+        _print_events(summ)
     if "error" in summ:
         print(f"tethersat: error: {summ['error']} (results so far in {out})", file=sys.stderr)
         return 1
@@ -403,6 +437,7 @@ def cmd_sweep(a) -> int:
 EXAMPLES = {
     "linear": "tethersat linear --length-km 100 --mass-kg 500\n"
     "  tethersat linear --length-km 61 --mass-kg 500 --json\n"
+    "  tethersat linear --length-km 100 --mass-kg 500 --inclination-deg 90\n"
     "  tethersat linear --length-km 100 --mass-kg 500 --atmosphere nrlmsis --f107 250 "
     "--f107a 250 --ap 50 --latitude-deg 45",
     "simulate": "tethersat simulate --length-km 100 --mass-kg 500 --inclination-deg 90\n"
@@ -447,8 +482,13 @@ def parser() -> argparse.ArgumentParser:
         help="show the Python traceback of an error (for a bug report)",
     )
     sub = ap.add_subparsers(dest="command", required=True)
-    p = _sub(sub, "linear", "equilibrium, modes and Routh stability (e = 0, i = 0)")
-    _system_args(p, orbit=False)
+    p = _sub(
+        sub,
+        "linear",
+        "equilibrium, modes and Routh stability (e = 0, i = 0); Floquet stability of the "
+        "orbit flown (--inclination-deg, --eccentricity)",
+    )
+    _system_args(p, orbit=True)
     _atmosphere_args(p, place=True)
     p.set_defaults(func=cmd_linear)
     p = _sub(sub, "simulate", "one nonlinear run in-process")

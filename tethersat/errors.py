@@ -84,7 +84,10 @@ class ParameterError(TetherSatError, ValueError):
 
 
 class AtmosphereRangeError(TetherSatError, ValueError):
-    """An altitude outside the atmosphere model's valid range was asked for."""
+    """An altitude outside the atmosphere model's valid range was asked for (``altitude_m``,
+    when known)."""
+
+    altitude_m: float | None = None
 
 
 class SimulationError(TetherSatError, RuntimeError):
@@ -94,6 +97,17 @@ class SimulationError(TetherSatError, RuntimeError):
     def __init__(self, message: str, *, index: int | None = None):
         super().__init__(message)
         self.index = index
+
+
+class PhysicalEvent(SimulationError):
+    """The physics ended the run: the subsatellite reached the atmosphere's floor, or left the
+    model's range at the top. Not a failure: a result (``kind`` 'floor' or 'ceiling', the time
+    [s] the state stays at, the altitude [m] it would have reached). An FMU answers it with
+    fmi2Discard and fmi2Terminated true, so that no host retries the step."""
+
+    def __init__(self, message: str, *, kind: str, time_s: float, altitude_m: float):
+        super().__init__(message)
+        self.kind, self.time_s, self.altitude_m = kind, float(time_s), float(altitude_m)
 
 
 class ScenarioError(TetherSatError, ValueError):

@@ -121,9 +121,13 @@ def ground_point(R0_m, i_rad, raan_rad, u_rad, earth_angle_rad) -> tuple[float, 
     return lat, lon
 
 
-def ground_point_at(R0_m, i_rad, raan_rad, t_s, gmst0_rad) -> tuple[float, float]:
+def ground_point_at(
+    R0_m, i_rad, raan_rad, t_s, gmst0_rad, earth_rate_rad_s=EARTH_ROTATION_RAD_S
+) -> tuple[float, float]:
     """:func:`ground_point` t_s [s] after the epoch, on the circular orbit (u = omega t_s from
-    the ascending node) and the Earth turning from its sidereal angle gmst0_rad at the epoch:
-    what the Orbit FMU outputs and where NRLMSIS is evaluated along the orbit."""
-    earth = gmst0_rad + EARTH_ROTATION_RAD_S * t_s
+    the ascending node) and the Earth turning at earth_rate_rad_s from its sidereal angle
+    gmst0_rad at the epoch: what the Orbit FMU outputs and where NRLMSIS is evaluated along the
+    orbit (with the tether's own Omega, so that its wind and its ground track share one
+    Earth)."""
+    earth = gmst0_rad + earth_rate_rad_s * t_s
     return ground_point(R0_m, i_rad, raan_rad, orbit_rate_rad_s(R0_m) * t_s, earth)

@@ -58,18 +58,18 @@ def coefficients(k) -> np.ndarray:
 
 def supports(model) -> bool:
     """Whether the kernel has a form for this density model (else the pure paths run)."""
-    from .atmosphere import US76, Exponential, HeldDensity
+    from .atmosphere import Exponential, HeldDensity, SplineTable
 
-    return isinstance(model, (US76, Exponential, HeldDensity))
+    return isinstance(model, (SplineTable, Exponential, HeldDensity))
 
 
 def atmosphere_form(model, aero: bool = True):
     """(kind, ap, coef) of a density model (tethersat.atmosphere) for the kernel."""
-    from .atmosphere import US76, Exponential, HeldDensity
+    from .atmosphere import Exponential, HeldDensity, SplineTable
 
     if not aero:
         return NO_AIR, np.zeros(1), _EMPTY
-    if isinstance(model, US76):
+    if isinstance(model, SplineTable):
         ap = np.array([model.h_min_m, model.h_max_m, model._inv_dh, model._dh])
         return TABLE, ap, np.ascontiguousarray(np.column_stack(model._cols))
     if isinstance(model, Exponential):
@@ -215,7 +215,7 @@ def run_batch(
     omega,
     out_step_s,
     duration_s,
-    internal_step_s,
+    steps_s,
     n_out,
     kind,
     ap,
@@ -229,7 +229,8 @@ def run_batch(
 ):
     """Every point of the batch over the whole output grid, the points in parallel.
 
-    states (N, 6) [-] is advanced in place; per point: dz = max |z - z(0)|, dye = max
+    states (N, 6) [-] is advanced in place at each point's own RK4 step steps_s (N,) [s]; per
+    point: dz = max |z - z(0)|, dye = max
     |y - y(0) - y_B| (the orbiter's Eq. 4 offset), and on failure its status, the output
     step it failed in and the altitude. ``kept`` (n_out + 1, N, 6), or empty, receives the
     states on the output grid. The cut of each output step into RK4 steps is
@@ -245,7 +246,7 @@ def run_batch(
         for j in range(n_out):
             t0 = j * out_step_s
             dt = min(out_step_s, duration_s - t0)
-            n = max(1, math.ceil(dt / internal_step_s - 1e-9))
+            n = max(1, math.ceil(dt / steps_s[p] - 1e-9))
             st, alt = rk4_point(omega * t0, s, omega * dt / n, n, k, kind, ap, coef)
             if st == OK:
                 for c in range(6):

@@ -8,6 +8,11 @@ only matter for elastic periods under ~0.1 s, which a massless tether of kilomet
 describe (its own wave transit time is longer), so a smaller internal step is refused, not run.
 """
 
+# RK4's step is bounded by the case's elastic mode: omega_el h at most this. RK4 is stable to
+# omega h ~ 2.83; at 0.5 its amplitude error per step is (omega h)^6/144 ~ 1e-4 and its phase
+# error (omega h)^5/120 ~ 3e-4 rad, so a 100 m tether's tension agrees with a 0.2 s run to
+# ~0.1 % (tests/test_step.py). The paper's tethers (omega_el <= 0.05 rad/s) keep the 5 s step.
+MAX_ELASTIC_PHASE_PER_STEP = 0.5
 MIN_INTERNAL_STEP_S = 1e-2  # smallest RK4 step [s] (see above)
 MAX_INTERNAL_STEP_S = 600.0  # largest RK4 step [s]: ~1/9 of an orbit at 200 km
 MAX_STEPS_PER_ADVANCE = 1_000_000  # RK4 steps one FMU doStep (or one output step) may take

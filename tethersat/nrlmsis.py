@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from .atmosphere import _RangeChecked
+from .atmosphere import SplineTable, _RangeChecked
 from .constants import RHO_SEA_LEVEL_KG_M3
 from .epoch import DEFAULT_EPOCH, gmst_rad, parse_epoch
 from .frame import ground_point_at
@@ -146,7 +146,12 @@ class NRLMSIS(_RangeChecked):
         """(geodetic latitude, east longitude) [rad] under the reference point of p's circular
         orbit at t_s after the epoch, as the Orbit FMU computes them."""
         return ground_point_at(
-            p.orbit_radius_m, p.inclination_rad, raan_rad, t_s, gmst_rad(self.epoch)
+            p.orbit_radius_m,
+            p.inclination_rad,
+            raan_rad,
+            t_s,
+            gmst_rad(self.epoch),
+            p.earth_rate_rad_s,
         )
 
     def along_orbit(self, p, raan_rad: float = 0.0):
@@ -190,6 +195,14 @@ class Column(_RangeChecked):
 
     def delta_array(self, h: np.ndarray) -> np.ndarray:
         return self.msis.density_at(h, self.lat, self.lon, self.t) / RHO_SEA_LEVEL_KG_M3
+
+    def tabulated(self, dh_m: float = 1e3) -> SplineTable:
+        """This column as the cubic spline of ln rho on a dh_m [m] grid over the model's range
+        (one NRLMSIS call): what the compiled kernel runs, for analyses that integrate many
+        orbits (tethersat.floquet). It follows NRLMSIS to 1e-4 in rho and 2e-3 in lambda."""
+        h = np.arange(self.h_min_m, self.h_max_m + 0.5 * dh_m, dh_m)
+        ln_rho = np.log(self.msis.density_at(h, self.lat, self.lon, self.t))
+        return SplineTable.of_profile(f"{self.name} ({dh_m / 1e3:g}-km spline)", h, ln_rho)
 
     def delta(self, h: float) -> float:
         return float(self.delta_array(np.asarray(h, dtype=float)))

@@ -16,6 +16,7 @@ import numpy as np
 from .constants import RHO_SEA_LEVEL_KG_M3, WGS84_A_M, WGS84_B_M
 from .errors import ParameterError
 from .frame import orbit_rate_rad_s
+from .limits import MAX_ELASTIC_PHASE_PER_STEP
 from .schema import BY_NAME, MAX_ALTITUDE_M, MIN_ALTITUDE_M, SYSTEM_FIELDS
 
 
@@ -75,6 +76,19 @@ class _Groups:
     def stretched_length(self) -> float:
         """Tether length at the stationary equilibrium l_s = Pi_s/(Pi_s - 3) [-] (Eq. 1, u=v=0)."""
         return self.Pi_s / (self.Pi_s - 3.0)
+
+    @property
+    def elastic_rate_rad_s(self) -> float:
+        """The tether's elastic rate sqrt(EA/(m l_u)) = omega sqrt(Pi_s) [rad/s]: the fastest
+        motion of the model (the gravity gradient lowers the radial mode to omega sqrt(Pi_s - 3),
+        so this bounds it from above)."""
+        return self.omega * self.Pi_s**0.5
+
+    @property
+    def max_step_s(self) -> float:
+        """The longest RK4 step that resolves the tether [s]: omega_el h at most
+        MAX_ELASTIC_PHASE_PER_STEP (tethersat.limits)."""
+        return MAX_ELASTIC_PHASE_PER_STEP / self.elastic_rate_rad_s
 
     @property
     def subsatellite_altitude_range_m(self) -> tuple[float, float]:

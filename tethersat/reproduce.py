@@ -14,6 +14,7 @@ from . import analysis
 from .atmosphere import default_us76
 from .constants import ORBITS_11, PAPER_ECCENTRICITY, SIX_ORBITS
 from .dynamics import Coefficients, derivatives
+from .floquet import floquet
 from .integrate import rk4
 from .params import SystemParams
 from .simulation import simulate
@@ -252,6 +253,38 @@ def _sec3_polar_orbits(add, atm) -> None:
     )
 
 
+def _fig8_floquet(add, atm) -> None:
+    """Fig. 8: polar orbit, 90 km, 500 kg: the paper's "divergent pitch and roll", by Floquet."""
+    p = case(90, 500.0, 0.0, math.pi / 2)
+    fl = floquet(p, atm)
+    T = fl.period_s
+    for mode in ("pitch", "roll"):
+        g = fl.mode_growth_rate_1_s(mode)
+        add(
+            f"Fig. 8: {mode} on the polar orbit, 90 km, 500 kg (Floquet)",
+            "divergent",
+            math.exp(g * T),
+            "per orbit",
+            f"largest |mu| of the {mode} mode: growth {g:.3g} 1/s, e-folding "
+            f"{1.0 / (g * T):.0f} orbits"
+            + (" (a parametric resonance of the roll with the density's twice-per-orbit swing)"
+               if mode == "roll" else ""),
+        )  # fmt: skip
+    r = run_t(p, ORBITS_11)
+    dy = r.states[:, 1] - r.states[0, 1]
+    dz = r.states[:, 2] - r.states[0, 2]
+    half = len(r.t) // 2
+    for name, d in (("y - y(0)", dy), ("z - z(0)", dz)):
+        add(
+            f"Fig. 8: max |{name}| in orbits 6-11 over orbits 1-5, 90 km",
+            "> 1 (growing)",
+            float(np.abs(d[half:]).max() / np.abs(d[:half]).max()),
+            "-",
+            "the 11-orbit run the paper plots: mostly the forced response on top of growth by "
+            "|mu|^11",
+        )
+
+
 def _fig9_delta_z(add, atm) -> None:
     """Fig. 9: Delta z."""
     for m in (500.0, 1000.0):
@@ -280,6 +313,7 @@ def claims() -> list[dict]:
         _fig4_100km,
         _fig5_delta_y,
         _sec3_polar_orbits,
+        _fig8_floquet,
         _fig9_delta_z,
     ):
         section(add, atm)
@@ -401,13 +435,44 @@ def markdown(cs: list[dict], study: list[dict] | None = None) -> str:
         "|---|---|---|---|---|---|",
     ]
     for c in cs:
-        lines.append(
-            f"| {c['claim']} | {fmt(c['paper'])} | {fmt(c['tethersat'])} | "
-            f"{fmt(ratio(c))} | {c['unit']} | {c['note']} |"
-        )
+        cells = (c["claim"], fmt(c["paper"]), fmt(c["tethersat"]), fmt(ratio(c)), c["unit"])
+        lines.append("| " + " | ".join(_cell(x) for x in (*cells, c["note"])) + " |")
+    lines += _fig8_markdown(cs)
     if study is not None:
         lines += _study_markdown(study)
     return "\n".join(lines) + "\n"
+
+
+def _cell(text) -> str:
+    """A table cell: a | inside (|mu|, max |z|) would end it."""
+    return str(text).replace("|", "\\|")
+
+
+def _fig8_markdown(cs: list[dict]) -> list[str]:
+    """What the Floquet analysis says of Fig. 8's "divergent pitch and roll"."""
+    by = {c["claim"]: c["tethersat"] for c in cs}
+    pitch = by["Fig. 8: pitch on the polar orbit, 90 km, 500 kg (Floquet)"]
+    roll = by["Fig. 8: roll on the polar orbit, 90 km, 500 kg (Floquet)"]
+    grow_y = by["Fig. 8: max |y - y(0)| in orbits 6-11 over orbits 1-5, 90 km"]
+    grow_z = by["Fig. 8: max |z - z(0)| in orbits 6-11 over orbits 1-5, 90 km"]
+    e_p, e_r = 1.0 / math.log(pitch), 1.0 / math.log(roll)
+    return [
+        "",
+        "## Fig. 8: the polar orbit at 90 km, by Floquet",
+        "",
+        "The paper says pitch and roll diverge for the 90 km tether on the polar orbit. The "
+        "equations of an inclined orbit are periodic with the orbit, so the question is "
+        "Floquet's (`tethersat.floquet`): the periodic motion's multipliers. Both modes are "
+        f"unstable, as the paper says: the pitch pair has |mu| = {pitch:.5f} per orbit "
+        f"(e-folding {e_p:.0f} orbits), the roll {roll:.5f} ({e_r:.0f} orbits), within a few "
+        "percent of each other. The roll's is a parametric resonance: its multipliers are two "
+        "real ones near +1, pumped at twice its own frequency by the density's twice-per-orbit "
+        "swing over the oblate Earth. **Reproduced in kind, not in speed**: over the 11 orbits "
+        f"the paper plots, growth by |mu|^11 is {pitch**11:.2f}x, and the y - y(0) and "
+        f"z - z(0) the paper draws (`scenarios/fig8_polar_90km.toml` plots them) peak "
+        f"{grow_y:.3f}x and {grow_z:.3f}x higher in orbits 6-11 than in orbits 1-5: mostly the "
+        "forced response to the orbit, with the divergence underneath.",
+    ]
 
 
 def _study_markdown(rows: list[dict]) -> list[str]:

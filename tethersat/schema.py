@@ -172,7 +172,8 @@ PARAMS = (
         PAPER_EARTH_RATE_RAD_S,
         0.0,
         1e-3,
-        fmu={_T: ("Omega_E", _PAR)},
+        # one Earth for a coupled system: the tether's wind and the orbit's ground track
+        fmu={_T: ("Omega_E", _PAR), _O: ("Omega_E", _PAR)},
         cli="--earth-rate-rad-s",
     ),
     Param(
@@ -219,7 +220,8 @@ PARAMS = (
     Param(
         "internal_step_s",
         "s",
-        "fixed RK4 step; a communication step is cut into equal steps no longer than this",
+        "largest RK4 step; a communication step is cut into equal steps no longer than this, "
+        "nor than the tether's elastic mode allows (0.5 / sqrt(EA/(m l_u)))",
         DEFAULT_INTERNAL_STEP_S,
         MIN_INTERNAL_STEP_S,
         MAX_INTERNAL_STEP_S,

@@ -16,7 +16,8 @@ import numpy as np
 from . import kernel
 from .atmosphere import HeldDensity, default_us76
 from .dynamics import Coefficients, driven, no_air
-from .errors import ParameterError, SimulationError
+from .errors import AtmosphereRangeError, ParameterError, PhysicalEvent, SimulationError
+from .events import Event, EventDetector
 from .frame import altitude_m, orbiter_offset, orbiter_velocity, state_scales_si
 from .integrate import rk4
 from .limits import (
@@ -29,7 +30,13 @@ from .limits import (
 )
 from .params import SystemParams
 from .record import Recorder
-from .schema import DEFAULT_INTERNAL_STEP_S, PAPER_PERTURBATION_M, check_range
+from .schema import (
+    DEFAULT_INTERNAL_STEP_S,
+    MAX_ALTITUDE_M,
+    MIN_ALTITUDE_M,
+    PAPER_PERTURBATION_M,
+    check_range,
+)
 from .stability import Equilibrium, equilibria
 
 DEFAULT_OUTPUT_STEP_S = 10.0  # result sampling [s]
@@ -41,8 +48,17 @@ def orbit_duration_s(p: SystemParams, orbits: float) -> float:
 
 
 def default_perturbation_m(p: SystemParams) -> float:
-    """docs/model.md: phase-plane (equatorial) runs start 100 m off; inclined runs unperturbed."""
-    return PAPER_PERTURBATION_M if p.inclination_rad == 0.0 else 0.0
+    """docs/model.md: phase-plane (equatorial) runs start 100 m off (a tenth of the tether, for
+    tethers shorter than 1 km); inclined runs unperturbed."""
+    if p.inclination_rad != 0.0:
+        return 0.0
+    return min(PAPER_PERTURBATION_M, 0.1 * p.length_m)
+
+
+def resolved_step_s(p: SystemParams, internal_step_s: float) -> float:
+    """The RK4 step a run of p takes [s]: internal_step_s, or shorter where the tether's
+    elastic mode needs it (SystemParams.max_step_s: omega_el h <= 0.5, tethersat.limits)."""
+    return min(float(internal_step_s), p.max_step_s)
 
 
 def initial_states(ps, atmosphere=None, perturbation_m=None):
@@ -172,6 +188,24 @@ def steps_per_advance(dt_s: float, internal_step_s: float) -> int:
     return n
 
 
+def _left_atmosphere(t_start_s: float, h: float, why: str | None) -> PhysicalEvent:
+    """The event of a step that would take the subsatellite out of the atmosphere models'
+    range (the state stays at t_start_s)."""
+    low = h < MIN_ALTITUDE_M
+    where = (
+        f"reached the atmosphere's floor at {MIN_ALTITUDE_M / 1e3:g} km"
+        if low
+        else f"left the atmosphere models' range at {MAX_ALTITUDE_M / 1e3:g} km"
+    )
+    return PhysicalEvent(
+        f"the subsatellite {where} in the step from t = {t_start_s:.6g} s"
+        + (f" ({why})" if why else ""),
+        kind="floor" if low else "ceiling",
+        time_s=t_start_s,
+        altitude_m=h,
+    )
+
+
 class Propagator:
     """One system integrated by RK4 at a fixed internal step; advanced by communication steps.
 
@@ -194,7 +228,7 @@ class Propagator:
         self._forms: tuple | None = None
         self.params = p
         self.k = Coefficients.of(p)
-        self.internal_step_s = float(internal_step_s)
+        self.internal_step_s = resolved_step_s(p, internal_step_s)
         self.state = tuple(float(c) for c in state)
         self.time_s = float(time_s)
         self.atmosphere = atmosphere or default_us76()
@@ -236,16 +270,32 @@ class Propagator:
         error says why."""
         n = self.steps_for(dt_s)
         omega = self.params.omega
-        if orbit is not None:
-            f = driven(orbit)
-            new = rk4(omega * t_start_s, self.state, omega * dt_s / n, n, self.k, self._delta(), f)
-        elif self.compiled:
-            new = self._advance_compiled(omega * t_start_s, omega * dt_s / n, n)
-        else:
-            new = rk4(omega * t_start_s, self.state, omega * dt_s / n, n, self.k, self._delta())
+        try:
+            if orbit is not None:
+                f = driven(orbit)
+                t0, h = omega * t_start_s, omega * dt_s / n
+                new = rk4(t0, self.state, h, n, self.k, self._delta(), f)
+            elif self.compiled:
+                new = self._advance_compiled(omega * t_start_s, omega * dt_s / n, n)
+            else:
+                t0, h = omega * t_start_s, omega * dt_s / n
+                new = rk4(t0, self.state, h, n, self.k, self._delta())
+        except AtmosphereRangeError as exc:  # the embedded atmosphere's own range
+            if exc.altitude_m is None:  # a held density extrapolated below 0: a shorter step
+                raise
+            raise _left_atmosphere(t_start_s, exc.altitude_m, str(exc)) from exc
         self.rhs_evaluations += 4 * n
         if not all(math.isfinite(c) for c in new):
             raise SimulationError(f"state became non-finite in the step from t={t_start_s!r} s")
+        # with a density from outside nothing above checked the range: the same floor here
+        u_end = (
+            orbit(omega * (t_start_s + dt_s))[2]
+            if orbit is not None
+            else omega * (t_start_s + dt_s)
+        )
+        h_end = altitude_m(self.k.R0, new[0], self.k.l_u, self.k.sin2_i * math.sin(u_end) ** 2)
+        if not MIN_ALTITUDE_M <= h_end <= MAX_ALTITUDE_M:
+            raise _left_atmosphere(t_start_s, h_end, None)
         self.state = new
         self.time_s = t_start_s + dt_s
 
@@ -293,6 +343,9 @@ class Run:
     error: str | None = None  # set when the run stopped early; the arrays hold what was done
     out: dict = field(default_factory=dict)
     samples: int | None = None  # rows the run made; more than len(time_s) when decimated
+    events: list[Event] = field(default_factory=list)  # rotation, slack, floor (events.py)
+    ended_by: Event | None = None  # the physical event that ended the run early, if any
+    event_counts: dict = field(default_factory=dict)  # every event of each kind
 
     def __post_init__(self):
         self.out = outputs(self.params, self.t, self.states)
@@ -353,13 +406,23 @@ def simulate(
             f"over {duration_s:g} s, more than {MAX_POINTS_PER_RUN}: make it at "
             f"least {duration_s / MAX_POINTS_PER_RUN:g} s"
         )
+    internal_step_s = resolved_step_s(p, internal_step_s)
     prop_steps = n_out * steps_per_advance(min(output_step_s, duration_s), internal_step_s)
     if compiled is None:  # the compiled kernel when it is loaded or the run repays loading it
         compiled = kernel.COMPILED and (kernel.loaded() or prop_steps > kernel.PAYS_OFF_STEPS)
     prop = Propagator(p, s0, 0.0, atmosphere, internal_step_s, compiled=compiled)
-    rec = Recorder(7, sink, keep)
+    events = EventDetector(orbit_duration_s(p, 1.0))
+
+    def rows_out(rows: np.ndarray) -> None:  # every row: the events, then the caller's sink
+        o = outputs(p, p.omega * rows[:, 0], rows[:, 1:])
+        events.feed(rows[:, 0], o["pitch_rad"], o["tension_N"])
+        if sink is not None:
+            sink(rows)
+
+    rec = Recorder(7, rows_out, keep)
     rec.add((0.0, *prop.state))
     error = None
+    ended: PhysicalEvent | None = None
     for k in range(n_out):
         t0 = k * output_step_s
         try:
@@ -368,6 +431,9 @@ def simulate(
                 rho, drho_dh = local(t0, h)
                 prop.hold_density(rho, drho_dh, h)
             prop.advance(t0, min(output_step_s, duration_s - t0))
+        except PhysicalEvent as exc:  # a result: the run ends here, on the physics
+            ended = exc
+            break
         except SimulationError as exc:
             error = str(exc)
             break
@@ -377,4 +443,8 @@ def simulate(
         rec.add((prop.time_s, *prop.state))
     rec.flush()
     rows = rec.rows()
-    return Run(p, rows[:, 0], rows[:, 1:], eq, prop.rhs_evaluations, error, samples=rec.count)
+    run = Run(p, rows[:, 0], rows[:, 1:], eq, prop.rhs_evaluations, error, samples=rec.count)
+    run.events = events.finish(ended)
+    run.event_counts = events.counts
+    run.ended_by = run.events[-1] if ended is not None else None
+    return run

@@ -30,10 +30,36 @@ TESTS = [
     "tests/test_against_paper.py",
     "tests/test_properties.py",
     "tests/test_kernel.py",
+    "tests/test_floquet.py",
 ]
 
 # (name, file, the text as it is, the mutated text)
 MUTANTS = [
+    # the Floquet analysis of the orbit flown (tethersat/floquet.py)
+    (
+        "floquet: half the period",
+        "tethersat/floquet.py",
+        "self.T = 2.0 * math.pi / p.omega",
+        "self.T = math.pi / p.omega",
+    ),
+    (
+        "floquet: the inclination dropped from the continuation",
+        "tethersat/floquet.py",
+        "q = p.with_(inclination_rad=nxt * p.inclination_rad, eccentricity=nxt * p.eccentricity)",
+        "q = p.with_(inclination_rad=0.0, eccentricity=nxt * p.eccentricity)",
+    ),
+    (
+        "floquet: one-sided monodromy column",
+        "tethersat/floquet.py",
+        "M[:, j] = (end[1 + 2 * j] - end[2 + 2 * j]) / (2.0 * fd_step)",
+        "M[:, j] = (end[1 + 2 * j] - end[0]) / (2.0 * fd_step)",
+    ),
+    (
+        "floquet: the growth rate per period of the wrong length",
+        "tethersat/floquet.py",
+        "return math.log(self.multiplier_abs) / self.period_s",
+        "return math.log(self.multiplier_abs) / (2.0 * math.pi)",
+    ),
     # the compiled kernel's own transcription (tethersat/kernel.py)
     (
         "kernel: drag x sign (Eq. 5)",

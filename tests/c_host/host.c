@@ -1,11 +1,17 @@
 /* A minimal FMI 2.0 co-simulation host in plain C: no Python, no FMI library.
  *
  *   host FMU_DIR MODEL_IDENTIFIER STOP STEP [--guid GUID] [--set VR=VALUE]... [--get VR,...]
+ *        [--retry]
  *
  * Loads FMU_DIR/binaries/linux64/MODEL_IDENTIFIER.so, instantiates with logging on, sets the
  * Real values in initialization mode, steps from 0 to STOP (t_k = k * STEP) and prints one CSV
  * line per communication point: time and the requested Reals (%.17g). Log messages go to
  * stderr as "[LOG status] message". Exit codes: 0 ok, 2 usage, 3 an FMI call failed.
+ *
+ * --retry: on fmi2Discard, behave as the FMI standard's reference importer (fmusim) does: stop
+ * when fmi2GetBooleanStatus(fmi2Terminated) is true ("terminated at t = ..." on stdout, exit 0),
+ * else retry the step from fmi2LastSuccessfulTime; exit 4 after 10,000 retries (a host that
+ * would hang).
  */
 #include "host_common.h"
 
@@ -19,6 +25,7 @@ int main(int argc, char **argv) {
     fmi2ValueReference set_vr[64], get_vr[64];
     fmi2Real set_val[64], get_val[64];
     size_t nset = 0, nget = 0;
+    int retry = 0;
     for (int a = 5; a < argc; a++) {
         if (!strcmp(argv[a], "--guid") && a + 1 < argc) {
             guid = argv[++a];
@@ -30,6 +37,8 @@ int main(int argc, char **argv) {
         } else if (!strcmp(argv[a], "--get") && a + 1 < argc) {
             for (char *tok = strtok(argv[++a], ","); tok && nget < 64; tok = strtok(NULL, ","))
                 get_vr[nget++] = (fmi2ValueReference)strtoul(tok, NULL, 10);
+        } else if (!strcmp(argv[a], "--retry")) {
+            retry = 1;
         } else return 2;
     }
     char path[PATH_MAX], resources[PATH_MAX + 16];
@@ -38,7 +47,7 @@ int main(int argc, char **argv) {
     if (!lib) { fprintf(stderr, "dlopen failed: %s\n", dlerror()); return 3; }
     LOAD(Instantiate) LOAD(SetupExperiment) LOAD(EnterInitializationMode)
     LOAD(ExitInitializationMode) LOAD(SetReal) LOAD(GetReal) LOAD(DoStep) LOAD(Terminate)
-    LOAD(FreeInstance)
+    LOAD(FreeInstance) LOAD(GetBooleanStatus) LOAD(GetRealStatus)
     snprintf(resources, sizeof resources, "file://%s/resources", dir);
     fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
     fmi2Component c = Instantiate("host", fmi2CoSimulation, guid, resources, &cb, fmi2False, fmi2True);
@@ -50,7 +59,24 @@ int main(int argc, char **argv) {
     long n = (long)(stop / step + 0.5);
     for (long k = 0; k <= n; k++) {
         double t = k * step;                       /* time from the step counter */
-        if (k > 0) CHECK(DoStep(c, (k - 1) * step, step, fmi2True), "fmi2DoStep");
+        if (k > 0 && retry) {
+            fmi2Status st = DoStep(c, (k - 1) * step, step, fmi2True);
+            for (int tries = 0; st == fmi2Discard; tries++) {
+                fmi2Boolean done = fmi2False;
+                fmi2Real last = 0.0;
+                CHECK(GetBooleanStatus(c, fmi2Terminated, &done), "fmi2GetBooleanStatus");
+                CHECK(GetRealStatus(c, fmi2LastSuccessfulTime, &last), "fmi2GetRealStatus");
+                if (done) {
+                    printf("terminated at t = %.17g\n", last);
+                    CHECK(Terminate(c), "fmi2Terminate");
+                    FreeInstance(c);
+                    return 0;
+                }
+                if (tries == 10000) { fprintf(stderr, "still discarded after 10000 retries\n"); return 4; }
+                st = DoStep(c, last, step, fmi2True);
+            }
+            CHECK(st, "fmi2DoStep");
+        } else if (k > 0) CHECK(DoStep(c, (k - 1) * step, step, fmi2True), "fmi2DoStep");
         if (nget) CHECK(GetReal(c, get_vr, nget, get_val), "fmi2GetReal");
         printf("%.17g", t);
         for (size_t j = 0; j < nget; j++) printf(",%.17g", get_val[j]);

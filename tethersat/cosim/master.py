@@ -69,6 +69,7 @@ class Result:
     error: str | None = None
     log: list = field(default_factory=list)  # (instance, status, message)
     samples: int | None = None  # rows the run made; more than len(time_s) when decimated
+    ended: RunEnded | None = None  # an FMU ended the run on its physics at ended.time_s
 
     def __getitem__(self, key):
         return self.data[key]
@@ -189,6 +190,18 @@ def _check_value(where, inst, v, value, ranges: bool = True) -> list[str]:
                 f"{' ' + v.unit if v.unit else ''}"
             ]
     return []
+
+
+FMI2_TERMINATED = 3  # fmi2StatusKind fmi2Terminated
+
+
+class RunEnded(FMUError):
+    """An FMU ended the run on its physics (fmi2Discard with fmi2Terminated true): not a
+    failure; the results up to ``time_s`` [s] stand."""
+
+    def __init__(self, instance: str, time_s: float, message: str):
+        super().__init__(f"{instance}: {message}")
+        self.instance, self.time_s, self.message = instance, float(time_s), message
 
 
 def _raise(exc):
@@ -336,6 +349,9 @@ class _Instance:
     def do_step(self, t, h):
         c_double = self._c_double
         status = self._step(self._component, c_double(t), c_double(h), self._true)
+        if status == 2 and self.slave.getBooleanStatus(FMI2_TERMINATED):
+            msgs = [m for inst, st, m in self.log if inst == self.name and st == 2]
+            raise RunEnded(self.name, t, msgs[-1] if msgs else "fmi2DoStep returned fmi2Discard")
         if status > 1:
             self._status("fmi2DoStep", t, status)
 
@@ -508,12 +524,15 @@ class Master:
         order_rec = self.columns()
         rec = Recorder(1 + len(order_rec), sink, keep)
         error = None
+        ended = None
         insts: dict[str, _Instance] = {}
         try:
             self._load(insts, log)
             self._initialize(insts, start_s, stop_s)
             rec.add([start_s, *self._sample(insts, start_s)])
             self._steps(insts, start_s, stop_s, rec, progress)
+        except RunEnded as exc:  # a result, not a failure
+            ended = exc
         except FMUError as exc:
             error = str(exc)
         finally:
@@ -521,7 +540,7 @@ class Master:
             rec.flush()
         table = rec.rows()
         data = {r: table[:, 1 + order_rec.index(r)] for r in self.record}
-        return Result(table[:, 0], data, error, log, rec.count)
+        return Result(table[:, 0], data, error, log, rec.count, ended)
 
     def columns(self) -> list[str]:
         """The recorded variables in the order of the rows given to a sink (after time)."""

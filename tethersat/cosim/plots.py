@@ -224,7 +224,8 @@ def phase_plot(fig, sc, spec, res, run, verdict) -> str:
     info = var_info(sc, f"{sc.tether}.pitch", units)
     ax = fig.subplots()
     theta = (run.out["pitch_rad"] - run.eq.pitch_rad) * info.factor
-    rate = pitch_rate(run.params, run.t, run.states)
+    # d theta / d(omega t) is an angle per radian of orbit: drawn in theta's own unit
+    rate = pitch_rate(run.params, run.t, run.states) * info.factor
     orbits = run.t / (2.0 * math.pi)
     pts = np.column_stack([theta, rate]).reshape(-1, 1, 2)
     lc = LineCollection(list(np.concatenate([pts[:-1], pts[1:]], axis=1)), cmap="viridis")
@@ -232,13 +233,16 @@ def phase_plot(fig, sc, spec, res, run, verdict) -> str:
     lc.set_linewidth(0.8)
     ax.add_collection(lc)
     ax.autoscale()
+    ax.set_aspect("equal", adjustable="datalim")
     fig.colorbar(lc, ax=ax, label="time [orbits]")
-    ax.plot(theta[0], rate[0], "o", color="tab:green", ms=7, label="start")
-    ax.plot(theta[-1], rate[-1], "s", color="tab:red", ms=7, label="end")
-    ax.plot(0.0, 0.0, "+", color="k", ms=12, mew=2, label="equilibrium")
-    ax.legend(loc="upper right")
+    # the start hollow and on top: visible where the run starts at the equilibrium itself
+    start = ax.plot(theta[0], rate[0], "o", mfc="none", mec="tab:green", mew=2, ms=11,
+                    label="start", zorder=6)  # fmt: skip
+    end = ax.plot(theta[-1], rate[-1], "s", color="tab:red", ms=7, label="end", zorder=5)
+    eq = ax.plot(0.0, 0.0, "+", color="k", ms=12, mew=2, label="equilibrium", zorder=4)
+    ax.legend(handles=[*start, *end, *eq], loc="upper right")
     ax.set_xlabel(info.label("theta - theta_s"))
-    ax.set_ylabel("d theta/dt / omega [-]")
+    ax.set_ylabel(info.label("d theta / d(omega t)"))
     return "pitch phase plane, coloured by time"
 
 
@@ -246,9 +250,10 @@ def _marks(sc, run, verdict, info: VarInfo) -> list[tuple[float, str]]:
     """(frequency [omega], label) of what applies to this variable in this case."""
     marks: list[tuple[float, str]] = []
     p = run.params if run is not None else None
-    if verdict is not None:
-        marks.append((abs(verdict.analysis.libration.eigenvalue.imag), "libration"))
-        marks.append((abs(verdict.analysis.elastic.eigenvalue.imag), "elastic"))
+    if verdict is not None:  # the orbit flown's frequencies (Floquet on inclined orbits)
+        w = verdict.params.omega
+        marks.append((verdict.libration_frequency_rad_s / w, "libration"))
+        marks.append((verdict.elastic_frequency_rad_s / w, "elastic"))
     if p is not None and (p.eccentricity or p.inclination_rad):
         marks += [(1.0, "1 (orbit)"), (2.0, "2"), (3.0, "3")]
     if p is not None and p.inclination_rad and info.name in OUT_OF_PLANE:
@@ -274,7 +279,7 @@ def spectrum_plot(fig, sc, spec, res, run, verdict) -> str | None:
     omega = run.params.omega if run is not None else None
     t = res.time_s * omega if omega else res.time_s
     fmax = float(spec.get("max_frequency_omega", MAX_FREQUENCY_OMEGA))
-    f_el = abs(verdict.analysis.elastic.eigenvalue.imag) if verdict is not None else math.inf
+    f_el = verdict.elastic_frequency_rad_s / verdict.params.omega if verdict else math.inf
     sigs = [(res[i.ref] - res[i.ref][0]) * i.factor for i in shown]
     spectra = [spectrum(t, sig) for sig in sigs]
     if not ((spectra[0][0] > 0.1) & (spectra[0][0] < fmax)).any():
@@ -282,9 +287,12 @@ def spectrum_plot(fig, sc, spec, res, run, verdict) -> str | None:
     # six decades below each panel's highest peak in range: the rest is window leakage
     floors = [amp[(f > 0.1) & (f < fmax)].max() * 1e-6 for f, amp in spectra]
     # the elastic peak beyond the range gets a panel of its own, where it stands above the floor
+    # a decimated long run may not resolve the elastic band at all: drawn without it
+    nyquist = min(float(f[-1]) for f, _ in spectra)
     inset = (
         f_el > fmax
         and math.isfinite(f_el)
+        and 1.1 * f_el < nyquist
         and any(
             amp[(f > 0.9 * f_el) & (f < 1.1 * f_el)].max() > 10.0 * fl
             for (f, amp), fl in zip(spectra, floors)
@@ -373,7 +381,12 @@ def spectrum_plot(fig, sc, spec, res, run, verdict) -> str | None:
         + ", ".join(i.ref for i in shown)
         + "; measured peaks in red with their frequency, this case's frequencies dotted"
     )
-    if math.isfinite(f_el) and f_el > fmax and not inset:
+    if math.isfinite(f_el) and 1.1 * f_el >= nyquist:
+        caption += (
+            f"; the elastic mode ({f_el:.3g} omega) lies above the record's Nyquist frequency "
+            f"({nyquist:.3g} omega, the kept samples of a long run): not resolved, not drawn"
+        )
+    elif math.isfinite(f_el) and f_el > fmax and not inset:
         caption += f"; the elastic mode ({f_el:.3g} omega) is not excited above the leakage"
     if flat:
         caption += "; " + ", ".join(flat) + " constant throughout (not drawn)"

@@ -147,43 +147,70 @@ def _f(v) -> str:  # numbers in prose: three significant digits
     return fmt(v, 3)
 
 
+def _mode_words(mode: str | None) -> str:
+    return {
+        "pitch": "the libration (pitch, in the orbit plane)",
+        "roll": "the roll (out of the orbit plane)",
+        "elastic": "the tether's elastic stretching",
+    }.get(mode or "", "the motion")
+
+
 def verdict_html(ver, summ: dict) -> str:
-    """The answer to "is this configuration safe, and why", in five sentences."""
+    """The answer to "is this configuration safe, and why", for the orbit the case flies."""
     if ver is None:
         return "<p>No TetherSat component: no stability verdict.</p>"
     p = ver.params
     T = ver.orbit_period_s
-    la = ver.analysis
+    la = ver.linear
     L_km, m = p.length_m / 1e3, p.mass_kg
-    cls = "stable" if ver.stable else "unstable"
-    if not p.aero:
+    kind = ver.classification
+    cls = {"stable": "stable", "neutral": "stable"}.get(kind, "unstable")
+    what = _mode_words(ver.mode)
+    if kind == "no periodic motion":
         head = (
-            "NO DRAG: without aerodynamics (aero = false) the libration is neither damped nor "
-            "driven; the linear modes are neutral oscillations."
+            f"NO PERIODIC MOTION to analyse on this orbit: {ver.no_periodic_motion}. The run "
+            "below shows what the motion does."
         )
         why = ""
-    elif ver.stable:
+    elif kind == "neutral":
         head = (
-            f"STABLE: a disturbance of the libration decays by a factor e every "
+            "NEUTRAL: "
+            + ("without aerodynamics (aero = false) " if not p.aero else "")
+            + "a disturbance neither grows nor decays (growth rate zero within the analysis's "
+            "resolution)."
+        )
+        why = ""
+    elif kind == "stable":
+        head = (
+            f"STABLE: a disturbance of {what} decays by a factor e every "
             f"{_f(ver.e_folding_s)} s ({_f(ver.e_folding_s / T)} orbits)."
         )
         why = "the drag's damping removes energy faster than the density gradient feeds it"
     else:
         head = (
-            f"UNSTABLE: the libration grows by a factor e every {_f(ver.e_folding_s)} s "
+            f"UNSTABLE: {what} grows by a factor e every {_f(ver.e_folding_s)} s "
             f"({_f(ver.e_folding_s / T)} orbits)."
         )
         why = "the density gradient feeds the libration faster than the drag's damping removes it"
     items = []
     if p.aero:
-        items.append(
+        text = (
             f"<b>Why.</b> At the subsatellite ({_f(ver.node_altitude_m / 1e3)} km at the node) "
             f"the density falls by a factor e every {_f(ver.scale_height_m / 1e3)} km "
             f"(lambda = {_f(1.0 / ver.scale_height_m)} 1/m). As the tether swings, the "
             f"subsatellite dips into denser and rises into thinner air, so the drag changes "
-            f"with the swing (the lambda term of Eq. 13c); {why}: the Routh discriminant is "
-            f"R = {_f(la.routh)} ({'> 0' if la.routh > 0 else '< 0'})."
+            f"with the swing (the lambda term of Eq. 13c)"
         )
+        text += f"; {why}." if why else "."
+        if ver.mode == "roll" and kind == "unstable":
+            text += (
+                " Here the roll is pumped by the density's variation twice per orbit (the "
+                "oblate Earth's rise toward the poles) at twice its own frequency: a parametric "
+                "resonance."
+            )
+        items.append(text)
+    fl = ver.floquet
+    orbit = "this orbit" if not ver.circular_equatorial else "the circular equatorial orbit"
     if ver.critical_length_m is not None:
         crit = ver.critical_length_m / 1e3
         margin = ver.margin_m / 1e3 if ver.margin_m is not None else 0.0
@@ -194,40 +221,76 @@ def verdict_html(ver, summ: dict) -> str:
             else f"this {_f(L_km)} km tether is {_f(-margin)} km too long"
         )
         items.append(
-            f"<b>Safe length.</b> For a {_f(m)} kg subsatellite, tethers shorter than "
-            f"{_f(crit)} km are stable (R = 0 there); {side}."
+            f"<b>Critical length on {orbit}.</b> For a {_f(m)} kg subsatellite the libration "
+            f"is stable on tethers shorter than {_f(crit)} km; {side}."
         )
     elif p.aero:
         items.append(
-            f"<b>Safe length.</b> R keeps one sign over every length a {_f(m)} kg subsatellite "
-            f"allows (20 km to the longest with an equilibrium): no critical length."
+            f"<b>Critical length on {orbit}.</b> The libration's growth rate keeps one sign "
+            f"over every length a {_f(m)} kg subsatellite allows (20 km to the longest with an "
+            "equilibrium): no critical length."
         )
-    neg = (
-        " It neglects " + "; ".join(_e(n) for n in ver.neglects) + "."
-        if ver.neglects
-        else " Nothing of this orbit is left out but the nonlinear terms."
-    )
-    items.append(
-        f"<b>Analysis.</b> The linear analysis of the {_e(ver.case)}, in the "
-        f"{_e(ver.atmosphere)} atmosphere.{neg}"
-    )
+    if not ver.circular_equatorial and ver.equatorial_critical_length_m is not None:
+        items.append(
+            f"<b>The paper's critical length</b> (R = 0, circular equatorial orbit, Eqs. 10-13) "
+            f"is {_f(ver.equatorial_critical_length_m / 1e3)} km for this mass."
+        )
+    text = f"<b>Analysis.</b> The {_e(ver.case)}, in the {_e(ver.atmosphere)} atmosphere."
+    if fl is not None:
+        text += (
+            f" The periodic motion swings by {_f(math.degrees(fl.periodic_pitch_amplitude_rad))}"
+            f" deg in pitch and {_f(math.degrees(fl.periodic_roll_amplitude_rad))} deg in roll "
+            f"about its mean; the largest Floquet multiplier has |mu| = "
+            f"{fl.multiplier_abs:.6f} per orbit ({_e(fl.mode)} mode). The circular analysis "
+            f"frozen at the node would say {_f(la.growth_rate_1_s)} 1/s (R = {_f(la.routh)}): "
+            "not this orbit's answer."
+        )
+    else:
+        text += f" Routh discriminant R = {_f(la.routh)} ({'> 0' if la.routh > 0 else '<= 0'})."
+    items.append(text)
     meas = summ.get("measured")
-    if meas is not None:
-        amps = meas["orbit_max_pitch_dev_rad"]
-        g = meas["growth_rate_1_s"]
-        ratio = g / ver.growth_rate_1_s if ver.growth_rate_1_s else math.nan
-        text = (
-            f"<b>Simulated.</b> The largest pitch deviation in each orbit goes from "
-            f"{_f(math.degrees(amps[1]))} deg (orbit 2) to {_f(math.degrees(amps[-1]))} deg "
-            f"(orbit {len(amps)}): a fitted growth rate of {_f(g)} 1/s against the linear "
-            f"prediction of {_f(ver.growth_rate_1_s)} 1/s (ratio {_f(ratio)})."
-        )
-        if ver.neglects and not 0.5 < ratio < 2.0:
-            text += (
-                " The simulated response is dominated by what the analysis neglects (above): "
-                "a forced response, not the free libration alone."
+    if meas is not None and ver.growth_rate_1_s:
+        dev = meas.get("floquet_deviation")
+        if dev is not None:
+            g = dev["growth_rate_1_s"]
+            amps = dev["period_modal_amplitude"]
+            items.append(
+                f"<b>Simulated.</b> The run's deviation from the periodic motion, once per "
+                f"orbit along the growing mode, goes from {_f(amps[1])} (orbit 1) to "
+                f"{_f(amps[-1])} (orbit {len(amps) - 1}): a fitted growth rate of {_f(g)} 1/s "
+                f"against the Floquet prediction of {_f(ver.growth_rate_1_s)} 1/s (ratio "
+                f"{_f(g / ver.growth_rate_1_s)})."
             )
-        items.append(text)
+        else:
+            amps = meas["orbit_max_pitch_dev_rad"]
+            g = meas["growth_rate_1_s"]
+            items.append(
+                f"<b>Simulated.</b> The largest pitch deviation in each orbit goes from "
+                f"{_f(math.degrees(amps[1]))} deg (orbit 2) to {_f(math.degrees(amps[-1]))} deg "
+                f"(orbit {len(amps)}): a fitted growth rate of {_f(g)} 1/s against the "
+                f"prediction of {_f(ver.growth_rate_1_s)} 1/s (ratio "
+                f"{_f(g / ver.growth_rate_1_s)})."
+            )
+    events = summ.get("events") or []
+    if events:
+        firsts: dict[str, dict] = {}  # the first event of each kind, in time order
+        for ev in events:
+            firsts.setdefault(ev["kind"], ev)
+        counts = summ.get("event_counts", {})
+        text = " ".join(
+            _e(ev["detail"][0].upper() + ev["detail"][1:])
+            + (f" ({counts[k]} times in all)" if counts.get(k, 1) > 1 else "")
+            + "."
+            for k, ev in firsts.items()
+            if k not in ("floor", "ceiling", "ended")
+        )
+        items.append(f"<b>Events.</b> {text}")
+    ended = summ.get("ended_by")
+    if ended is not None:
+        items.append(
+            f"<b>End.</b> {_e(ended['detail'][0].upper() + ended['detail'][1:])}. This is the "
+            "physics the case leads to, not a software failure: the results up to then stand."
+        )
     lis = "".join(f"<li>{i}</li>" for i in items)
     return f'<div class="verdict {cls}"><p class="big">{_e(head)}</p><ul>{lis}</ul></div>'
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -12,11 +13,15 @@ import numpy as np
 from ..analysis import pitch_growth
 from ..analysis import summary as run_summary
 from ..atmosphere import default_us76
+from ..errors import PhysicalEvent
+from ..events import EventDetector
+from ..floquet import deviation_growth
 from ..frame import state_scales_si
 from ..provenance import file_sha256, header_lines, provenance, scenario_file
 from ..record import CSVSink, column_header
 from ..simulation import Run
-from ..stability import equilibrium, verdict
+from ..stability import equilibrium
+from ..verdict import verdict
 from .master import Master, describe, variables
 from .scenario import Scenario, tether_params
 
@@ -151,6 +156,27 @@ def tether_run(sc: Scenario, res) -> Run | None:
     return Run(p, res.time_s, st, equilibrium(p, scenario_atmosphere(sc, p)), samples=res.samples)
 
 
+def tether_events(sc: Scenario, res, run: Run) -> None:
+    """The run's events (tethersat.events) from the recorded tether outputs, and the one that
+    ended it when an FMU did (fmi2Discard with fmi2Terminated): into ``run``."""
+    det = EventDetector(2.0 * math.pi / run.params.omega)
+    det.feed(res.time_s, res[f"{sc.tether}.pitch"], res[f"{sc.tether}.tension"])
+    ended = None
+    if res.ended is not None:  # "fmi2DoStep from t = ... s: <why>; the run has ended ..."
+        msg = res.ended.message
+        why = msg.partition(" s: ")[2].partition("; the run has ended")[0] or msg
+        kind = "floor" if "floor" in why else "ended"
+        ended = PhysicalEvent(
+            f"{why} ({res.ended.instance} ended it with fmi2Discard, fmi2Terminated)",
+            kind=kind,
+            time_s=res.ended.time_s,
+            altitude_m=math.nan,
+        )
+    run.events = det.finish(ended)
+    run.event_counts = det.counts
+    run.ended_by = run.events[-1] if ended is not None else None
+
+
 def run_scenario(
     sc: Scenario, out: Path, progress: bool = True, command: str | None = None
 ) -> dict:
@@ -161,6 +187,8 @@ def run_scenario(
     prov = run_provenance(sc, command)
     res = simulate_scenario(sc, progress, out / "results.csv", header_lines(prov))
     run = tether_run(sc, res)
+    if run is not None:
+        tether_events(sc, res, run)
     summ = run_summary(run) if run is not None else {}
     if res.error:
         summ["error"] = res.error
@@ -171,6 +199,10 @@ def run_scenario(
         growth = pitch_growth(run)
         if growth is not None:
             summ["measured"] = growth
+            if ver.floquet is not None:
+                dev = deviation_growth(ver.floquet, run.time_s, run.states)
+                if dev is not None:
+                    summ["measured"]["floquet_deviation"] = dev
     summ["provenance"] = prov
     (out / "summary.json").write_text(json.dumps(summ, indent=2) + "\n")
     from .plots import scenario_plots

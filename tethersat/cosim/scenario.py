@@ -419,7 +419,28 @@ def check_physics(f, system, fmu_names) -> list[str]:
             check_values(name, values)
         except (TetherSatError, ValueError) as exc:
             problems.append(f"{where}: {exc}")
-    return problems + _epochs_agree(f, system, fmu_names)
+    return problems + _epochs_agree(f, system, fmu_names) + _one_earth(f, system, fmu_names)
+
+
+def _one_earth(f, system, fmu_names) -> list[str]:
+    """The Orbits' ground tracks and the tethers' winds turn with one Earth: every Omega_E of
+    the system the same."""
+    from ..schema import BY_NAME
+
+    default = BY_NAME["earth_rate_rad_s"].default
+    rates = {
+        c.name: c.parameters.get("Omega_E", default)
+        for c in system.components
+        if fmu_names.get(c.name) in ("Orbit", "TetherSat")
+    }
+    if len(set(rates.values())) <= 1:
+        return []
+    each = ", ".join(f"{n}.Omega_E = {r!r}" for n, r in rates.items())
+    return [
+        f"{f}: one Earth rate for the whole system: the orbit's ground track and the tether's "
+        f"wind must use the same Omega_E, got {each} rad/s (the paper's figures use 7.3e-5, "
+        "WGS-84's is 7.292115e-5)"
+    ]
 
 
 def _epochs_agree(f, system, fmu_names) -> list[str]:

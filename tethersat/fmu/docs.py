@@ -105,10 +105,15 @@ HOST_RULES = (
         "logged with the largest step allowed; the state stays",
     ),
     (
-        "fmi2DoStep the physics cannot complete (the subsatellite leaves 80-1000 km, a negative "
-        "extrapolated density)",
-        "fmi2Discard",
-        "logged; the state stays at the start of the step, the instance can be restored or reset",
+        "fmi2DoStep that takes the subsatellite out of 80-1000 km (the physics ends the run)",
+        "fmi2Discard, and fmi2GetBooleanStatus(fmi2Terminated) true",
+        "logged; the state stays at the start of the step (fmi2LastSuccessfulTime); a retry gets "
+        "the same Discard at once; fmi2SetFMUstate to an earlier state or fmi2Reset goes on",
+    ),
+    (
+        "fmi2DoStep with a density extrapolated below zero over the step",
+        "fmi2Discard, fmi2Terminated false",
+        "logged; the state stays: a shorter step may succeed",
     ),
     (
         "fmi2SetFMUstate or fmi2FreeFMUstate with a state that is not this FMU's",

@@ -185,6 +185,8 @@ typedef struct Instance {
     fmi2ComponentEnvironment env;
     int logging;
     int broken;            /* pythonfmu answered fmi2Fatal: never call it again */
+    int ended;             /* the physics ended the run (a terminal Discard): fmi2Terminated */
+    char ended_msg[1024];  /* and why, repeated to a host that tries the step again */
     Mode mode;
     double start, time;
     Py_buffer view;        /* the slave's mirror of its Real outputs, when it gave one */
@@ -351,11 +353,16 @@ static fmi2Status take_report(Instance *in, const char *fn, fmi2Status st) {
     fmi2Status rs = fmi2OK;
     PyObject *d = PyThreadState_GetDict();
     PyObject *r = (d && key()) ? PyDict_GetItem(d, report_key) : NULL; /* borrowed */
-    if (r && PyTuple_Check(r) && PyTuple_Size(r) == 2) {
+    /* (status, message) or (status, message, terminal): a terminal Discard ends the run */
+    if (r && PyTuple_Check(r) && (PyTuple_Size(r) == 2 || PyTuple_Size(r) == 3)) {
         long code = PyLong_AsLong(PyTuple_GetItem(r, 0));
         const char *text = PyUnicode_AsUTF8(PyTuple_GetItem(r, 1));
         snprintf(msg, sizeof msg, "%s", text ? text : "(no message)");
         rs = (code == fmi2Discard) ? fmi2Discard : fmi2Error;
+        if (rs == fmi2Discard && PyTuple_Size(r) == 3 && PyObject_IsTrue(PyTuple_GetItem(r, 2)) == 1) {
+            in->ended = 1;
+            snprintf(in->ended_msg, sizeof in->ended_msg, "%s", msg);
+        }
     }
     if (r) PyDict_DelItem(d, report_key);
     PyErr_Clear();                   /* before the host's logger runs (it may be Python) */
@@ -676,7 +683,10 @@ static fmi2Status transition(fmi2Component c, const char *fn, unsigned allowed,
     Instance *in = enter(c, fn, allowed, &st);
     if (!in) return st;
     st = FORWARD(in, fn, call(in->inner));
-    if (next == S_INSTANTIATED) forget(in);   /* fmi2Reset: the start values again */
+    if (next == S_INSTANTIATED) {   /* fmi2Reset: the start values again, the run not ended */
+        forget(in);
+        in->ended = 0;
+    }
     if (st <= fmi2Warning) {
         in->mode = next;
         if (next == S_STEP) in->time = in->start;
@@ -838,6 +848,9 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
                     "time %s s, got %s s", real_text(in->time, a), real_text(t, b));
     if (!isfinite(t + h))
         return fail(in, fmi2Error, "fmi2DoStep: t + h overflows");
+    if (in->ended)   /* a host that retries a terminal step: the same answer at once */
+        return fail(in, fmi2Discard, "fmi2DoStep: the run has ended (fmi2Terminated is true): %s",
+                    in->ended_msg);
     if (in->do_step) {   /* the slave's do_step, as pythonfmu would call it */
         PyGILState_STATE g = PyGILState_Ensure();
         st = call_slave(in, "fmi2DoStep", in->do_step, PyFloat_FromDouble(t),
@@ -921,6 +934,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
     st = FORWARD(in, "fmi2SetFMUstate", inner.SetFMUstate(in->inner, s->inner));
     forget(in);                               /* the state's values, not the last set */
     if (st <= fmi2Warning) {
+        in->ended = 0;                        /* a state from before the end goes on */
         in->mode = s->mode;
         in->start = s->start;
         in->time = s->time;
@@ -1130,7 +1144,8 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boo
     if (!in) return st;
     if (s != fmi2Terminated || !value)
         return fail(in, fmi2Discard, "fmi2GetBooleanStatus: only fmi2Terminated is available");
-    *value = in->mode == S_TERMINATED ? fmi2True : fmi2False;   /* a Discard can be retried */
+    /* a Discard can be retried with a shorter step, unless the physics ended the run */
+    *value = (in->mode == S_TERMINATED || in->ended) ? fmi2True : fmi2False;
     return fmi2OK;
 }
 

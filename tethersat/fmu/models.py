@@ -20,6 +20,7 @@ import numpy as np
 
 from .. import kernel
 from ..atmosphere import DensityModel, Exponential, default_us76
+from ..constants import PAPER_EARTH_RATE_RAD_S
 from ..epoch import gmst_rad, parse_epoch
 from ..errors import ParameterError, TetherSatError
 from ..frame import (
@@ -324,17 +325,23 @@ def _lagrange_coefficients(tau: list[float], values) -> list[float]:
 
 
 def orbit_outputs(
-    R0_m: float, e: float, i_rad: float, t_s: float, raan_rad: float = 0.0, gmst0_rad: float = 0.0
+    R0_m: float,
+    e: float,
+    i_rad: float,
+    t_s: float,
+    raan_rad: float = 0.0,
+    gmst0_rad: float = 0.0,
+    earth_rate_rad_s: float = PAPER_EARTH_RATE_RAD_S,
 ) -> dict:
     """The Orbit FMU's outputs at time t_s [s] after the epoch: Eq. (4) in SI, the orbiter
     altitude, and the ground point of the reference point (the Earth's sidereal angle is
-    gmst0_rad at the epoch)."""
+    gmst0_rad at the epoch, turning at earth_rate_rad_s, the parameter Omega_E)."""
     omega = orbit_rate_rad_s(R0_m)
     t = omega * t_s
     x_B, y_B = (float(c) for c in orbiter_offset(e, 1.0, t))
     u_B, v_B = (float(c) for c in orbiter_velocity(e, 1.0, t))
     sin_phi = math.sin(i_rad) * math.sin(t)
-    lat, lon = ground_point_at(R0_m, i_rad, raan_rad, t_s, gmst0_rad)
+    lat, lon = ground_point_at(R0_m, i_rad, raan_rad, t_s, gmst0_rad, earth_rate_rad_s)
     return {
         "e": e,
         "i": i_rad,
@@ -373,7 +380,13 @@ class OrbitModel(_Model):
         gmst0 = self._gmst[1]
         v.update(
             orbit_outputs(
-                float(v["R0"]), float(v["e0"]), float(v["i0"]), t_s, float(v["raan"]), gmst0
+                float(v["R0"]),
+                float(v["e0"]),
+                float(v["i0"]),
+                t_s,
+                float(v["raan"]),
+                gmst0,
+                float(v["Omega_E"]),
             )
         )
 

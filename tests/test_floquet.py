@@ -1,0 +1,150 @@
+"""Floquet stability of the orbit flown: against the eigenvalue analysis where it is exact, and
+against long nonlinear runs where it is not (tethersat.floquet)."""
+
+import math
+
+import numpy as np
+import pytest
+from conftest import case
+
+from tethersat.floquet import (
+    NoPeriodicSolution,
+    critical_length_flown_m,
+    deviation_growth,
+    floquet,
+)
+from tethersat.simulation import simulate
+from tethersat.stability import critical_length_m, linear_analysis
+
+POLAR = math.pi / 2
+
+
+@pytest.mark.parametrize("L", [100, 80])
+def test_on_the_circular_equatorial_orbit_floquet_is_the_eigenvalue_analysis(us76, L):
+    p = case(L)
+    fl = floquet(p, us76)
+    la = linear_analysis(p, us76)
+    assert fl.iterations == 1  # the equilibrium is the periodic motion: nothing to shoot
+    # every in-plane multiplier is exp(sigma T) of an eigenvalue of Eq. (12): the libration's
+    # to 1e-7, the elastic one's to RK4's own damping of it at the 5 s step (1.4e-5 per orbit)
+    T = 2.0 * math.pi
+    for mode, sigma, tol in (("pitch", la.libration, 1e-7), ("elastic", la.elastic, 3e-5)):
+        got = [abs(m) for m, k in zip(fl.multipliers, fl.modes) if k == mode]
+        assert len(got) == 2
+        np.testing.assert_allclose(got, abs(np.exp(sigma.eigenvalue * T)), rtol=tol)
+    assert fl.mode_growth_rate_1_s("pitch") == pytest.approx(
+        la.libration.eigenvalue.real * p.omega, rel=1e-3
+    )
+    if la.growth_rate_1_s > 0:  # unstable: the largest multiplier is the libration's
+        assert fl.mode == "pitch"
+        assert fl.growth_rate_1_s == pytest.approx(la.growth_rate_1_s, rel=1e-3)
+    assert fl.libration_frequency_rad_s == pytest.approx(la.libration.frequency_rad_s, rel=1e-6)
+    assert fl.elastic_frequency_rad_s == pytest.approx(la.elastic.frequency_rad_s, rel=1e-5)
+    assert fl.periodic_pitch_amplitude_rad < 1e-9
+
+
+def test_the_equatorial_critical_length_is_one_number_by_both_analyses(us76):
+    p = case(100)
+    assert critical_length_flown_m(p, us76) == pytest.approx(critical_length_m(p, us76), abs=2.0)
+
+
+def _run_along_the_mode(p, fl, orbits):
+    """A nonlinear run from the periodic motion nudged along its growing mode, sampled once
+    per period."""
+    v = np.linalg.inv(fl.left)[:, 0]
+    s0 = fl.state0 + 1e-4 * np.real(v) / np.abs(v).max()
+    T = fl.period_s
+    run = simulate(
+        p, state0=s0, duration_s=orbits * T, output_step_s=T, internal_step_s=fl.internal_step_s
+    )
+    assert run.error is None and run.ended_by is None
+    return run
+
+
+@pytest.mark.parametrize("i_deg, orbits", [(90, 40), (30, 30)])
+def test_a_long_nonlinear_run_grows_at_the_floquet_rate(us76, i_deg, orbits):
+    p = case(100, i_rad=math.radians(i_deg))
+    fl = floquet(p, us76)
+    assert fl.classification == "unstable" and fl.mode == "pitch"
+    run = _run_along_the_mode(p, fl, orbits)
+    measured = deviation_growth(fl, run.time_s, run.states)
+    assert measured["growth_rate_1_s"] == pytest.approx(fl.growth_rate_1_s, rel=0.05)
+    # the circular analysis frozen at the node is not this orbit's answer: 2.4 times too fast
+    la = linear_analysis(p, us76)
+    if i_deg == 90:
+        assert la.growth_rate_1_s > 2.0 * measured["growth_rate_1_s"]
+
+
+def test_the_default_polar_case_has_the_periodic_motion_and_rate_a_long_run_confirms(us76):
+    fl = floquet(case(100, i_rad=POLAR), us76)
+    # measured 2026-12-16: |mu| = 1.05516 per orbit, e-folding 18.6 orbits, 11 deg of pitch
+    assert fl.multiplier_abs == pytest.approx(1.05516, rel=1e-4)
+    assert fl.growth_rate_1_s * fl.period_s == pytest.approx(math.log(1.05516), rel=1e-3)
+    assert math.degrees(fl.periodic_pitch_amplitude_rad) == pytest.approx(11.02, rel=1e-2)
+    assert math.degrees(fl.periodic_roll_amplitude_rad) == pytest.approx(6.19, rel=1e-2)
+    # its libration frequency is the spectrum's peak of a deviation, not arg(mu) + any k omega
+    assert fl.libration_frequency_rad_s / fl.params.omega == pytest.approx(1.6096, rel=1e-3)
+    # a periodic motion: one period brings it back
+    assert fl.period_s == pytest.approx(2 * math.pi / fl.params.omega, rel=1e-15)
+    back = simulate(
+        fl.params,
+        state0=fl.state0,
+        duration_s=fl.period_s,
+        output_step_s=fl.period_s,
+        internal_step_s=fl.internal_step_s,
+    )
+    np.testing.assert_allclose(back.states[-1], fl.state0, atol=1e-9)
+
+
+def test_a_tenfold_finite_difference_step_moves_the_multipliers_by_less_than_1e_3(us76):
+    p = case(100, i_rad=POLAR)
+    a = floquet(p, us76, fd_step=1e-5).multipliers
+    b = floquet(p, us76, fd_step=1e-4).multipliers
+    c = floquet(p, us76, fd_step=1e-6).multipliers
+    assert np.abs(a - b).max() < 1e-3
+    assert np.abs(a - c).max() < 1e-3
+
+
+def test_without_drag_the_motion_is_neutral(us76):
+    fl = floquet(case(100, i_rad=POLAR, aero=False), us76)
+    assert fl.classification == "neutral"
+    assert abs(math.log(fl.multiplier_abs)) < 1e-9
+
+
+def test_on_the_polar_orbit_roll_is_pumped_at_every_length_and_pitch_turns_at_65_km(us76):
+    # the roll pair leaves the unit circle as real multipliers near +1 (a parametric
+    # resonance with the density's twice-per-orbit swing); the libration turns unstable
+    # between 60 and 70 km
+    short = floquet(case(40, i_rad=POLAR), us76)
+    assert short.mode == "roll" and short.growth_rate_1_s > 0.0
+    assert short.mode_growth_rate_1_s("pitch") < 0.0
+    roll = [m for m, k in zip(short.multipliers, short.modes) if k == "roll"]
+    assert max(abs(m) for m in roll) > 1.0 and abs(roll[0].imag) < 1e-9 and roll[0].real > 0
+    crit = critical_length_flown_m(case(100, i_rad=POLAR), us76)
+    assert 60e3 < crit < 70e3
+    for dL, sign in ((-500.0, -1.0), (500.0, 1.0)):
+        g = floquet(case((crit + dL) / 1e3, i_rad=POLAR), us76).mode_growth_rate_1_s("pitch")
+        assert sign * g > 0.0
+
+
+def test_fig8_pitch_and_roll_are_both_slightly_unstable(us76):
+    fl = floquet(case(90, i_rad=POLAR), us76)
+    gp, gr = fl.mode_growth_rate_1_s("pitch"), fl.mode_growth_rate_1_s("roll")
+    assert gp > 0.0 and gr > 0.0
+    assert gr == pytest.approx(gp, rel=0.1)  # within a few percent of each other
+    assert 100 < 1.0 / (gp * fl.period_s) < 200  # e-folding in orbits: far beyond 11
+
+
+def test_an_eccentric_orbit_is_periodic_too(us76):
+    p = case(100, e=1.5e-4)
+    fl = floquet(p, us76)
+    la = linear_analysis(p, us76)
+    # a small eccentricity moves the rate little, but the motion is no longer at rest
+    assert fl.growth_rate_1_s == pytest.approx(la.growth_rate_1_s, rel=1e-3)
+    assert fl.periodic_pitch_amplitude_rad > 1e-3
+
+
+def test_a_light_subsatellite_on_the_polar_orbit_has_no_periodic_motion_and_says_why(us76):
+    with pytest.raises(NoPeriodicSolution, match="no periodic motion found") as exc:
+        floquet(case(100, mass_kg=100.0, i_rad=POLAR), us76)
+    assert "km from where it started" in str(exc.value)

@@ -1,0 +1,420 @@
+"""Floquet stability of the motion on the orbit flown (inclined, eccentric, oblate Earth).
+
+On an inclined or eccentric orbit the equations of motion (Eqs. 17-24 with Eq. 4) depend on
+time through the latitude under the orbit (sin t: the oblate Earth's rise, twice per orbit), the
+cross-track wind (cos t, once per orbit) and the orbiter's ellipse (once per orbit): they are
+periodic with the orbit's period T = 2 pi / omega. The subsatellite then has no rest point but a
+T-periodic motion, and its stability is Floquet's question: does a small deviation from that
+motion grow from one period to the next? The answer is the monodromy matrix M (the deviation
+after one period, as a linear map of the deviation at its start) and its eigenvalues, the
+Floquet multipliers mu: the largest |mu| gives the growth rate ln|mu| / T [1/s].
+
+:func:`floquet` finds the periodic motion by shooting (Newton on phi_T(s) - s = 0 from the
+static equilibrium, phi_T the flow over one period) and M by central finite differences of the
+flow, all thirteen trajectories of one Newton iteration integrated as one batch by the same
+RK4 the runs use (the compiled kernel where it loads). On the circular equatorial orbit the
+system is autonomous, the periodic motion is the equilibrium and M = exp(J T): the growth rate
+is the eigenvalue analysis's (Eq. 12) to ~1e-8 (tests/test_floquet.py).
+
+Cost (benchmarks/bench_floquet.py): one analysis of the default polar case is a few Newton
+iterations of 13 trajectories over one orbit, ~1,100 RK4 steps each: ~20-50 ms on the compiled
+kernel, ~1 s on the pure path.
+"""
+
+from __future__ import annotations
+
+import cmath
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import kernel
+from .atmosphere import default_us76
+from .dynamics import Coefficients, no_air
+from .errors import AtmosphereRangeError, SimulationError
+from .integrate import rk4
+from .params import SystemParams
+from .schema import DEFAULT_INTERNAL_STEP_S
+from .simulation import initial_state, outputs, resolved_step_s
+from .stability import linear_analysis
+
+# central-difference step of the monodromy [-] (lengths in l_u, rates in l_u omega): 1e-5 is
+# good to ~6 digits, ten times larger or smaller moves the multipliers by < 1e-4
+# (tests/test_floquet.py)
+FD_STEP = 1e-5
+NEWTON_TOL = 1e-10  # max |phi_T(s) - s| of the periodic motion [-]
+MAX_NEWTON = 40
+# a drift above this between two periods (in tether lengths) is no small periodic response
+MAX_RESIDUAL = 0.5
+# |ln|mu|| per period below which the motion is neutral: the resolution of the analysis
+# (drag off: |ln|mu|| ~1e-11; RK4 damps the elastic mode by ~7e-6 per orbit at 5 s, below the
+# libration pair)
+NEUTRAL_LOG_MULTIPLIER = 1e-6
+MODES = ("elastic", "pitch", "roll")  # along the tether, in the orbit plane, out of it
+
+
+class NoPeriodicSolution(SimulationError):
+    """The motion on this orbit has no small periodic response to analyse; the message says
+    why (it tumbles, goes slack, leaves the atmosphere, or shooting does not converge)."""
+
+
+@dataclass(frozen=True)
+class Floquet:
+    """The periodic motion of p on its orbit and its Floquet multipliers."""
+
+    params: SystemParams
+    period_s: float  # T = 2 pi / omega [s]
+    state0: np.ndarray  # the periodic motion at t = 0 (ascending node, perigee) [-], (6,)
+    monodromy: np.ndarray  # M (6, 6) [-]
+    multipliers: np.ndarray  # (6,) complex, largest modulus first
+    modes: tuple[str, ...]  # the mode of each multiplier (MODES)
+    left: np.ndarray  # (6, 6) complex: row j is multiplier j's left eigenvector
+    iterations: int  # Newton iterations of the shooting
+    internal_step_s: float  # the RK4 step used [s]
+    periodic_pitch_amplitude_rad: float  # half the pitch's range over the periodic motion
+    periodic_roll_amplitude_rad: float  # half the roll's range over the periodic motion
+    min_tension_N: float  # the smallest tension on the periodic motion [N]
+    libration_frequency_rad_s: float  # the pitch pair's frequency on this orbit [rad/s]
+    elastic_frequency_rad_s: float  # the elastic pair's frequency on this orbit [rad/s]
+
+    @property
+    def multiplier_abs(self) -> float:
+        """The largest |mu| [-]."""
+        return float(abs(self.multipliers[0]))
+
+    @property
+    def mode(self) -> str:
+        """The mode of the largest multiplier."""
+        return self.modes[0]
+
+    @property
+    def growth_rate_1_s(self) -> float:
+        """ln|mu|_max / T [1/s]: > 0 grows, < 0 decays."""
+        return math.log(self.multiplier_abs) / self.period_s
+
+    def mode_growth_rate_1_s(self, mode: str) -> float:
+        """ln|mu| / T of the mode's largest multiplier [1/s] (NaN if no multiplier is of it)."""
+        mus = [abs(m) for m, k in zip(self.multipliers, self.modes) if k == mode]
+        return math.log(max(mus)) / self.period_s if mus else math.nan
+
+    @property
+    def classification(self) -> str:
+        """'stable', 'unstable' or 'neutral' (no drag: |ln|mu|| within the resolution)."""
+        g = math.log(self.multiplier_abs)
+        if abs(g) <= NEUTRAL_LOG_MULTIPLIER:
+            return "neutral"
+        return "unstable" if g > 0.0 else "stable"
+
+    def as_dict(self) -> dict:
+        """The ``floquet`` block of `tethersat linear --json` and of summary.json."""
+        return {
+            "growth_rate_1_s": self.growth_rate_1_s,
+            "multiplier_abs": self.multiplier_abs,
+            "mode": self.mode,
+            "classification": self.classification,
+            "period_s": self.period_s,
+            "periodic_pitch_amplitude_rad": self.periodic_pitch_amplitude_rad,
+            "periodic_roll_amplitude_rad": self.periodic_roll_amplitude_rad,
+            "min_tension_N": self.min_tension_N,
+            "libration_frequency_rad_s": self.libration_frequency_rad_s,
+            "elastic_frequency_rad_s": self.elastic_frequency_rad_s,
+            "multipliers": [[float(m.real), float(m.imag)] for m in self.multipliers],
+            "multiplier_modes": list(self.modes),
+            "mode_growth_rates_1_s": {m: self.mode_growth_rate_1_s(m) for m in MODES},
+            "newton_iterations": self.iterations,
+            "internal_step_s": self.internal_step_s,
+        }
+
+    def modal_amplitude(self, deviation) -> np.ndarray:
+        """|w^H d| of deviations d (..., 6) from the periodic motion at t = kT [-]: the
+        component along the largest multiplier's mode, which grows by |mu| per period (a
+        plain norm of d is biased by a rotating complex pair)."""
+        return np.abs(np.asarray(deviation, dtype=float) @ self.left[0])
+
+
+class _Flow:
+    """phi_T: N states of p carried over one period by RK4 at n equal steps, as one batch."""
+
+    def __init__(self, p: SystemParams, atmosphere, internal_step_s: float):
+        self.p, self.atmosphere = p, atmosphere
+        self.T = 2.0 * math.pi / p.omega
+        self.n = max(1, math.ceil(self.T / resolved_step_s(p, internal_step_s) - 1e-9))
+        self.step_s = self.T / self.n
+        self.k = Coefficients.of(p)
+        self.compiled = kernel.supports(atmosphere) and kernel.load()
+        if self.compiled:
+            self.K = kernel.coefficients(self.k)
+            self.air = kernel.atmosphere_form(atmosphere, p.aero)
+
+    def __call__(self, states: np.ndarray, samples: bool = False) -> np.ndarray:
+        """The states (N, 6) after one period; with ``samples``, (n + 1, N, 6) at every step."""
+        N = states.shape[0]
+        if self.compiled:
+            out = np.ascontiguousarray(states, dtype=float).copy()
+            n_out, dt = (self.n, self.step_s) if samples else (1, self.T)
+            kept = np.zeros((n_out + 1, N, 6) if samples else (0, N, 6))
+            status = np.zeros(N, np.int64)
+            fail_k, fail_h = np.zeros(N, np.int64), np.zeros(N)
+            kind, ap, coef = self.air
+            kernel.run_batch(
+                out, np.repeat(self.K[None, :], N, axis=0), self.p.omega, dt, self.T,
+                np.full(N, self.step_s), n_out, kind, ap, coef, np.zeros(N), np.zeros(N),
+                status, fail_k, fail_h, kept,
+            )  # fmt: skip
+            if (status == kernel.OUT_OF_RANGE).any():
+                h = float(fail_h[np.flatnonzero(status)[0]])
+                raise NoPeriodicSolution(
+                    f"the motion leaves the atmosphere's range (altitude {h / 1e3:.1f} km) "
+                    "within one orbit"
+                )
+            if (status != kernel.OK).any():
+                raise NoPeriodicSolution("the motion becomes non-finite within one orbit")
+            return kept if samples else out
+        delta = self.atmosphere.delta_array if self.p.aero else no_air
+        h = self.p.omega * self.step_s
+        s = tuple(np.array(states[:, j], dtype=float) for j in range(6))
+        rows = [np.stack(s, axis=1)]
+        try:
+            if samples:
+                for j in range(self.n):
+                    s = rk4(j * h, s, h, 1, self.k, delta)
+                    rows.append(np.stack(s, axis=1))
+            else:
+                s = rk4(0.0, s, h, self.n, self.k, delta)
+        except AtmosphereRangeError as exc:
+            raise NoPeriodicSolution(
+                f"the motion leaves the atmosphere's range within one orbit ({exc})"
+            ) from exc
+        out = np.stack(s, axis=1)
+        if not np.isfinite(out).all():
+            raise NoPeriodicSolution("the motion becomes non-finite within one orbit")
+        return np.array(rows) if samples else out
+
+
+def _shoot(flow: _Flow, s: np.ndarray, fd_step: float):
+    """phi_T(s) - s and the monodromy at s by central differences: 13 trajectories."""
+    probes = np.repeat(s[None, :], 13, axis=0)
+    for j in range(6):
+        probes[1 + 2 * j, j] += fd_step
+        probes[2 + 2 * j, j] -= fd_step
+    end = flow(probes)
+    M = np.empty((6, 6))
+    for j in range(6):
+        M[:, j] = (end[1 + 2 * j] - end[2 + 2 * j]) / (2.0 * fd_step)
+    return end[0] - s, M
+
+
+def _tether_axes(p: SystemParams, s: np.ndarray):
+    """Unit vectors along the tether, across it in the orbit plane and out of the plane, at
+    t = 0 on the state s (the orbiter at (e Pi_l, 0, 0), Eq. 4)."""
+    d = np.array([s[0] - p.eccentricity * p.Pi_l, s[1], s[2]])
+    along = d / np.linalg.norm(d)
+    across = np.array([-d[1], d[0], 0.0]) / math.hypot(d[0], d[1])
+    out = np.cross(along, across)
+    return along, across, out
+
+
+def floquet(
+    p: SystemParams,
+    atmosphere=None,
+    *,
+    internal_step_s: float = DEFAULT_INTERNAL_STEP_S,
+    fd_step: float = FD_STEP,
+) -> Floquet:
+    """The T-periodic motion of p on its own orbit and its Floquet multipliers (module
+    docstring). An NRLMSIS column runs as its 1-km spline (``Column.tabulated``).
+    ``internal_step_s`` [s] bounds the RK4 step (the case's elastic mode may ask
+    for a shorter one, ``SystemParams.max_step_s``); ``fd_step`` [-] is the monodromy's
+    central-difference step. Raises :class:`NoPeriodicSolution` (with the reason) when there
+    is no small periodic motion: shooting does not converge, the response tumbles (pitch past
+    90 deg), the tether goes slack, or the motion leaves the atmosphere."""
+    atmosphere = atmosphere or default_us76()
+    if not kernel.supports(atmosphere) and hasattr(atmosphere, "tabulated"):
+        atmosphere = atmosphere.tabulated()  # NRLMSIS at one place: its spline, for the kernel
+    s0 = np.array(initial_state(p, atmosphere, 0.0)[0])  # the static equilibrium's start
+    flow = _Flow(p, atmosphere, internal_step_s)
+    try:
+        s, M, it = _newton(flow, s0, fd_step, MAX_NEWTON // 4)
+    except NoPeriodicSolution as direct:
+        if not (p.inclination_rad or p.eccentricity):
+            raise
+        s, M, it = _continued(p, atmosphere, internal_step_s, fd_step, direct)
+    mu, V = np.linalg.eig(M)
+    order = np.argsort(-np.abs(mu), kind="stable")
+    mu, V = mu[order], V[:, order]
+    left = np.linalg.inv(V)  # row j: w_j^H with w_j^H v_k = delta_jk
+    axes = _tether_axes(p, s)
+    modes = tuple(MODES[int(np.argmax([abs(a @ V[:3, j]) for a in axes]))] for j in range(6))
+    path = flow(s[None, :], samples=True)[:, 0, :]
+    pitch, roll, tension = _angles(p, flow, path)
+    if np.abs(pitch).max() >= 0.5 * math.pi:
+        raise NoPeriodicSolution("the periodic motion tumbles: its pitch passes 90 deg")
+    if tension.min() <= 0.0:
+        raise NoPeriodicSolution("the tether goes slack on the periodic motion (tension 0)")
+    ref = linear_analysis(p, atmosphere)
+    T = flow.T
+    return Floquet(
+        p,
+        T,
+        s,
+        M,
+        mu,
+        modes,
+        left,
+        it,
+        flow.step_s,
+        0.5 * float(pitch.max() - pitch.min()),
+        0.5 * float(roll.max() - roll.min()),
+        float(tension.min()),
+        _pair_frequency(flow, s, mu, V, modes, "pitch", ref.libration.frequency_rad_s),
+        _pair_frequency(flow, s, mu, V, modes, "elastic", ref.elastic.frequency_rad_s),
+    )
+
+
+def _newton(flow: _Flow, s: np.ndarray, fd_step: float, max_iter: int = MAX_NEWTON):
+    """The periodic motion from the guess s by damped Newton: (state, monodromy, iterations)."""
+    p = flow.p
+    eye = np.eye(6)
+    r_norm = math.inf
+    for it in range(1, max_iter + 1):
+        F, M = _shoot(flow, s, fd_step)
+        r_norm = float(np.abs(F).max())
+        if not r_norm <= MAX_RESIDUAL:
+            raise NoPeriodicSolution(
+                f"no periodic motion near the equilibrium: after one orbit the state is "
+                f"{r_norm * p.length_m / 1e3:.3g} km from where it started"
+            )
+        if r_norm <= NEWTON_TOL:
+            return s, M, it
+        try:
+            ds = np.linalg.solve(M - eye, -F)
+        except np.linalg.LinAlgError as exc:
+            raise NoPeriodicSolution(
+                "a Floquet multiplier is exactly 1: the periodic motion is not isolated"
+            ) from exc
+        lam = 1.0  # damped Newton: halve the step until the residual falls
+        for _ in range(8):
+            trial = s + lam * ds
+            try:
+                if float(np.abs(flow(trial[None, :])[0] - trial).max()) < r_norm:
+                    break
+            except NoPeriodicSolution:  # the full step overshoots out of the atmosphere
+                pass
+            lam *= 0.5
+        s = s + lam * ds
+    raise NoPeriodicSolution(
+        f"shooting did not converge in {max_iter} Newton iterations (the state drifts "
+        f"by {r_norm * p.length_m:.3g} m per orbit)"
+    )
+
+
+def _continued(p: SystemParams, atmosphere, internal_step_s, fd_step, direct):
+    """The periodic motion by continuation from the circular equatorial orbit (where it is the
+    equilibrium) to p's inclination and eccentricity, scaled together by lambda in [0, 1]: a
+    large forced response (a polar orbit's ~30 deg) is out of Newton's reach from the static
+    equilibrium, not from the motion of a slightly less inclined orbit."""
+    lam, dlam, total = 0.0, 0.25, 0
+    s = np.array(initial_state(p.with_(inclination_rad=0.0, eccentricity=0.0), atmosphere, 0.0)[0])
+    prev: tuple[float, np.ndarray] | None = None
+    while lam < 1.0:
+        nxt = min(1.0, lam + dlam)
+        q = p.with_(inclination_rad=nxt * p.inclination_rad, eccentricity=nxt * p.eccentricity)
+        guess = s if prev is None else s + (s - prev[1]) * (nxt - lam) / (lam - prev[0])
+        try:
+            s_new, M, it = _newton(_Flow(q, atmosphere, internal_step_s), guess, fd_step, 12)
+        except NoPeriodicSolution:
+            dlam *= 0.5
+            if dlam < 1.0 / 256.0:
+                raise NoPeriodicSolution(
+                    f"no periodic motion found near the static equilibrium: continuation "
+                    f"from the equatorial orbit (where the motion is at rest) stops at "
+                    f"{lam * 100:.3g} % of this orbit's inclination and eccentricity, where "
+                    f"the forced response stops being periodic (a fold or a resonance); "
+                    f"shooting from the equilibrium: {direct}"
+                ) from direct
+            continue
+        total += it
+        prev, s, lam = (lam, s), s_new, nxt
+        if it <= 4:
+            dlam = min(0.5, 2.0 * dlam)
+    return s, M, total
+
+
+def _pair_frequency(flow: _Flow, s, mu, V, modes, mode: str, near: float) -> float:
+    """The angular frequency [rad/s] of the mode's complex pair (its largest), else ``near``.
+    arg(mu)/T fixes it only up to multiples of omega: the deviation along the mode is
+    e^(sigma t) q(t) with q T-periodic, and the frequency is Im(sigma) plus q's dominant
+    harmonic, found from the mode propagated over one period (three trajectories)."""
+    js = [j for j in range(len(mu)) if modes[j] == mode and mu[j].imag > 0.0]
+    if not js:
+        return near
+    j = js[0]
+    v = V[:, j] / np.abs(V[:, j]).max()
+    eps = 1e-6  # small enough for the mode's linear part over one period
+    path = flow(np.array([s, s + eps * v.real, s + eps * v.imag]), samples=True)
+    dev = (path[:, 1, :3] - path[:, 0, :3]) + 1j * (path[:, 2, :3] - path[:, 0, :3])
+    sigma = cmath.log(complex(mu[j])) / flow.T
+    t = flow.step_s * np.arange(flow.n)
+    q = dev[:-1] * np.exp(-sigma * t)[:, None]
+    power = (np.abs(np.fft.fft(q, axis=0)) ** 2).sum(axis=1)
+    k = int(np.argmax(power))
+    k = k if k <= flow.n // 2 else k - flow.n
+    return abs(sigma.imag + k * flow.p.omega)
+
+
+def _angles(p: SystemParams, flow: _Flow, path: np.ndarray):
+    """Pitch [rad], roll [rad] and tension [N] along sampled states (n + 1, 6)."""
+    t = p.omega * flow.step_s * np.arange(len(path))
+    out = outputs(p, t, path)
+    return out["pitch_rad"], out["roll_rad"], out["tension_N"]
+
+
+def critical_length_flown_m(
+    p: SystemParams, atmosphere=None, lo_m: float = 20e3, hi_m: float | None = None,
+    n_scan: int = 9,
+) -> float:  # fmt: skip
+    """The shortest tether length [m] at which the libration (pitch) on p's own orbit turns
+    unstable for p's mass: the zero of the pitch mode's Floquet growth rate along the length
+    (on the circular equatorial orbit it is the R = 0 of Eq. 12). SimulationError when the
+    growth keeps one sign over [lo_m, hi_m] or the motion has no periodic solution there."""
+    from scipy.optimize import brentq  # only where used
+
+    atmosphere = atmosphere or default_us76()
+    hi_m = min(hi_m or p.max_length_m * 0.999, p.max_length_m * 0.999)
+
+    def g(L: float) -> float:
+        return floquet(p.with_(length_m=float(L)), atmosphere).mode_growth_rate_1_s("pitch")
+
+    grid = np.linspace(lo_m, hi_m, n_scan)
+    prev = None
+    for L in grid:
+        gl = g(L)
+        if prev is not None and prev[1] < 0.0 <= gl:
+            return float(brentq(g, prev[0], L, xtol=1.0))
+        prev = (L, gl)
+    raise SimulationError(
+        f"the libration's Floquet growth rate does not turn positive in length_m "
+        f"[{lo_m:g}, {hi_m:g}] m for mass_kg={p.mass_kg!r} on this orbit"
+    )
+
+
+def deviation_growth(fl: Floquet, time_s, states) -> dict | None:
+    """A run's deviation from the periodic motion once per period, against the prediction:
+    the modal amplitude |w^H (s(kT) - s_p)| at t = kT (states interpolated linearly between
+    output rows) and the least-squares slope of its logarithm from the second period on [1/s];
+    None for a run of fewer than three periods."""
+    time_s = np.asarray(time_s, dtype=float)
+    states = np.asarray(states, dtype=float)
+    n = int(time_s[-1] // fl.period_s + 1e-9)
+    if n < 3:
+        return None
+    tk = fl.period_s * np.arange(n + 1)
+    at = np.column_stack([np.interp(tk, time_s, states[:, j]) for j in range(6)])
+    amp = fl.modal_amplitude(at - fl.state0)
+    rate = float(np.polyfit(tk[1:], np.log(np.maximum(amp[1:], 1e-300)), 1)[0])
+    return {
+        "growth_rate_1_s": rate,
+        "predicted_growth_rate_1_s": fl.growth_rate_1_s,
+        "period_modal_amplitude": [float(a) for a in amp],
+    }

@@ -1,0 +1,206 @@
+"""The stability verdict for the orbit a case flies: what a report and summary.json say first.
+
+On the circular equatorial orbit the motion has a rest point and the paper's eigenvalue analysis
+(Eqs. 10-13) is exact. On an inclined or eccentric orbit the equations are periodic in time and
+the answer is Floquet's (:mod:`tethersat.floquet`): the growth rate of a deviation from the
+periodic motion, its mode, and the critical length at which the libration turns unstable on that
+orbit. The equatorial R = 0 length stays beside it, named as the paper's quantity.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .errors import SimulationError
+from .floquet import (
+    NEUTRAL_LOG_MULTIPLIER,
+    Floquet,
+    NoPeriodicSolution,
+    critical_length_flown_m,
+    floquet,
+)
+from .frame import altitude_m
+from .params import SystemParams
+from .stability import LinearAnalysis, critical_length_m, linear_analysis
+
+STABLE, UNSTABLE, NEUTRAL, UNRESOLVED = "stable", "unstable", "neutral", "no periodic motion"
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """Is p's configuration stable on its own orbit, how fast a disturbance grows or decays, in
+    which mode, the critical length and what drives it."""
+
+    params: SystemParams
+    linear: LinearAnalysis  # p's circular equatorial case (Eqs. 10-13): R, the paper's figures
+    floquet: Floquet | None  # the orbit flown, when it is inclined or eccentric
+    no_periodic_motion: str | None  # why the orbit flown has no periodic motion to analyse
+    critical_length_m: float | None  # the libration turns unstable above it, on this orbit
+    equatorial_critical_length_m: float | None  # R = 0 of the circular equatorial orbit
+    scale_height_m: float  # 1/lambda: -1/(d ln rho/dh) at the subsatellite [m]
+    node_altitude_m: float  # the subsatellite at the node, the lowest point of its orbit [m]
+    highest_altitude_m: float  # at the orbit's highest latitude over the oblate Earth [m]
+    density_ratio: float  # rho at the node / rho at the highest latitude [-]
+    atmosphere: str = "US76"  # the density model's name
+
+    @property
+    def circular_equatorial(self) -> bool:
+        return self.params.inclination_rad == 0.0 and self.params.eccentricity == 0.0
+
+    @property
+    def analysis(self) -> str:
+        """'eigenvalues' (Eqs. 10-13, circular equatorial orbit) or 'floquet'."""
+        return "eigenvalues" if self.circular_equatorial else "floquet"
+
+    @property
+    def growth_rate_1_s(self) -> float | None:
+        """The largest growth rate of a small disturbance [1/s] (> 0 grows); None when the
+        orbit flown has no periodic motion."""
+        if self.floquet is not None:
+            return self.floquet.growth_rate_1_s
+        if self.no_periodic_motion is not None:
+            return None
+        return self.linear.growth_rate_1_s
+
+    @property
+    def mode(self) -> str | None:
+        """'pitch' (the libration), 'roll' (out of the orbit plane) or 'elastic'."""
+        if self.floquet is not None:
+            return self.floquet.mode
+        if self.no_periodic_motion is not None:
+            return None
+        la = self.linear
+        return "pitch" if la.libration.eigenvalue.real >= la.elastic.eigenvalue.real else "elastic"
+
+    @property
+    def classification(self) -> str:
+        """'stable', 'unstable', 'neutral' (no drag: zero growth within the resolution) or
+        'no periodic motion'."""
+        g = self.growth_rate_1_s
+        if g is None:
+            return UNRESOLVED
+        if abs(g * self.orbit_period_s) <= NEUTRAL_LOG_MULTIPLIER:
+            return NEUTRAL
+        return UNSTABLE if g > 0.0 else STABLE
+
+    @property
+    def stable(self) -> bool:
+        """Not growing: stable or neutral."""
+        return self.classification in (STABLE, NEUTRAL)
+
+    @property
+    def e_folding_s(self) -> float | None:
+        """Time for a disturbance to grow (unstable) or decay (stable) by e [s]; inf when
+        neutral."""
+        g = self.growth_rate_1_s
+        if g is None:
+            return None
+        return math.inf if self.classification == NEUTRAL else 1.0 / abs(g)
+
+    @property
+    def orbit_period_s(self) -> float:
+        return 2.0 * math.pi / self.params.omega
+
+    @property
+    def margin_m(self) -> float | None:
+        """Critical length on this orbit minus this tether's length [m]: > 0, shorter."""
+        if self.critical_length_m is None:
+            return None
+        return self.critical_length_m - self.params.length_m
+
+    @property
+    def libration_frequency_rad_s(self) -> float:
+        """The libration's frequency on the orbit flown [rad/s]."""
+        if self.floquet is not None:
+            return self.floquet.libration_frequency_rad_s
+        return self.linear.libration.frequency_rad_s
+
+    @property
+    def elastic_frequency_rad_s(self) -> float:
+        if self.floquet is not None:
+            return self.floquet.elastic_frequency_rad_s
+        return self.linear.elastic.frequency_rad_s
+
+    @property
+    def case(self) -> str:
+        """The analysis used, in words."""
+        if self.circular_equatorial:
+            return "eigenvalue analysis of the circular equatorial orbit (Eqs. 10-13, exact here)"
+        i_deg = math.degrees(self.params.inclination_rad)
+        return (
+            f"Floquet analysis of the periodic motion on the orbit flown (i = {i_deg:.4g} deg, "
+            f"e = {self.params.eccentricity:g}, oblate Earth, cross-track wind)"
+        )
+
+    def as_dict(self) -> dict:
+        la = self.linear
+        d = {
+            "analysis": self.analysis,
+            "analysis_text": self.case,
+            "atmosphere": self.atmosphere,
+            "classification": self.classification,
+            "stable": self.stable,
+            "growth_rate_1_s": self.growth_rate_1_s,
+            "e_folding_s": self.e_folding_s,
+            "e_folding_orbits": None
+            if self.e_folding_s is None
+            else self.e_folding_s / self.orbit_period_s,
+            "mode": self.mode,
+            "critical_length_m": self.critical_length_m,
+            "margin_m": self.margin_m,
+            "equatorial_critical_length_m": self.equatorial_critical_length_m,
+            "equatorial_routh_discriminant": la.routh,
+            "equatorial_libration_eigenvalue_omega": [
+                la.libration.eigenvalue.real,
+                la.libration.eigenvalue.imag,
+            ],
+            "scale_height_m": self.scale_height_m,
+            "node_altitude_m": self.node_altitude_m,
+            "highest_altitude_m": self.highest_altitude_m,
+            "density_ratio_node_to_highest": self.density_ratio,
+        }
+        if self.floquet is not None:
+            d["floquet"] = self.floquet.as_dict()
+        if self.no_periodic_motion is not None:
+            d["no_periodic_motion"] = self.no_periodic_motion
+        return d
+
+
+def verdict(p: SystemParams, atmosphere) -> Verdict:
+    """The stability verdict for p's own orbit (see :class:`Verdict`)."""
+    la = linear_analysis(p, atmosphere)
+    try:
+        crit_eq: float | None = critical_length_m(p, atmosphere)
+    except SimulationError:  # R keeps one sign over the lengths this mass allows
+        crit_eq = None
+    fl, why, crit = None, None, crit_eq
+    if p.inclination_rad or p.eccentricity:
+        try:
+            fl = floquet(p, atmosphere)
+        except NoPeriodicSolution as exc:
+            why = str(exc)
+        try:
+            crit = critical_length_flown_m(p, atmosphere)
+        except SimulationError:  # the growth keeps one sign, or no periodic motion somewhere
+            crit = None
+    eq = la.equilibrium
+    h0 = eq.altitude_m
+    h1 = altitude_m(p.orbit_radius_m, eq.x, p.length_m, math.sin(p.inclination_rad) ** 2)
+    ratio = 1.0
+    if p.aero and h0 != h1:
+        ratio = float(atmosphere.density(h0) / atmosphere.density(min(h1, atmosphere.h_max_m)))
+    lam = eq.lambda_l / p.length_m
+    return Verdict(
+        p,
+        la,
+        fl,
+        why,
+        crit,
+        crit_eq,
+        math.inf if lam == 0.0 else 1.0 / lam,
+        h0,
+        h1,
+        ratio,
+        getattr(atmosphere, "name", "US76"),
+    )
