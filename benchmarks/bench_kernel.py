@@ -2,15 +2,16 @@
 
     python benchmarks/bench_kernel.py [--scaling]
 
-1. One 11-orbit 3-D run (l_u = 100 km, m = 500 kg, e = 1.5e-4, i = 90 deg, US76, RK4 at 5 s):
-   the limit is the same RK4 and right-hand side in plain C -O2 (benchmarks/limit_rk4.c,
-   compiled here with gcc); beside it the compiled kernel alone, the whole in-process
-   ``simulate`` once the kernel is loaded (equilibrium, output, the Run), the pure-Python path
-   (integrate.rk4: the FMUs, and short runs in a process that has not loaded numba) and the
-   whole ``tethersat simulate`` process.
+1. One 11-orbit 3-D run (l_u = 100 km, m = 500 kg, e = 1.5e-4, i = 90 deg, US76) at the
+   defaults a user gets (``simulate(p, orbits=11)``: output every 10 s, RK4 at 5 s): the limit
+   is the same RK4 and right-hand side in plain C -O2 (benchmarks/limit_rk4.c, compiled here
+   with gcc); beside it the compiled kernel alone, the whole ``simulate`` warm (equilibrium,
+   every output row, events, the Run) and its first call in a fresh process (numba loaded from
+   its cache), the pure-Python path (TETHERSAT_KERNEL=python) and the whole ``tethersat
+   simulate`` process.
 2. The Fig. 9 sweep, 1,000 points, six orbits: the batched compiled kernel on both cores
    (ns per trajectory-step) against the C limit per step over 2 cores, and against the
-   one-at-a-time pure-Python loop (the first 20 points, scaled).
+   one-at-a-time pure-Python loop over the same 1,000 points, measured.
 3. Batched on Dask: 1 and 2 LocalCluster workers (chunks of DASK_CHUNK_POINTS points), after a
    warm-up on the same workers.
 4. --scaling: 1e3, 1e4 and 1e5 points of one orbit each, time and peak memory (a fresh process
@@ -74,6 +75,17 @@ def c_limit(p, s0, h, n):
     return ns, np.array([float(v) for v in runs[0][:6]])
 
 
+_FIRST = """
+import math, time
+t0 = time.perf_counter()
+from tethersat.params import SystemParams
+from tethersat.simulation import simulate
+t1 = time.perf_counter()
+simulate(SystemParams(length_m=100e3, eccentricity=1.5e-4, inclination_rad=math.pi / 2))
+print(t1 - t0, time.perf_counter() - t1)
+"""
+
+
 def one_run():
     p = SystemParams(length_m=100e3, eccentricity=1.5e-4, inclination_rad=math.pi / 2)
     atm = default_us76()
@@ -84,8 +96,11 @@ def one_run():
     K, form = kernel.coefficients(Coefficients.of(p)), kernel.atmosphere_form(atm)
     kernel.rk4_point(0.0, np.array(s0), h, 10, K, *form)  # load the cached compile
     t_kernel, _ = best(7, lambda: kernel.rk4_point(0.0, np.array(s0), h, n, K, *form))
-    kw = dict(orbits=11, output_step_s=600.0, internal_step_s=5.0, perturbation_m=0.0)
-    t_sim, run = best(7, lambda: simulate(p, **kw))  # the kernel is loaded: compiled
+    simulate(p, orbits=11)  # the same signatures compiled or loaded
+    t_sim, run = best(7, lambda: simulate(p, orbits=11))  # the defaults: the backend rule
+    first = subprocess.run(
+        [sys.executable, "-c", _FIRST], capture_output=True, text=True, check=True
+    ).stdout.split()
     t_pure, _ = best(3, lambda: rk4(0.0, s0, h, n, Coefficients.of(p), atm.delta))
     cmd = [
         sys.executable,
@@ -117,7 +132,11 @@ def one_run():
         f"{t_kernel / n * 1e9:6.0f} ns/step"
     )
     lim = f"  {t_sim * 1e9 / n / ns_c:4.1f}x the limit" if ns_c else ""
-    print(f"   simulate() in-process, whole          {t_sim * 1e3:8.2f} ms{lim}")
+    print(f"   simulate(p) at its defaults, warm     {t_sim * 1e3:8.2f} ms{lim}")
+    print(
+        f"   simulate(p) first call, fresh process {float(first[1]) * 1e3:8.2f} ms  "
+        f"(import tethersat {float(first[0]) * 1e3:.0f} ms before it)"
+    )
     print(
         f"   pure Python (integrate.rk4)           {t_pure * 1e3:8.2f} ms  "
         f"{t_pure / n * 1e9:6.0f} ns/step"
@@ -135,7 +154,7 @@ def fig9_points():
     ]
 
 
-def batched(ns_c, pure_per_step):
+def batched(ns_c):
     ps = fig9_points()
     T = 2 * math.pi * 6 / ps[0].omega
     simulate_batch(ps[:4], duration_s=600.0)
@@ -150,9 +169,12 @@ def batched(ns_c, pure_per_step):
     )
     if ns_c:
         print(f"   limit: C -O2 per step / 2 cores       {ns_c / 2:17.0f} ns/trajectory-step")
-    loop = pure_per_step * b.trajectory_steps
+    t0 = time.perf_counter()
+    for q in ps:  # measured over every point, not scaled
+        simulate(q, duration_s=T, compiled=False)
+    loop = time.perf_counter() - t0
     print(
-        f"   one at a time, pure Python (scaled)   {loop:8.1f} s  -> batched is "
+        f"   one at a time, pure Python, measured  {loop:8.1f} s  -> batched is "
         f"{loop / t:.0f}x faster"
     )
     return ps, T
@@ -205,8 +227,8 @@ def main():
     import numba
 
     print(f"compiled kernel: {kernel.load()} (numba {numba.__version__})")
-    ns_c, pure = one_run()
-    ps, T = batched(ns_c, pure)
+    ns_c, _ = one_run()
+    ps, T = batched(ns_c)
     dask_batched(ps, T)
     if "--scaling" in sys.argv:
         scaling()

@@ -1,5 +1,6 @@
 import pytest
 
+from tethersat import kernel
 from tethersat.atmosphere import default_us76
 from tethersat.reproduce import case  # noqa: F401  (one copy: the paper's cases)
 
@@ -22,3 +23,14 @@ def fmus(build_dir):
 @pytest.fixture(scope="session")
 def us76():
     return default_us76()
+
+
+def pytest_collection_modifyitems(config, items):
+    """TETHERSAT_KERNEL=python runs the physics tests on the pure backend (.ci/run); the few
+    that would take minutes there (needs_compiled) run on the compiled backend only."""
+    if kernel.COMPILED:
+        return
+    skip = pytest.mark.skip(reason="minutes on the python backend: covered on the compiled one")
+    for item in items:
+        if "needs_compiled" in item.keywords:
+            item.add_marker(skip)

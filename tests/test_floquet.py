@@ -61,6 +61,7 @@ def _run_along_the_mode(p, fl, orbits):
     return run
 
 
+@pytest.mark.needs_compiled
 @pytest.mark.parametrize("i_deg, orbits", [(90, 40), (30, 30)])
 def test_a_long_nonlinear_run_grows_at_the_floquet_rate(us76, i_deg, orbits):
     p = case(100, i_rad=math.radians(i_deg))
@@ -75,6 +76,7 @@ def test_a_long_nonlinear_run_grows_at_the_floquet_rate(us76, i_deg, orbits):
         assert la.growth_rate_1_s > 2.0 * measured["growth_rate_1_s"]
 
 
+@pytest.mark.needs_compiled
 def test_the_default_polar_case_has_the_periodic_motion_and_rate_a_long_run_confirms(us76):
     fl = floquet(case(100, i_rad=POLAR), us76)
     # measured 2026-12-16: |mu| = 1.05516 per orbit, e-folding 18.6 orbits, 11 deg of pitch
@@ -96,6 +98,7 @@ def test_the_default_polar_case_has_the_periodic_motion_and_rate_a_long_run_conf
     np.testing.assert_allclose(back.states[-1], fl.state0, atol=1e-9)
 
 
+@pytest.mark.needs_compiled
 def test_a_tenfold_finite_difference_step_moves_the_multipliers_by_less_than_1e_3(us76):
     p = case(100, i_rad=POLAR)
     a = floquet(p, us76, fd_step=1e-5).multipliers
@@ -111,6 +114,7 @@ def test_without_drag_the_motion_is_neutral(us76):
     assert abs(math.log(fl.multiplier_abs)) < 1e-9
 
 
+@pytest.mark.needs_compiled
 def test_on_the_polar_orbit_roll_is_pumped_at_every_length_and_pitch_turns_at_65_km(us76):
     # the roll pair leaves the unit circle as real multipliers near +1 (a parametric
     # resonance with the density's twice-per-orbit swing); the libration turns unstable
@@ -144,6 +148,7 @@ def test_an_eccentric_orbit_is_periodic_too(us76):
     assert fl.periodic_pitch_amplitude_rad > 1e-3
 
 
+@pytest.mark.needs_compiled
 def test_a_light_subsatellite_on_the_polar_orbit_has_no_periodic_motion_and_says_why(us76):
     with pytest.raises(NoPeriodicSolution, match="no periodic motion found") as exc:
         floquet(case(100, mass_kg=100.0, i_rad=POLAR), us76)

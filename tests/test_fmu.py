@@ -534,33 +534,34 @@ def test_a_set_that_changes_nothing_does_not_reach_the_slave(fmus):
     assert seen[-2:] == ["rho", "rho"] and slave.model.values["rho"] == 2e-10
 
 
-def test_a_run_long_enough_to_repay_it_steps_on_the_compiled_kernel(fmus):
-    """A TetherSat run whose stop time (fmi2SetupExperiment's) means more RK4 steps than
-    kernel.PAYS_OFF_COLD_STEPS compiles the kernel at initialization and steps on it: equal to
-    the core's compiled run, and so not to the pure path's (they part by ~1e-9 rad over a run
-    this long). A shorter one stays pure (no compile to wait for)."""
+def test_the_fmu_takes_the_backend_rule_and_equals_simulate_to_the_bit(fmus):
+    """TetherSat steps on the compiled kernel wherever numba works, whatever the stop time (the
+    one rule of tethersat.kernel): its run equals the core's compiled run to the bit, and so
+    not the pure path's (they part by ~1e-9 rad over a long run). orbit_from_inputs runs as
+    Python."""
     from tethersat import kernel
     from tethersat.params import SystemParams
     from tethersat.simulation import simulate
 
     if not kernel.COMPILED:
-        pytest.skip("numba is not installed")
-    h = 0.5
-    stop = (kernel.PAYS_OFF_COLD_STEPS + 2000) * h
-    tether = Component("tether", fmus["TetherSat"], {"l_u": 100e3, "e": 1.5e-4, "internal_step": h})
-    r = Master(System([tether], []), 1000.0, record=["tether.pitch"]).run(stop)
+        pytest.skip("no compiled kernel here (numba missing, or TETHERSAT_KERNEL=python)")
+    stop = 2 * 5309.36  # two orbits, no stop time given to the FMU
+    tether = Component("tether", fmus["TetherSat"], {"l_u": 100e3, "e": 1.5e-4})
+    r = Master(System([tether], []), 10.0, record=["tether.x", "tether.y"]).run(stop)
     p = SystemParams(length_m=100e3, eccentricity=1.5e-4)
-    kw = dict(duration_s=stop, output_step_s=1000.0, internal_step_s=h)
-    core = simulate(p, compiled=True, **kw).out["pitch_rad"]
-    pure = simulate(p, compiled=False, **kw).out["pitch_rad"]
-    assert r.error is None and len(r.time_s) == len(core)
-    np.testing.assert_allclose(r["tether.pitch"], core, rtol=0, atol=1e-12)
-    assert np.abs(r["tether.pitch"] - pure).max() > 1e-11
-    short = Slave(fmus["TetherSat"], "short")
-    short.s.setupExperiment(startTime=0.0, stopTime=6000.0)
-    short.s.enterInitializationMode()
-    short.s.exitInitializationMode()
-    assert _the_slave("short").model.prop.compiled is False
+    core = simulate(p, duration_s=stop, output_step_s=10.0).out
+    assert r.error is None and len(r.time_s) == len(core["x_m"])
+    # the state to the bit (the angles differ by an ulp: math.atan2 against numpy's)
+    np.testing.assert_array_equal(r["tether.x"], core["x_m"])
+    np.testing.assert_array_equal(r["tether.y"], core["y_m"])
+    driven = Slave(fmus["TetherSat"], "driven")
+    driven.init(orbit_from_inputs=True)
+    assert _the_slave("driven").model.prop.compiled is False
+    plain = Slave(fmus["TetherSat"], "plain")
+    plain.s.setupExperiment(startTime=0.0, stopTime=600.0)  # a short run: the same rule
+    plain.s.enterInitializationMode()
+    plain.s.exitInitializationMode()
+    assert _the_slave("plain").model.prop.compiled is True
 
 
 def test_instances_of_one_extraction_leave_one_entry_on_sys_path(fmus):

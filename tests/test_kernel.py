@@ -21,7 +21,9 @@ from tethersat.integrate import rk4
 from tethersat.params import SystemParams
 from tethersat.simulation import initial_state, simulate
 
-pytestmark = pytest.mark.skipif(not kernel.load(), reason="numba is not installed")
+pytestmark = pytest.mark.skipif(
+    not kernel.load(), reason="no compiled kernel here (numba missing, or TETHERSAT_KERNEL=python)"
+)
 
 POLAR = SystemParams(length_m=100e3, eccentricity=1.5e-4, inclination_rad=math.pi / 2)
 ELEVEN = 2 * math.pi * 11
@@ -58,7 +60,7 @@ def _in_a_pure_process(code: str):
         [sys.executable, "-c", code],
         capture_output=True,
         text=True,
-        env={**os.environ, "TETHERSAT_PURE_KERNEL": "1"},
+        env={**os.environ, "TETHERSAT_KERNEL": "python"},
     )
     assert r.returncode == 0, r.stderr
     return json.loads(r.stdout)
@@ -137,11 +139,58 @@ def test_a_propagator_on_the_compiled_kernel_follows_the_pure_one_step_by_step()
     assert props[0].rhs_evaluations == props[1].rhs_evaluations == 600 * 2 * 4
 
 
-def test_simulate_takes_the_compiled_kernel_once_it_is_loaded_and_agrees_with_the_pure_path():
-    assert kernel.loaded()  # by this module's skip condition
+def test_simulate_takes_the_compiled_kernel_by_the_rule_and_agrees_with_the_pure_path():
+    assert kernel.use_compiled(default_us76())  # numba works here: the rule says compiled
     mine = simulate(POLAR, orbits=11)
+    assert np.array_equal(mine.states, simulate(POLAR, orbits=11, compiled=True).states)
     pure = np.array(_in_a_pure_process(_SIM_PURE))
     assert np.abs(mine.states[-1] - pure).max() <= 1e-11 * np.abs(pure).max()
+
+
+def test_the_same_call_gives_the_same_bits_in_a_fresh_process_as_after_a_batch():
+    """The rule never depends on what the process did before: a first call in a fresh process
+    (numba not yet imported) equals the same call in this process, after batches and Floquet."""
+    simulate_batch(_grid()[:2], duration_s=600.0)
+    here = simulate(POLAR, orbits=3).states[-1].tolist()
+    fresh = subprocess.run(
+        [sys.executable, "-c", _SIM_FRESH], capture_output=True, text=True, check=True
+    )
+    assert json.loads(fresh.stdout) == here
+
+
+_SIM_FRESH = """
+import json, math
+from tethersat.params import SystemParams
+from tethersat.simulation import simulate
+p = SystemParams(length_m=100e3, eccentricity=1.5e-4, inclination_rad=math.pi / 2)
+print(json.dumps(simulate(p, orbits=3).states[-1].tolist()))
+"""
+
+
+def test_the_compiled_rows_are_the_output_steps_one_at_a_time_to_the_bit():
+    """simulate's compiled path makes its rows in blocks (kernel.run_point): the same as the
+    Propagator stepping one output step at a time, the shortened last step included."""
+    from tethersat.simulation import Propagator, initial_state
+
+    run = simulate(POLAR, duration_s=12_345.0, output_step_s=10.0)
+    s0, _ = initial_state(POLAR, default_us76(), 0.0)
+    prop = Propagator(POLAR, s0, 0.0, default_us76(), 5.0, compiled=True)
+    for k in range(len(run.time_s) - 1):
+        prop.advance(10.0 * k, min(10.0, 12_345.0 - 10.0 * k))
+        assert prop.time_s == run.time_s[k + 1]
+        assert np.array_equal(np.array(prop.state), run.states[k + 1]), k
+    assert run.rhs_evaluations == prop.rhs_evaluations
+
+
+def test_an_unknown_backend_is_refused_by_name(tmp_path):
+    r = subprocess.run(
+        [sys.executable, "-m", "tethersat", "simulate", "--length-km", "60", "--mass-kg", "500",
+         "--orbits", "0.1", "--json"],
+        capture_output=True, text=True, env={**os.environ, "TETHERSAT_KERNEL": "fast"},
+        cwd=tmp_path,
+    )  # fmt: skip
+    assert r.returncode == 2 and list(tmp_path.iterdir()) == []  # nothing written
+    assert "TETHERSAT_KERNEL must be one of auto, compiled, python, got 'fast'" in r.stderr
 
 
 _SIM_PURE = """

@@ -63,6 +63,6 @@ def test_the_fmu_resolves_a_short_tether_as_simulate_does(fmus):
     for k in range(60):
         sl.s.doStep(10.0 * k, 10.0)
         tension.append(sl.real("tension")[0])
-    run = simulate(case(0.1), duration_s=600.0, compiled=False)
-    np.testing.assert_allclose(tension, run.out["tension_N"][1:], rtol=1e-9, atol=1e-9)
+    run = simulate(case(0.1), duration_s=600.0)  # the same backend: the same bits
+    np.testing.assert_array_equal(tension, run.out["tension_N"][1:])
     assert max(tension) < 300.0

@@ -76,7 +76,7 @@ def simulate_batch(
     k = Coefficients.stack(ps)
     delta = atmosphere.delta_array if any(p.aero for p in ps) else no_air
     s0, _ = initial_states(ps, atmosphere, perturbation_m)
-    if kernel.supports(atmosphere) and kernel.load():
+    if kernel.use_compiled(atmosphere if any(p.aero for p in ps) else None):
         return _compiled(
             ps,
             k,
@@ -89,8 +89,12 @@ def simulate_batch(
             keep_states,
             progress,
         )
-    # the pure path (no numba) steps every point at the batch's finest step
-    internal_step_s = float(steps_s.min())
+    # the pure path: the points of each RK4 step together, each at its own step as its run
+    groups = []
+    for h in np.unique(steps_s):
+        idx = np.flatnonzero(steps_s == h)
+        k_g = Coefficients(*(f[idx] if isinstance(f, np.ndarray) else f for f in k))
+        groups.append((idx, k_g, float(h)))
     state = tuple(s0[:, j].copy() for j in range(6))
     y0, z0 = s0[:, 1].copy(), s0[:, 2].copy()
     dz = np.zeros(len(ps))
@@ -102,13 +106,17 @@ def simulate_batch(
     for j in range(n_out):
         t0 = j * output_step_s
         dt = min(output_step_s, duration_s - t0)
-        n = steps_per_advance(dt, internal_step_s)  # as Propagator.advance
-        try:
-            state = rk4(omega * t0, state, omega * dt / n, n, k, delta)
-        except AtmosphereRangeError as exc:
-            h = altitude_m(k.R0, state[0], k.l_u, 1.0)  # lowest possible, over a pole
-            raise _left_range(ps, int(np.argmin(h)), t0, str(exc)) from exc
-        steps += n
+        for idx, k_g, h in groups:
+            n = steps_per_advance(dt, h)  # as Propagator.advance
+            mine = tuple(c[idx] for c in state)
+            try:
+                mine = rk4(omega * t0, mine, omega * dt / n, n, k_g, delta)
+            except AtmosphereRangeError as exc:
+                low = altitude_m(k_g.R0, mine[0], k_g.l_u, 1.0)  # lowest possible, over a pole
+                raise _left_range(ps, int(idx[np.argmin(low)]), t0, str(exc)) from exc
+            for c, v in zip(state, mine):
+                c[idx] = v
+            steps += n * len(idx)
         t1 = t0 + dt
         times.append(t1)
         np.maximum(dz, np.abs(state[2] - z0), out=dz)
@@ -122,9 +130,7 @@ def simulate_batch(
     if not finite.all():
         j_bad = int(np.flatnonzero(~finite)[0])
         raise SimulationError(f"point {j_bad}: its state became non-finite", index=j_bad)
-    return BatchRun(
-        ps, np.array(times), np.array(kept) if keep_states else None, dz, dye, steps * len(ps)
-    )
+    return BatchRun(ps, np.array(times), np.array(kept) if keep_states else None, dz, dye, steps)
 
 
 def _left_range(ps, j: int, t0: float, reason: str) -> SimulationError:
@@ -191,9 +197,9 @@ def _compiled(
             reason = str(exc)
         raise _left_range(ps, j, t0, reason)
     times = np.minimum(np.arange(n_out + 1) * output_step_s, duration_s)
-    steps = sum(
-        steps_per_advance(min(output_step_s, duration_s - j * output_step_s), float(h))
-        for h in steps_s
-        for j in range(n_out)
-    )
+    last = duration_s - (n_out - 1) * output_step_s  # the last output step, shortened
+    steps = 0
+    for h in np.unique(steps_s):  # per distinct step: every point of it takes the same steps
+        n_h = (n_out - 1) * steps_per_advance(min(output_step_s, duration_s), float(h))
+        steps += int((steps_s == h).sum()) * (n_h + steps_per_advance(last, float(h)))
     return BatchRun(ps, times, kept if keep_states else None, dz, dye, steps)

@@ -587,6 +587,9 @@ def main(argv=None) -> int:
     # SIGTERM unwinds like Ctrl-C: scratch folders removed, the output folder marked INCOMPLETE
     signal.signal(signal.SIGTERM, signal.default_int_handler)
     try:
+        from .kernel import check_backend
+
+        check_backend()  # TETHERSAT_KERNEL, before anything is computed or written
         return args.func(args)
     except ScenarioError as exc:  # every problem of a file, each with its file and key
         if args.debug:

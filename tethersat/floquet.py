@@ -142,7 +142,7 @@ class _Flow:
         self.n = max(1, math.ceil(self.T / resolved_step_s(p, internal_step_s) - 1e-9))
         self.step_s = self.T / self.n
         self.k = Coefficients.of(p)
-        self.compiled = kernel.supports(atmosphere) and kernel.load()
+        self.compiled = kernel.use_compiled(atmosphere if p.aero else None)
         if self.compiled:
             self.K = kernel.coefficients(self.k)
             self.air = kernel.atmosphere_form(atmosphere, p.aero)

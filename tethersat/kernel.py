@@ -2,20 +2,18 @@
 of Eq. 4), for one trajectory and for a batch of them in parallel.
 
 The functions below are plain Python on floats and small arrays, written once. With numba
-installed (a dependency of tethersat) :func:`load` compiles them, cached on disk
-(``cache=True``: the compile is paid once per installation); without it the very same source
-runs as Python. The batched sweeps and the equilibrium search run it once it is loaded,
-``simulate`` too when the process has loaded it or the run repays loading it
-(:data:`PAYS_OFF_STEPS`), the TetherSat FMU when its run repays compiling it
-(:data:`PAYS_OFF_COLD_STEPS`; README, The FMUs). The arithmetic follows
+installed (a dependency of tethersat) :func:`load` compiles them, cached on disk in the user's
+cache folder (the compile, ~6.5 s, is paid once per kernel source); without it the very same
+source runs as Python. Which runs take it is one rule (:data:`BACKEND`, :func:`use_compiled`):
+wherever numba works, unless TETHERSAT_KERNEL says otherwise. The arithmetic follows
 :func:`tethersat.dynamics.derivatives` operation for operation, with no fast-math reordering,
 except that a step's later stages take cos and sin from the angle-sum formulas: the compiled,
 the pure and the numpy paths agree to rounding (tests/test_kernel.py).
 
-An atmosphere enters as ``(kind, ap, coef)`` (:func:`atmosphere_form`): no air, the US76
-cubic-in-ln(rho) table, the exponential model, or a density held from outside. A step that
-would take the subsatellite out of the model's range stops with the offending altitude, and
-the caller raises the model's own error.
+An atmosphere enters as ``(kind, ap, coef)`` (:func:`atmosphere_form`): no air, a cubic spline
+of ln(rho) (US76, an NRLMSIS column's), the exponential model, or a density held from outside.
+A step that would take the subsatellite out of the model's range stops with the offending
+altitude, and the caller raises the model's own error.
 """
 
 from __future__ import annotations
@@ -29,12 +27,17 @@ import numpy as np
 from .dynamics import Coefficients
 from .frame import altitude_m
 
-# Compiled where numba is installed, unless TETHERSAT_PURE_KERNEL is set (tests run the same
-# source as Python). numba is imported on first use (:func:`load`), not with this module:
-# importing it costs ~0.4 s, more than a whole short run. An FMU's frozen copy compiles too,
-# for runs long enough to repay it (PAYS_OFF_COLD_STEPS): numba caches next to the source, in
-# a folder the host extracted, so the first run from each extraction compiles afresh.
-COMPILED = find_spec("numba") is not None and os.environ.get("TETHERSAT_PURE_KERNEL", "") == ""
+# The one backend rule, for simulate, the batch, Floquet and the TetherSat FMU alike, and never
+# depending on what the process did before: TETHERSAT_KERNEL = auto (the default: the compiled
+# kernel wherever numba works here), compiled (the compiled kernel, an error where it cannot
+# load) or python (this module's source run as Python). Exceptions, the same in every process:
+# a density model the kernel has no form for (:func:`supports`) and an orbiter from outside
+# (TetherSat's orbit_from_inputs) run as Python. numba is imported on first use (:func:`load`),
+# not with this module; its cache is in the user's cache folder, keyed by the kernel's source
+# (:func:`_cache_folder`), so an FMU's every extraction loads what the first compiled.
+BACKENDS = ("auto", "compiled", "python")
+BACKEND = os.environ.get("TETHERSAT_KERNEL", "auto").strip().lower() or "auto"
+COMPILED = BACKEND != "python" and find_spec("numba") is not None
 _prange = range
 _altitude = altitude_m
 
@@ -209,6 +212,37 @@ def rk4_point(t0, s, h, n, k, kind, ap, coef):
     return OK, 0.0
 
 
+def run_point(s, k, omega, out_step_s, duration_s, step_s, k0, rows, kind, ap, coef, lo, hi):
+    """Output steps k0, k0 + 1, ... of one run, one row each of ``rows`` (m, 7): the time [s]
+    and the state after the step, s (six floats) advanced in place. Each output step is cut
+    into RK4 steps as Propagator.advance cuts it, so the run equals stepping it one output step
+    at a time, to the bit; the end of each step must lie within [lo, hi] m of altitude, as
+    there. Returns (status, rows done, altitude [m] where it failed); on failure s is the state
+    at the start of the failing step."""
+    for r in range(rows.shape[0]):
+        j = k0 + r
+        t0 = j * out_step_s
+        dt = min(out_step_s, duration_s - t0)
+        n = max(1, math.ceil(dt / step_s - 1e-9))
+        b0, b1, b2, b3, b4, b5 = s[0], s[1], s[2], s[3], s[4], s[5]  # no array per step
+        st, alt = rk4_point(omega * t0, s, omega * dt / n, n, k, kind, ap, coef)
+        if st == OK:
+            for c in range(6):
+                if not math.isfinite(s[c]):
+                    st = NON_FINITE
+        if st == OK:
+            su = math.sin(omega * (t0 + dt))
+            alt = _altitude(k[R0], s[0], k[L_U], k[SIN2_I] * (su * su))
+            if not (lo <= alt <= hi):
+                st = OUT_OF_RANGE
+        if st != OK:
+            s[0], s[1], s[2], s[3], s[4], s[5] = b0, b1, b2, b3, b4, b5
+            return st, r, alt
+        rows[r, 0] = t0 + dt
+        rows[r, 1:] = s
+    return OK, rows.shape[0], 0.0
+
+
 def run_batch(
     states,
     K,
@@ -294,6 +328,38 @@ def equilibrium_x(K, l_s, kind, ap, coef, x_out, ok):
         x_out[p] = 0.5 * (lo + hi)
 
 
+def check_backend() -> str:
+    """TETHERSAT_KERNEL as given, checked: ParameterError naming it when it is none of
+    BACKENDS (the CLI checks it before anything is written)."""
+    if BACKEND not in BACKENDS:
+        from .errors import ParameterError
+
+        raise ParameterError(
+            f"TETHERSAT_KERNEL must be one of {', '.join(BACKENDS)}, got {BACKEND!r}",
+            name="TETHERSAT_KERNEL",
+        )
+    return BACKEND
+
+
+def use_compiled(model=None) -> bool:
+    """The backend rule (above): whether a run in the density model ``model`` (None: no air
+    or a held one) steps on the compiled kernel. Loads it when it does."""
+    check_backend()
+    if not COMPILED or (model is not None and not supports(model)):
+        return False
+    if load():
+        return True
+    if BACKEND == "compiled":
+        from .errors import SimulationError
+
+        raise SimulationError(
+            "TETHERSAT_KERNEL=compiled, but the compiled kernel cannot load here (numba "
+            + ("is not installed" if find_spec("numba") is None else "failed to compile it")
+            + "): install numba, or set TETHERSAT_KERNEL=python or auto"
+        )
+    return False
+
+
 def load() -> bool:
     """Compile the kernel (or load it from numba's cache) once per process; True when the
     functions of this module are now the compiled ones. Where numba cannot work here (not
@@ -319,8 +385,68 @@ def load() -> bool:
     return True
 
 
+def _cache_folder() -> str:
+    """numba's cache for this kernel: the user's cache folder (XDG_CACHE_HOME or ~/.cache), a
+    subfolder named by the SHA-256 of the sources the compiled code is made of (this module,
+    tethersat.frame's altitude, tethersat.dynamics's coefficient order): every copy of the same
+    sources (the installed package, each extraction of an FMU) shares it, and a changed source
+    gets a new one."""
+    import hashlib
+    from pathlib import Path
+
+    here = Path(__file__).resolve().parent
+    digest = hashlib.sha256()
+    for name in ("kernel.py", "frame.py", "dynamics.py"):
+        digest.update((here / name).read_bytes())
+    root = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(root, "tethersat", "numba", f"kernel-{digest.hexdigest()[:20]}")
+
+
+def _register_locator(folder: str) -> None:
+    """numba's cache for this module's functions (and frame's inlined altitude) in ``folder``
+    (a subfolder per package) rather than next to the source: numba looks for a cache through
+    its list of locator classes, and this one goes first (numba.core.caching, stable since
+    numba 0.47; where it cannot be registered, numba caches next to the source as before)."""
+    from numba.core import caching
+
+    here = os.path.dirname(os.path.abspath(__file__))
+    ours = {os.path.join(here, "kernel.py"), os.path.join(here, "frame.py")}
+
+    class _Locator(caching._CacheLocator):
+        def __init__(self, py_func, py_file):
+            self._lineno = py_func.__code__.co_firstlineno
+            self._file = os.path.basename(py_file)
+            # one subfolder per package: the cached code names its module (tethersat, or an
+            # FMU's private copy, the same in each of its extractions)
+            self._path = os.path.join(folder, py_func.__module__.partition(".")[0])
+
+        def get_cache_path(self):
+            return self._path
+
+        def get_source_stamp(self):
+            return os.path.basename(folder)  # the sources' hash names the folder
+
+        def get_disambiguator(self):
+            return f"{self._file}-{self._lineno}"
+
+        @classmethod
+        def from_function(cls, py_func, py_file):
+            return cls(py_func, py_file) if os.path.abspath(py_file) in ours else None
+
+    impl = caching.CacheImpl
+    impl._locator_classes = [_Locator] + [
+        c for c in impl._locator_classes if c.__name__ != "_Locator"
+    ]
+
+
 def _dispatchers(cache: bool) -> dict:
     import numba
+
+    if cache:
+        try:
+            _register_locator(_cache_folder())
+        except Exception:  # an older numba: its own cache next to the source
+            pass
 
     # error_model numpy: no zero-division checks; inline: one function per RK4 step for LLVM
     # (measured 472 -> 325 ns per step, the C limit 280)
@@ -334,6 +460,7 @@ def _dispatchers(cache: bool) -> dict:
         "_delta": inline(g["_delta"]),
         "_deriv": inline(g["_deriv"]),
         "rk4_point": jit(g["rk4_point"]),
+        "run_point": jit(g["run_point"]),
         "run_batch": parallel(g["run_batch"]),
         # serial for a few points (a parallel launch costs more), parallel for a map's many
         "equilibrium_x": jit(g["equilibrium_x"]),
@@ -371,11 +498,3 @@ _loaded = False
 def loaded() -> bool:
     """Whether this process has loaded the compiled kernel already (then it costs nothing)."""
     return _loaded
-
-
-# RK4 steps above which one run repays loading numba (~0.8 s measured: its import and the
-# cached kernel) at the pure path's ~15 us per step (benchmarks/bench_kernel.py)
-PAYS_OFF_STEPS = 50_000
-# ... and compiling it afresh (~6.5 s measured, numba's cache empty): an FMU's run, whose
-# extraction folder holds no cache the first time (benchmarks/bench_fmu.py)
-PAYS_OFF_COLD_STEPS = 400_000

@@ -57,6 +57,32 @@ class Recorder:
         self._last = row  # the caller's fresh row: no copy per row
         self.count += 1
 
+    def add_rows(self, rows: np.ndarray) -> None:
+        """Rows (m, width) at once: the same as :meth:`add` of each in turn (the same rows kept,
+        the same rows handed to the sink), for a path that makes its rows in blocks."""
+        n = len(rows)
+        if not n:
+            return
+        if self.sink is not None:
+            self.flush()
+            self.sink(rows)
+        j = 0
+        while j < n:
+            first = j + (-(self.count + j)) % self.stride  # the next row at a multiple of stride
+            idx = np.arange(first, n, self.stride)
+            room = len(self._kept) - self._n_kept
+            take = idx[:room]
+            self._kept[self._n_kept : self._n_kept + len(take)] = rows[take]
+            self._n_kept += len(take)
+            if len(idx) <= room:
+                break
+            half = len(self._kept) // 2  # full: keep every other row, double the stride
+            self._kept[:half] = self._kept[::2]
+            self._n_kept, self.stride = half, 2 * self.stride
+            j = int(idx[room])
+        self._last = rows[-1].copy()
+        self.count += n
+
     def flush(self) -> None:
         """Hand the buffered rows to the sink."""
         if self.sink is not None and self._n_buf:

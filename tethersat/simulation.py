@@ -331,6 +331,47 @@ class Propagator:
         self.rhs_evaluations = int(d["rhs_evaluations"])
 
 
+BLOCK_ROWS = 4096  # output rows the compiled kernel makes per call (progress, memory)
+
+
+def _compiled_rows(prop: Propagator, n_out: int, output_step_s: float, duration_s: float, rec):
+    """simulate's output steps by kernel.run_point, a block of rows per call: the same steps,
+    the same bits as Propagator.advance one output step at a time. Returns (the PhysicalEvent
+    that ended the run or None, an error or None); prop's state and time follow the run."""
+    p = prop.params
+    K = kernel.coefficients(prop.k)
+    air = kernel.atmosphere_form(prop.atmosphere, p.aero)
+    kind, ap, coef = air
+    s = np.array(prop.state)
+    per_step = prop.steps_for(min(output_step_s, duration_s))  # every output step but the last
+    last = prop.steps_for(duration_s - (n_out - 1) * output_step_s)
+    for k0 in range(0, n_out, BLOCK_ROWS):
+        rows = np.empty((min(BLOCK_ROWS, n_out - k0), 7))
+        status, done, alt = kernel.run_point(
+            s, K, p.omega, float(output_step_s), float(duration_s), prop.internal_step_s, k0,
+            rows, kind, ap, coef, MIN_ALTITUDE_M, MAX_ALTITUDE_M,
+        )  # fmt: skip
+        rec.add_rows(rows[:done])
+        prop.state = tuple(s.tolist())
+        if done:
+            prop.time_s = float(rows[done - 1, 0])
+        prop.rhs_evaluations += 4 * per_step * done
+        if k0 + done == n_out:  # the last output step, shortened to end at the duration
+            prop.rhs_evaluations += 4 * (last - per_step)
+        if status == kernel.OK:
+            continue
+        t0 = (k0 + done) * output_step_s
+        if status == kernel.NON_FINITE:
+            return None, f"state became non-finite in the step from t={t0!r} s"
+        why = None
+        try:
+            prop.atmosphere.delta(alt)  # the model's own words, where it has a range
+        except AtmosphereRangeError as exc:
+            why = str(exc)
+        return _left_atmosphere(t0, alt, why), None
+    return None, None
+
+
 @dataclass
 class Run:
     """A finished simulation: time [s], dimensionless states, SI outputs."""
@@ -376,8 +417,9 @@ def simulate(
     the result keeps what was computed and carries the reason in ``error``. Memory is bounded
     (tethersat.record): ``sink`` receives every row (time [s], the six states [-]) in chunks as
     the run goes; the Run keeps at most ``keep`` rows, evenly decimated, and the last.
-    ``compiled``: RK4 by the compiled kernel (True), by integrate.rk4 as the FMUs (False), or
-    (None) the kernel when this process has loaded it or the run repays loading it.
+    ``compiled``: RK4 by the compiled kernel (True), by integrate.rk4 (False), or (None) by the
+    one backend rule (tethersat.kernel: compiled wherever numba works, TETHERSAT_KERNEL to
+    choose); the compiled path makes its output rows in blocks (kernel.run_point).
     An atmosphere that varies along the orbit (``tethersat.nrlmsis.NRLMSIS``) is evaluated at
     the subsatellite's altitude under the orbit at the start of each output step and held there
     linear in altitude, as TetherSat holds an Atmosphere FMU's outputs.
@@ -407,9 +449,9 @@ def simulate(
             f"least {duration_s / MAX_POINTS_PER_RUN:g} s"
         )
     internal_step_s = resolved_step_s(p, internal_step_s)
-    prop_steps = n_out * steps_per_advance(min(output_step_s, duration_s), internal_step_s)
-    if compiled is None:  # the compiled kernel when it is loaded or the run repays loading it
-        compiled = kernel.COMPILED and (kernel.loaded() or prop_steps > kernel.PAYS_OFF_STEPS)
+    steps_per_advance(min(output_step_s, duration_s), internal_step_s)  # bounded work
+    if compiled is None:  # the one backend rule (tethersat.kernel)
+        compiled = kernel.use_compiled(atmosphere if p.aero else None)
     prop = Propagator(p, s0, 0.0, atmosphere, internal_step_s, compiled=compiled)
     events = EventDetector(orbit_duration_s(p, 1.0))
 
@@ -423,7 +465,9 @@ def simulate(
     rec.add((0.0, *prop.state))
     error = None
     ended: PhysicalEvent | None = None
-    for k in range(n_out):
+    if prop.compiled and local is None:  # the kernel makes the rows, a block per call
+        ended, error = _compiled_rows(prop, n_out, output_step_s, duration_s, rec)
+    for k in range(n_out if not (prop.compiled and local is None) else 0):
         t0 = k * output_step_s
         try:
             if local is not None and p.aero:

@@ -155,9 +155,10 @@ class TetherSatModel(_Model):
     def initialize(self, start_time_s: float = 0.0, stop_time_s: float | None = None) -> None:
         """Start at the initial state of docs/model.md; the equilibrium is always found with the
         embedded US76 (the external density is not known before the first output exists). With
-        orbit_from_inputs the start is placed about the orbiter the inputs give. The compiled
-        kernel steps a run whose known length repays compiling it (kernel.PAYS_OFF_COLD_STEPS
-        RK4 steps), compiled here rather than in the first step."""
+        orbit_from_inputs the start is placed about the orbiter the inputs give. The backend is
+        the one rule of tethersat.kernel (the compiled kernel wherever numba works, unless
+        TETHERSAT_KERNEL says otherwise; orbit_from_inputs runs as Python), loaded here rather
+        than in the first step."""
         p = self.params()
         s0, _ = initial_state(p, default_us76(), float(self.values["dy0"]))
         self.samples = []
@@ -165,10 +166,9 @@ class TetherSatModel(_Model):
             s0 = self._about_input_orbiter(p, s0)
             self._sample(p, start_time_s)
         h = float(self.values["internal_step"])
-        long_run = stop_time_s is not None and (
-            (stop_time_s - start_time_s) / h > kernel.PAYS_OFF_COLD_STEPS
+        compiled = (
+            not self.values["orbit_from_inputs"] and kernel.use_compiled() and kernel.warm_up()
         )
-        compiled = long_run and not self.values["orbit_from_inputs"] and kernel.warm_up()
         self.prop = Propagator(p, s0, start_time_s, default_us76(), h, compiled=compiled)
         self.ready = True
         self._publish()
