@@ -134,6 +134,7 @@ def test_bad_input_exits_2_with_name_value_and_range(args, needle, tmp_path):
 
 
 def test_reproduce_json_lists_claims(tmp_path):
+    (tmp_path / "empty").mkdir()
     r = tethersat("reproduce", "--json", "--markdown", str(tmp_path / "r.md"))
     assert r.returncode == 0, r.stderr
     cs = json.loads(r.stdout)
@@ -141,6 +142,11 @@ def test_reproduce_json_lists_claims(tmp_path):
     routh = next(c for c in cs if "Routh" in c["claim"])
     assert routh["paper"] == -2.7e-3 and routh["tethersat"] == pytest.approx(-2.627e-3, rel=1e-3)
     assert "| claim | paper |" in (tmp_path / "r.md").read_text()
+    # without --markdown nothing is written, --json or not
+    for extra in ([], ["--json"]):
+        r = tethersat("reproduce", *extra, cwd=tmp_path / "empty")
+        assert r.returncode == 0, r.stderr
+        assert list((tmp_path / "empty").iterdir()) == []
 
 
 def test_version_and_every_argument_has_help_and_every_command_examples():

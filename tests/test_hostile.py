@@ -2,7 +2,9 @@
 the thing at fault, prints no traceback, and writes nothing outside the folder it was given
 (the working folder and the temporary folder are listed before and after)."""
 
+import json
 import os
+import signal
 import subprocess
 import sys
 import zipfile
@@ -193,6 +195,53 @@ CASES = {
         2,
         "tether.l_u.start: must be a finite number, got 'a'",
     ),
+    "name with a newline": (
+        ("check", "s.toml"),
+        {"s.toml": 'name = "two\\nlines"\n' + DEFAULT.read_text().split("\n", 1)[1]},
+        2,
+        "name: must not contain control characters",
+    ),
+    "name with a NUL": (
+        ("check", "s.toml"),
+        {"s.toml": 'name = "a\\u0000b"\n' + DEFAULT.read_text().split("\n", 1)[1]},
+        2,
+        "name: must not contain control characters",
+    ),
+    "orbits 5e-324": (
+        ("simulate", *SYSTEM, "--orbits", "5e-324"),
+        {},
+        2,
+        "--orbits must be in [",
+    ),
+    "scale height 5e-324": (
+        ("check", "s.toml"),
+        {
+            "s.toml": scenario_text(
+                **{"parameters = { model": "parameters = { model = 2, H = 5e-324 }"}
+            )
+        },
+        2,
+        "H must be in [2000, 1e+06] m",
+    ),
+    "device as scenario": (("check", "/dev/zero"), {}, 2, "/dev/zero: not a regular file"),
+    "out is the root": (
+        ("simulate", *SYSTEM, "--orbits", "0.1", "--out", "/"),
+        {},
+        2,
+        "--out /: is a system folder",
+    ),
+    "workers 1000": (
+        ("sweep", "s.toml", "--workers", "1000", "--out", "o"),
+        {"s.toml": sweep_text('"tether.l_u" = [60e3, 80e3]')},
+        2,
+        "--workers must be in [1, 1] for this sweep",
+    ),
+    "scheduler not an address": (
+        ("sweep", "s.toml", "--scheduler", "notaurl", "--out", "o"),
+        {"s.toml": sweep_text('"tether.l_u" = [60e3, 80e3]')},
+        2,
+        "--scheduler 'notaurl': not a scheduler address",
+    ),
     "grid value out of range": (
         ("sweep", "s.toml", "--out", "o"),
         {"s.toml": sweep_text('"tether.m" = [500.0, -1.0]')},
@@ -274,7 +323,11 @@ def test_archive_limits_count_entries_and_declared_sizes(tmp_path):
     assert "not a readable zip archive" in archive_problem(tmp_path / "junk.zip")
 
 
-def test_sigterm_leaves_no_scratch_folder_and_marks_the_run_incomplete(tmp_path, build_dir):
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP, signal.SIGINT])
+def test_a_signal_at_any_moment_unwinds_alike(tmp_path, build_dir, sig):
+    """SIGTERM, SIGHUP (a closed terminal) and SIGINT, early in the run (the FMUs just
+    unpacked, no output row yet): exit 128 + the signal, no traceback and no internal error,
+    no scratch folder, INCOMPLETE kept, the lock released."""
     work, tmp = tmp_path / "work", tmp_path / "tmp"
     work.mkdir()
     tmp.mkdir()
@@ -286,20 +339,21 @@ def test_sigterm_leaves_no_scratch_folder_and_marks_the_run_incomplete(tmp_path,
         stderr=subprocess.PIPE,
         text=True,
     )
-    # wait until the master has unpacked the FMUs into its scratch folder, then terminate
+    # wait until the master has unpacked the FMUs into its scratch folder, then signal
     for _ in range(600):
         if any(tmp.glob("tethersat_fmus_*/*")):
             break
         p.poll()
         assert p.returncode is None, p.stderr.read()
         subprocess.run(["sleep", "0.05"])
-    p.terminate()
+    p.send_signal(sig)
     _, err = p.communicate(timeout=60)
-    # 130 when the signal lands in the master; 1 (a failed run) when it lands inside an FMU's
-    # Python code, which reports it as that FMU's failure: either way no traceback
-    assert p.returncode in (1, 130) and "Traceback" not in err, err
+    assert p.returncode == 128 + sig, err
+    assert "Traceback" not in err and "internal error" not in err, err
+    assert f"interrupted ({signal.Signals(sig).name})" in err
     assert list(tmp.iterdir()) == []
     assert (work / "o" / "INCOMPLETE").exists()
+    assert not (work / "o" / ".tethersat.lock").exists()
 
 
 def test_a_killed_runs_scratch_folder_is_removed_by_the_next(tmp_path):
@@ -400,8 +454,11 @@ def test_a_sweep_workers_failure_keeps_the_fmus_own_reason_and_its_scratch_is_go
         'stop_orbits = 1\nstep_s = 10\n[components.o]\nfmu = "Orbit"\n[components.t]\n'
         'fmu = "TetherSat"\n'
     )
+    from tethersat.scratch import process_scratch
+
     sw = load_sweep(f, build_dir)
     blobs = {p.name: p.read_bytes() for p in build_dir.glob("*.fmu")}
+    process_scratch("fmus")  # this process's FMU folder exists already, wherever run first
     monkeypatch.setenv("TMPDIR", str(tmp_path / "tmp"))
     (tmp_path / "tmp").mkdir()
     import tempfile
@@ -411,3 +468,108 @@ def test_a_sweep_workers_failure_keeps_the_fmus_own_reason_and_its_scratch_is_go
     assert "t: fmi2SetReal failed at t = 2650.0 s" in r["error"]
     assert "FMU log: fmi2SetReal: i must be in [0, 3.14159] rad, got 3.14789" in r["error"]
     assert list((tmp_path / "tmp").iterdir()) == []
+
+
+def test_a_fifo_is_refused_not_read(tmp_path):
+    fifo = tmp_path / "s.toml"
+    os.mkfifo(fifo)
+    r = subprocess.run([sys.executable, "-m", "tethersat", "check", str(fifo)],
+                       capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert r.returncode == 2 and "not a regular file" in r.stderr
+
+
+def test_an_ssp_whose_name_is_a_path_is_refused(tmp_path, build_dir):
+    ssp = tmp_path / "good.ssp"
+    r = subprocess.run(
+        [sys.executable, "-m", "tethersat", "export-ssp", str(DEFAULT), "-o", str(ssp)],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    bad = tmp_path / "bad.ssp"
+    with zipfile.ZipFile(ssp) as zin, zipfile.ZipFile(bad, "w") as zout:
+        for item in zin.infolist():
+            data = zin.read(item)
+            if item.filename == "SystemStructure.ssd":
+                data = data.replace(b'name="default"', b'name="../../../ESCAPED"', 1)
+            zout.writestr(item, data)
+    for cmd in ("check", "run"):
+        r, new = hostile(tmp_path, cmd, str(bad), "--build-dir", str(build_dir)) if cmd == "run" \
+            else hostile(tmp_path, cmd, str(bad))  # fmt: skip
+        assert r.returncode == 2, r.stderr
+        assert "name: must be a plain name" in r.stderr
+        assert not new and not (tmp_path.parent / "ESCAPED").exists()
+
+
+def test_an_fmu_with_an_absolute_entry_is_refused_by_check(tmp_path):
+    fmu = tmp_path / "Evil.fmu"
+    with zipfile.ZipFile(fmu, "w") as z:
+        z.writestr("modelDescription.xml", "<fmiModelDescription/>")
+        z.writestr("/etc/evil", "x")
+    toml = tmp_path / "s.toml"
+    toml.write_text('[experiment]\nstop_s = 10\nstep_s = 1\n[components.e]\nfmu = "Evil.fmu"\n')
+    r = subprocess.run([sys.executable, "-m", "tethersat", "check", str(toml)],
+                       capture_output=True, text=True)  # fmt: skip
+    assert r.returncode == 2
+    assert "entry '/etc/evil' is not a relative path inside the archive" in r.stderr
+    assert str(fmu) in r.stderr
+
+
+def test_a_corrupt_fmu_in_the_build_folder_is_built_again(tmp_path, build_dir):
+    import shutil
+
+    build = tmp_path / "build"
+    shutil.copytree(build_dir, build)
+    (build / "TetherSat.fmu").write_bytes(b"not a zip")
+    r, _ = hostile(tmp_path, "run", str(ROOT / "scenarios" / "fig2.toml"), "--out", "o",
+                   "--build-dir", str(build))  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert "building" in r.stderr and "unreadable" in r.stderr
+
+
+SMALL_RUN = ("simulate", *SYSTEM, "--orbits", "0.05")
+
+
+def test_force_never_removes_a_file_the_tool_did_not_write(tmp_path):
+    out = tmp_path / "work" / "o"
+    out.mkdir(parents=True)
+    (out / "notes.txt").write_text("mine")
+    (tmp_path / "target.txt").write_text("also mine")
+    (out / "link").symlink_to(tmp_path / "target.txt")
+    r, _ = hostile(tmp_path, *SMALL_RUN, "--out", "o", out="o")
+    assert r.returncode == 0, r.stderr
+    assert "holds 2 file(s) tethersat did not write" in r.stderr and "beside them" in r.stderr
+    manifest = json.loads((out / ".tethersat-run.json").read_text())
+    assert "notes.txt" not in manifest["files"] and "link" not in manifest["files"]
+    assert set(manifest["foreign"]) == {"notes.txt", "link"}
+    r, _ = hostile(tmp_path, *SMALL_RUN, "--out", "o", "--force", out="o")
+    assert r.returncode == 0, r.stderr
+    assert (out / "notes.txt").read_text() == "mine" and (out / "link").is_symlink()
+    assert (tmp_path / "target.txt").read_text() == "also mine"
+
+
+@pytest.mark.parametrize(
+    "entry, why",
+    [(".tethersat.lock", "the lock"), ("..", "the folder itself, its parent"),
+     ("sub", "not a regular file"), ("../escape.txt", "not a plain file name")],
+)  # fmt: skip
+def test_a_manifest_it_cannot_trust_is_refused_before_anything_is_removed(tmp_path, entry, why):
+    out = tmp_path / "work" / "o"
+    r, _ = hostile(tmp_path, *SMALL_RUN, "--out", "o", out="o")
+    assert r.returncode == 0, r.stderr
+    (out / "sub").mkdir()
+    m = json.loads((out / ".tethersat-run.json").read_text())
+    m["files"] = [*m["files"], entry]
+    (out / ".tethersat-run.json").write_text(json.dumps(m))
+    before = sorted(p.name for p in out.iterdir())
+    r, _ = hostile(tmp_path, *SMALL_RUN, "--out", "o", "--force", out="o")
+    assert r.returncode == 2 and "nothing was removed" in r.stderr and why in r.stderr
+    assert sorted(p.name for p in out.iterdir()) == before
+
+
+def test_a_foreign_file_where_a_run_writes_is_refused_not_overwritten(tmp_path):
+    out = tmp_path / "work" / "o"
+    out.mkdir(parents=True)
+    (out / "results.csv").write_text("my own table")
+    r, _ = hostile(tmp_path, *SMALL_RUN, "--out", "o", out="o")
+    assert r.returncode == 2 and "not written by tethersat" in r.stderr
+    assert (out / "results.csv").read_text() == "my own table"

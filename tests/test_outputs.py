@@ -51,12 +51,41 @@ def test_without_out_a_run_takes_the_next_free_folder_and_says_where(build_dir, 
 
 
 def test_a_folder_being_written_is_refused_at_once(build_dir, tmp_path):
+    import os
+    import socket
+
     out = tmp_path / "o"
     out.mkdir()
-    (out / ".tethersat.lock").write_text("12345\n")
+    live = json.dumps({"pid": os.getpid(), "host": socket.gethostname(), "started": 0.0})
+    (out / ".tethersat.lock").write_text(live)  # this test's own process: alive
     r = tethersat("simulate", "--length-km", "60", "--mass-kg", "500", "--out", str(out))
     assert r.returncode == 2 and "another tethersat run is writing there" in r.stderr
     assert listing(out) == [".tethersat.lock"]
+
+
+def test_a_lock_whose_process_is_gone_is_taken_over_with_a_note(tmp_path):
+    import os
+    import socket
+
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True).stdout.strip()  # fmt: skip
+    out = tmp_path / "o"
+    out.mkdir()
+    lock = json.dumps({"pid": int(dead), "host": socket.gethostname(), "started": 0.0})
+    (out / ".tethersat.lock").write_text(lock)
+    r = tethersat("simulate", "--length-km", "60", "--mass-kg", "500", "--orbits", "0.1",
+                  "--out", str(out))  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert f"a stale lock (process {dead} on {socket.gethostname()} is gone): taken over" in (
+        r.stderr
+    )
+    assert ".tethersat.lock" not in listing(out) and "results.csv" in listing(out)
+    # another host's lock is not ours to judge: refused
+    (out / ".tethersat.lock").write_text(json.dumps({"pid": 1, "host": "elsewhere"}))
+    r = tethersat("simulate", "--length-km", "60", "--mass-kg", "500", "--out", str(out),
+                  "--force")  # fmt: skip
+    assert r.returncode == 2 and "another tethersat run is writing there" in r.stderr
+    assert os.path.exists(out / ".tethersat.lock")
 
 
 def test_a_failed_run_leaves_its_results_marked_incomplete(build_dir, tmp_path):

@@ -324,7 +324,7 @@ def test_a_path_that_cannot_be_written_is_a_message_and_debug_shows_the_tracebac
     assert "tethersat: error: --out /dev/null: is a file, not a folder" in r.stderr
     r = tethersat("simulate", "--length-km", "60", "--mass-kg", "500", "--out", "/proc/version/x")
     assert r.returncode == 2 and "Traceback" not in r.stderr
-    assert "tethersat: error: Not a directory: /proc/version/x" in r.stderr
+    assert "tethersat: error: --out /proc/version/x: is a system folder" in r.stderr
     r = tethersat(
         "--debug", "simulate", "--length-km", "60", "--mass-kg", "500", "--out", "/dev/null"
     )

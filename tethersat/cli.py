@@ -267,6 +267,11 @@ def cmd_simulate(a) -> int:
     _range("--orbits", a.orbits, 0.0, MAX_ORBITS, low_open=True)
     BY_NAME["internal_step_s"].check(a.step_s, name="--step-s")
     duration = orbit_duration_s(p, a.orbits)
+    if duration < a.output_step_s:  # too short for one output step: --orbits, as typed
+        raise ParameterError.out_of_range(
+            "--orbits", a.orbits, a.output_step_s / orbit_duration_s(p, 1.0), MAX_ORBITS,
+            note=f"(at least one output step, --output-step-s {a.output_step_s:g} s)",
+        )  # fmt: skip
     # bounded work: at most MAX_POINTS_PER_RUN output points
     _range("--output-step-s", a.output_step_s, duration / MAX_POINTS_PER_RUN, duration, "s")
     try:  # the initial state's own rule (the offset and the tether), before anything is written
@@ -314,9 +319,10 @@ def cmd_reproduce(a) -> int:
     from .reproduce import atmosphere_study, claims, fmt, markdown, ratio
 
     cs = claims()
-    md = Path(a.markdown)
-    md.parent.mkdir(parents=True, exist_ok=True)
-    md.write_text(markdown(cs, atmosphere_study()))
+    if a.markdown is not None:  # written only when asked for
+        md = Path(a.markdown)
+        md.parent.mkdir(parents=True, exist_ok=True)
+        md.write_text(markdown(cs, atmosphere_study()))
     if a.json:
         print(json.dumps(cs, indent=2))
         return 0
@@ -325,7 +331,8 @@ def cmd_reproduce(a) -> int:
             f"{c['claim']}\n    paper {fmt(c['paper'])}  tethersat {fmt(c['tethersat'])}  "
             f"ratio {fmt(ratio(c))}  [{c['unit']}]  {c['note']}"
         )
-    print(f"wrote {md}")
+    if a.markdown is not None:
+        print(f"wrote {a.markdown}")
     return 0
 
 
@@ -412,12 +419,33 @@ def cmd_export_ssp(a) -> int:
 
 def cmd_sweep(a) -> int:
     from .cosim.run import Progress
-    from .cosim.sweep import load_sweep, run_batched, run_fmu, write_outputs
+    from .cosim.sweep import (
+        DASK_CHUNK_POINTS,
+        load_sweep,
+        run_batched,
+        run_fmu,
+        scheduler_problem,
+        write_outputs,
+    )
     from .errors import ScenarioError
+    from .limits import MAX_WORKERS
 
     sw = load_sweep(a.file, a.build_dir, mode=a.mode)
-    if a.workers is not None and a.workers < 1:
-        raise ScenarioError([f"--workers must be >= 1, got {a.workers}"])
+    if a.workers is not None:
+        # at most one worker per task (batched: a chunk of points; fmu mode: a point)
+        n = len(sw.points())
+        tasks = -(-n // DASK_CHUNK_POINTS) if sw.mode == "batched" else n
+        top = max(1, min(MAX_WORKERS, tasks))
+        if not 1 <= a.workers <= top:
+            raise ScenarioError(
+                [
+                    f"--workers must be in [1, {top}] for this sweep ({tasks} task(s) of "
+                    f"{'points' if sw.mode == 'fmu' else 'chunks'}; at most {MAX_WORKERS}), "
+                    f"got {a.workers}"
+                ]
+            )
+    if a.scheduler is not None and scheduler_problem(a.scheduler):
+        raise ScenarioError([f"--scheduler {a.scheduler!r}: {scheduler_problem(a.scheduler)}"])
     # points in-process and in fmu mode, chunks of points on a Dask cluster in batched mode
     on_dask = sw.mode == "batched" and (a.scheduler or a.workers)
     bar = Progress(not a.json, "chunk" if on_dask else "point", f"sweep {sw.scenario.name}")
@@ -444,7 +472,8 @@ EXAMPLES = {
     "  tethersat simulate --length-km 60 --mass-kg 500 --orbits 1000 --out results/long\n"
     "  tethersat simulate --length-km 100 --mass-kg 500 --inclination-deg 90 "
     "--atmosphere nrlmsis --f107 70 --f107a 70 --ap 4",
-    "reproduce": "tethersat reproduce\n  tethersat reproduce --json > claims.json",
+    "reproduce": "tethersat reproduce\n  tethersat reproduce --json > claims.json\n"
+    "  tethersat reproduce --markdown docs/reproduction.md",
     "build": "tethersat build\n  tethersat build TetherSat --out /tmp/fmus",
     "check": "tethersat check scenarios/default.toml\n  tethersat check default.ssp",
     "run": "tethersat run scenarios/default.toml\n"
@@ -517,7 +546,13 @@ def parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_simulate)
     p = _sub(sub, "reproduce", "the paper's claims next to tethersat's values")
     p.add_argument("--json", action="store_true", help="print the claims as JSON")
-    p.add_argument("--markdown", default="docs/reproduction.md", help="markdown report path")
+    p.add_argument(
+        "--markdown",
+        default=None,
+        metavar="FILE",
+        help="also write the table (and the atmosphere study) as markdown to FILE; nothing is "
+        "written without it (the repository's own is docs/reproduction.md)",
+    )
     p.set_defaults(func=cmd_reproduce)
     p = _sub(sub, "build", "build the FMUs")
     p.add_argument("names", nargs="*", metavar="NAME", help="TetherSat, Orbit, Atmosphere (all)")
@@ -561,8 +596,9 @@ def parser() -> argparse.ArgumentParser:
         "--workers",
         type=int,
         default=None,
-        help="workers of a LocalCluster (fmu mode: default 2; batched mode: without it or "
-        "--scheduler the grid runs in-process on every core)",
+        help="workers of a LocalCluster, at most one per task and at most 64 (fmu mode: "
+        "default 2; batched mode: without it or --scheduler the grid runs in-process on every "
+        "core)",
     )
     p.add_argument(
         "--out", default=None, help="output folder (default: results/sweep_<name>, or ...-2, ...)"
@@ -584,8 +620,16 @@ def main(argv=None) -> int:
     args = parser().parse_args(argv)
     # the command as typed, for the provenance of what it writes
     args.command = shlex.join(["tethersat", *(sys.argv[1:] if argv is None else argv)])
-    # SIGTERM unwinds like Ctrl-C: scratch folders removed, the output folder marked INCOMPLETE
-    signal.signal(signal.SIGTERM, signal.default_int_handler)
+    # SIGINT, SIGTERM and SIGHUP (a closed terminal) unwind alike: scratch folders removed,
+    # the output folder left INCOMPLETE, its lock released, exit 128 + the signal's number
+    from . import errors
+
+    def unwind(signum, frame):
+        errors.received.append(signum)
+        raise errors.Interrupted(signum)
+
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, unwind)
     try:
         from .kernel import check_backend
 
@@ -611,9 +655,10 @@ def main(argv=None) -> int:
         where = f": {exc.filename}" if exc.filename else ""
         print(f"tethersat: error: {exc.strerror or exc}{where}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("tethersat: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        signum = getattr(exc, "signum", signal.SIGINT)
+        print(f"tethersat: interrupted ({signal.Signals(signum).name})", file=sys.stderr)
+        return 128 + signum
     except Exception as exc:  # a bug: one line, and the traceback with --debug
         if args.debug:
             raise

@@ -5,6 +5,8 @@ from __future__ import annotations
 import datetime
 import math
 
+import numpy as np
+
 from .errors import ParameterError
 
 # 1996-02-25T00:00:00Z: the day of the TSS-1R deployment from STS-75
@@ -30,6 +32,25 @@ def parse_epoch(text, name: str = "epoch") -> datetime.datetime:
         f"{DEFAULT_EPOCH!r}, got {text!r}",
         name=name,
     )
+
+
+EARLIEST = datetime.datetime(1900, 1, 1, tzinfo=datetime.timezone.utc)
+LATEST = datetime.datetime(2101, 1, 1, tzinfo=datetime.timezone.utc)
+
+
+def seconds_in_range(epoch: datetime.datetime, t_s, name: str = "time") -> None:
+    """ParameterError naming ``name`` unless epoch + t_s [s] (a float or an array) lies in
+    1900-2100, where NRLMSIS and the sidereal formula hold (a NaT, an overflow, are refused)."""
+    t = np.asarray(t_s, dtype=float)
+    lo = (EARLIEST - epoch).total_seconds()
+    hi = (LATEST - epoch).total_seconds()
+    if not (t.size == 0 or (np.all(t >= lo) and np.all(t < hi))):  # NaN fails too
+        bad = t.ravel()[~((t.ravel() >= lo) & (t.ravel() < hi))][0]
+        raise ParameterError(
+            f"{name} must put the epoch {epoch.isoformat()} plus it between 1900 and 2100, "
+            f"i.e. in [{lo:.6g}, {hi:.6g}) s, got {float(bad)!r} s",
+            name=name,
+        )
 
 
 def gmst_rad(t: datetime.datetime) -> float:

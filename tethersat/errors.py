@@ -118,5 +118,20 @@ class ScenarioError(TetherSatError, ValueError):
         super().__init__("\n".join(self.problems))
 
 
+class Interrupted(KeyboardInterrupt):
+    """A signal stopped the command (SIGINT, SIGTERM or SIGHUP, a closed terminal): it unwinds
+    as Ctrl-C does (scratch removed, the output folder left INCOMPLETE, its lock released) and
+    the CLI exits with 128 + the signal's number (130, 143, 129)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+# the signals this process received (the CLI's handler appends): a signal that arrived while an
+# FMU's Python ran reaches the master as that FMU's failure, which then unwinds as the signal
+received: list[int] = []
+
+
 class FMUError(TetherSatError, RuntimeError):
     """An FMU call failed during a co-simulation; the message names instance, call and time."""

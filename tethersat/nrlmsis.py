@@ -26,7 +26,7 @@ import numpy as np
 
 from .atmosphere import SplineTable, _RangeChecked
 from .constants import RHO_SEA_LEVEL_KG_M3
-from .epoch import DEFAULT_EPOCH, gmst_rad, parse_epoch
+from .epoch import DEFAULT_EPOCH, gmst_rad, parse_epoch, seconds_in_range
 from .frame import ground_point_at
 from .schema import BY_NAME, MAX_ALTITUDE_M, MIN_ALTITUDE_M
 
@@ -101,6 +101,7 @@ class NRLMSIS(_RangeChecked):
             *(np.asarray(a, dtype=float) for a in (h_m, lat_rad, lon_rad, t_s))
         )
         self._check_array(h)
+        seconds_in_range(self.epoch, t, "time after the epoch")
         n = h.size
         dates = self._t0 + np.round(t.ravel() * 1e6).astype("timedelta64[us]")
         out = self._msis.calculate(

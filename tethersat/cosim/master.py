@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import errors
 from ..errors import FMUError, ScenarioError
 from ..limits import KEEP_SAMPLES
 from ..record import Recorder
@@ -534,6 +535,8 @@ class Master:
         except RunEnded as exc:  # a result, not a failure
             ended = exc
         except FMUError as exc:
+            if errors.received:  # a signal inside an FMU's Python became its failure
+                raise errors.Interrupted(errors.received[-1]) from exc
             error = str(exc)
         finally:
             self._release(insts)

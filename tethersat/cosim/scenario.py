@@ -31,9 +31,9 @@ from ..constants import PAPER_R0_M
 from ..errors import FMUError, ParameterError, ScenarioError, TetherSatError
 from ..fmu.tables import FMU_NAMES
 from ..frame import orbit_rate_rad_s
-from ..limits import MAX_ORBITS, MAX_POINTS_PER_RUN
+from ..limits import MAX_ORBITS, MAX_POINTS_PER_RUN, MAX_SCENARIO_BYTES
 from ..schema import DISPLAY_UNITS, check_range, for_fmu
-from .archive import archive_problem
+from .archive import archive_problem, file_problem
 from .master import ALGORITHMS, Component, Connection, System, check_system, variables
 
 if sys.version_info >= (3, 11):
@@ -125,6 +125,23 @@ def _typed(problems, where, table, spec, required=()):
             problems.append(f"{where}: missing key {k!r}")
 
 
+def name_problem(name) -> str | None:
+    """Why a scenario's name (TOML ``name``, an SSD's ``name``) cannot name its output folder
+    results/<name>, or None: a plain name of printable characters, not a path, not hidden."""
+    if not isinstance(name, str):
+        return None  # reported as a wrong type
+    if any(ord(c) < 32 or ord(c) == 127 for c in name):
+        return f"must not contain control characters (it names results/<name>), got {name!r}"
+    if Path(name).name != name or name in ("", ".", "..") or name.startswith(".") or "\\" in name:
+        return (
+            f"must be a plain name (it names the output folder results/<name>), not a path, "
+            f"got {name!r}"
+        )
+    if len(name) > 100:
+        return f"must be at most 100 characters (it names results/<name>), got {len(name)}"
+    return None
+
+
 def ensure_built(build_dir: Path, names) -> dict:
     """Our FMUs in build_dir, built when missing or older than their sources; says so on
     stderr, since it writes into the build folder (``--build-dir``, default ./build)."""
@@ -137,8 +154,15 @@ def ensure_built(build_dir: Path, names) -> dict:
     out = {}
     for n in names:
         p = build_dir / f"{n}.fmu"
-        if not p.exists() or p.stat().st_mtime < newest:
-            why = "not built yet" if not p.exists() else "older than its sources"
+        broken = p.exists() and archive_problem(p)
+        if not p.exists() or p.stat().st_mtime < newest or broken:
+            why = (
+                "not built yet"
+                if not p.exists()
+                else f"unreadable: {broken}"
+                if broken
+                else "older than its sources"
+            )
             print(f"tethersat: building {p} ({why})", file=sys.stderr)
             build_fmu(n, build_dir)
         out[n] = p
@@ -156,6 +180,9 @@ def _var_ref(problems, where, ref):
 def read_toml(path) -> tuple[dict, str]:
     """The parsed TOML file and its text; ScenarioError naming the file when it cannot be."""
     path = Path(path)
+    bad = file_problem(path, MAX_SCENARIO_BYTES)  # never a FIFO, a device or a huge file
+    if bad:
+        raise ScenarioError([bad])
     try:
         text = path.read_text()
         return tomllib.loads(text), text
@@ -184,13 +211,9 @@ def from_data(data: dict, text: str, path, build_dir="build", build=True) -> Sce
     exp = data.get("experiment", {}) if isinstance(data.get("experiment"), dict) else {}
     _typed(problems, f"{f}: experiment", exp, EXPERIMENT_KEYS, required=("step_s",))
     name = data.get("name", path.stem)
-    if isinstance(name, str) and (
-        Path(name).name != name or name in ("", ".", "..") or name.startswith(".")
-    ):
-        problems.append(
-            f"{f}: name: must be a plain name (it names the output folder "
-            f"results/<name>), not a path, got {name!r}"
-        )
+    bad_name = name_problem(name)
+    if bad_name:
+        problems.append(f"{f}: name: {bad_name}")
     components, fmu_names = _components(problems, f, path, data, build_dir, build)
     system = System(components, _connections(problems, f, data))
     # every problem at once: the system's own checks run whatever else is wrong in the file

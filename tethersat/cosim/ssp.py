@@ -23,7 +23,7 @@ from ..errors import ScenarioError
 from ..fmu.tables import FMU_NAMES, UNITS
 from .archive import archive_problem
 from .master import Component, Connection, System, check_system, describe
-from .scenario import Scenario, check_physics, check_step_bounds, stop_time
+from .scenario import Scenario, check_physics, check_step_bounds, name_problem, stop_time
 
 
 def _finite(v) -> float | None:
@@ -319,6 +319,9 @@ def load_ssp(path: Path, workdir: Path) -> Scenario:
         problems += check_physics(str(path), system_, fmu_names)
     if not problems and stop is not None and step is not None:
         problems += check_step_bounds(str(path), system_, fmu_names, step)
+    bad_name = name_problem(root.get("name"))
+    if bad_name:  # the SSD's name names the output folder as a TOML name does
+        problems.append(f"{path}: SystemStructureDescription name: {bad_name}")
     if problems or stop is None or step is None:
         raise ScenarioError(problems)
     return Scenario(

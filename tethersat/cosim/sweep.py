@@ -27,6 +27,7 @@ import csv
 import itertools
 import json
 import math
+import re
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -481,6 +482,22 @@ def _circular(sc: Scenario) -> Scenario:
             params["e"] = 0.0
         comps.append(replace(c, parameters=params))
     return replace(sc, system=System(comps, sc.system.connections))
+
+
+def scheduler_problem(address: str) -> str | None:
+    """Why ``address`` is not a Dask scheduler address (tcp://host:port, tls://host:port,
+    inproc://..., or host:port), or None."""
+
+    m = re.fullmatch(
+        r"(?:(tcp|tls|ucx|ws|wss)://)?([A-Za-z0-9.\-]+|\[[0-9A-Fa-f:]+\]):(\d+)", address
+    )
+    if address.startswith("inproc://") and len(address) > 9:
+        return None
+    if m is None:
+        return "not a scheduler address: expected tcp://HOST:PORT (or HOST:PORT)"
+    if not 1 <= int(m.group(3)) <= 65535:
+        return f"port {m.group(3)} is not in [1, 65535]"
+    return None
 
 
 @contextlib.contextmanager

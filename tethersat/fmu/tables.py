@@ -58,6 +58,10 @@ def _from_schema(fmu: str) -> tuple[Var, ...]:
     )
 
 
+ORBITER_OFFSET_MAX_M = 2e6  # |x_B|, |y_B| from outside [m]
+ORBITER_RATE_MAX_M_S = 1.2e4  # |u_B|, |v_B| from outside [m/s]
+
+
 def _input(name, unit, desc, start, lo=None, hi=None, display=None):
     return Var(name, "Real", "input", unit, desc, start, lo, hi, display_unit=display)
 
@@ -82,15 +86,48 @@ TETHERSAT_VARS = (
         "density gradient with altitude at the subsatellite (used when external_atmosphere)",
         0.0,
     ),
-    _input("x_B", "m", "orbiter offset toward the Earth (used when orbit_from_inputs)", 0.0),
-    _input("y_B", "m", "orbiter offset against the velocity (used when orbit_from_inputs)", 0.0),
-    _input("u_B", "m/s", "dx_B/dt (used when orbit_from_inputs)", 0.0),
-    _input("v_B", "m/s", "dy_B/dt (used when orbit_from_inputs)", 0.0),
+    # bounds no orbiter near the reference circle can pass: an offset of 2,000 km (the
+    # first-order ellipse of e = 0.01 is under 140 km), a relative speed of 12 km/s (above
+    # escape), an argument of latitude of 1e7 rad (1.6 million orbits, unwrapped)
+    _input(
+        "x_B",
+        "m",
+        "orbiter offset toward the Earth (used when orbit_from_inputs)",
+        0.0,
+        -ORBITER_OFFSET_MAX_M,
+        ORBITER_OFFSET_MAX_M,
+    ),
+    _input(
+        "y_B",
+        "m",
+        "orbiter offset against the velocity (used when orbit_from_inputs)",
+        0.0,
+        -ORBITER_OFFSET_MAX_M,
+        ORBITER_OFFSET_MAX_M,
+    ),
+    _input(
+        "u_B",
+        "m/s",
+        "dx_B/dt (used when orbit_from_inputs)",
+        0.0,
+        -ORBITER_RATE_MAX_M_S,
+        ORBITER_RATE_MAX_M_S,
+    ),
+    _input(
+        "v_B",
+        "m/s",
+        "dy_B/dt (used when orbit_from_inputs)",
+        0.0,
+        -ORBITER_RATE_MAX_M_S,
+        ORBITER_RATE_MAX_M_S,
+    ),
     _input(
         "arg_latitude",
         "rad",
         "argument of latitude of the reference point (used when orbit_from_inputs)",
         0.0,
+        -1e7,
+        1e7,
         display="deg",
     ),
     _output(
