@@ -237,9 +237,16 @@ class SlaveBase(Fmi2Slave):
                 raise ParameterError(f"not a {self.fmu_name} FMU state")
             model = self.model_class()
             model.set_state(state["model"])
-            start_time = float(state["start_time"])
-            initialized = bool(state["initialized"])
-        except (KeyError, TypeError, ValueError) as exc:
+            start_time, initialized = state["start_time"], state["initialized"]
+            if not (type(start_time) in (int, float) and math.isfinite(start_time)):
+                raise ParameterError(f"start_time must be a finite number, got {start_time!r}")
+            if not isinstance(initialized, bool) or (initialized and not model.ready):
+                raise ParameterError(
+                    f"initialized must be true or false (and true only for a ready model), "
+                    f"got {initialized!r}"
+                )
+            start_time = float(start_time)
+        except (KeyError, TypeError, ValueError, TetherSatError) as exc:
             report(ERROR, f"fmi2SetFMUstate: not a state of this FMU ({exc})")
             return
         except Exception as exc:

@@ -576,3 +576,39 @@ def test_instances_of_one_extraction_leave_one_entry_on_sys_path(fmus):
         inst.slave.freeInstance()
     resources = str(Path(folder) / "resources")
     assert sys.path.count(resources) == 1
+
+
+def test_a_forged_state_payload_is_refused_field_by_field():
+    """A state's payload is checked, not trusted: types, finite numbers, the ready flag against
+    the propagator (issue #22); each forgery leaves the model as it was."""
+    import copy
+
+    from tethersat.errors import ParameterError
+    from tethersat.fmu.models import TetherSatModel
+
+    m = TetherSatModel()
+    m.initialize()
+    m.step(0.0, 10.0)
+    good = m.get_state()
+    TetherSatModel().set_state(copy.deepcopy(good))  # the genuine one restores
+
+    def forged(edit):
+        d = copy.deepcopy(good)
+        edit(d)
+        return d
+
+    for edit, needle in [
+        (lambda d: d.update(ready="no"), "'ready' must be bool"),
+        (lambda d: d["prop"].update(time_s=float("nan")), "'time_s' must be float"),
+        (lambda d: d["prop"].update(state=[0.0] * 5), "the state vector must be a list of 6"),
+        (lambda d: d["prop"].update(state=[1e400] * 6), "finite numbers"),
+        (lambda d: d.update(prop=None), "says ready but holds no propagator"),
+        (lambda d: d["values"].update(l_u="far"), "l_u must be a Real"),
+        (lambda d: d["values"].update(aero=1), "aero must be a Boolean"),
+        (lambda d: d.update(samples=[[0.0, 1.0]]), "an orbiter sample must be a list of 4"),
+        (lambda d: d.update(compiled="yes"), "'compiled' must be bool"),
+    ]:
+        target = TetherSatModel()
+        with pytest.raises(ParameterError, match=None) as exc:
+            target.set_state(forged(edit))
+        assert needle in str(exc.value), (needle, str(exc.value))

@@ -141,12 +141,19 @@ def _deriv(cos_t, sin_t, x, y, z, u, v, w, k, kind, ap, coef):
 def rk4_point(t0, s, h, n, k, kind, ap, coef):
     """n RK4 steps of size h [-] from t0 [-] on the state s (six floats, updated in place).
     Returns (status, altitude [m] where it failed); on failure s is unchanged."""
+    # the stages' cos and sin from those at t by the angle-sum formulas (one cos and one sin
+    # per step instead of three of each; within a rounding of the direct values)
+    trig = (math.cos(0.5 * h), math.sin(0.5 * h), math.cos(h), math.sin(h))
+    return _rk4_steps(t0, s, h, n, k, kind, ap, coef, trig)
+
+
+def _rk4_steps(t0, s, h, n, k, kind, ap, coef, trig):
+    """rk4_point with the cos and sin of h/2 and h given: a caller that makes many calls of
+    one step size (run_point) takes them once."""
     x, y, z, u, v, w = s[0], s[1], s[2], s[3], s[4], s[5]
     h2 = 0.5 * h
     h6 = h / 6.0
-    # the stages' cos and sin from those at t by the angle-sum formulas (one cos and one sin
-    # per step instead of three of each; within a rounding of the direct values)
-    ch, sh, c1h, s1h = math.cos(h2), math.sin(h2), math.cos(h), math.sin(h)
+    ch, sh, c1h, s1h = trig
     for j in range(n):
         t = t0 + j * h
         ct, st = math.cos(t), math.sin(t)
@@ -219,13 +226,17 @@ def run_point(s, k, omega, out_step_s, duration_s, step_s, k0, rows, kind, ap, c
     at a time, to the bit; the end of each step must lie within [lo, hi] m of altitude, as
     there. Returns (status, rows done, altitude [m] where it failed); on failure s is the state
     at the start of the failing step."""
+    h_last, trig = -1.0, (1.0, 0.0, 1.0, 0.0)
     for r in range(rows.shape[0]):
         j = k0 + r
         t0 = j * out_step_s
         dt = min(out_step_s, duration_s - t0)
         n = max(1, math.ceil(dt / step_s - 1e-9))
         b0, b1, b2, b3, b4, b5 = s[0], s[1], s[2], s[3], s[4], s[5]  # no array per step
-        st, alt = rk4_point(omega * t0, s, omega * dt / n, n, k, kind, ap, coef)
+        h = omega * dt / n
+        if h != h_last:  # the trigonometry of the step, once per step size (as rk4_point)
+            h_last, trig = h, (math.cos(0.5 * h), math.sin(0.5 * h), math.cos(h), math.sin(h))
+        st, alt = _rk4_steps(omega * t0, s, h, n, k, kind, ap, coef, trig)
         if st == OK:
             for c in range(6):
                 if not math.isfinite(s[c]):
@@ -459,6 +470,7 @@ def _dispatchers(cache: bool) -> dict:
         "_prange": numba.prange,
         "_delta": inline(g["_delta"]),
         "_deriv": inline(g["_deriv"]),
+        "_rk4_steps": jit(g["_rk4_steps"]),
         "rk4_point": jit(g["rk4_point"]),
         "run_point": jit(g["run_point"]),
         "run_batch": parallel(g["run_batch"]),

@@ -164,6 +164,17 @@ def outputs(p: SystemParams, t, state, orbiter=None) -> dict:
     }
 
 
+def pitch_and_tension(p: SystemParams, t, states) -> tuple[np.ndarray, np.ndarray]:
+    """Pitch [rad] and tension [N] of states (..., 6) at times t [-]: what the events need of
+    :func:`outputs`, the same arithmetic (Eq. 4's orbiter)."""
+    eP = p.eccentricity * p.Pi_l
+    dx = states[..., 0] - eP * np.cos(t)
+    dy = states[..., 1] + 2.0 * eP * np.sin(t)
+    z = states[..., 2]
+    l = np.sqrt(dx * dx + dy * dy + z * z)
+    return np.arctan2(dy, dx), p.ea_N * np.maximum(l - 1.0, 0.0)
+
+
 def pitch_rate(p: SystemParams, t, state):
     """d theta/dt [-] (units of omega) from the state: theta = atan2(y - y_B, x - x_B)."""
     s = np.asarray(state, dtype=float)
@@ -456,8 +467,7 @@ def simulate(
     events = EventDetector(orbit_duration_s(p, 1.0))
 
     def rows_out(rows: np.ndarray) -> None:  # every row: the events, then the caller's sink
-        o = outputs(p, p.omega * rows[:, 0], rows[:, 1:])
-        events.feed(rows[:, 0], o["pitch_rad"], o["tension_N"])
+        events.feed(rows[:, 0], *pitch_and_tension(p, p.omega * rows[:, 0], rows[:, 1:]))
         if sink is not None:
             sink(rows)
 

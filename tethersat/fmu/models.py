@@ -101,6 +101,34 @@ def default_values(spec) -> dict:
     return {v.name: math.nan if v.causality == "output" else v.start for v in spec}
 
 
+def _typed(d, key: str, kind, what: str = "state"):
+    """d[key] checked to be of ``kind`` (bool exactly, a finite float for float, a list, a
+    dict); ParameterError naming the key otherwise: a state's payload is never trusted."""
+    if not isinstance(d, dict) or key not in d:
+        raise ParameterError(f"the {what} has no {key!r}")
+    v = d[key]
+    if kind is float:
+        ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    elif kind is bool:
+        ok = isinstance(v, bool)
+    else:
+        ok = isinstance(v, kind)
+    if not ok:
+        raise ParameterError(f"the {what}'s {key!r} must be {kind.__name__}, got {v!r}")
+    return float(v) if kind is float else v
+
+
+def _finite_list(v, n: int | None, what: str) -> list[float]:
+    if not (isinstance(v, list) and (n is None or len(v) == n)):
+        raise ParameterError(f"{what} must be a list of {n or 'some'} numbers, got {v!r}")
+    out = []
+    for x in v:
+        if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+            raise ParameterError(f"{what} must hold finite numbers, got {x!r}")
+        out.append(float(x))
+    return out
+
+
 class _Model:
     spec: tuple[Var, ...] = ()
 
@@ -118,14 +146,26 @@ class _Model:
         return {"values": dict(self.values), "ready": self.ready}
 
     def set_state(self, d: dict) -> None:
-        values = d["values"]
+        values = _typed(d, "values", dict)
         if set(values) != set(self.values):
             raise ParameterError(
                 f"the state holds the variables {sorted(values)}, this model "
                 f"has {sorted(self.values)}"
             )
+        for v in self.spec:  # each value of its variable's type
+            x = values[v.name]
+            if v.causality == "output":
+                continue
+            good = {
+                "Real": isinstance(x, (int, float)) and not isinstance(x, bool),
+                "Integer": isinstance(x, int) and not isinstance(x, bool),
+                "Boolean": isinstance(x, bool),
+                "String": isinstance(x, str),
+            }[v.type]
+            if not good:
+                raise ParameterError(f"the state's {v.name} must be a {v.type}, got {x!r}")
         self.values = dict(values)
-        self.ready = bool(d["ready"])
+        self.ready = _typed(d, "ready", bool)
 
 
 ORBIT_SAMPLES = 4  # the communication points the orbiter's extrapolation is fitted through
@@ -304,7 +344,16 @@ class TetherSatModel(_Model):
     def set_state(self, d: dict) -> None:
         super().set_state(d)
         self.prop = None
-        self.samples = [list(map(float, row)) for row in d.get("samples", [])]
+        self.samples = [_finite_list(row, 4, "an orbiter sample") for row in d.get("samples", [])]
+        prop = d.get("prop")
+        if self.ready and prop is None:  # an initialized model has its propagator
+            raise ParameterError("the state says ready but holds no propagator")
+        if prop is not None:
+            _finite_list(_typed(prop, "state", list, "propagator"), 6, "the state vector")
+            _typed(prop, "time_s", float, "propagator")
+            if prop.get("held") is not None:
+                _finite_list(prop["held"], 3, "the held density")
+            _typed(d, "compiled", bool)
         if d["prop"] is not None:  # rebuilt from the restored values: step, parameters, inputs
             self.prop = Propagator(  # on the path it ran on: the two agree to ~1e-13 only
                 self.params(),
@@ -471,7 +520,7 @@ class AtmosphereModel(_Model):
     def set_state(self, d: dict) -> None:
         super().set_state(d)
         self.atm, self.msis, self.error, self._at = None, None, None, None
-        self.time_s = float(d.get("time_s", 0.0))
+        self.time_s = _typed(d, "time_s", float) if "time_s" in d else 0.0
         if self.ready:  # the model and its parameters as they were, then the outputs
             self._build()  # for the restored inputs and time
             self.evaluate()
