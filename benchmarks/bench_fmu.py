@@ -80,10 +80,8 @@ def main():
             p = SystemParams(length_m=100e3, eccentricity=1.5e-4)
             t_in = best(
                 3,
-                # the FMUs run integrate.rk4: compare with the same path in-process
-                lambda p=p, h=h: simulate(
-                    p, orbits=11, output_step_s=10.0, internal_step_s=h, compiled=False
-                ),
+                # the FMU takes the same backend as simulate (tethersat.kernel's one rule)
+                lambda p=p, h=h: simulate(p, orbits=11, output_step_s=10.0, internal_step_s=h),
             )
             alone = System(
                 [
