@@ -1,3 +1,7 @@
+import subprocess
+import sys
+from pathlib import Path
+
 import pytest
 
 from tethersat import kernel
@@ -34,3 +38,18 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if "needs_compiled" in item.keywords:
             item.add_marker(skip)
+
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+
+
+def check_edited(tmp_path, name: str, old: str, new: str):
+    """`tethersat check` of scenarios/<name>.toml with ``old`` replaced by ``new`` (which must
+    be there): the completed process."""
+    text = (SCENARIOS / f"{name}.toml").read_text()
+    assert old in text, old
+    bad = tmp_path / f"edited_{name}.toml"
+    bad.write_text(text.replace(old, new))
+    return subprocess.run(
+        [sys.executable, "-m", "tethersat", "check", str(bad)], capture_output=True, text=True
+    )

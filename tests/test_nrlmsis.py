@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pymsis
 import pytest
+from conftest import check_edited
 from fmpy import simulate_fmu
 
 from tethersat.constants import EARTH_ROTATION_RAD_S, WGS84_A_M, WGS84_B_M
@@ -206,15 +207,11 @@ def test_the_orbit_drives_the_tether_and_nrlmsis_through_the_fmus_as_the_core(bu
 
 
 def test_a_scenario_whose_orbit_and_atmosphere_count_from_different_epochs_is_refused(tmp_path):
-    text = (ROOT / "scenarios" / "default_solar_max.toml").read_text()
-    bad = tmp_path / "bad.toml"
-    bad.write_text(
-        text.replace(
-            'ap = 50.0, epoch = "1996-02-25T00:00:00Z"', 'ap = 50.0, epoch = "1996-03-01T00:00:00Z"'
-        )
-    )
-    r = subprocess.run(
-        [sys.executable, "-m", "tethersat", "check", str(bad)], capture_output=True, text=True
+    r = check_edited(
+        tmp_path,
+        "default_solar_max",
+        'ap = 50.0, epoch = "1996-02-25T00:00:00Z"',
+        'ap = 50.0, epoch = "1996-03-01T00:00:00Z"',
     )
     assert r.returncode == 2
     assert "must be the same time" in r.stderr and "Traceback" not in r.stderr

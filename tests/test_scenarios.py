@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import check_edited
 
 from tethersat.cosim.run import run_scenario, simulate_scenario
 from tethersat.cosim.scenario import load, tether_params
@@ -375,15 +376,11 @@ def test_one_earth_rate_per_coupled_system(tmp_path):
         sc = load(ROOT / "scenarios" / f"{name}.toml", build=False)
         rates = {c.name: c.parameters.get("Omega_E") for c in sc.system.components}
         assert rates["orbit"] == rates["tether"] == 7.292115e-5, name  # WGS-84, both
-    text = (ROOT / "scenarios" / "default.toml").read_text()
-    bad = tmp_path / "two_earths.toml"
-    bad.write_text(
-        text.replace(
-            "external_atmosphere = true, Omega_E = 7.292115e-5", "external_atmosphere = true"
-        )
-    )
-    r = subprocess.run(
-        [sys.executable, "-m", "tethersat", "check", str(bad)], capture_output=True, text=True
+    r = check_edited(
+        tmp_path,
+        "default",
+        "external_atmosphere = true, Omega_E = 7.292115e-5",
+        "external_atmosphere = true",
     )
     assert r.returncode == 2
     assert "one Earth rate for the whole system" in r.stdout + r.stderr
