@@ -69,6 +69,8 @@ STATE_FORMAT = "tethersat-fmu-state/1"
 # (docs/fmi-notes.md). set_real is pythonfmu's own (Fmi2Slave.set_real).
 FAST_KEY = "tethersat.fmu.fast"
 EXPERIMENT_KEY = "tethersat.fmu.experiment"  # (start, stop or None) of fmi2SetupExperiment
+# (stepping, time) of the front's header of a state being restored: the payload must agree
+STATE_HEADER_KEY = "tethersat.fmu.state_header"
 
 
 def report(status: int, message: str, terminal: bool = False) -> None:
@@ -246,6 +248,19 @@ class SlaveBase(Fmi2Slave):
                     f"got {initialized!r}"
                 )
             start_time = float(start_time)
+            header = _thread_dict().pop(STATE_HEADER_KEY, None)
+            if header is not None:  # the front's part of the state: the payload must agree
+                stepping, time_s = bool(header[0]), float(header[1])
+                if stepping != initialized:
+                    raise ParameterError(
+                        f"the header says {'stepping' if stepping else 'not initialized'}, "
+                        f"the payload {'initialized' if initialized else 'not initialized'}"
+                    )
+                t_model = getattr(model, "time_now", lambda: None)()
+                if stepping and t_model is not None and t_model != time_s:
+                    raise ParameterError(
+                        f"the header's time {time_s!r} s is not the payload's {t_model!r} s"
+                    )
         except (KeyError, TypeError, ValueError, TetherSatError) as exc:
             report(ERROR, f"fmi2SetFMUstate: not a state of this FMU ({exc})")
             return

@@ -931,7 +931,22 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
     if (!s)
         return fail(in, fmi2Error, "fmi2SetFMUstate: not a state of this FMU (another FMU's, "
                     "a freed one, or one made by another copy of this binary)");
+    /* the front's part of the state (mode, time) beside the call: the slave checks its own
+     * payload against it (an initialized model at the same time), else refuses the state */
+    PyGILState_STATE g = PyGILState_Ensure();
+    PyObject *d = PyThreadState_GetDict();
+    PyObject *e = Py_BuildValue("(id)", (int)(s->mode >= S_STEP), s->time);
+    if (d && e) PyDict_SetItemString(d, "tethersat.fmu.state_header", e);
+    Py_XDECREF(e);
+    PyErr_Clear();
+    PyGILState_Release(g);
     st = FORWARD(in, "fmi2SetFMUstate", inner.SetFMUstate(in->inner, s->inner));
+    g = PyGILState_Ensure();
+    d = PyThreadState_GetDict();
+    if (d && PyDict_GetItemString(d, "tethersat.fmu.state_header"))
+        PyDict_DelItemString(d, "tethersat.fmu.state_header");
+    PyErr_Clear();
+    PyGILState_Release(g);
     forget(in);                               /* the state's values, not the last set */
     if (st <= fmi2Warning) {
         in->ended = 0;                        /* a state from before the end goes on */
@@ -1053,6 +1068,9 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte bytes[], size
     if (header_crc(&h, bytes + sizeof h) != h.crc)
         return fail(in, fmi2Error, "fmi2DeSerializeFMUstate: checksum mismatch: the state "
                     "was changed or corrupted");
+    if (!isfinite(h.time) || !isfinite(h.start))
+        return fail(in, fmi2Error, "fmi2DeSerializeFMUstate: not a state of this FMU (its "
+                    "time is not finite)");
     State *old = *FMUstate ? find_state(*FMUstate) : NULL;
     fmi2FMUstate got = NULL;
     st = FORWARD(in, "fmi2DeSerializeFMUstate",

@@ -334,6 +334,10 @@ class TetherSatModel(_Model):
         v["u"], v["v"], v["w"] = out["u_m_s"], out["v_m_s"], out["w_m_s"]
         v["altitude"], v["latitude"] = out["altitude_m"], out["latitude_rad"]
 
+    def time_now(self) -> float | None:
+        """The model's own time [s] (its propagator's), None before initialization."""
+        return None if self.prop is None else self.prop.time_s
+
     def get_state(self) -> dict:
         d = super().get_state()
         d["prop"] = None if self.prop is None else self.prop.get_state()
