@@ -612,3 +612,25 @@ def test_a_forged_state_payload_is_refused_field_by_field():
         with pytest.raises(ParameterError, match=None) as exc:
             target.set_state(forged(edit))
         assert needle in str(exc.value), (needle, str(exc.value))
+
+
+def test_a_state_whose_header_and_payload_disagree_is_refused(fmus):
+    sl = Slave(fmus["TetherSat"], "hdr")
+    sl.init()
+    sl.s.doStep(0.0, 10.0)
+    slave = _the_slave("hdr")
+    g = type(slave)._set_fmu_state.__globals__  # the slave module's own helpers
+    state = slave._get_fmu_state()
+    before = slave.model.prop.state
+    for header, needle in [
+        ((1, 999.0), "the header's time 999.0 s is not the payload's 10.0 s"),
+        ((0, 10.0), "the header says not initialized, the payload initialized"),
+    ]:
+        g["_thread_dict"]()[g["STATE_HEADER_KEY"]] = header
+        slave._set_fmu_state(state)
+        status, message, _ = g["_thread_dict"]().pop(g["REPORT_KEY"])
+        assert status == g["ERROR"] and "not a state of this FMU" in message and needle in message
+        assert slave.model.prop.state == before  # nothing restored
+    g["_thread_dict"]()[g["STATE_HEADER_KEY"]] = (1, 10.0)  # agreeing: restored
+    slave._set_fmu_state(state)
+    assert g["REPORT_KEY"] not in g["_thread_dict"]()
