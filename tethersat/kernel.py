@@ -444,18 +444,20 @@ def _register_locator(folder: str) -> None:
         def from_function(cls, py_func, py_file):
             return cls(py_func, py_file) if os.path.abspath(py_file) in ours else None
 
+    # first in numba's list; each copy's locator (the installed package's, an FMU's) claims
+    # only its own files, so the others stay
     impl = caching.CacheImpl
-    impl._locator_classes = [_Locator] + [
-        c for c in impl._locator_classes if c.__name__ != "_Locator"
-    ]
+    impl._locator_classes = [_Locator, *impl._locator_classes]
 
 
 def _dispatchers(cache: bool) -> dict:
     import numba
 
-    if cache:
+    global _located
+    if cache and not _located:
         try:
             _register_locator(_cache_folder())
+            _located = True
         except Exception:  # an older numba: its own cache next to the source
             pass
 
@@ -503,6 +505,7 @@ def _fail() -> None:
 equilibrium_x_parallel = equilibrium_x
 _PURE: dict = {}  # the pure functions load() replaced
 _failed = False
+_located = False  # this module's cache locator is registered with numba
 PARALLEL_POINTS = 1000  # points above which the equilibrium search runs on all cores
 _loaded = False
 
