@@ -16,9 +16,10 @@ RK4 the runs use (the compiled kernel where it loads). On the circular equatoria
 system is autonomous, the periodic motion is the equilibrium and M = exp(J T): the growth rate
 is the eigenvalue analysis's (Eq. 12) to ~1e-8 (tests/test_floquet.py).
 
-Cost (benchmarks/bench_floquet.py): one analysis of the default polar case is a few Newton
-iterations of 13 trajectories over one orbit, ~1,100 RK4 steps each: ~20-50 ms on the compiled
-kernel, ~1 s on the pure path.
+Cost (benchmarks/bench_floquet.py, docs/benchmarks.md): each Newton iteration integrates 13
+trajectories over one orbit, ~1,100 RK4 steps each (~0.9 ms on the compiled kernel). The
+circular equatorial case takes 1 iteration (4 ms), the eccentric one 5 (8 ms), i = 30 deg 22
+(45 ms), the polar default 36 by continuation (~100 ms); on the python backend ~100x longer.
 """
 
 from __future__ import annotations
