@@ -1,9 +1,10 @@
 """The HTML report of a scenario run: is the configuration safe, and why.
 
-It opens with the verdict for the scenario's own orbit (tethersat.stability.verdict): stable or
-not, the mechanism (the density gradient at the subsatellite against the drag's damping), the
-e-folding time, the margin to the critical tether length for this mass, what the analysis
-neglects for this orbit, and how the simulated pitch response compares. Then the plots, the
+It opens with the verdict for the scenario's own orbit (tethersat.verdict: eigenvalues on the
+circular equatorial orbit, Floquet on any other): stable, unstable or neutral, the growing
+mode, the mechanism (the density gradient at the subsatellite against the drag's damping), the
+e-folding time, the critical length on this orbit and the paper's, the run's deviation from
+the periodic motion against the prediction, and the run's events. Then the plots, the
 summary and the parameters as tables with units, the connections, and the provenance.
 """
 
