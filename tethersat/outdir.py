@@ -112,13 +112,18 @@ def _results_in(folder: Path, option: str = "--out") -> list[str]:
     if m is None:
         return []
     if m["complete"]:
-        names = set(m["files"])
-    else:  # interrupted: what was not there before it (plain files only)
-        names = {
-            n for n in _entries(folder) - set(m["foreign"])
-            if (folder / n).is_file() and not (folder / n).is_symlink()
-        }  # fmt: skip
+        return _plain_files(folder, m["files"])
+    return _new_files(folder, m["foreign"])  # interrupted: what was not there before it
+
+
+def _plain_files(folder: Path, names) -> list[str]:
+    """Those of names that are regular files in folder (never a symlink or a folder)."""
     return sorted(n for n in names if (folder / n).is_file() and not (folder / n).is_symlink())
+
+
+def _new_files(folder: Path, foreign) -> list[str]:
+    """The plain files in folder that are neither ours nor foreign: what a run wrote."""
+    return _plain_files(folder, _entries(folder) - set(foreign))
 
 
 def _has_run(folder: Path) -> bool:
@@ -246,11 +251,7 @@ def claim(folder: Path, force: bool = False, option: str = "--out") -> Iterator[
         )
         run = Claim(folder, foreign)
         yield run
-        files = sorted(
-            n for n in _entries(folder) - set(foreign)
-            if (folder / n).is_file() and not (folder / n).is_symlink()
-        )  # fmt: skip
-        _write_manifest(folder, files, foreign, complete=not run.failed)
+        _write_manifest(folder, _new_files(folder, foreign), foreign, complete=not run.failed)
         if not run.failed:
             (folder / INCOMPLETE).unlink()
     finally:

@@ -281,15 +281,13 @@ class Propagator:
         error says why."""
         n = self.steps_for(dt_s)
         omega = self.params.omega
+        t0, h = omega * t_start_s, omega * dt_s / n
         try:
             if orbit is not None:
-                f = driven(orbit)
-                t0, h = omega * t_start_s, omega * dt_s / n
-                new = rk4(t0, self.state, h, n, self.k, self._delta(), f)
+                new = rk4(t0, self.state, h, n, self.k, self._delta(), driven(orbit))
             elif self.compiled:
-                new = self._advance_compiled(omega * t_start_s, omega * dt_s / n, n)
+                new = self._advance_compiled(t0, h, n)
             else:
-                t0, h = omega * t_start_s, omega * dt_s / n
                 new = rk4(t0, self.state, h, n, self.k, self._delta())
         except AtmosphereRangeError as exc:  # the embedded atmosphere's own range
             if exc.altitude_m is None:  # a held density extrapolated below 0: a shorter step
@@ -340,6 +338,28 @@ class Propagator:
         self.time_s = float(d["time_s"])
         self.held = None if d["held"] is None else tuple(d["held"])
         self.rhs_evaluations = int(d["rhs_evaluations"])
+
+
+def _stepped_rows(prop: Propagator, n_out, output_step_s, duration_s, rec, local):
+    """simulate's output steps one Propagator.advance each (the pure path, and NRLMSIS along
+    the orbit, held over each step): (the PhysicalEvent that ended the run or None, an error
+    or None), as :func:`_compiled_rows`."""
+    for k in range(n_out):
+        t0 = k * output_step_s
+        try:
+            if local is not None and prop.params.aero:
+                h = float(prop.outputs()["altitude_m"])
+                rho, drho_dh = local(t0, h)
+                prop.hold_density(rho, drho_dh, h)
+            prop.advance(t0, min(output_step_s, duration_s - t0))
+        except PhysicalEvent as exc:  # a result: the run ends here, on the physics
+            return exc, None
+        except SimulationError as exc:
+            return None, str(exc)
+        except ValueError as exc:  # atmosphere range and friends: keep what was computed
+            return None, f"at t={t0!r} s: {exc}"
+        rec.add((prop.time_s, *prop.state))
+    return None, None
 
 
 BLOCK_ROWS = 4096  # output rows the compiled kernel makes per call (progress, memory)
@@ -401,6 +421,12 @@ class Run:
 
     def __post_init__(self):
         self.out = outputs(self.params, self.t, self.states)
+
+    def take_events(self, detector: EventDetector, ended: PhysicalEvent | None) -> None:
+        """The run's events from the detector that saw its rows, and the one that ended it."""
+        self.events = detector.finish(ended)
+        self.event_counts = detector.counts
+        self.ended_by = self.events[-1] if ended is not None else None
 
     @property
     def t(self) -> np.ndarray:
@@ -473,32 +499,12 @@ def simulate(
 
     rec = Recorder(7, rows_out, keep)
     rec.add((0.0, *prop.state))
-    error = None
-    ended: PhysicalEvent | None = None
     if prop.compiled and local is None:  # the kernel makes the rows, a block per call
         ended, error = _compiled_rows(prop, n_out, output_step_s, duration_s, rec)
-    for k in range(n_out if not (prop.compiled and local is None) else 0):
-        t0 = k * output_step_s
-        try:
-            if local is not None and p.aero:
-                h = float(prop.outputs()["altitude_m"])
-                rho, drho_dh = local(t0, h)
-                prop.hold_density(rho, drho_dh, h)
-            prop.advance(t0, min(output_step_s, duration_s - t0))
-        except PhysicalEvent as exc:  # a result: the run ends here, on the physics
-            ended = exc
-            break
-        except SimulationError as exc:
-            error = str(exc)
-            break
-        except ValueError as exc:  # atmosphere range and friends: keep what was computed
-            error = f"at t={t0!r} s: {exc}"
-            break
-        rec.add((prop.time_s, *prop.state))
+    else:
+        ended, error = _stepped_rows(prop, n_out, output_step_s, duration_s, rec, local)
     rec.flush()
     rows = rec.rows()
     run = Run(p, rows[:, 0], rows[:, 1:], eq, prop.rhs_evaluations, error, samples=rec.count)
-    run.events = events.finish(ended)
-    run.event_counts = events.counts
-    run.ended_by = run.events[-1] if ended is not None else None
+    run.take_events(events, ended)
     return run

@@ -172,9 +172,7 @@ def tether_events(sc: Scenario, res, run: Run) -> None:
             time_s=res.ended.time_s,
             altitude_m=math.nan,
         )
-    run.events = det.finish(ended)
-    run.event_counts = det.counts
-    run.ended_by = run.events[-1] if ended is not None else None
+    run.take_events(det, ended)
 
 
 def run_scenario(
