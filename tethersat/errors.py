@@ -31,6 +31,16 @@ def number_text(x) -> str:
     return f"{mant.rstrip('0').rstrip('.') if '.' in mant else mant}e{int(exp)}"
 
 
+def interval_text(low: float | None, high: float | None, low_open: bool = False) -> str:
+    """A range as every message and document writes it: [lo, hi], (lo, hi], [lo, inf); None
+    is unbounded."""
+    lo = "-inf" if low is None else number_text(float(low))
+    hi = "inf" if high is None else number_text(float(high))
+    left = "(" if low_open or low is None or low == -math.inf else "["
+    right = ")" if high is None or high == math.inf else "]"  # an interval holds no infinity
+    return f"{left}{lo}, {hi}{right}"
+
+
 class ParameterError(TetherSatError, ValueError):
     """A parameter is outside its allowed range; the message names it, its value and the range.
 
@@ -67,12 +77,10 @@ class ParameterError(TetherSatError, ValueError):
         unit: str = "",
         note: str = "",
     ) -> "ParameterError":
-        left = "(" if low_open else "["
         unit_s = f" {unit}" if unit and unit != "1" else ""  # "1": dimensionless
         note_s = f" {note}" if note else ""
-        right = ")" if high == math.inf else "]"  # an interval does not hold infinity
-        lo, hi = number_text(low), number_text(high)
-        text = f"{name} must be in {left}{lo}, {hi}{right}{unit_s}{note_s}, got {value!r}"
+        rng = interval_text(low, high, low_open)
+        text = f"{name} must be in {rng}{unit_s}{note_s}, got {value!r}"
         return cls(
             text,
             name=name,

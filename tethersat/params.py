@@ -7,21 +7,55 @@ and the Nomenclature). :class:`ParamBatch` holds many points as arrays (a stabil
 
 from __future__ import annotations
 
+import inspect
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 
 from .constants import RHO_SEA_LEVEL_KG_M3, WGS84_A_M, WGS84_B_M
-from .errors import ParameterError
+from .errors import ParameterError, interval_text, number_text
 from .frame import orbit_rate_rad_s
 from .limits import MAX_ELASTIC_PHASE_PER_STEP
-from .schema import BY_NAME, MAX_ALTITUDE_M, MIN_ALTITUDE_M, SYSTEM_FIELDS
+from .schema import BY_NAME, MAX_ALTITUDE_M, MIN_ALTITUDE_M, SYSTEM_FIELDS, SYSTEM_REALS
+
+_C = TypeVar("_C", bound=type)
 
 
-def _default(name: str) -> float:
-    return float(BY_NAME[name].default)
+def _fields_doc() -> str:
+    """The schema's system entries as a docstring section: name, unit, default, range."""
+    lines = ["Attributes:"]
+    for f in SYSTEM_FIELDS:
+        p = BY_NAME[f]
+        if p.type == "Boolean":
+            lines.append(f"    {f} (bool): {p.description} (default {p.default}).")
+            continue
+        rng = interval_text(p.min, p.max, p.min_open)
+        lines.append(
+            f"    {f} (float): {p.description} [{p.unit}], in {rng}"
+            f" (default {number_text(p.default)})."
+        )
+    return "\n".join(lines)
+
+
+def _schema_fields(batch: bool) -> Callable[[_C], _C]:
+    """Put the schema's system entries on a class about to become a dataclass: each a field
+    (in the schema's order, before the class's own) with the schema's default, typed by the
+    entry's type (a point's float or bool; a batch's anything array-like). A new entry in
+    tethersat/schema.py is a new field here."""
+
+    def put(cls: _C) -> _C:
+        own = dict(cls.__dict__.get("__annotations__", {}))
+        fields = {f: Any if batch else BY_NAME[f].python_type for f in SYSTEM_FIELDS}
+        cls.__annotations__ = {**fields, **own}
+        for f in SYSTEM_FIELDS:
+            setattr(cls, f, BY_NAME[f].python_type(BY_NAME[f].default))
+        cls.__doc__ = inspect.cleandoc(cls.__doc__ or "") + "\n\n" + _fields_doc()
+        return cls
+
+    return put
 
 
 class _Groups:
@@ -29,15 +63,9 @@ class _Groups:
     each formula written once (Sec. II, Nomenclature)."""
 
     __slots__ = ()
-    mass_kg: Any
-    length_m: Any
-    ea_N: Any
-    cds_m2: Any
-    orbit_radius_m: Any
-    earth_rate_rad_s: Any
-    eccentricity: Any
-    inclination_rad: Any
-    aero: Any
+    if TYPE_CHECKING:  # the fields come from the schema at run time (_schema_fields)
+
+        def __getattr__(self, name: str) -> Any: ...
 
     @property
     def omega(self) -> float:
@@ -120,28 +148,28 @@ class _Groups:
 
 
 @dataclass(frozen=True)
+@_schema_fields(batch=False)
 class SystemParams(_Groups):
-    """The tethered system and its orbit [SI]; defaults are the paper's (Sec. II)."""
+    """The tethered system and its orbit [SI]; defaults are the paper's (Sec. II).
 
-    # defaults and bounds from the schema (tethersat/schema.py)
-    mass_kg: float = _default("mass_kg")  # subsatellite mass m [kg]
-    length_m: float = _default("length_m")  # unstretched tether length l_u [m]
-    ea_N: float = _default("ea_N")  # tether axial stiffness EA [N]
-    cds_m2: float = _default("cds_m2")  # C_D S of the subsatellite [m^2]
-    orbit_radius_m: float = _default("orbit_radius_m")  # reference orbit radius R0 [m]
-    earth_rate_rad_s: float = _default("earth_rate_rad_s")  # Earth rotation Omega [rad/s]
-    eccentricity: float = _default("eccentricity")  # orbit eccentricity e [-]
-    inclination_rad: float = _default("inclination_rad")  # orbit inclination i [rad]
-    aero: bool = bool(_default("aero"))  # aerodynamic drag on the subsatellite
+    The fields, their order, types, defaults and bounds are the system entries of the
+    parameter schema (``tethersat.schema.PARAMS`` with ``system=True``), listed below from it.
+    A value out of range raises :class:`~tethersat.errors.ParameterError` naming the field,
+    its value and its range; so does a combination no equilibrium or atmosphere model holds
+    (``Pi_s > 3``; the subsatellite within 80-1000 km).
+    """
+
+    if TYPE_CHECKING:
+
+        def __init__(self, **fields: Any) -> None: ...
 
     def __post_init__(self):
-        # numpy scalars pass the checks but make every later operation on them slow: keep floats
-        for name in SYSTEM_FIELDS[:-1]:  # the Real ones
+        # numpy scalars pass the checks but make every later operation on them slow: keep
+        # Python floats and bools
+        for name in SYSTEM_FIELDS:
             value = getattr(self, name)
-            if isinstance(value, np.floating) or (isinstance(value, np.integer)):
-                object.__setattr__(self, name, float(value))
-        if isinstance(self.aero, np.bool_):
-            object.__setattr__(self, "aero", bool(self.aero))
+            if isinstance(value, (np.floating, np.integer, np.bool_)):
+                object.__setattr__(self, name, BY_NAME[name].python_type(value))
         for name in SYSTEM_FIELDS:  # the schema's bounds, by the schema's rule
             BY_NAME[name].check(getattr(self, name))
         # omega once (an attribute, not a field): the FMU's every step needs it three times
@@ -173,7 +201,7 @@ class SystemParams(_Groups):
 
     @property
     def omega(self) -> float:
-        return self._omega  # type: ignore[attr-defined]
+        return self._omega
 
     def with_(self, **changes) -> SystemParams:
         """A validated copy with some fields changed."""
@@ -181,6 +209,7 @@ class SystemParams(_Groups):
 
 
 @dataclass(frozen=True, eq=False)  # arrays: equal and hashed by identity, as numpy's
+@_schema_fields(batch=True)
 class ParamBatch(_Groups):
     """N parameter points as arrays of shape (N,) [SI]: the fields of :class:`SystemParams`, a
     scalar standing for every point. Validated at once by the same rules: the first point that
@@ -188,23 +217,19 @@ class ParamBatch(_Groups):
     arrays. ``batch[j]`` is point j as a SystemParams. For grids of many points (a 200 x 200
     stability map is 40,000, which as SystemParams would take seconds to validate)."""
 
-    mass_kg: Any = _default("mass_kg")
-    length_m: Any = _default("length_m")
-    ea_N: Any = _default("ea_N")
-    cds_m2: Any = _default("cds_m2")
-    orbit_radius_m: Any = _default("orbit_radius_m")
-    earth_rate_rad_s: Any = _default("earth_rate_rad_s")
-    eccentricity: Any = _default("eccentricity")
-    inclination_rad: Any = _default("inclination_rad")
-    aero: Any = bool(_default("aero"))
-    # the SystemParams the batch was made of (ParamBatch.of), returned by batch[j]
+    if TYPE_CHECKING:
+
+        def __init__(self, **fields: Any) -> None: ...
+
+    # after the schema's fields (_schema_fields): the SystemParams the batch was made of
+    # (ParamBatch.of), returned by batch[j]
     points: tuple | None = field(default=None, repr=False, compare=False)
 
     def __post_init__(self):
         self._arrays()
         with np.errstate(all="ignore"):  # a point out of range gives NaN or inf here: refused
             ok = np.ones(len(self), dtype=bool)
-            for f in SYSTEM_FIELDS[:-1]:
+            for f in SYSTEM_REALS:
                 ok &= BY_NAME[f].within(getattr(self, f))
             ok &= self._stiff_enough()
             ok &= self._inside_atmosphere()
@@ -219,11 +244,12 @@ class ParamBatch(_Groups):
         """Every field as a read-only float (aero: bool) array of one shape; omega."""
         raw = [np.asarray(getattr(self, f)) for f in SYSTEM_FIELDS]
         for f, a in zip(SYSTEM_FIELDS, raw):
-            if a.size and a.dtype.kind not in ("b" if f == "aero" else "fiu"):
-                what = "true or false" if f == "aero" else "numbers"
+            real = f in SYSTEM_REALS
+            if a.size and a.dtype.kind not in ("fiu" if real else "b"):
+                what = "numbers" if real else "true or false"
                 raise ParameterError(f"{f} must be {what}, got an array of {a.dtype}", name=f)
         cols = np.broadcast_arrays(
-            *(a.astype(bool if f == "aero" else float) for f, a in zip(SYSTEM_FIELDS, raw))
+            *(a.astype(BY_NAME[f].python_type) for f, a in zip(SYSTEM_FIELDS, raw))
         )
         for f, col in zip(SYSTEM_FIELDS, cols):
             col = np.array(col, ndmin=1)  # own, contiguous, read-only
@@ -246,7 +272,7 @@ class ParamBatch(_Groups):
 
     @property
     def omega(self):
-        return self._omega  # type: ignore[attr-defined]
+        return self._omega
 
     def __len__(self) -> int:
         return len(self.mass_kg)
@@ -258,9 +284,7 @@ class ParamBatch(_Groups):
         return (self[j] for j in range(len(self)))
 
     def _point(self, j: int) -> SystemParams:
-        kw: dict[str, Any] = {
-            f: (bool if f == "aero" else float)(getattr(self, f)[j]) for f in SYSTEM_FIELDS
-        }
+        kw: dict[str, Any] = {f: BY_NAME[f].python_type(getattr(self, f)[j]) for f in SYSTEM_FIELDS}
         return SystemParams(**kw)
 
     def with_(self, **changes) -> ParamBatch:

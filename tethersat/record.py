@@ -15,6 +15,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .limits import KEEP_SAMPLES
+from .schema import UNIT_SUFFIXES
 
 CHUNK_ROWS = 4096
 
@@ -97,27 +98,10 @@ class Recorder:
         return kept.copy()
 
 
-# unit suffixes of tethersat's keys (summary.json, the CSV columns of `simulate`) and the units
-# they stand for, longest first (_rad_s before _s); _omega: a rate in units of the orbit rate
-_SUFFIX_UNITS = (
-    ("_m_s", "m/s"),
-    ("_rad_s", "rad/s"),
-    ("_1_s", "1/s"),
-    ("_kg_m3", "kg/m3"),
-    ("_rad", "rad"),
-    ("_kg", "kg"),
-    ("_N", "N"),
-    ("_m", "m"),
-    ("_s", "s"),
-    ("_omega", "omega"),
-    ("_orbits", "orbits"),
-)
-
-
 def split_key(key: str) -> tuple[str, str | None]:
     """(name, unit) of a key that ends in its unit: ``u_m_s`` -> (``u``, ``m/s``),
     ``growth_rate_1_s`` -> (``growth_rate``, ``1/s``); (key, None) without a suffix."""
-    for suffix, unit in _SUFFIX_UNITS:
+    for suffix, unit in UNIT_SUFFIXES:
         if key.endswith(suffix) and len(key) > len(suffix):
             return key[: -len(suffix)], unit
     return key, None

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -58,6 +59,12 @@ class Param:
     cli: str | None = None  # the command-line option
     cli_unit: str | None = None  # the option's unit when not SI: a display unit (km, deg)
     type: str = "Real"  # Real | Boolean | Integer | String (FMI types; a String is a UTC time)
+    system: bool = False  # a field of SystemParams (and ParamBatch), in the order of PARAMS
+
+    @property
+    def python_type(self) -> Any:  # a type; "type" is this class's field
+        """The Python type of the value: bool for a Boolean, int, str, else float."""
+        return {"Boolean": bool, "Integer": int, "String": str}.get(self.type, float)
 
     @property
     def cli_scale(self) -> float:
@@ -124,6 +131,7 @@ PARAMS = (
         1.0,  # below ~1 kg the paper's groups overflow and no real subsatellite is that light
         1e6,
         fmu={_T: ("m", _PAR), _R: ("m", _PAR)},
+        system=True,
         cli="--mass-kg",
     ),
     Param(
@@ -135,6 +143,7 @@ PARAMS = (
         MAX_TETHER_M,
         display_unit="km",
         fmu={_T: ("l_u", _PAR)},
+        system=True,
         cli="--length-km",
         cli_unit="km",
     ),
@@ -147,6 +156,7 @@ PARAMS = (
         1e12,
         min_open=True,
         fmu={_T: ("EA", _PAR), _R: ("EA", _PAR)},
+        system=True,
         cli="--ea-n",
     ),
     Param(
@@ -157,6 +167,7 @@ PARAMS = (
         0.0,
         1e4,
         fmu={_T: ("CdS", _PAR)},
+        system=True,
         cli="--cds-m2",
     ),
     Param(
@@ -168,6 +179,7 @@ PARAMS = (
         R0_MAX,
         display_unit="km",
         fmu={_T: ("R0", _PAR), _O: ("R0", _PAR), _R: ("R0", _PAR)},
+        system=True,
         cli="--orbit-radius-m",
     ),
     Param(
@@ -179,6 +191,7 @@ PARAMS = (
         1e-3,
         # one Earth for a coupled system: the tether's wind and the orbit's ground track
         fmu={_T: ("Omega_E", _PAR), _O: ("Omega_E", _PAR)},
+        system=True,
         cli="--earth-rate-rad-s",
     ),
     Param(
@@ -189,6 +202,7 @@ PARAMS = (
         0.0,
         MAX_ECCENTRICITY,
         fmu={_T: ("e", _IN), _O: ("e0", _PAR)},
+        system=True,
         cli="--eccentricity",
     ),
     Param(
@@ -200,6 +214,7 @@ PARAMS = (
         math.pi,
         display_unit="deg",
         fmu={_T: ("i", _IN), _O: ("i0", _PAR)},
+        system=True,
         cli="--inclination-deg",
         cli_unit="deg",
     ),
@@ -210,6 +225,7 @@ PARAMS = (
         True,
         type="Boolean",
         fmu={_T: ("aero", _PAR)},
+        system=True,
     ),
     # --- a run -----------------------------------------------------------------------------
     Param(
@@ -496,16 +512,109 @@ PARAMS = (
 )
 
 BY_NAME = {p.name: p for p in PARAMS}
-SYSTEM_FIELDS = (
-    "mass_kg",
-    "length_m",
-    "ea_N",
-    "cds_m2",
-    "orbit_radius_m",
-    "earth_rate_rad_s",
-    "eccentricity",
-    "inclination_rad",
-    "aero",
+# SystemParams' fields, in order, and the Real ones among them (the rest are Boolean flags)
+SYSTEM_FIELDS = tuple(p.name for p in PARAMS if p.system)
+SYSTEM_REALS = tuple(name for name in SYSTEM_FIELDS if BY_NAME[name].type == "Real")
+
+
+# unit suffixes of tethersat's keys (summary.json, the core's outputs, the CSV columns of
+# `simulate`) and the units they stand for, longest first (_rad_s before _s); _omega: a rate in
+# units of the orbit rate
+UNIT_SUFFIXES = (
+    ("_m_s", "m/s"),
+    ("_rad_s", "rad/s"),
+    ("_1_s", "1/s"),
+    ("_kg_m3", "kg/m3"),
+    ("_rad", "rad"),
+    ("_kg", "kg"),
+    ("_N", "N"),
+    ("_m", "m"),
+    ("_s", "s"),
+    ("_omega", "omega"),
+    ("_orbits", "orbits"),
+)
+_SUFFIX = {unit: suffix for suffix, unit in UNIT_SUFFIXES}
+
+
+@dataclass(frozen=True)
+class Output:
+    """One output of the tether model: the TetherSat FMU's variable, the core's key."""
+
+    name: str  # the FMU's variable
+    unit: str  # SI
+    description: str
+    depends: tuple[str, ...] = ()  # the FMU's inputs it depends on directly
+    display_unit: str | None = None
+
+    @property
+    def key(self) -> str:
+        """The core's name, with its unit: ``tension`` [N] -> ``tension_N``."""
+        return self.name + _SUFFIX[self.unit]
+
+
+# the tether model's outputs, in the FMU's order: tethersat.simulation.outputs computes each
+# key, the TetherSat FMU publishes each name
+TETHER_OUTPUTS = (
+    Output(
+        "pitch",
+        "rad",
+        "pitch: tether direction from the local vertical in the orbit "
+        "plane, seen from the orbiter, atan2(y - y_B, x - x_B)",
+        ("e", "x_B", "y_B"),
+        display_unit="deg",
+    ),
+    Output(
+        "roll",
+        "rad",
+        "roll: tether angle out of the orbit plane, asin((z - z_B)/l)",
+        ("e", "x_B", "y_B"),
+        display_unit="deg",
+    ),
+    Output("tension", "N", "tether tension EA max(l/l_u - 1, 0)", ("e", "x_B", "y_B")),
+    Output(
+        "x",
+        "m",
+        "subsatellite position toward the Earth's centre (rotating frame on the reference circle)",
+        display_unit="km",
+    ),
+    Output("y", "m", "subsatellite position opposite to the orbital velocity"),
+    Output("z", "m", "subsatellite position along the orbit normal"),
+    Output("u", "m/s", "dx/dt"),
+    Output("v", "m/s", "dy/dt"),
+    Output("w", "m/s", "dz/dt"),
+    Output(
+        "altitude",
+        "m",
+        "subsatellite geometric altitude above the WGS-84 ellipsoid",
+        ("i", "arg_latitude"),
+        display_unit="km",
+    ),
+    Output(
+        "latitude",
+        "rad",
+        "geocentric latitude under the orbit",
+        ("i", "arg_latitude"),
+        display_unit="deg",
+    ),
+    Output(
+        "unstretched_length",
+        "m",
+        "unstretched tether length l_u: l_u(0) = the parameter l_u, then as the reel moves it",
+        display_unit="km",
+    ),
+    Output(
+        "length_rate",
+        "m/s",
+        "rate of the stretched length l (subsatellite away from the orbiter)",
+        ("e", "x_B", "y_B", "u_B", "v_B"),
+    ),
+    Output(
+        "reel_rate_applied",
+        "m/s",
+        "the reel rate applied over the last step: reel_rate saturated at max_reel_rate, and 0 "
+        "where the length is at min_length (or the longest l_u) and the command pushes on",
+        ("reel_rate",),
+    ),
 )
 
 

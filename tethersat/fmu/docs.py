@@ -5,6 +5,7 @@ from __future__ import annotations
 import html
 
 from .. import __version__
+from ..errors import interval_text
 from ..errors import number_text as human
 from .tables import DEFAULT_EXPERIMENTS, SPECS, UNITS
 
@@ -310,10 +311,7 @@ def _range(v) -> str:
     """[lo, hi], (lo, hi], [lo, inf) as the front's messages write it, in the SI unit."""
     if v.min is None and v.max is None:
         return ""
-    lo = "-inf" if v.min is None else human(float(v.min))
-    hi = "inf" if v.max is None else human(float(v.max))
-    left = "(" if v.min_open or v.min is None else "["
-    return f"{left}{lo}, {hi}{')' if v.max is None else ']'}"
+    return interval_text(v.min, v.max, v.min_open)
 
 
 def _unit(v) -> str:

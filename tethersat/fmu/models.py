@@ -37,7 +37,7 @@ from ..frame import (
 from ..nrlmsis import NRLMSIS
 from ..params import SystemParams
 from ..reel import PHASE_NAMES, TensionLaw, hold, saturated
-from ..schema import SYSTEM_FIELDS, fmu_name, for_fmu
+from ..schema import SYSTEM_FIELDS, TETHER_OUTPUTS, fmu_name, for_fmu
 from ..simulation import Propagator, initial_state
 from .tables import ATMOSPHERE_VARS, ORBIT_VARS, REEL_VARS, TETHERSAT_VARS, Var
 
@@ -371,15 +371,9 @@ class TetherSatModel(_Model):
             vL = self.prop.params.length_m * self.prop.params.omega
             rate = (float(v["u_B"]) / vL, float(v["v_B"]) / vL)
         out = self.prop.outputs(orbiter, rate)
-        v["pitch"], v["roll"], v["tension"] = out["pitch_rad"], out["roll_rad"], out["tension_N"]
-        v["x"], v["y"], v["z"] = out["x_m"], out["y_m"], out["z_m"]
-        v["u"], v["v"], v["w"] = out["u_m_s"], out["v_m_s"], out["w_m_s"]
-        v["altitude"], v["latitude"] = out["altitude_m"], out["latitude_rad"]
-        v["unstretched_length"], v["length_rate"] = (
-            out["unstretched_length_m"],
-            out["length_rate_m_s"],
-        )
-        v["reel_rate_applied"] = self._applied
+        out["reel_rate_applied_m_s"] = self._applied  # the reel's, not the tether state's
+        for o in TETHER_OUTPUTS:  # the schema's names: the core's key, the FMU's variable
+            v[o.name] = out[o.key]
 
     def time_now(self) -> float | None:
         """The model's own time [s] (its propagator's), None before initialization."""

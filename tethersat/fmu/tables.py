@@ -21,6 +21,7 @@ from ..schema import (
     MAX_TETHER_M,
     MIN_ALTITUDE_M,
     MIN_TETHER_M,
+    TETHER_OUTPUTS,
     for_fmu,
 )
 
@@ -137,66 +138,8 @@ TETHERSAT_VARS = (
         1e7,
         display="deg",
     ),
-    _output(
-        "pitch",
-        "rad",
-        "pitch: tether direction from the local vertical in the orbit "
-        "plane, seen from the orbiter, atan2(y - y_B, x - x_B)",
-        ["e", "x_B", "y_B"],
-        display="deg",
-    ),
-    _output(
-        "roll",
-        "rad",
-        "roll: tether angle out of the orbit plane, asin((z - z_B)/l)",
-        ["e", "x_B", "y_B"],
-        display="deg",
-    ),
-    _output("tension", "N", "tether tension EA max(l/l_u - 1, 0)", ["e", "x_B", "y_B"]),
-    _output(
-        "x",
-        "m",
-        "subsatellite position toward the Earth's centre (rotating frame on the reference circle)",
-        display="km",
-    ),
-    _output("y", "m", "subsatellite position opposite to the orbital velocity"),
-    _output("z", "m", "subsatellite position along the orbit normal"),
-    _output("u", "m/s", "dx/dt"),
-    _output("v", "m/s", "dy/dt"),
-    _output("w", "m/s", "dz/dt"),
-    _output(
-        "altitude",
-        "m",
-        "subsatellite geometric altitude above the WGS-84 ellipsoid",
-        ["i", "arg_latitude"],
-        display="km",
-    ),
-    _output(
-        "latitude",
-        "rad",
-        "geocentric latitude under the orbit",
-        ["i", "arg_latitude"],
-        display="deg",
-    ),
-    _output(
-        "unstretched_length",
-        "m",
-        "unstretched tether length l_u: l_u(0) = the parameter l_u, then as the reel moves it",
-        display="km",
-    ),
-    _output(
-        "length_rate",
-        "m/s",
-        "rate of the stretched length l (subsatellite away from the orbiter)",
-        ["e", "x_B", "y_B", "u_B", "v_B"],
-    ),
-    _output(
-        "reel_rate_applied",
-        "m/s",
-        "the reel rate applied over the last step: reel_rate saturated at max_reel_rate, and 0 "
-        "where the length is at min_length (or the longest l_u) and the command pushes on",
-        ["reel_rate"],
-    ),
+    # the tether model's outputs: the schema's (tethersat/schema.py TETHER_OUTPUTS)
+    *(_output(o.name, o.unit, o.description, o.depends, o.display_unit) for o in TETHER_OUTPUTS),
 )
 
 ORBIT_VARS = (
