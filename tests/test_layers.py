@@ -96,3 +96,35 @@ def test_every_document_and_benchmark_the_sources_name_is_in_the_repository():
                 missing.append(f"{f.relative_to(ROOT)}: {ref}")
     assert not missing
     assert seen > 20  # the pattern finds the references (docs/model.md, README.md, ...)
+
+
+def test_imports_are_at_the_top_but_for_heavy_ones_deferred_with_a_reason():
+    """A function-level import is a heavy dependency (numba, dask, matplotlib, pymsis, scipy)
+    or, in the CLI, the co-simulation layer (the core commands run without fmpy), and the line
+    or the one before says why it is deferred."""
+    heavy = ("numba", "dask", "matplotlib", "pymsis", "scipy")
+    bad = []
+    for f in [*ROOT.glob("tethersat/**/*.py"), *ROOT.glob("fmu_src/*.py")]:
+        lines = f.read_text().splitlines()
+        for node in ast.walk(ast.parse("\n".join(lines))):
+            if not isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                continue
+            for sub in ast.walk(node):
+                if not isinstance(sub, (ast.Import, ast.ImportFrom)):
+                    continue
+                mod = sub.module if isinstance(sub, ast.ImportFrom) else sub.names[0].name
+                level = getattr(sub, "level", 0)
+                allowed = (level == 0 and (mod or "").split(".")[0] in heavy) or (
+                    f.name == "cli.py" and level == 1 and (mod or "").startswith("cosim.")
+                )
+                # the reason: on the line, or in a comment run just above (one block of
+                # deferred imports shares one)
+                k = sub.lineno - 1
+                while k > 0 and lines[k - 1].strip().startswith(("from ", "import ")):
+                    k -= 1
+                said = "deferred" in lines[sub.lineno - 1] or (
+                    k > 0 and "deferred" in lines[k - 1] and lines[k - 1].strip().startswith("#")
+                )
+                if not (allowed and said):
+                    bad.append(f"{f.relative_to(ROOT)}:{sub.lineno}: {lines[sub.lineno - 1]}")
+    assert not bad, "\n".join(bad)

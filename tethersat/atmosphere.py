@@ -182,7 +182,7 @@ class SplineTable(_RangeChecked):
     def of_profile(cls, name: str, h_m: np.ndarray, ln_rho: np.ndarray) -> SplineTable:
         """The not-a-knot cubic spline of ln rho [ln(kg/m^3)] through a profile on a uniform
         altitude grid h_m [m] (scipy's CubicSpline, as tools/make_us76_table.py)."""
-        from scipy.interpolate import CubicSpline  # 0.5 s to import: only where used
+        from scipy.interpolate import CubicSpline  # deferred: 0.6 s, only where used
 
         h = np.asarray(h_m, dtype=float)
         return cls(name, float(h[0]), float(h[1] - h[0]), CubicSpline(h, ln_rho).c.T)

@@ -11,12 +11,33 @@ import signal
 import sys
 from pathlib import Path
 
-from .errors import number_text
+import numpy as np
+
+from . import __version__, errors
+from .analysis import summary
+from .atmosphere import Exponential, default_us76
+from .cosim.archive import file_problem
+from .errors import ParameterError, ScenarioError, TetherSatError, number_text
+from .floquet import NoPeriodicSolution, floquet
+from .fmu.build import BuildError, build_fmus
+from .fmu.tables import FMU_NAMES
+from .kernel import check_backend
+from .limits import MAX_ORBITS, MAX_POINTS_PER_RUN, MAX_SCENARIO_BYTES, MAX_WORKERS
+from .nrlmsis import NRLMSIS
+from .outdir import claim, fresh
+from .params import SystemParams
+from .provenance import header_lines, provenance
+from .record import CSVSink, key_header
+from .reel import ReelProfile
+from .reproduce import atmosphere_study, claims, fmt, markdown, ratio
+from .schema import BY_NAME, DISPLAY_UNITS, SYSTEM_FIELDS, check_range
+from .scratch import scratch
+from .simulation import initial_state, orbit_duration_s, outputs, simulate
+from .stability import linear_analysis
 
 
 def _range(name: str, value: float, low: float, high: float, unit: str = "", *, low_open=False):
     """Validate an option by the same rule and message as the parameters themselves."""
-    from .schema import check_range
 
     check_range(name, value, low, high, low_open=low_open, unit=unit)
 
@@ -27,7 +48,6 @@ _ORBIT = ("eccentricity", "inclination_rad")
 
 
 def _option(ap: argparse.ArgumentParser | argparse._ArgumentGroup, p, required=False) -> None:
-    from .schema import DISPLAY_UNITS
 
     unit = p.cli_unit or p.unit
     unit_s = f" [{unit}]" if unit and unit != "1" else ""
@@ -47,7 +67,6 @@ def _option(ap: argparse.ArgumentParser | argparse._ArgumentGroup, p, required=F
 
 
 def _system_args(ap: argparse.ArgumentParser, orbit: bool) -> None:
-    from .schema import BY_NAME, SYSTEM_FIELDS
 
     for name in SYSTEM_FIELDS:
         p = BY_NAME[name]
@@ -69,7 +88,6 @@ _PLACE = ("latitude_rad", "longitude_rad")
 
 
 def _atmosphere_args(ap: argparse.ArgumentParser, place: bool) -> None:
-    from .schema import BY_NAME
 
     ap.add_argument(
         "--atmosphere",
@@ -97,9 +115,6 @@ def _atmosphere_args(ap: argparse.ArgumentParser, place: bool) -> None:
 def _atmosphere(a, p=None):
     """The density model the options name; with ``p`` (simulate) NRLMSIS varies along p's
     orbit, without (linear) it is the column at --latitude-deg, --longitude-deg."""
-    from .atmosphere import Exponential, default_us76
-    from .errors import ParameterError
-    from .schema import BY_NAME
 
     names = _MSIS + (() if p is not None else _PLACE)
     given = {n: getattr(a, _dest(BY_NAME[n])) for n in names}
@@ -108,7 +123,6 @@ def _atmosphere(a, p=None):
         if extra:
             raise ParameterError(f"{', '.join(extra)}: only with --atmosphere nrlmsis")
         return default_us76() if a.atmosphere == "us76" else Exponential()
-    from .nrlmsis import NRLMSIS
 
     vals: dict = {}
     for n, v in given.items():
@@ -142,9 +156,6 @@ def _atmosphere_json(atm, eq) -> dict:
 
 def _params(a):
     """SystemParams from the options; an error names the option as typed, in its unit."""
-    from .errors import ParameterError
-    from .params import SystemParams
-    from .schema import BY_NAME, SYSTEM_FIELDS
 
     kw: dict = {"aero": not getattr(a, "no_aero", False)}
     given = {}
@@ -167,8 +178,6 @@ def _params(a):
 
 
 def cmd_linear(a) -> int:
-    from .floquet import NoPeriodicSolution, floquet
-    from .stability import linear_analysis
 
     atm = _atmosphere(a)
     p = _params(a)
@@ -236,9 +245,6 @@ RESULT_COLUMNS = (
 def _reel(a, p):
     """The reel profile of the options (None when none moves the tether); an error names the
     option as typed."""
-    from .errors import ParameterError
-    from .reel import ReelProfile
-    from .schema import BY_NAME
 
     kw = {}
     for name in REEL_OPTIONS:
@@ -259,9 +265,6 @@ def _reel(a, p):
                              f"{' and '.join(given)}")  # fmt: skip
     limits = {"max_rate_m_s": kw["max_reel_rate_m_s"], "min_length_m": kw["min_length_m"]}
     if a.reel_csv:
-        from .cosim.archive import file_problem
-        from .limits import MAX_SCENARIO_BYTES
-
         bad = file_problem(Path(a.reel_csv), MAX_SCENARIO_BYTES)
         if bad:
             raise ParameterError(f"--reel-csv: {bad}")
@@ -273,9 +276,6 @@ def _reel(a, p):
 
 def _results_writer(csv, p):
     """A simulate() sink: each chunk of (time, states) as rows of results.csv."""
-    import numpy as np
-
-    from .simulation import outputs
 
     def write(rows):
         out = outputs(p, p.omega * rows[:, 0], rows[:, 1:7], lam=rows[:, 7])
@@ -287,7 +287,6 @@ def _results_writer(csv, p):
 def _claim(a, default: Path):
     """The run's output folder (tethersat.outdir): --out as given (refused if it holds another
     run's results, unless --force), or the first free one of default, default-2, ..."""
-    from .outdir import claim, fresh
 
     if a.out is not None:
         return claim(Path(a.out), a.force)
@@ -298,13 +297,6 @@ def _claim(a, default: Path):
 
 
 def cmd_simulate(a) -> int:
-    from .analysis import summary
-    from .errors import ParameterError
-    from .limits import MAX_ORBITS, MAX_POINTS_PER_RUN
-    from .provenance import header_lines, provenance
-    from .record import CSVSink, key_header
-    from .schema import BY_NAME
-    from .simulation import initial_state, orbit_duration_s, simulate
 
     p = _params(a)
     atm = _atmosphere(a, p)
@@ -362,7 +354,6 @@ def cmd_simulate(a) -> int:
 
 
 def cmd_reproduce(a) -> int:
-    from .reproduce import atmosphere_study, claims, fmt, markdown, ratio
 
     cs = claims()
     if a.markdown is not None:  # written only when asked for
@@ -383,8 +374,6 @@ def cmd_reproduce(a) -> int:
 
 
 def cmd_build(a) -> int:
-    from .fmu.build import BuildError, build_fmus
-    from .fmu.tables import FMU_NAMES
 
     names = a.names or list(FMU_NAMES)
     if Path(a.out).exists() and not Path(a.out).is_dir():
@@ -399,14 +388,14 @@ def _scenario(path: str, build_dir: str, build: bool = True):
     """A scenario from a .toml file (our FMUs built into build_dir when needed, unless not
     ``build``: checking needs only their tables), or from a .ssp unpacked into a folder removed
     afterwards."""
-    if path.endswith(".ssp"):
-        from .cosim.ssp import load_ssp
-        from .scratch import scratch
+    # deferred: the core commands run without fmpy (tests/test_layers.py)
+    from .cosim.scenario import load
+    from .cosim.ssp import load_ssp
 
+    if path.endswith(".ssp"):
         with scratch("ssp") as tmp:
             yield load_ssp(Path(path), tmp)
         return
-    from .cosim.scenario import load
 
     yield load(path, build_dir, build)
 
@@ -436,6 +425,7 @@ def _print_events(summ: dict, first: int = 3) -> None:
 
 
 def cmd_run(a) -> int:
+    # deferred: the core commands run without fmpy (tests/test_layers.py)
     from .cosim.run import run_scenario
 
     with _scenario(a.file, a.build_dir) as sc, _claim(a, Path("results") / sc.name) as folder:
@@ -454,6 +444,7 @@ def cmd_run(a) -> int:
 
 
 def cmd_export_ssp(a) -> int:
+    # deferred: the core commands run without fmpy (tests/test_layers.py)
     from .cosim.scenario import load
     from .cosim.ssp import export_ssp, validate_ssp
 
@@ -464,6 +455,7 @@ def cmd_export_ssp(a) -> int:
 
 
 def cmd_sweep(a) -> int:
+    # deferred: the core commands run without fmpy (tests/test_layers.py)
     from .cosim.run import Progress
     from .cosim.sweep import (
         DASK_CHUNK_POINTS,
@@ -473,8 +465,6 @@ def cmd_sweep(a) -> int:
         scheduler_problem,
         write_outputs,
     )
-    from .errors import ScenarioError
-    from .limits import MAX_WORKERS
 
     sw = load_sweep(a.file, a.build_dir, mode=a.mode)
     if a.workers is not None:
@@ -543,8 +533,6 @@ def _sub(sub, name: str, help: str) -> argparse.ArgumentParser:
 
 
 def parser() -> argparse.ArgumentParser:
-    from . import __version__
-    from .schema import BY_NAME
 
     ap = argparse.ArgumentParser(
         prog="tethersat",
@@ -672,14 +660,12 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from .errors import ScenarioError, TetherSatError
 
     args = parser().parse_args(argv)
     # the command as typed, for the provenance of what it writes
     args.command = shlex.join(["tethersat", *(sys.argv[1:] if argv is None else argv)])
     # SIGINT, SIGTERM and SIGHUP (a closed terminal) unwind alike: scratch folders removed,
     # the output folder left INCOMPLETE, its lock released, exit 128 + the signal's number
-    from . import errors
 
     def unwind(signum, frame):
         errors.received.append(signum)
@@ -688,8 +674,6 @@ def main(argv=None) -> int:
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, unwind)
     try:
-        from .kernel import check_backend
-
         check_backend()  # TETHERSAT_KERNEL, before anything is computed or written
         return args.func(args)
     except ScenarioError as exc:  # every problem of a file, each with its file and key

@@ -379,7 +379,7 @@ def critical_length_flown_m(
     unstable for p's mass: the zero of the pitch mode's Floquet growth rate along the length
     (on the circular equatorial orbit it is the R = 0 of Eq. 12). SimulationError when the
     growth keeps one sign over [lo_m, hi_m] or the motion has no periodic solution there."""
-    from scipy.optimize import brentq  # only where used
+    from scipy.optimize import brentq  # deferred: 0.6 s, only where used
 
     atmosphere = atmosphere or default_us76()
     hi_m = min(hi_m or p.max_length_m * 0.999, p.max_length_m * 0.999)

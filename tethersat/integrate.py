@@ -13,6 +13,7 @@ import numpy as np
 
 from . import kernel
 from .dynamics import derivatives, rhs
+from .errors import SimulationError
 from .frame import per_distinct
 from .kernel import GROWTH, LAM, LAM_MAX, LAM_MIN, RATE
 
@@ -107,7 +108,7 @@ def rk4(t0: float, state, h: float, n: int, k, delta, f=derivatives, reel=None):
 
 def dop853(t_span, state0, k, delta, t_eval=None, rtol=1e-10, atol=1e-13):
     """The reference path: scipy solve_ivp DOP853 on the same right-hand side (one trajectory)."""
-    from scipy.integrate import solve_ivp  # 0.5 s to import: only where used (the FMUs: below)
+    from scipy.integrate import solve_ivp  # deferred: 0.6 s, the reference path only
 
     sol = solve_ivp(
         lambda t, s: rhs(t, s, k, delta),
@@ -119,7 +120,5 @@ def dop853(t_span, state0, k, delta, t_eval=None, rtol=1e-10, atol=1e-13):
         atol=atol,
     )
     if not sol.success:
-        from .errors import SimulationError
-
         raise SimulationError(f"DOP853 failed: {sol.message}")
     return sol

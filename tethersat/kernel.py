@@ -18,13 +18,18 @@ altitude, and the caller raises the model's own error.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
 from importlib.util import find_spec
+from pathlib import Path
 
 import numpy as np
 
+from .atmosphere import Exponential, HeldDensity, SplineTable
+from .constants import RHO_SEA_LEVEL_KG_M3
 from .dynamics import Coefficients
+from .errors import ParameterError, SimulationError
 from .frame import altitude_m
 
 # The one backend rule, for simulate, the batch, Floquet and the TetherSat FMU alike, and never
@@ -61,14 +66,12 @@ def coefficients(k) -> np.ndarray:
 
 def supports(model) -> bool:
     """Whether the kernel has a form for this density model (else the pure paths run)."""
-    from .atmosphere import Exponential, HeldDensity, SplineTable
 
     return isinstance(model, (SplineTable, Exponential, HeldDensity))
 
 
 def atmosphere_form(model, aero: bool = True):
     """(kind, ap, coef) of a density model (tethersat.atmosphere) for the kernel."""
-    from .atmosphere import Exponential, HeldDensity, SplineTable
 
     if not aero:
         return NO_AIR, np.zeros(1), _EMPTY
@@ -82,8 +85,6 @@ def atmosphere_form(model, aero: bool = True):
             _EMPTY,
         )
     if isinstance(model, HeldDensity):
-        from .constants import RHO_SEA_LEVEL_KG_M3
-
         return HELD, np.array([model.rho, model.drho, model.h_ref, RHO_SEA_LEVEL_KG_M3]), _EMPTY
     raise TypeError(f"no kernel form for the atmosphere {type(model).__name__}")
 
@@ -389,8 +390,6 @@ def check_backend() -> str:
     """TETHERSAT_KERNEL as given, checked: ParameterError naming it when it is none of
     BACKENDS (the CLI checks it before anything is written)."""
     if BACKEND not in BACKENDS:
-        from .errors import ParameterError
-
         raise ParameterError(
             f"TETHERSAT_KERNEL must be one of {', '.join(BACKENDS)}, got {BACKEND!r}",
             name="TETHERSAT_KERNEL",
@@ -407,8 +406,6 @@ def use_compiled(model=None) -> bool:
     if load():
         return True
     if BACKEND == "compiled":
-        from .errors import SimulationError
-
         raise SimulationError(
             "TETHERSAT_KERNEL=compiled, but the compiled kernel cannot load here (numba "
             + ("is not installed" if find_spec("numba") is None else "failed to compile it")
@@ -448,8 +445,6 @@ def _cache_folder() -> str:
     tethersat.frame's altitude, tethersat.dynamics's coefficient order): every copy of the same
     sources (the installed package, each extraction of an FMU) shares it, and a changed source
     gets a new one."""
-    import hashlib
-    from pathlib import Path
 
     here = Path(__file__).resolve().parent
     digest = hashlib.sha256()
@@ -464,7 +459,7 @@ def _register_locator(folder: str) -> None:
     (a subfolder per package) rather than next to the source: numba looks for a cache through
     its list of locator classes, and this one goes first (numba.core.caching, stable since
     numba 0.47; where it cannot be registered, numba caches next to the source as before)."""
-    from numba.core import caching
+    from numba.core import caching  # deferred: numba's, as above
 
     here = os.path.dirname(os.path.abspath(__file__))
     ours = {os.path.join(here, "kernel.py"), os.path.join(here, "frame.py")}
@@ -497,7 +492,7 @@ def _register_locator(folder: str) -> None:
 
 
 def _dispatchers(cache: bool) -> dict:
-    import numba
+    import numba  # deferred: 0.3 s, and the python backend must run without it
 
     global _located
     if cache and not _located:

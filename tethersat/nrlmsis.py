@@ -49,7 +49,7 @@ _AT_H = np.array([2, 0, 4])  # where h itself is in each row
 
 
 def _pymsis():
-    import pymsis
+    import pymsis  # deferred: 0.1 s and its Fortran data, NRLMSIS runs only
 
     return pymsis
 

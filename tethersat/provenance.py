@@ -9,6 +9,8 @@ import datetime
 import hashlib
 import platform
 
+from . import __version__
+
 
 def file_sha256(path) -> str:
     """The SHA-256 of a file's bytes, hex."""
@@ -23,7 +25,6 @@ def provenance(command: str | None, **inputs) -> dict:
     """The provenance of a run made by ``command`` (the command line as typed; None when called
     from Python); ``inputs`` are the files it read or their descriptions, by role (a scenario,
     the FMUs)."""
-    from . import __version__
 
     d = {
         "tethersat_version": __version__,

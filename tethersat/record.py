@@ -15,6 +15,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .limits import KEEP_SAMPLES
+from .provenance import read_header
 from .schema import UNIT_SUFFIXES
 
 CHUNK_ROWS = 4096
@@ -137,7 +138,6 @@ def read_results(path) -> Results:
     """Read a results.csv written by ``tethersat run`` or ``tethersat simulate``: the ``# ``
     provenance lines, the header with units, the rows (any reader that skips ``#`` lines does
     the same: ``pandas.read_csv(path, comment="#")``)."""
-    from .provenance import read_header
 
     with open(path) as fh:  # one pass: the provenance, the header, then the rows
         prov, header = read_header(fh)

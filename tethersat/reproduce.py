@@ -16,6 +16,7 @@ from .constants import ORBITS_11, PAPER_ECCENTRICITY, SIX_ORBITS
 from .dynamics import Coefficients, derivatives
 from .floquet import floquet
 from .integrate import rk4
+from .nrlmsis import NRLMSIS
 from .params import SystemParams
 from .simulation import simulate
 from .stability import critical_length_m, equilibrium, linear_analysis
@@ -382,8 +383,6 @@ def atmosphere_study() -> list[dict]:
     plausible atmospheres: US76 scaled and shifted as the two readings of the paper suggest,
     and NRLMSIS 2.1 at solar minimum, mean and maximum over the equator at local midnight and
     noon of the epoch's day. Nothing is tuned: every row is a fixed, named atmosphere."""
-    from .nrlmsis import NRLMSIS
-    from .stability import critical_length_m, linear_analysis
 
     us76 = default_us76()
     atms: list = [us76, _Scaled(us76, 1.3), _Shifted(us76, 4e3)]

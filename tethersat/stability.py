@@ -353,7 +353,7 @@ def critical_length_m(
     vals = linear_analyses([p.with_(length_m=float(L)) for L in grid], atmosphere).routh
     for a, b, ra, rb in zip(grid[:-1], grid[1:], vals[:-1], vals[1:]):
         if ra > 0.0 >= rb:
-            from scipy.optimize import brentq  # only where used (the FMUs: _slave_base)
+            from scipy.optimize import brentq  # deferred: 0.6 s, not on the FMUs' path
 
             return float(brentq(R, a, b, xtol=1e-3))
     raise SimulationError(

@@ -16,19 +16,32 @@ bindings and accumulates time (docs/fmi-notes.md). This master:
 
 from __future__ import annotations
 
+import difflib
 import itertools
 import math
 import shutil
-from ctypes import byref
+from ctypes import byref, c_double, c_int, c_size_t, c_uint, c_void_p
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException, calloc, free
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
+from fmpy.logging import addLoggerProxy
 
 from .. import errors
 from ..errors import FMUError, ScenarioError, number_text
+from ..fmu.tables import SPECS
 from ..limits import KEEP_SAMPLES
 from ..record import Recorder
+from ..schema import for_fmu
 from ..scratch import process_scratch
 from .archive import archive_problem
 
@@ -78,7 +91,6 @@ class Result:
 
 def describe(fmu: Path):
     """The FMU's model description (fmpy), cached per file and modification time."""
-    from fmpy import read_model_description
 
     key = (str(fmu), Path(fmu).stat().st_mtime_ns)
     if key not in _MD_CACHE:
@@ -94,8 +106,6 @@ def variables(c: Component) -> dict:
     of one of our FMUs from its tables (no build needed to check a scenario), of any other
     from its model description."""
     if c.ours is not None:
-        from ..fmu.tables import SPECS
-
         return {v.name: v for v in SPECS[c.ours]}
     return {v.name: v for v in describe(c.fmu).modelVariables}
 
@@ -158,13 +168,10 @@ def check_system(system: System, where: str = "system", own=()) -> list[str]:
 def _suggest(c: Component, name: str, vars_: dict) -> str:
     """' (did you mean 'm'?)': the closest parameter by its FMU name, or for our FMUs by the
     core name it stands for (mass -> mass_kg -> m)."""
-    import difflib
 
     params = [n for n, v in vars_.items() if v.causality in ("parameter", "input")]
     close = difflib.get_close_matches(name, params, n=1, cutoff=0.6)
     if not close and c.ours is not None:
-        from ..schema import for_fmu
-
         core = {p.name: var for p, var, _ in for_fmu(c.ours)}
         hit = difflib.get_close_matches(name, list(core), n=1, cutoff=0.5)
         close = [core[hit[0]]] if hit else []
@@ -229,15 +236,6 @@ class _Instance:
     """One FMU instance with its logger and typed access by variable name."""
 
     def __init__(self, comp: Component, unzip_dir: str, log: list):
-        from fmpy.fmi1 import calloc, free
-        from fmpy.fmi2 import (
-            FMU2Slave,
-            fmi2CallbackAllocateMemoryTYPE,
-            fmi2CallbackFreeMemoryTYPE,
-            fmi2CallbackFunctions,
-            fmi2CallbackLoggerTYPE,
-        )
-        from fmpy.logging import addLoggerProxy
 
         self.name = comp.name
         self.md = describe(comp.fmu)
@@ -319,7 +317,6 @@ class _Instance:
     # buffer through a POINTER argtype costs ~1 us a call), the status checked as fmpy does.
     def bind(self):
         """The hot path's functions and arguments; after fmi2Instantiate (the component)."""
-        from ctypes import c_double, c_int, c_size_t, c_uint, c_void_p
 
         self._c_uint, self._c_double, self._c_size_t = c_uint, c_double, c_size_t
         dll = self.slave.dll
@@ -341,8 +338,6 @@ class _Instance:
 
     def _status(self, what, t, status):
         if status > 1:
-            from fmpy.fmi1 import FMICallException
-
             self.call(what, t, _raise, FMICallException(what, status))
 
     def read(self, port, t):
@@ -386,7 +381,6 @@ _serial = itertools.count()
 def unzipped(fmu: Path) -> str:
     """The folder the FMU file is extracted to, once per process and version of the file
     (extracting costs ~15 ms a run); its archive checked first (tethersat.cosim.archive)."""
-    from fmpy import extract
 
     path = Path(fmu).resolve()
     st = path.stat()

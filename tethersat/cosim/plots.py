@@ -29,6 +29,7 @@ from ..analysis import peaks_of, spectrum
 from ..record import split_key
 from ..schema import DISPLAY_UNITS
 from ..simulation import Run, pitch_rate
+from .master import variables
 from .scenario import MAX_FREQUENCY_OMEGA
 
 # the one style of tethersat's figures
@@ -55,10 +56,10 @@ OUT_OF_PLANE = ("z", "w", "roll")  # the variables a roll mode shows in
 
 
 def pyplot():
-    import matplotlib
+    import matplotlib  # deferred: 0.5 s to import, for reports only
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # deferred: after the headless backend is chosen
 
     return plt
 
@@ -88,7 +89,6 @@ class VarInfo:
 
 def var_info(sc, ref: str, units: str = "display") -> VarInfo:
     """The unit and display unit of ``instance.variable`` in the scenario."""
-    from .master import variables
 
     inst, _, name = ref.partition(".")
     v = variables(sc.component(inst)).get(name)
@@ -255,7 +255,7 @@ def _shade_phases(axes, res, ref) -> list[str]:
 
 
 def phase_plot(fig, sc, spec, res, run, verdict) -> str:
-    from matplotlib.collections import LineCollection
+    from matplotlib.collections import LineCollection  # deferred: reports only
 
     units = spec.get("units", "display")
     info = var_info(sc, f"{sc.tether}.pitch", units)
@@ -487,7 +487,7 @@ def metric_label(m: str) -> str:
 
 def _region_labels(ax, xs, ys, stable_mask):
     """'stable' and 'unstable' written inside each region, where it is widest."""
-    from scipy.ndimage import distance_transform_edt
+    from scipy.ndimage import distance_transform_edt  # deferred: 0.3 s, sweep plots only
 
     for mask, text in ((stable_mask, "stable"), (~stable_mask, "unstable")):
         if not mask.any():
@@ -522,7 +522,7 @@ def sweep_plots(sweep, records: list[dict], out: Path) -> list[Path]:
 def sweep_figures(sweep, records: list[dict]):
     """(metric, figure) for each metric: a map over two axes (symmetric-log colour, the R = 0
     boundary, the stable and unstable sides named) or lines over the first axis."""
-    import matplotlib
+    import matplotlib  # deferred: 0.5 s to import, for reports only
 
     plt = pyplot()
     axes_ = list(sweep.grid)

@@ -14,8 +14,10 @@ import html
 import math
 from pathlib import Path
 
+from ..provenance import header_lines
 from ..record import split_key
 from ..schema import DISPLAY_UNITS
+from .master import variables
 
 CSS = """
 body{font-family:system-ui,sans-serif;max-width:60em;margin:1.5em auto;padding:0 1em;
@@ -108,7 +110,6 @@ def _display(value, unit, display) -> str:
 
 def parameter_table(sc) -> str:
     """Every parameter the scenario sets, with its SI unit, its display value and meaning."""
-    from .master import variables
 
     rows = []
     for c in sc.system.components:
@@ -135,7 +136,6 @@ def parameter_table(sc) -> str:
 
 
 def provenance_table(prov: dict) -> str:
-    from ..provenance import header_lines
 
     rows = []
     for line in header_lines(prov):

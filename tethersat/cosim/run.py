@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from tqdm import tqdm
 
 from ..analysis import pitch_growth
 from ..analysis import summary as run_summary
@@ -16,13 +17,18 @@ from ..atmosphere import default_us76
 from ..errors import PhysicalEvent
 from ..events import EventDetector
 from ..floquet import deviation_growth
+from ..fmu.models import default_values, density_model
+from ..fmu.tables import SPECS
 from ..frame import state_scales_si
+from ..nrlmsis import NRLMSIS
 from ..provenance import file_sha256, header_lines, provenance, scenario_file
 from ..record import CSVSink, column_header
 from ..simulation import Run
 from ..stability import equilibrium
 from ..verdict import verdict
 from .master import Master, describe, variables
+from .plots import scenario_plots
+from .report import write_report
 from .scenario import Scenario, tether_params
 
 TETHER_VARS = ("x", "y", "z", "u", "v", "w", "pitch", "roll", "tension", "altitude")
@@ -41,8 +47,6 @@ class Progress:
         if not self.enabled:
             return
         if self.bar is None or self.bar.total != n:
-            from tqdm import tqdm
-
             self.close()
             self.bar = tqdm(
                 total=n,
@@ -123,9 +127,6 @@ def scenario_atmosphere(sc: Scenario, p):
     """The density model the scenario's tether flies through, for its verdict: the Atmosphere
     FMU feeding its rho (US76, exponential, or NRLMSIS where and when the orbit starts, with an
     Orbit's raan), else the US76 TetherSat embeds."""
-    from ..fmu.models import default_values, density_model
-    from ..fmu.tables import SPECS
-    from ..nrlmsis import NRLMSIS
 
     tether = sc.component(sc.tether).parameters if sc.tether else {}
     src = next(
@@ -203,8 +204,6 @@ def run_scenario(
                     summ["measured"]["floquet_deviation"] = dev
     summ["provenance"] = prov
     (out / "summary.json").write_text(json.dumps(summ, indent=2) + "\n")
-    from .plots import scenario_plots
-    from .report import write_report
 
     images = scenario_plots(sc, res, run, ver, out)
     write_report(sc, res, summ, ver, images, out)

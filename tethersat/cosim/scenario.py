@@ -28,11 +28,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..constants import PAPER_R0_M
+from ..epoch import parse_epoch
 from ..errors import FMUError, ParameterError, ScenarioError, TetherSatError, number_text
-from ..fmu.tables import FMU_NAMES
+from ..fmu.build import build_fmu, source_files
+from ..fmu.models import check_values, default_values, params_from_values
+from ..fmu.models import reel_law as law_of
+from ..fmu.tables import FMU_NAMES, SPECS
 from ..frame import orbit_rate_rad_s
 from ..limits import MAX_ORBITS, MAX_POINTS_PER_RUN, MAX_SCENARIO_BYTES
-from ..schema import DISPLAY_UNITS, check_range, for_fmu
+from ..schema import BY_NAME, DISPLAY_UNITS, PARAMS, check_range, for_fmu
+from ..simulation import steps_per_advance
 from .archive import archive_problem, file_problem
 from .master import ALGORITHMS, Component, Connection, System, check_system, variables
 
@@ -151,7 +156,6 @@ def name_problem(name) -> str | None:
 def ensure_built(build_dir: Path, names) -> dict:
     """Our FMUs in build_dir, built when missing or older than their sources; says so on
     stderr, since it writes into the build folder (``--build-dir``, default ./build)."""
-    from ..fmu.build import build_fmu, source_files
 
     build_dir = Path(build_dir)
     if build_dir.exists() and not build_dir.is_dir():
@@ -424,8 +428,6 @@ def stop_time(problems, f, exp, components) -> float:
 
 def check_physics(f, system, fmu_names) -> list[str]:
     """Our FMUs' own checks of their parameters (the same rules as the CLI and the FMU)."""
-    from ..fmu.models import check_values, default_values
-    from ..fmu.tables import SPECS
 
     problems = []
     for c in system.components:
@@ -454,7 +456,6 @@ def check_physics(f, system, fmu_names) -> list[str]:
 def _one_earth(f, system, fmu_names) -> list[str]:
     """The Orbits' ground tracks and the tethers' winds turn with one Earth: every Omega_E of
     the system the same."""
-    from ..schema import BY_NAME
 
     default = BY_NAME["earth_rate_rad_s"].default
     rates = {
@@ -475,8 +476,6 @@ def _one_earth(f, system, fmu_names) -> list[str]:
 def _epochs_agree(f, system, fmu_names) -> list[str]:
     """An Orbit that feeds an Atmosphere its ground point must count time from the same epoch:
     otherwise the atmosphere's sun and the orbit's Earth disagree."""
-    from ..epoch import parse_epoch
-    from ..schema import BY_NAME
 
     default = BY_NAME["epoch"].default
     problems = []
@@ -515,8 +514,6 @@ def unit_hint(p, value) -> str:
 def check_step_bounds(f, system, fmu_names, step_s: float) -> list[str]:
     """The communication step against each TetherSat's internal step, by the FMU's own rule
     (at most MAX_STEPS_PER_ADVANCE RK4 steps per doStep)."""
-    from ..schema import BY_NAME
-    from ..simulation import steps_per_advance
 
     internal = BY_NAME["internal_step_s"]
     problems = []
@@ -538,8 +535,6 @@ def check_step_bounds(f, system, fmu_names, step_s: float) -> list[str]:
 def reel_law(sc: Scenario):
     """The Reel component's law as tethersat.reel.TensionLaw, with the tether's reel limits
     (None without a Reel): the in-process twin of the coupled Reel and TetherSat FMUs."""
-    from ..fmu.models import reel_law as law_of
-    from ..fmu.tables import SPECS
 
     if sc.reel is None:
         return None
@@ -554,9 +549,6 @@ def tether_params(sc: Scenario):
     """SystemParams of the scenario's TetherSat component: its parameters (FMU defaults where
     not set) and the e, i it receives from a connected Orbit (that Orbit's e0, i0: the schema
     maps the one to the other), and its dy0 [m]."""
-    from ..fmu.models import default_values, params_from_values
-    from ..fmu.tables import SPECS
-    from ..schema import PARAMS
 
     name = sc.tether
     if name is None:

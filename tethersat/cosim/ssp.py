@@ -20,16 +20,19 @@ the form fmpy's ``simulate_ssp(parameter_set=...)`` takes, and a file a user can
 
 from __future__ import annotations
 
+import datetime
 import json
 import zipfile
 from pathlib import Path
 
+from fmpy.ssp.ssd import read_ssd
 from lxml import etree
 
+from .. import __version__
 from ..errors import ScenarioError
 from ..fmu.tables import FMU_NAMES, UNITS
 from .archive import archive_problem
-from .master import Component, Connection, System, check_system, describe
+from .master import Component, Connection, System, check_system, describe, step_order
 from .scenario import Scenario, check_physics, check_step_bounds, name_problem, stop_time
 
 
@@ -111,10 +114,6 @@ def _parameter_set(name: str, components, prefix: bool):
 
 def export_ssp(sc: Scenario, target: Path) -> Path:
     """Write ``target`` (.ssp) from a loaded scenario."""
-    import datetime
-
-    from .. import __version__
-    from .master import step_order
 
     root = etree.Element(
         _q("ssd", "SystemStructureDescription"), nsmap=NS, version="1.0", name=sc.name
@@ -225,7 +224,6 @@ def export_ssp(sc: Scenario, target: Path) -> Path:
 
 def validate_ssp(path: Path) -> None:
     """Validate against the SSP 1.0 schema shipped with fmpy (raises on a problem)."""
-    from fmpy.ssp.ssd import read_ssd
 
     read_ssd(str(path), validate=True)
 

@@ -36,13 +36,21 @@ from typing import Any
 
 import numpy as np
 
+from ..analysis import delta_y_e
 from ..atmosphere import default_us76
-from ..errors import ParameterError, ScenarioError, SimulationError
+from ..batch import simulate_batch
+from ..errors import ParameterError, ScenarioError, SimulationError, TetherSatError
 from ..limits import MAX_FMU_GRID_POINTS, MAX_GRID_POINTS
-from ..schema import BY_NAME, SYSTEM_FIELDS, check_range
+from ..params import ParamBatch
+from ..record import column_header
+from ..reel import ReelProfile
+from ..schema import BY_NAME, SYSTEM_FIELDS, check_range, for_fmu
 from ..scratch import scratch
-from .master import System, variables
-from .scenario import Scenario, ensure_built, from_data, read_toml, tether_params
+from ..stability import critical_length_m, linear_analyses
+from .master import System, check_system, variables
+from .plots import sweep_plots
+from .run import column_units, scenario_atmosphere, simulate_scenario, tether_run
+from .scenario import Scenario, check_physics, ensure_built, from_data, read_toml, tether_params
 
 METRICS = (
     "delta_z_m",
@@ -219,8 +227,6 @@ def load_sweep(path, build_dir="build", mode: str | None = None) -> Sweep:
 def _cases(problems, f, sc, raw) -> list[dict]:
     """[[sweep.cases]]: each a label and parameters ("component.parameter" = value), checked
     as the scenario's own parameters are."""
-    from .master import check_system
-    from .scenario import check_physics
 
     cases, labels = [], set()
     for j, case in enumerate(raw):
@@ -260,7 +266,6 @@ def _direct_fields(sweep: Sweep) -> dict[str, str] | None:
     """grid key -> SystemParams field when every axis is a TetherSat parameter that is one
     (and no connection overrides it): then a point is the base parameters with those fields
     changed, validated by SystemParams alone; None when the general path is needed."""
-    from ..schema import SYSTEM_FIELDS, for_fmu
 
     tether = sweep.scenario.tether
     if any(k.partition(".")[0] == tether for case in sweep.cases for k in case):
@@ -279,8 +284,6 @@ def _direct_fields(sweep: Sweep) -> dict[str, str] | None:
 def _params_of(sweep: Sweep, points):
     """(the parameters of every grid point, a ParamBatch or a list of SystemParams; the set of
     their dy0 [m])."""
-    from ..errors import TetherSatError
-    from ..params import ParamBatch
 
     direct = _direct_fields(sweep)
     if direct is not None:  # the fast path: one validated batch, 40,000 points in ~10 ms
@@ -309,7 +312,6 @@ DASK_CHUNK_POINTS = 250  # points per Dask task in batched mode (one compiled pa
 
 def batch_chunk(ps, kw) -> tuple:
     """On a worker: one compiled batched pass over ps; (delta_z_m, delta_y_e, steps)."""
-    from ..batch import simulate_batch
 
     run = simulate_batch(ps, **kw)
     return run.delta_z_m, run.delta_y_e, run.trajectory_steps
@@ -319,12 +321,11 @@ def _batched_runs(ps, kw, progress, scheduler, workers, client, reels=None):
     """(delta_z_m, delta_y_e, trajectory steps) of every point: one in-process pass on all
     cores, or chunks of DASK_CHUNK_POINTS on a Dask cluster when one is asked for. ``reels``:
     each point's tethersat.reel.ReelProfile (or None)."""
-    from ..batch import simulate_batch
 
     if scheduler is None and workers is None and client is None:
         run = simulate_batch(ps, progress=progress, reels=reels, **kw)
         return run.delta_z_m, run.delta_y_e, run.trajectory_steps
-    from dask.distributed import as_completed
+    from dask.distributed import as_completed  # deferred: 0.4 s, Dask runs only
 
     starts = list(range(0, len(ps), DASK_CHUNK_POINTS))
     parts: dict[int, tuple] = {}
@@ -372,8 +373,6 @@ def run_batched(
     internal = float(sc.component(sc.tether).parameters.get(step.fmu["TetherSat"][0], step.default))
     out: dict[str, Any] = {}
     if {"delta_z_m", "delta_y_ratio"} & set(sweep.metrics):
-        from .run import scenario_atmosphere
-
         ps = list(ps)  # the simulations take SystemParams
         if scenario_atmosphere(sc, ps[0]) is not default_us76():
             raise ScenarioError(
@@ -412,7 +411,6 @@ def run_batched(
 def _reels_of(sweep: Sweep, points) -> list | None:
     """Each point's reel, held over the run (the tether's reel_rate with its max_reel_rate and
     min_length), or None when no point moves its tether."""
-    from ..reel import ReelProfile
 
     tether = sweep.scenario.tether
     out = []
@@ -427,7 +425,6 @@ def _reels_of(sweep: Sweep, points) -> list | None:
 
 def _subset(ps, idx: list[int]):
     """These points of a ParamBatch (as a batch) or of a list."""
-    from ..params import ParamBatch
 
     if isinstance(ps, ParamBatch):
         if len(idx) == len(ps):
@@ -439,8 +436,6 @@ def _subset(ps, idx: list[int]):
 def _linear_metrics(sweep: Sweep, points, ps) -> dict:
     """The linear metrics of every point, each in its own atmosphere (the scenario's, or its
     case's: tethersat.cosim.run.scenario_atmosphere), all points of one atmosphere at once."""
-    from ..stability import critical_length_m, linear_analyses
-    from .run import scenario_atmosphere
 
     groups: dict[str, list[int]] = {}
     if sweep.cases:
@@ -483,8 +478,6 @@ def fmu_point_metrics(sc: Scenario, metrics, blobs) -> dict:
 
 
 def _point_metrics(sc: Scenario, metrics) -> dict:
-    from ..analysis import delta_y_e
-    from .run import simulate_scenario, tether_run
 
     res = simulate_scenario(sc)
     if res.error:
@@ -550,7 +543,7 @@ def dask_client(scheduler: str | None = None, workers: int | None = 2, client=No
     """``client`` if given, else a Client of the scheduler at ``scheduler``, else of a
     LocalCluster of ``workers`` single-threaded processes whose scratch space is removed
     afterwards; closed on exit when made here."""
-    from dask.distributed import Client, LocalCluster
+    from dask.distributed import Client, LocalCluster  # deferred: 0.4 s, Dask only
 
     if client is not None:
         yield client
@@ -581,7 +574,7 @@ def run_fmu(
 ) -> list[dict]:
     """Every grid point as FMU co-simulations on a Dask cluster: ``client`` if given, else a
     scheduler at ``scheduler``, else a LocalCluster of ``workers`` processes."""
-    from dask.distributed import as_completed
+    from dask.distributed import as_completed  # deferred: 0.4 s, Dask runs only
 
     points = sweep.points()
     sim_metrics = [m for m in sweep.metrics if m in ("delta_z_m", "delta_y_ratio", *DEPLOY_METRICS)]
@@ -622,8 +615,6 @@ def run_fmu(
 def write_outputs(sweep: Sweep, records: list[dict], out: Path) -> list[Path]:
     """sweep.csv (grid columns with their units in brackets, metrics with theirs as key
     suffixes), sweep.json and the plots."""
-    from ..record import column_header
-    from .run import column_units
 
     out.mkdir(parents=True, exist_ok=True)
     keys = sweep.columns + list(sweep.metrics)
@@ -635,6 +626,5 @@ def write_outputs(sweep: Sweep, records: list[dict], out: Path) -> list[Path]:
         for r in records:
             w.writerow([r[k] if isinstance(r[k], str) else repr(r[k]) for k in keys])
     (out / "sweep.json").write_text(json.dumps(records, indent=1) + "\n")
-    from .plots import sweep_plots
 
     return [out / "sweep.csv"] + sweep_plots(sweep, records, out)

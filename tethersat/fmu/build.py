@@ -377,9 +377,10 @@ def compile_front(tmp: Path, name: str, guid: str, md_xml: bytes) -> bytes:
 
 def icon_png() -> bytes:
     """model.png: the orbiter, the tether and the subsatellite above the Earth's limb."""
-    import matplotlib
+    import matplotlib  # deferred: 0.5 s, the icon at build only
 
     matplotlib.use("Agg")
+    # deferred: after the headless backend is chosen
     import matplotlib.pyplot as plt
     from matplotlib.patches import Circle, Rectangle, Wedge
 
