@@ -9,6 +9,7 @@ import os
 import re
 import shutil
 import subprocess
+import sys
 import zipfile
 from pathlib import Path
 
@@ -46,11 +47,43 @@ window.addEventListener('load', () => {
 </script>"""
 
 
-def render(page: Path, shot: Path) -> dict:
+# the documentation site's pages: Material lays out its own navigation off-screen and lets tables
+# scroll within the column, so there the check is what our content does: every image loaded,
+# nothing past the text column unless a box scrolls it, the page no wider than the window
+SITE_CHECK = """<script>
+window.addEventListener('load', () => {
+  const bad = [];
+  for (const img of document.images)
+    if (!(img.complete && img.naturalWidth > 0)) bad.push('image not loaded: ' + img.src);
+  const scrolled = el => {
+    for (let a = el.parentElement; a; a = a.parentElement)
+      if (['auto', 'scroll', 'hidden'].includes(getComputedStyle(a).overflowX)) return true;
+    return false;
+  };
+  const column = document.querySelector('article').getBoundingClientRect().right;
+  for (const el of document.querySelectorAll('article *')) {
+    const r = el.getBoundingClientRect();
+    const spills = getComputedStyle(el).overflowX === 'visible' &&
+      el.scrollWidth > el.clientWidth + 20;
+    if (r.width > 0 && (r.right > column + 20 || spills) && !scrolled(el))
+      bad.push('past the column: <' + el.tagName.toLowerCase() + '> ' +
+        el.textContent.slice(0, 60));
+  }
+  if (document.documentElement.scrollWidth > window.innerWidth + 1)
+    bad.push('page wider than the window');
+  const out = document.createElement('pre');
+  out.id = 'tethersat-check';
+  out.textContent = JSON.stringify({images: document.images.length, problems: bad});
+  document.body.appendChild(out);
+});
+</script>"""
+
+
+def render(page: Path, shot: Path, check: str = CHECK) -> dict:
     """The page's check result, and its screenshot at ``shot``."""
     assert CHROMIUM is not None, "TETHERSAT_REQUIRE_BROWSER is set but chromium is not on PATH"
     probe = page.with_name(f"_check_{page.name}")
-    probe.write_text(page.read_text().replace("</body>", CHECK + "</body>"))
+    probe.write_text(page.read_text().replace("</body>", check + "</body>"))
     common = [
         CHROMIUM,
         "--headless",
@@ -104,3 +137,50 @@ def test_each_fmu_documentation_renders_whole(fmus, tmp_path, name):
         z.extractall(tmp_path / name)
     got = render(tmp_path / name / "documentation" / "index.html", tmp_path / f"{name}.png")
     assert got["problems"] == []
+
+
+def test_the_site_check_sees_text_past_the_column(tmp_path):
+    page = tmp_path / "wide.html"
+    page.write_text(
+        '<!DOCTYPE html><html><body><article style="width:300px">'
+        f'<p style="white-space:nowrap">{"x " * 400}</p></article></body></html>'
+    )
+    got = render(page, tmp_path / "wide.png", SITE_CHECK)
+    assert any(p.startswith("past the column: <p>") for p in got["problems"])
+
+
+SITE_PAGES = [
+    "index.html",
+    "getting-started/index.html",
+    "fmus/index.html",
+    "receiving/index.html",
+    "sweeps/index.html",
+    "api/params/index.html",
+    "api/analysis/index.html",
+    "api/cosim/index.html",
+    "examples/stability/index.html",
+]
+
+
+def test_the_documentation_site_builds_strictly_and_renders_whole(tmp_path):
+    """mkdocs build --strict (warnings are errors), the notebooks not executed here (the
+    notebook tests run them; .ci/run builds the site with them executed), then each kind of
+    page in the browser: the guides with their generated tables, the API reference, a
+    notebook."""
+    site = tmp_path / "site"
+    r = subprocess.run(
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "-q", "-d", str(site)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        env={**os.environ, "TETHERSAT_DOCS_EXECUTE": "false", "NO_MKDOCS_2_WARNING": "1"},
+        timeout=600,
+    )
+    assert r.returncode == 0, r.stderr[-3000:]
+    for name in SITE_PAGES:
+        got = render(site / name, tmp_path / (name.replace("/", "_") + ".png"), SITE_CHECK)
+        assert got["problems"] == [], name
+    api = (site / "api" / "params" / "index.html").read_text()
+    assert "mass_kg" in api and "Pi_s" in api and "_Groups" not in api  # no private name
+    guide = (site / "fmus" / "index.html").read_text()
+    assert guide.count("every variable, its unit, start and range") == len(FMU_NAMES)

@@ -358,36 +358,46 @@ def test_angles_show_in_degrees_lengths_in_km_with_a_default_experiment_of_its_o
     assert float(md.defaultExperiment.stepSize) == step == 10.0
 
 
-def test_the_readme_states_the_host_rules_of_the_fmu_documentation(fmus):
+def _guide(name: str) -> str:
+    """docs/NAME as the site shows it: its generated parts written (tools/docs_hooks.py)."""
+    import sys
     from pathlib import Path
 
+    root = Path(__file__).resolve().parents[1]
+    sys.path.insert(0, str(root / "tools"))
+    try:
+        from docs_hooks import expand
+    finally:
+        sys.path.pop(0)
+    return expand((root / "docs" / name).read_text())
+
+
+def test_the_fmu_guide_states_the_host_rules_of_the_fmu_documentation(fmus):
     from tethersat.fmu.docs import HOST_RULES, host_rules_markdown
 
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
-    assert host_rules_markdown() in readme
+    assert host_rules_markdown() in _guide("fmus.md")
     with zipfile.ZipFile(fmus["TetherSat"]) as z:
         doc = z.read("documentation/index.html").decode()
     assert len(HOST_RULES) >= 12 and all(r[1] in doc for r in HOST_RULES)
 
 
-def test_the_readme_and_the_fmu_documentation_say_how_to_receive_them(fmus):
-    from pathlib import Path
-
+def test_the_guides_and_the_fmu_documentation_say_how_to_receive_them(fmus):
     from tethersat.fmu.build import min_python
     from tethersat.fmu.docs import receiving_html, receiving_markdown, variables_markdown
 
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
     minor = min_python()[1]
-    assert receiving_markdown(minor) in readme
+    assert receiving_markdown(minor) in _guide("receiving.md")
+    fmu_guide = _guide("fmus.md")
     for name in FMU_NAMES:
-        assert variables_markdown(name) in readme
+        table = variables_markdown(name).replace("<details>", '<details markdown="1">', 1)
+        assert table in fmu_guide
         with zipfile.ZipFile(fmus[name]) as z:
             assert receiving_html(minor) in z.read("documentation/index.html").decode()
 
 
 @pytest.mark.parametrize("name", FMU_NAMES)
 def test_every_documented_range_is_the_one_the_fmu_states_when_it_refuses_a_value(fmus, name):
-    """The range of each bounded Real, as the documentation and the README write it, is the
+    """The range of each bounded Real, as the documentation and the guides write it, is the
     text of the FMU's own message for a value beyond it: one source, the schema."""
     from tethersat.fmu.docs import _range, _unit
 

@@ -122,9 +122,11 @@ def test_imports_are_at_the_top_but_for_heavy_ones_deferred_with_a_reason():
                 k = sub.lineno - 1
                 while k > 0 and lines[k - 1].strip().startswith(("from ", "import ")):
                     k -= 1
-                said = "deferred" in lines[sub.lineno - 1] or (
-                    k > 0 and "deferred" in lines[k - 1] and lines[k - 1].strip().startswith("#")
-                )
+                comment = []  # the comment block just above the run of imports
+                while k > 0 and lines[k - 1].strip().startswith("#"):
+                    comment.append(lines[k - 1])
+                    k -= 1
+                said = "deferred" in lines[sub.lineno - 1] or any("deferred" in c for c in comment)
                 if not (allowed and said):
                     bad.append(f"{f.relative_to(ROOT)}:{sub.lineno}: {lines[sub.lineno - 1]}")
     assert not bad, "\n".join(bad)

@@ -24,8 +24,12 @@ def test_a_folder_with_another_runs_results_is_refused_unless_forced(build_dir, 
     f = tmp_path / "small.toml"
     f.write_text(SMALL)
     out = tmp_path / "o"
+    r = tethersat("run", str(f), "--build-dir", str(build_dir), "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    # the verdict on the terminal, as the report gives it: 60 km is below R = 0's 63.2 km
     assert (
-        tethersat("run", str(f), "--build-dir", str(build_dir), "--out", str(out)).returncode == 0
+        "verdict (eigenvalues, US76): stable (least damped: pitch); critical length on "
+        "this orbit 63.2 km" in r.stdout
     )
     first = listing(out)
     assert "plot3_spectrum.png" in first and "INCOMPLETE" not in first

@@ -14,7 +14,7 @@ from fmpy import read_model_description
 from tethersat.analysis import pitch_growth
 from tethersat.constants import WGS84_A_M, WGS84_B_M
 from tethersat.cosim.master import Result
-from tethersat.cosim.plots import overlapping_texts, pyplot, scenario_figures, sweep_figures
+from tethersat.cosim.plots import overlapping_texts, scenario_figures, sweep_figures
 from tethersat.cosim.run import run_scenario
 from tethersat.cosim.scenario import load
 from tethersat.cosim.sweep import load_sweep, run_batched
@@ -238,7 +238,6 @@ def _every_axis_has_units(fig):
 def test_the_polar_spectra_mark_and_label_the_papers_peaks_without_overlap(us76):
     """Figs. 6-7: z peaks at 1, 2, 3 omega; y at sqrt(3) (libration) and 2."""
     sc, res, run, ver = _core_result(ROOT / "scenarios" / "fig6_7_polar_60km.toml", us76)
-    plt = pyplot()
     ((_, kind, fig, caption),) = list(scenario_figures(sc, res, run, ver))
     assert kind == "spectrum"
     assert overlapping_texts(fig) == []
@@ -254,13 +253,11 @@ def test_the_polar_spectra_mark_and_label_the_papers_peaks_without_overlap(us76)
     # the roll frequency is drawn where it applies: out of plane (z), not in plane (y)
     assert any("roll" in t for t in _texts(z_ax)) and not any("roll" in t for t in _texts(y_ax))
     assert any("1 (orbit)" in t for t in _texts(z_ax))
-    plt.close(fig)
 
 
 def test_an_equatorial_circular_case_draws_no_flat_panel_and_no_orbital_harmonics(us76):
     sc, res, run, ver = _core_result(ROOT / "scenarios" / "fig4_circular.toml", us76)
     sc.plots = []  # the default plots: time histories, phase plane, spectra
-    plt = pyplot()
     figs = {kind: (fig, cap) for _, kind, fig, cap in scenario_figures(sc, res, run, ver)}
     assert set(figs) == {"time", "phase", "spectrum"}
     time_fig, time_cap = figs["time"]
@@ -283,12 +280,10 @@ def test_an_equatorial_circular_case_draws_no_flat_panel_and_no_orbital_harmonic
     for fig, _ in figs.values():
         _every_axis_has_units(fig)
         assert overlapping_texts(fig) == []
-        plt.close(fig)
 
 
 def test_fig2_plots_x_and_y_about_the_equilibrium_in_metres(us76):
     sc, res, run, ver = _core_result(ROOT / "scenarios" / "fig2.toml", us76)
-    plt = pyplot()
     ((_, _, fig, _),) = list(scenario_figures(sc, res, run, ver))
     axes = [ax for ax in fig.axes if ax.get_ylabel()]
     assert [ax.get_ylabel() for ax in axes] == ["x - equilibrium [m]", "y - equilibrium [m]"]
@@ -296,14 +291,12 @@ def test_fig2_plots_x_and_y_about_the_equilibrium_in_metres(us76):
     y_line = axes[1].get_lines()[0].get_ydata()
     np.testing.assert_allclose(y_line, res["tether.y"] - run.eq.y * L, rtol=0, atol=1e-9)
     assert y_line[0] == pytest.approx(100.0, rel=1e-6)  # the 100 m lateral offset of fig2.toml
-    plt.close(fig)
 
 
 def test_a_stability_map_is_in_km_and_kg_with_both_sides_named(tmp_path):
     sweep = load_sweep(ROOT / "sweeps" / "stability_map.toml", tmp_path)
     sweep.grid = {k: list(v[::8]) for k, v in sweep.grid.items()}  # 25 x 25 of the 200 x 200
     records = run_batched(sweep)
-    plt = pyplot()
     figs = dict(sweep_figures(sweep, records))
     fig = figs["growth_rate_1_s"]
     ax = fig.axes[0]
@@ -321,8 +314,6 @@ def test_a_stability_map_is_in_km_and_kg_with_both_sides_named(tmp_path):
     ticks = fig.axes[1].get_yticks()
     assert (ticks < 0).sum() >= 2 and (ticks > 0).sum() >= 2 and 0.0 in ticks
     assert overlapping_texts(fig) == []
-    for f in figs.values():
-        plt.close(f)
 
 
 def test_a_1000_orbit_run_keeps_its_spectrum_on_decimated_records(us76, tmp_path):
@@ -339,11 +330,8 @@ def test_a_1000_orbit_run_keeps_its_spectrum_on_decimated_records(us76, tmp_path
     res = Result(run.time_s, data, samples=run.samples)
     ver = verdict(p, us76)
     sc.plots = []  # the default plots: time histories, phase plane, spectra
-    plt = pyplot()
     figs = {kind: (fig, cap) for _, kind, fig, cap in scenario_figures(sc, res, run, ver)}
     assert set(figs) == {"time", "phase", "spectrum"}
     _, cap = figs["spectrum"]
     # 20,000 rows over 1000 orbits: Nyquist ~10 omega, below the elastic mode's 21.8 omega
     assert "above the record's Nyquist frequency" in cap and "not resolved" in cap
-    for fig, _ in figs.values():
-        plt.close(fig)

@@ -9,11 +9,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tethersat import analysis
+from tethersat import analysis, kernel
 from tethersat.batch import simulate_batch
 from tethersat.cosim.sweep import load_sweep, run_batched, run_fmu
 from tethersat.errors import ScenarioError
 from tethersat.params import SystemParams
+from tethersat.provenance import file_sha256
+from tethersat.record import read_results
 from tethersat.simulation import simulate
 from tethersat.stability import linear_analyses, linear_analysis
 
@@ -142,16 +144,47 @@ def test_sweep_cli_json_and_files(build_dir, tmp_path):
         text=True,
     )
     assert r.returncode == 0, r.stderr
-    recs = json.loads(r.stdout)
-    assert len(recs) == 4 and set(recs[0]) == {
-        "tether.l_u",
-        "tether.m",
+    out = tmp_path / "o"
+    doc = json.loads(r.stdout)
+    assert doc == json.loads((out / "sweep.json").read_text())
+    recs = doc["points"]
+    # every key carries its unit as a run's summary.json key does; a ratio and R have none
+    assert len(recs) == 4 and list(recs[0]) == [
+        "tether.l_u_m",
+        "tether.m_kg",
         "delta_z_m",
         "delta_y_ratio",
         "routh_discriminant",
+    ]
+    assert doc["units"] == {"tether.l_u_m": "m", "tether.m_kg": "kg", "delta_z_m": "m"}
+    prov = doc["provenance"]
+    assert prov["mode"] == "batched" and prov["points"] == 4
+    assert prov["kernel"] == ("compiled" if kernel.COMPILED else "python")
+    assert prov["command"].startswith("tethersat sweep ") and "--json" in prov["command"]
+    assert prov["scenario"]["sha256"] == file_sha256(f)
+    # sweep.csv opens with the same provenance, then headers with units, as results.csv
+    res = read_results(out / "sweep.csv")
+    assert res.provenance["scenario.sha256"] == file_sha256(f)
+    assert list(res.data) == [
+        "tether.l_u",
+        "tether.m",
+        "delta_z",
+        "delta_y_ratio",
+        "routh_discriminant",
+    ]
+    assert {k: u for k, u in res.units.items() if u} == {
+        "tether.l_u": "m",
+        "tether.m": "kg",
+        "delta_z": "m",
     }
-    assert (tmp_path / "o" / "sweep.csv").exists()
-    assert len(list((tmp_path / "o").glob("sweep_*.png"))) == 3
+    assert res.data["delta_z"].tolist() == [p["delta_z_m"] for p in recs]
+    assert len(list(out.glob("sweep_*.png"))) == 3
+    # a report like a run's: the figures, the table with units, the provenance
+    page = (out / "report.html").read_text()
+    assert page.count("<img ") == 3 and "<th>delta_z [m]</th>" in page
+    assert "<h2>Provenance</h2>" in page and file_sha256(f) in page
+    files = json.loads((out / ".tethersat-run.json").read_text())["files"]
+    assert "report.html" in files and "sweep.json" in files
 
 
 def test_bad_sweep_files_name_the_key(build_dir, tmp_path):
@@ -257,3 +290,18 @@ def test_a_batched_sweep_carries_each_points_reel_rate(build_dir, tmp_path):
         assert r["delta_z_m"] == pytest.approx(dz, rel=1e-9)
     by_rate = {r["tether.reel_rate"]: r["delta_z_m"] for r in records if r["tether.l_u"] == 70e3}
     assert len(set(by_rate.values())) == 3  # the reel moves the result
+
+
+def test_an_fmu_sweeps_provenance_names_each_fmu_and_the_cluster(build_dir, tmp_path):
+    from tethersat.cosim.master import describe
+    from tethersat.cosim.sweep import sweep_provenance
+
+    f = tmp_path / "s.toml"
+    f.write_text(SMALL_SWEEP)
+    sw = load_sweep(f, build_dir)
+    prov = sweep_provenance(sw, "tethersat sweep s.toml --workers 2", workers=2)
+    assert prov["mode"] == "fmu" and prov["dask"] == "LocalCluster of 2 workers"
+    tether = prov["fmus"]["tether"]
+    assert tether["guid"] == describe(build_dir / "TetherSat.fmu").guid
+    assert tether["sha256"] == file_sha256(build_dir / "TetherSat.fmu")
+    assert "kernel" not in prov  # the FMUs choose theirs, by the same rule

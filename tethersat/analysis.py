@@ -118,7 +118,7 @@ def spectrum_peaks(
 
 
 def peaks_of(freq, amp, T: float, n_peaks: int = 3, min_freq: float = 0.3, min_separation=None):
-    """:func:`spectrum_peaks` of a spectrum already computed over a record of length T [-]."""
+    """``spectrum_peaks`` of a spectrum already computed over a record of length T [-]."""
     sep = min_separation if min_separation is not None else 2.0 * 2.0 * np.pi / T
     i = np.flatnonzero((amp[1:-1] > amp[:-2]) & (amp[1:-1] >= amp[2:])) + 1
     i = i[freq[i] >= min_freq]

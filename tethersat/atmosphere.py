@@ -2,7 +2,7 @@
 
 The density gradient drives the instability (Eq. 13c), so ln(rho) must be smooth in h: the US76
 model here is a C2 cubic spline of ln(rho) on a 1-km grid, 80-1000 km (table and its provenance in
-``tools/make_us76_table.py``). Both models raise :class:`AtmosphereRangeError` outside their valid
+``tools/make_us76_table.py``). Both models raise ``AtmosphereRangeError`` outside their valid
 range instead of extrapolating.
 
 Each model offers the same interface:

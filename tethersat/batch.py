@@ -1,6 +1,6 @@
 """Many parameter points integrated in one array pass (the same arithmetic as one run).
 
-:func:`simulate_batch` mirrors :func:`tethersat.simulation.simulate` step for step (the same
+``simulate_batch`` mirrors ``tethersat.simulation.simulate`` step for step (the same
 output grid, the same cut of each output step into internal RK4 steps, the same initial state),
 with every state component an array over the points: each point's result equals its own
 one-at-a-time run to rounding.

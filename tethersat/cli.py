@@ -424,6 +424,23 @@ def _print_events(summ: dict, first: int = 3) -> None:
         print(f"  {summ['ended_by']['detail']}")
 
 
+def _print_verdict(summ: dict) -> None:
+    """The report's verdict in one line: stable or not on the orbit flown, the growing mode,
+    its e-folding time and the critical length there."""
+    st = summ.get("stability")
+    if not st:
+        return
+    line = f"verdict ({st['analysis']}, {st['atmosphere']}): {st['classification']}"
+    if st["classification"] == "unstable":
+        e_fold = float(f"{st['e_folding_s']:.3g}")  # three digits, as the report
+        line += f" in {st['mode']}, e-folding {e_fold:,.0f} s ({st['e_folding_orbits']:.3g} orbits)"
+    elif st["classification"] == "stable":
+        line += f" (least damped: {st['mode']})"
+    if st["classification"] != "neutral" and st.get("critical_length_m"):
+        line += f"; critical length on this orbit {st['critical_length_m'] / 1e3:.1f} km"
+    print(line + " (report.html says why)")
+
+
 def cmd_run(a) -> int:
     # deferred: the core commands run without fmpy (tests/test_layers.py)
     from .cosim.run import run_scenario
@@ -436,6 +453,7 @@ def cmd_run(a) -> int:
         print(json.dumps(summ, indent=2))
     else:
         print(f"wrote {out}/results.csv, summary.json, report.html")
+        _print_verdict(summ)
         _print_events(summ)
     if "error" in summ:
         print(f"tethersat: error: {summ['error']} (results so far in {out})", file=sys.stderr)
@@ -463,6 +481,7 @@ def cmd_sweep(a) -> int:
         run_batched,
         run_fmu,
         scheduler_problem,
+        sweep_provenance,
         write_outputs,
     )
 
@@ -490,9 +509,10 @@ def cmd_sweep(a) -> int:
             records = run_batched(sw, progress=bar, scheduler=a.scheduler, workers=a.workers)
         else:
             records = run_fmu(sw, a.scheduler, a.workers or 2, progress=bar)
-        files = write_outputs(sw, records, folder.path)
+        prov = sweep_provenance(sw, a.command, a.workers, a.scheduler)
+        files, doc = write_outputs(sw, records, folder.path, prov)
     if a.json:
-        print(json.dumps(records, indent=1))
+        print(json.dumps(doc, indent=1))
     else:
         print(f"{len(records)} grid points ({sw.mode}) -> " + ", ".join(str(f) for f in files))
     return 0

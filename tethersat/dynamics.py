@@ -4,11 +4,11 @@ Frame (docs/model.md): rotating on the circular reference orbit of radius R0; x 
 centre, y opposite to the orbital velocity, z = x cross y. The orbiter moves on its relative
 ellipse (x_B, y_B) of Eq. (4), z_B = 0.
 
-:func:`derivatives` is the one kernel of the 3-D model (Eqs. 17-24) with the orbiter offset of
+``derivatives`` is the one kernel of the 3-D model (Eqs. 17-24) with the orbiter offset of
 Eq. (4): with e = 0 it is the paper's Sec. III model, with i = 0 its Sec. II model (Eqs. 1-8;
 z and w then stay zero). Both at once (e > 0, i > 0) is our extension of the paper. It takes
 the six state components as separate floats or as equally shaped arrays, so the scalar
-integrator and the batched one run the same arithmetic. :func:`rhs_inplane` is the separate,
+integrator and the batched one run the same arithmetic. ``rhs_inplane`` is the separate,
 literal transcription of Eqs. (1)-(8) on a 4-state, the reference for the first-order
 perturbation analysis.
 """
@@ -145,10 +145,10 @@ def _accelerations(cos_t, sin_t, dx, dy, x, z, u, v, w, k, delta, lam=1.0):
 
 
 def driven(orbit: Callable[[float], tuple[float, float, float]]) -> Callable:
-    """:func:`derivatives` with the orbiter's offset from the reference circle and the argument
+    """``derivatives`` with the orbiter's offset from the reference circle and the argument
     of latitude given by ``orbit(t) -> (x_B, y_B, u)`` ([-], [-], [rad]) instead of Eq. (4):
     another team's orbiter (a propagator with manoeuvres, a recorded ephemeris) drives the
-    tether. ``orbit`` of Eq. (4) itself gives :func:`derivatives` to rounding."""
+    tether. ``orbit`` of Eq. (4) itself gives ``derivatives`` to rounding."""
 
     def f(t, x, y, z, u, v, w, k, delta, lam=1.0):
         x_B, y_B, arg = orbit(t)

@@ -1,6 +1,6 @@
 """The one error hierarchy of tethersat.
 
-Every error a user can cause or meet derives from :class:`TetherSatError`, so a host (the CLI, an
+Every error a user can cause or meet derives from ``TetherSatError``, so a host (the CLI, an
 FMU adapter, a sweep worker) can catch them all in one place and report the message as it is.
 """
 
@@ -46,7 +46,7 @@ class ParameterError(TetherSatError, ValueError):
 
     A range error keeps its parts (``name``, ``value``, ``low``, ``high``, ``low_open``,
     ``unit``, ``note``), so that each surface can say it in its own words with
-    :meth:`renamed`: the CLI as ``--length-km ... km``, an FMU as ``l_u ... m``."""
+    ``renamed``: the CLI as ``--length-km ... km``, an FMU as ``l_u ... m``."""
 
     def __init__(
         self,

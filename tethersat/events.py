@@ -1,7 +1,7 @@
 """Events of a run, as results: the tether going into rotation and back, a slack tether, the
 subsatellite reaching the atmosphere's floor or leaving the model's range.
 
-:class:`EventDetector` is fed the run's rows as they come (time [s], pitch [rad], tension [N]),
+``EventDetector`` is fed the run's rows as they come (time [s], pitch [rad], tension [N]),
 in chunks of any size, so a run of any length keeps only the events; times are interpolated
 between rows (a crossing) or taken at the first row (a slack spell): their resolution is the
 output step (the communication step in a co-simulation).

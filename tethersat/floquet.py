@@ -9,7 +9,7 @@ motion grow from one period to the next? The answer is the monodromy matrix M (t
 after one period, as a linear map of the deviation at its start) and its eigenvalues, the
 Floquet multipliers mu: the largest |mu| gives the growth rate ln|mu| / T [1/s].
 
-:func:`floquet` finds the periodic motion by shooting (Newton on phi_T(s) - s = 0 from the
+``floquet`` finds the periodic motion by shooting (Newton on phi_T(s) - s = 0 from the
 static equilibrium, phi_T the flow over one period) and M by central finite differences of the
 flow, all thirteen trajectories of one Newton iteration integrated as one batch by the same
 RK4 the runs use (the compiled kernel where it loads). On the circular equatorial orbit the
@@ -227,7 +227,7 @@ def floquet(
     docstring). An NRLMSIS column runs as its 1-km spline (``Column.tabulated``).
     ``internal_step_s`` [s] bounds the RK4 step (the case's elastic mode may ask
     for a shorter one, ``SystemParams.max_step_s``); ``fd_step`` [-] is the monodromy's
-    central-difference step. Raises :class:`NoPeriodicSolution` (with the reason) when there
+    central-difference step. Raises ``NoPeriodicSolution`` (with the reason) when there
     is no small periodic motion: shooting does not converge, the response tumbles (pitch past
     90 deg), the tether goes slack, or the motion leaves the atmosphere."""
     atmosphere = atmosphere or default_us76()

@@ -124,7 +124,7 @@ def ground_point(R0_m, i_rad, raan_rad, u_rad, earth_angle_rad) -> tuple[float, 
 def ground_point_at(
     R0_m, i_rad, raan_rad, t_s, gmst0_rad, earth_rate_rad_s=EARTH_ROTATION_RAD_S
 ) -> tuple[float, float]:
-    """:func:`ground_point` t_s [s] after the epoch, on the circular orbit (u = omega t_s from
+    """``ground_point`` t_s [s] after the epoch, on the circular orbit (u = omega t_s from
     the ascending node) and the Earth turning at earth_rate_rad_s from its sidereal angle
     gmst0_rad at the epoch: what the Orbit FMU outputs and where NRLMSIS is evaluated along the
     orbit (with the tether's own Omega, so that its wind and its ground track share one

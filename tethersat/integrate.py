@@ -1,6 +1,6 @@
 """Integrators: fixed-step RK4 (the paper's method) and scipy's DOP853 as the accurate reference.
 
-:func:`rk4` runs :func:`tethersat.dynamics.derivatives` on six separate components, floats for one
+``rk4`` runs ``tethersat.dynamics.derivatives`` on six separate components, floats for one
 trajectory (no array overhead) or arrays of shape (N,) for a batch: the same arithmetic either way.
 Time inside a run is ``t0 + j*h`` from the step counter, never accumulated.
 """

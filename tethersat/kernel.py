@@ -2,15 +2,15 @@
 of Eq. 4), for one trajectory and for a batch of them in parallel.
 
 The functions below are plain Python on floats and small arrays, written once. With numba
-installed (a dependency of tethersat) :func:`load` compiles them, cached on disk in the user's
+installed (a dependency of tethersat) ``load`` compiles them, cached on disk in the user's
 cache folder (the compile, ~6.5 s, is paid once per kernel source); without it the very same
-source runs as Python. Which runs take it is one rule (:data:`BACKEND`, :func:`use_compiled`):
+source runs as Python. Which runs take it is one rule (``BACKEND``, ``use_compiled``):
 wherever numba works, unless TETHERSAT_KERNEL says otherwise. The arithmetic follows
-:func:`tethersat.dynamics.derivatives` operation for operation, with no fast-math reordering,
+``tethersat.dynamics.derivatives`` operation for operation, with no fast-math reordering,
 except that a step's later stages take cos and sin from the angle-sum formulas: the compiled,
 the pure and the numpy paths agree to rounding (tests/test_kernel.py).
 
-An atmosphere enters as ``(kind, ap, coef)`` (:func:`atmosphere_form`): no air, a cubic spline
+An atmosphere enters as ``(kind, ap, coef)`` (``atmosphere_form``): no air, a cubic spline
 of ln(rho) (US76, an NRLMSIS column's), the exponential model, or a density held from outside.
 A step that would take the subsatellite out of the model's range stops with the offending
 altitude, and the caller raises the model's own error.
@@ -36,10 +36,10 @@ from .frame import altitude_m
 # depending on what the process did before: TETHERSAT_KERNEL = auto (the default: the compiled
 # kernel wherever numba works here), compiled (the compiled kernel, an error where it cannot
 # load) or python (this module's source run as Python). Exceptions, the same in every process:
-# a density model the kernel has no form for (:func:`supports`) and an orbiter from outside
-# (TetherSat's orbit_from_inputs) run as Python. numba is imported on first use (:func:`load`),
+# a density model the kernel has no form for (``supports``) and an orbiter from outside
+# (TetherSat's orbit_from_inputs) run as Python. numba is imported on first use (``load``),
 # not with this module; its cache is in the user's cache folder, keyed by the kernel's source
-# (:func:`_cache_folder`), so an FMU's every extraction loads what the first compiled.
+# (``_cache_folder``), so an FMU's every extraction loads what the first compiled.
 BACKENDS = ("auto", "compiled", "python")
 BACKEND = os.environ.get("TETHERSAT_KERNEL", "auto").strip().lower() or "auto"
 COMPILED = BACKEND != "python" and find_spec("numba") is not None

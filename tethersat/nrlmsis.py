@@ -8,7 +8,7 @@ only). pymsis is called with these indices given, so it never looks up or downlo
 data: it runs offline. NRLMSIS 2.1 as pymsis builds it computes in single precision: the density
 is pymsis's float32 value as a double.
 
-:class:`NRLMSIS` evaluates at any (h, latitude, longitude, t); :meth:`NRLMSIS.column` fixes the
+``NRLMSIS`` evaluates at any (h, latitude, longitude, t); ``NRLMSIS.column`` fixes the
 place and time and offers the interface of the other atmosphere models (``delta``,
 ``density``, ``log_gradient``, ...), for the equilibrium and the linear analysis at one place.
 The log-gradient is a fourth-order central difference of ln rho over +-0.5 km and +-1 km
@@ -172,7 +172,7 @@ class NRLMSIS(_RangeChecked):
 
 
 class Column(_RangeChecked):
-    """NRLMSIS at one place and time: the interface of :mod:`tethersat.atmosphere`."""
+    """NRLMSIS at one place and time: the interface of ``tethersat.atmosphere``."""
 
     def __init__(self, msis: NRLMSIS, lat_rad: float, lon_rad: float, t_s: float):
         BY_NAME["latitude_rad"].check(lat_rad)

@@ -1,7 +1,7 @@
 """Output folders a run can trust: one run at a time, never a mix of two runs' files, and never
 a file the tool did not write touched.
 
-A command that writes results claims its folder with :func:`claim`:
+A command that writes results claims its folder with ``claim``:
 
 * a lock file created exclusively (``.tethersat.lock``, holding the PID, host and start time):
   a second run into the same folder at the same time is refused at once, before it computes
@@ -14,7 +14,7 @@ A command that writes results claims its folder with :func:`claim`:
   removed, after every entry was checked (a plain name in this folder, a regular file, not a
   symlink, not the lock or the manifest): a manifest it cannot trust is refused before
   anything is removed. Without an explicit folder the command takes the first free one of
-  ``results/<name>``, ``results/<name>-2``, ... (:func:`fresh`) and says where;
+  ``results/<name>``, ``results/<name>-2``, ... (``fresh``) and says where;
 * ``INCOMPLETE`` lies in the folder while the run writes and stays if it fails or is
   interrupted, beside what was computed; the manifest is written at the start (the run's
   foreign files, ``complete`` false) and again at the end with the run's files;

@@ -1,7 +1,7 @@
 """System parameters: one frozen dataclass, validated once, the paper's groups as properties.
 
 SI at the edges (the fields), the paper's dimensionless groups inside (the properties, Sec. II
-and the Nomenclature). :class:`ParamBatch` holds many points as arrays (a stability map's
+and the Nomenclature). ``ParamBatch`` holds many points as arrays (a stability map's
 40,000), validated at once by the same rules, with the same groups written once for both.
 """
 
@@ -75,10 +75,13 @@ class _Groups:
 
     @property
     def Pi_l(self) -> float:
+        """Pi_l = R0 / l_u, the orbit radius over the tether length [-]."""
         return self.orbit_radius_m / self.length_m
 
     @property
     def Pi_s(self) -> float:
+        """Pi_s = EA / (m omega^2 l_u), the tether's stiffness against the gravity gradient
+        [-]; above 3 for an equilibrium to exist (Eq. 1)."""
         return self.ea_N / (self.mass_kg * self.omega**2 * self.length_m)
 
     @property
@@ -89,10 +92,12 @@ class _Groups:
 
     @property
     def Pi_Omega(self) -> float:
+        """Pi_Omega = Omega / omega, the Earth's rotation rate over the orbit's [-]."""
         return self.earth_rate_rad_s / self.omega
 
     @property
     def Pi_omega(self) -> float:
+        """Pi_omega = 1 - Omega / omega: the wind's rate in the orbiting frame [-]."""
         return 1.0 - self.Pi_Omega
 
     @property
@@ -154,7 +159,7 @@ class SystemParams(_Groups):
 
     The fields, their order, types, defaults and bounds are the system entries of the
     parameter schema (``tethersat.schema.PARAMS`` with ``system=True``), listed below from it.
-    A value out of range raises :class:`~tethersat.errors.ParameterError` naming the field,
+    A value out of range raises ``ParameterError`` naming the field,
     its value and its range; so does a combination no equilibrium or atmosphere model holds
     (``Pi_s > 3``; the subsatellite within 80-1000 km).
     """
@@ -201,6 +206,7 @@ class SystemParams(_Groups):
 
     @property
     def omega(self) -> float:
+        """Reference angular velocity omega = sqrt(mu/R0^3) [rad/s], computed once."""
         return self._omega
 
     def with_(self, **changes) -> SystemParams:
@@ -211,7 +217,7 @@ class SystemParams(_Groups):
 @dataclass(frozen=True, eq=False)  # arrays: equal and hashed by identity, as numpy's
 @_schema_fields(batch=True)
 class ParamBatch(_Groups):
-    """N parameter points as arrays of shape (N,) [SI]: the fields of :class:`SystemParams`, a
+    """N parameter points as arrays of shape (N,) [SI]: the fields of ``SystemParams``, a
     scalar standing for every point. Validated at once by the same rules: the first point that
     breaks one raises SystemParams's own error, with ``index`` its position. The groups are
     arrays. ``batch[j]`` is point j as a SystemParams. For grids of many points (a 200 x 200

@@ -60,7 +60,7 @@ class Recorder:
         self.count += 1
 
     def add_rows(self, rows: np.ndarray) -> None:
-        """Rows (m, width) at once: the same as :meth:`add` of each in turn (the same rows kept,
+        """Rows (m, width) at once: the same as ``add`` of each in turn (the same rows kept,
         the same rows handed to the sink), for a path that makes its rows in blocks."""
         n = len(rows)
         if not n:
@@ -108,6 +108,16 @@ def split_key(key: str) -> tuple[str, str | None]:
     return key, None
 
 
+def unit_key(name: str, unit: str | None) -> str:
+    """A JSON key that carries its unit as a suffix (the inverse of ``split_key``):
+    (``tether.l_u``, ``m``) -> ``tether.l_u_m``; no suffix without a unit or for a pure number
+    (``1``); a unit with no suffix of its own in brackets, as a column header."""
+    if unit is None or unit == "1":
+        return name
+    suffix = next((s for s, u in UNIT_SUFFIXES if u == unit), None)
+    return name + suffix if suffix else column_header(name, unit)
+
+
 def column_header(name: str, unit: str | None) -> str:
     """A results.csv column header: the name, then the unit in brackets (``tether.pitch [rad]``,
     ``time [s]``); a variable without a unit keeps its bare name."""
@@ -120,7 +130,7 @@ def key_header(key: str) -> str:
 
 
 def split_header(header: str) -> tuple[str, str | None]:
-    """(name, unit) of a column header written by :func:`column_header`."""
+    """(name, unit) of a column header written by ``column_header``."""
     name, sep, rest = header.partition(" [")
     return (name, rest[:-1]) if sep and rest.endswith("]") else (header, None)
 
@@ -148,9 +158,9 @@ def read_results(path) -> Results:
 
 
 class CSVSink:
-    """A CSV file that rows are appended to as a run makes them (a :class:`Recorder` sink):
+    """A CSV file that rows are appended to as a run makes them (a ``Recorder`` sink):
     ``preamble`` lines first (each written after "# ": the provenance), then the header (units
-    in brackets, :func:`column_header`), then every chunk, each value with 17 significant
+    in brackets, ``column_header``), then every chunk, each value with 17 significant
     digits (it reads back to the same double)."""
 
     def __init__(self, path, header: Sequence[str], preamble: Sequence[str] = ()):

@@ -9,7 +9,7 @@ longest l_u the model takes]. Over a segment (an output step, a communication st
 rate r held, or the exponential law l_u' = c l_u, the length is the closed form
 lam(tau) = lam0 exp(c tau) + r tau (tethersat.kernel.reel_length): exact, not integrated.
 
-:class:`ReelProfile` is an open-loop profile for ``simulate`` and the batch: a constant rate,
+``ReelProfile`` is an open-loop profile for ``simulate`` and the batch: a constant rate,
 an exponential law, or a table of (time, rate) held from each time on. A closed loop (a
 controller that reads the tension) is the Reel FMU's job, coupled to TetherSat by the master.
 """

@@ -1,12 +1,12 @@
 """The one parameter schema: every parameter once, with everything each surface needs.
 
-An entry names the parameter in the core (a :class:`~tethersat.params.SystemParams` field, or a
+An entry names the parameter in the core (a ``SystemParams`` field, or a
 key of a run or an atmosphere), in each FMU that has it (and with which causality), on the
 command line (the option and the unit it takes), its SI unit, display unit, default, bounds and
 whether the lower bound is open. From this table are derived: the checks of ``SystemParams``,
 the CLI options and their messages, the FMU variable tables (``tethersat.fmu.tables``), the
 modelDescription the build writes, the C front's checks, ``tethersat check`` and the FMUs'
-documentation. To add a parameter, add one entry here (README, Development).
+documentation. To add a parameter, add one entry here (docs/development.md).
 """
 
 from __future__ import annotations
@@ -99,7 +99,7 @@ class Param:
         )
 
     def within(self, values: np.ndarray) -> np.ndarray:
-        """:meth:`check`'s rule over an array of SI values (a Real parameter): True where the
+        """``check``'s rule over an array of SI values (a Real parameter): True where the
         value is finite and in range."""
         lo = -math.inf if self.min is None else self.min
         hi = math.inf if self.max is None else self.max
@@ -525,6 +525,9 @@ UNIT_SUFFIXES = (
     ("_rad_s", "rad/s"),
     ("_1_s", "1/s"),
     ("_kg_m3", "kg/m3"),
+    ("_kg_m4", "kg/m4"),
+    ("_m2", "m2"),
+    ("_sfu", "sfu"),
     ("_rad", "rad"),
     ("_kg", "kg"),
     ("_N", "N"),
@@ -624,4 +627,6 @@ def for_fmu(fmu: str) -> list[tuple[Param, str, str]]:
 
 
 def fmu_name(fmu: str, core_name: str) -> str:
+    """The variable of FMU ``fmu`` for the core's parameter ``core_name`` (``length_m`` is
+    TetherSat's ``l_u``)."""
     return BY_NAME[core_name].fmu[fmu][0]

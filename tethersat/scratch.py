@@ -1,8 +1,8 @@
 """Temporary folders of a run: removed on every exit path, and after a killed run by the next.
 
-Each is ``<tmp>/tethersat_<kind>_<pid>_<random>``. :func:`scratch` removes its folder when the
+Each is ``<tmp>/tethersat_<kind>_<pid>_<random>``. ``scratch`` removes its folder when the
 block ends, normally, on an error or on Ctrl-C (the CLI turns SIGTERM into the same unwinding);
-:func:`process_scratch`'s lives as long as the process and goes at its exit. A process killed
+``process_scratch``'s lives as long as the process and goes at its exit. A process killed
 outright (SIGKILL, power loss) cannot clean up: the next process's first scratch folder removes
 the folders whose process is gone.
 """

@@ -81,7 +81,7 @@ def resolved_step_s(p: SystemParams, internal_step_s: float, lam_low: float = 1.
 
 def initial_states(ps, atmosphere=None, perturbation_m=None):
     """The docs/model.md initial state of each point, (N, 6) [-]: equilibrium, lateral offset
-    (``perturbation_m`` [m], default :func:`default_perturbation_m`), and the orbiter's relative
+    (``perturbation_m`` [m], default ``default_perturbation_m``), and the orbiter's relative
     ellipse e xi_1(0) = e (Pi_l, 0, 0, -2 Pi_l); with the Equilibria."""
     ps = list(ps)
     dy = np.array(
@@ -108,7 +108,7 @@ def initial_states(ps, atmosphere=None, perturbation_m=None):
 
 
 def initial_state(p: SystemParams, atmosphere=None, perturbation_m: float | None = None):
-    """:func:`initial_states` of one point: six floats [-] and its Equilibrium."""
+    """``initial_states`` of one point: six floats [-] and its Equilibrium."""
     states, eq = initial_states([p], atmosphere, perturbation_m)
     return tuple(float(c) for c in states[0]), eq[0]
 
@@ -190,7 +190,7 @@ def outputs(p: SystemParams, t, state, orbiter=None, lam=1.0, orbiter_rate=None)
 
 def pitch_and_tension(p: SystemParams, t, states, lam=1.0) -> tuple[np.ndarray, np.ndarray]:
     """Pitch [rad] and tension [N] of states (..., 6) at times t [-] with the unstretched
-    length lam [-]: what the events need of :func:`outputs`, the same arithmetic (Eq. 4's
+    length lam [-]: what the events need of ``outputs``, the same arithmetic (Eq. 4's
     orbiter)."""
     eP = p.eccentricity * p.Pi_l
     dx = states[..., 0] - eP * np.cos(t)
@@ -245,7 +245,7 @@ def _left_atmosphere(t_start_s: float, h: float, why: str | None) -> PhysicalEve
 class Propagator:
     """One system integrated by RK4 at a fixed internal step; advanced by communication steps.
 
-    Everything that determines the future is in :meth:`get_state`: the state vector, the
+    Everything that determines the future is in ``get_state``: the state vector, the
     unstretched length ``lam`` [-] (units of p.length_m, 1 unless a reel moved it), the time and
     the held external density, so a restored propagator replays bit for bit.
     """
@@ -392,7 +392,7 @@ class Propagator:
 def _stepped_rows(prop: Propagator, n_out, output_step_s, duration_s, rec, local, reel=None):
     """simulate's output steps one Propagator.advance each (the pure path, and NRLMSIS along
     the orbit, held over each step): (the PhysicalEvent that ended the run or None, an error
-    or None), as :func:`_compiled_rows`. ``reel``: (the kernel's reel array, the plan's rates
+    or None), as ``_compiled_rows``. ``reel``: (the kernel's reel array, the plan's rates
     (n_out, 2)) of a reel profile, or None."""
     for k in range(n_out):
         t0 = k * output_step_s
@@ -426,7 +426,7 @@ def _compiled_rows(
     """simulate's output steps by kernel.run_point, a block of rows per call: the same steps,
     the same bits as Propagator.advance one output step at a time. Returns (the PhysicalEvent
     that ended the run or None, an error or None); prop's state, length and time follow the
-    run. ``reel`` as :func:`_stepped_rows`."""
+    run. ``reel`` as ``_stepped_rows``."""
     p = prop.params
     K = kernel.coefficients(prop.k)
     air = kernel.atmosphere_form(prop.atmosphere, p.aero)

@@ -2,7 +2,7 @@
 
 On the circular equatorial orbit the motion has a rest point and the paper's eigenvalue analysis
 (Eqs. 10-13) is exact. On an inclined or eccentric orbit the equations are periodic in time and
-the answer is Floquet's (:mod:`tethersat.floquet`): the growth rate of a deviation from the
+the answer is Floquet's (``tethersat.floquet``): the growth rate of a deviation from the
 periodic motion, its mode, and the critical length at which the libration turns unstable on that
 orbit. The equatorial R = 0 length stays beside it, named as the paper's quantity.
 """
@@ -168,7 +168,7 @@ class Verdict:
 
 
 def verdict(p: SystemParams, atmosphere) -> Verdict:
-    """The stability verdict for p's own orbit (see :class:`Verdict`)."""
+    """The stability verdict for p's own orbit (see ``Verdict``)."""
     la = linear_analysis(p, atmosphere)
     try:
         crit_eq: float | None = critical_length_m(p, atmosphere)

@@ -7,7 +7,7 @@ Each mutant changes one term of the equations of motion (a flipped sign of a dra
 sin for cos in the cross-wind, the oblate Earth dropped, ...) in a copy of the repository; the
 core test modules then run against that copy (its folder first on PYTHONPATH). A mutant that
 leaves them green is a hole in the tests. Exits 1 if any mutant survives. Run by hand (a few
-minutes); the result is in the README's Development section.
+minutes); the result is in docs/development.md.
 """
 
 from __future__ import annotations

@@ -470,7 +470,7 @@ class _Plan:
 
 
 class Master:
-    """Runs a :class:`System` at a fixed communication step."""
+    """Runs a ``System`` at a fixed communication step."""
 
     def __init__(
         self,
@@ -526,7 +526,7 @@ class Master:
         """Simulate from start_s to stop_s [s]; ``progress(k, n)`` is called after each step.
         On an FMU failure the result holds what was computed and ``error`` says why. Memory is
         bounded (tethersat.record): ``sink`` gets every recorded row (time, then
-        :meth:`columns`) in chunks as the run goes; the Result keeps at most ``keep`` rows."""
+        ``columns``) in chunks as the run goes; the Result keeps at most ``keep`` rows."""
         log: list = []
         order_rec = self.columns()
         rec = Recorder(1 + len(order_rec), sink, keep)

@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -55,18 +56,25 @@ PLOT_SAMPLES = 20_000  # a figure 800 px wide shows no more; spectra keep a unif
 OUT_OF_PLANE = ("z", "w", "roll")  # the variables a roll mode shows in
 
 
-def pyplot():
-    import matplotlib  # deferred: 0.5 s to import, for reports only
+def matplotlib_api() -> SimpleNamespace:
+    """matplotlib without pyplot: each figure its own, drawn by Agg when saved; no backend
+    chosen, no global figure list, so a notebook's or a script's own plots stay as they are."""
+    # deferred: 0.4 s to import, for reports only
+    import matplotlib.style
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt  # deferred: after the headless backend is chosen
+    def figure(**kw) -> Figure:
+        fig = Figure(**kw)
+        FigureCanvasAgg(fig)  # its own canvas: text extents before saving (declutter)
+        return fig
 
-    return plt
+    return SimpleNamespace(style=matplotlib.style, figure=figure)
 
 
-def figure(plt, nrows_hint: int = 1):
+def figure(mpl, nrows_hint: int = 1):
     h = FIGSIZE[1] if nrows_hint <= 3 else 1.6 * nrows_hint
-    return plt.figure(figsize=(FIGSIZE[0], h))
+    return mpl.figure(figsize=(FIGSIZE[0], h))
 
 
 class VarInfo:
@@ -137,18 +145,17 @@ def default_plots(sc) -> list[dict]:
 def scenario_figures(sc, res, run, verdict):
     """(index, kind, figure, caption) of each plot of the scenario that has something to
     show, in the scenario's order; the caller saves and closes each figure."""
-    plt = pyplot()
+    mpl = matplotlib_api()
     res, run = thinned(res, run)
-    with plt.style.context(STYLE):
+    with mpl.style.context(STYLE):
         for j, spec in enumerate(sc.plots or default_plots(sc)):
             kind = spec["kind"]
             if len(res.time_s) < 8 or (kind == "phase" and run is None):
                 continue
             draw = {"time": time_plot, "phase": phase_plot, "spectrum": spectrum_plot}[kind]
-            fig = figure(plt, len(spec.get("variables", [])))
+            fig = figure(mpl, len(spec.get("variables", [])))
             caption = draw(fig, sc, spec, res, run, verdict)
             if caption is None:  # nothing to draw
-                plt.close(fig)
                 continue
             fig.suptitle(spec.get("title", f"{sc.name}: {caption.split(';')[0]}"))
             yield j, kind, fig, caption
@@ -156,13 +163,12 @@ def scenario_figures(sc, res, run, verdict):
 
 def scenario_plots(sc, res, run, verdict, out: Path) -> list[tuple[str, str]]:
     """Write the scenario's PNGs into ``out``; returns (file name, caption) pairs."""
-    plt = pyplot()
+    mpl = matplotlib_api()
     images = []
-    with plt.style.context(STYLE):
+    with mpl.style.context(STYLE):
         for j, kind, fig, caption in scenario_figures(sc, res, run, verdict):
             name = f"plot{j + 1}_{kind}.png"
             fig.savefig(out / name)
-            plt.close(fig)
             images.append((name, caption))
     return images
 
@@ -451,7 +457,7 @@ def declutter(fig) -> None:
 
 
 def overlapping_texts(fig) -> list[tuple[str, str]]:
-    """Pairs of texts in one axes whose boxes overlap (what :func:`declutter` prevents; the
+    """Pairs of texts in one axes whose boxes overlap (what ``declutter`` prevents; the
     tests check every figure with it)."""
     fig.draw_without_rendering()  # the layout, without rasterizing
     pairs = []
@@ -507,14 +513,13 @@ def _region_labels(ax, xs, ys, stable_mask):
 
 
 def sweep_plots(sweep, records: list[dict], out: Path) -> list[Path]:
-    """One PNG a metric (:func:`sweep_figures`)."""
-    plt = pyplot()
+    """One PNG a metric (``sweep_figures``)."""
+    mpl = matplotlib_api()
     paths = []
-    with plt.style.context(STYLE):
+    with mpl.style.context(STYLE):
         for m, fig in sweep_figures(sweep, records):
             p = out / f"sweep_{m}.png"
             fig.savefig(p)
-            plt.close(fig)
             paths.append(p)
     return paths
 
@@ -524,15 +529,15 @@ def sweep_figures(sweep, records: list[dict]):
     boundary, the stable and unstable sides named) or lines over the first axis."""
     import matplotlib  # deferred: 0.5 s to import, for reports only
 
-    plt = pyplot()
+    mpl = matplotlib_api()
     axes_ = list(sweep.grid)
     kind = sweep.plot or (
         "map" if len(axes_) == 2 and all(len(v) >= 10 for v in sweep.grid.values()) else "lines"
     )
     infos = {a: var_info(sweep.scenario, a) for a in axes_}
-    with plt.style.context(STYLE):
+    with mpl.style.context(STYLE):
         for m in sweep.metrics:
-            fig = figure(plt)
+            fig = figure(mpl)
             ax = fig.subplots()
             if kind == "map" and len(axes_) == 2:
                 ix, iy = infos[axes_[0]], infos[axes_[1]]

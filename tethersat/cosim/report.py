@@ -15,7 +15,7 @@ import math
 from pathlib import Path
 
 from ..provenance import header_lines
-from ..record import split_key
+from ..record import key_header, split_key
 from ..schema import DISPLAY_UNITS
 from .master import variables
 
@@ -326,6 +326,55 @@ def write_report(sc, res, summ, ver, images, out: Path) -> Path:
 <h2>Connections</h2><ul>{cons or "<li>none</li>"}</ul>
 <h2>Provenance</h2>{provenance_table(summ.get("provenance", {}))}
 <h2>Scenario file</h2><pre>{_e(sc.text)}</pre>
+</body></html>
+"""
+    path = out / "report.html"
+    path.write_text(page)
+    return path
+
+
+MAX_TABLE_ROWS = 500  # a sweep's table in the report; sweep.csv holds every point
+
+
+def write_sweep_report(sweep, doc: dict, axis_units, images: list[str], out: Path) -> Path:
+    """report.html of a sweep: what was swept and over what, the figures, the table of every
+    point (up to MAX_TABLE_ROWS) with units, and the provenance."""
+    pts = doc["points"]
+    keys = list(pts[0]) if pts else []
+    units = doc["units"]  # of the keys that have one
+    axes = "".join(
+        f"<li><code>{_e(k)}</code>: {len(v)} values, {_e(fmt(min(v)))} to {_e(fmt(max(v)))}"
+        f"{' ' + _e(u) if u and u != '1' else ''}</li>"
+        for (k, v), u in zip(sweep.grid.items(), axis_units)
+    )
+    cases = "".join(f"<li>case <code>{_e(c['case'])}</code></li>" for c in sweep.cases)
+    metrics = ", ".join(f"<code>{_e(m)}</code>" for m in sweep.metrics)
+    imgs = "".join(
+        f'<figure><img src="{_e(n)}" alt="{_e(n)}" width="800"></figure>' for n in images
+    )
+    rows = [
+        [("num" if isinstance(p[k], (int, float)) else "", _e(fmt(p[k]))) for k in keys]
+        for p in pts[:MAX_TABLE_ROWS]
+    ]
+    head = [key_header(k) if k in units else k for k in keys]  # as sweep.csv's header
+    more = (
+        f"<p>The first {MAX_TABLE_ROWS:,} of {len(pts):,} points; sweep.csv and sweep.json "
+        "hold them all.</p>"
+        if len(pts) > MAX_TABLE_ROWS
+        else ""
+    )
+    name = sweep.scenario.name
+    page = f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8">
+<meta name="viewport" content="width=device-width, initial-scale=1">
+<title>{_e(name)}: tethersat sweep report</title><style>{CSS}</style></head>
+<body><h1>{_e(name)}</h1><p>{_e(sweep.scenario.description)}</p>
+<h2>Sweep</h2><p>{len(pts):,} grid points, {_e(sweep.mode)} mode; figures of merit
+{metrics}. The grid is the product of:</p><ul>{axes}{cases}</ul>
+<h2>Plots</h2>{imgs or "<p>no plots</p>"}
+<h2>Points</h2>{more}{_table(head, rows)}
+<h2>Provenance</h2>{provenance_table(doc["provenance"])}
+<h2>Sweep file</h2><pre>{_e(sweep.scenario.text)}</pre>
 </body></html>
 """
     path = out / "report.html"

@@ -16,7 +16,7 @@
     kind = "time"             # time | phase | spectrum
     variables = ["tether.pitch"]
 
-:func:`load` reports every problem at once, each with the file and the key.
+``load`` reports every problem at once, each with the file and the key.
 """
 
 from __future__ import annotations
@@ -213,7 +213,7 @@ def load(path, build_dir="build", build=True) -> Scenario:
 
 
 def from_data(data: dict, text: str, path, build_dir="build", build=True) -> Scenario:
-    """Check a parsed scenario (see :func:`load`): every problem at once, each with its key."""
+    """Check a parsed scenario (see ``load``): every problem at once, each with its key."""
     path = Path(path)
     f = str(path)
     problems: list[str] = []

@@ -36,20 +36,23 @@ from typing import Any
 
 import numpy as np
 
+from .. import kernel
 from ..analysis import delta_y_e
 from ..atmosphere import default_us76
 from ..batch import simulate_batch
 from ..errors import ParameterError, ScenarioError, SimulationError, TetherSatError
 from ..limits import MAX_FMU_GRID_POINTS, MAX_GRID_POINTS
 from ..params import ParamBatch
-from ..record import column_header
+from ..provenance import header_lines, provenance, scenario_file
+from ..record import column_header, split_key, unit_key
 from ..reel import ReelProfile
 from ..schema import BY_NAME, SYSTEM_FIELDS, check_range, for_fmu
 from ..scratch import scratch
 from ..stability import critical_length_m, linear_analyses
 from .master import System, check_system, variables
 from .plots import sweep_plots
-from .run import column_units, scenario_atmosphere, simulate_scenario, tether_run
+from .report import write_sweep_report
+from .run import column_units, run_provenance, scenario_atmosphere, simulate_scenario, tether_run
 from .scenario import Scenario, check_physics, ensure_built, from_data, read_toml, tether_params
 
 METRICS = (
@@ -71,6 +74,11 @@ SWEEP_KEYS = {"mode": str, "metrics": list, "grid": dict, "plot": str, "cases": 
 
 
 class Sweep:
+    """A sweep file as loaded (``load_sweep``): the scenario, the grid (``component.parameter``
+    -> its values, SI), the figures of merit (``metrics``), the mode (``batched`` or ``fmu``),
+    the file's path, the plot kind and the named cases. ``points()`` is the grid's product,
+    each point a dict; ``scenario_at(point)`` the scenario with that point's values."""
+
     def __init__(
         self,
         scenario: Scenario,
@@ -87,6 +95,7 @@ class Sweep:
         self.cases = cases or []
 
     def points(self) -> list[dict]:
+        """Every grid point, the first axis slowest (then each case)."""
         keys = list(self.grid)
         grid = [dict(zip(keys, vals)) for vals in itertools.product(*self.grid.values())]
         if not self.cases:
@@ -148,7 +157,7 @@ def _in_range(where, v, values) -> str | None:
 def load_sweep(path, build_dir="build", mode: str | None = None) -> Sweep:
     """Read a sweep file (``mode`` overrides its sweep.mode); ScenarioError lists every
     problem with file and key. Nothing is built: fmu mode builds our FMUs into build_dir when
-    it runs (:func:`run_fmu`), batched mode never needs them."""
+    it runs (``run_fmu``), batched mode never needs them."""
     path = Path(path)
     data, text = read_toml(path)
     f = str(path)
@@ -612,19 +621,69 @@ def run_fmu(
 # --- output -----------------------------------------------------------------------------------
 
 
-def write_outputs(sweep: Sweep, records: list[dict], out: Path) -> list[Path]:
-    """sweep.csv (grid columns with their units in brackets, metrics with theirs as key
-    suffixes), sweep.json and the plots."""
+def sweep_provenance(
+    sweep: Sweep, command: str | None = None, workers=None, scheduler=None
+) -> dict:
+    """Where a sweep came from, as a run's provenance (tethersat.provenance): the version,
+    date, command and Python, the sweep file and its hash, the mode and the grid's size, then
+    what computed it: the kernel backend (batched) or each component's FMU with its GUID and
+    hash (fmu mode), and the Dask cluster when there was one."""
+    if sweep.mode == "fmu":
+        prov = run_provenance(sweep.scenario, command)
+    else:
+        prov = provenance(command, scenario=scenario_file(sweep.path))
+        prov["kernel"] = "compiled" if kernel.use_compiled(default_us76()) else "python"
+    prov["mode"] = sweep.mode
+    prov["points"] = len(sweep.points())
+    if scheduler is not None:
+        prov["dask"] = f"scheduler {scheduler}"
+    elif workers is not None or sweep.mode == "fmu":
+        prov["dask"] = f"LocalCluster of {workers or 2} workers"
+    return prov
+
+
+def _columns(sweep: Sweep) -> list[tuple[str, str | None]]:
+    """(record key, unit) of every column: the grid axes (their FMU variable's unit), the
+    case's label, the metrics (the unit their key ends in)."""
+    units = column_units(sweep.scenario, list(sweep.grid))
+    cols: list[tuple[str, str | None]] = list(zip(sweep.grid, units))
+    cols += [("case", None)] if sweep.cases else []
+    return cols + [(m, split_key(m)[1]) for m in sweep.metrics]
+
+
+def sweep_document(sweep: Sweep, records: list[dict], prov: dict) -> dict:
+    """sweep.json: the provenance, each key's unit, and one record per grid point whose keys
+    carry their units as runs' summary.json keys do (``tether.l_u_m``, ``delta_z_m``)."""
+    cols = _columns(sweep)
+    keys = {k: unit_key(split_key(k)[0] if k in sweep.metrics else k, u) for k, u in cols}
+    return {
+        "provenance": prov,
+        "units": {keys[k]: u for k, u in cols if u is not None},
+        "points": [{keys[k]: r[k] for k, _ in cols} for r in records],
+    }
+
+
+def write_outputs(
+    sweep: Sweep, records: list[dict], out: Path, prov: dict | None = None
+) -> tuple[list[Path], dict]:
+    """sweep.csv (the provenance as ``# key: value`` lines, then every column's header with
+    its unit in brackets, as results.csv), sweep.json (``sweep_document``), a plot per metric
+    and report.html; the files written, and sweep.json's content."""
 
     out.mkdir(parents=True, exist_ok=True)
-    keys = sweep.columns + list(sweep.metrics)
-    units = column_units(sweep.scenario, list(sweep.grid))
-    head = [column_header(k, u) for k, u in zip(sweep.grid, units)]
+    prov = prov if prov is not None else sweep_provenance(sweep)
+    cols = _columns(sweep)
     with open(out / "sweep.csv", "w", newline="") as fh:
+        fh.writelines(f"# {line}\n" for line in header_lines(prov))
         w = csv.writer(fh)
-        w.writerow(head + sweep.columns[len(head) :] + list(sweep.metrics))
+        w.writerow(
+            [column_header(split_key(k)[0] if k in sweep.metrics else k, u) for k, u in cols]
+        )
         for r in records:
-            w.writerow([r[k] if isinstance(r[k], str) else repr(r[k]) for k in keys])
-    (out / "sweep.json").write_text(json.dumps(records, indent=1) + "\n")
-
-    return [out / "sweep.csv"] + sweep_plots(sweep, records, out)
+            w.writerow([r[k] if isinstance(r[k], str) else repr(r[k]) for k, _ in cols])
+    doc = sweep_document(sweep, records, prov)
+    (out / "sweep.json").write_text(json.dumps(doc, indent=1) + "\n")
+    images = sweep_plots(sweep, records, out)
+    axis_units = [u for _, u in cols[: len(sweep.grid)]]
+    report = write_sweep_report(sweep, doc, axis_units, [p.name for p in images], out)
+    return [out / "sweep.csv", out / "sweep.json", *images, report], doc

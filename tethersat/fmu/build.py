@@ -2,7 +2,7 @@
 
 What pythonfmu 0.7.0 leaves to us (docs/fmi-notes.md), done here after its build:
 
-* ``modelDescription.xml`` rewritten from the variable tables (:mod:`tethersat.fmu.tables`, lxml):
+* ``modelDescription.xml`` rewritten from the variable tables (``tethersat.fmu.tables``, lxml):
   units and display units, bounds, descriptions, output dependencies, InitialUnknowns, author,
   copyright, license, DefaultExperiment, and a GUID derived from the content;
 * the FMU's binary is our C front (``front.c``), with the tables and the GUID written into it and
@@ -377,14 +377,12 @@ def compile_front(tmp: Path, name: str, guid: str, md_xml: bytes) -> bytes:
 
 def icon_png() -> bytes:
     """model.png: the orbiter, the tether and the subsatellite above the Earth's limb."""
-    import matplotlib  # deferred: 0.5 s, the icon at build only
-
-    matplotlib.use("Agg")
-    # deferred: after the headless backend is chosen
-    import matplotlib.pyplot as plt
+    # deferred: 0.4 s, the icon at build only; no pyplot, so no backend is chosen for the
+    # process (a notebook's plots stay inline)
+    from matplotlib.figure import Figure
     from matplotlib.patches import Circle, Rectangle, Wedge
 
-    fig = plt.figure(figsize=(1.28, 1.28), dpi=100)
+    fig = Figure(figsize=(1.28, 1.28), dpi=100)
     ax = fig.add_axes((0, 0, 1, 1))
     ax.set_xlim(0, 1)
     ax.set_ylim(0, 1)
@@ -399,7 +397,6 @@ def icon_png() -> bytes:
     ax.add_patch(Circle((0.585, 0.33), 0.05, color="#e8553e"))  # the subsatellite
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=100, metadata={"Software": None})
-    plt.close(fig)
     return buf.getvalue()
 
 
@@ -463,10 +460,15 @@ def write_zip(target: Path, entries: dict[str, bytes]) -> None:
 
 
 def build_fmu(name: str, out_dir: Path) -> Path:
+    """Build FMU ``name`` (one of ``FMU_NAMES``) into ``out_dir``/NAME.fmu and return its path:
+    pythonfmu's build of the slave, then the model description completed from the tables,
+    the C front compiled with the GUID and the variables, the documentation and the icon.
+    Reproducible: the same sources give the same GUID and bytes. BuildError says what failed
+    (Linux x86_64 only; needs gcc)."""
     if name not in FMU_NAMES:
         raise BuildError(f"NAME must be one of {', '.join(FMU_NAMES)}, got {name!r}")
     if not sys.platform.startswith("linux"):
-        raise BuildError("the FMUs' C front is built for Linux x86_64 only (see README)")
+        raise BuildError("the FMUs' C front is built for Linux x86_64 only (docs/fmus.md)")
     out_dir.mkdir(parents=True, exist_ok=True)
     with scratch("build") as tmp:
         stage = _stage(tmp, name)
@@ -497,4 +499,6 @@ def build_fmu(name: str, out_dir: Path) -> Path:
 
 
 def build_fmus(out_dir: Path, names=FMU_NAMES) -> list[Path]:
+    """Build the named FMUs (default: all four) into ``out_dir``; their paths, in order. What
+    ``tethersat build`` does."""
     return [build_fmu(n, Path(out_dir)) for n in names]

@@ -1,13 +1,13 @@
 """The models behind the FMUs, free of any FMI library.
 
-Each model holds the values of its table (:mod:`tethersat.fmu.tables`), calls the core, and keeps
-everything that determines its future in :meth:`get_state` (FMU get/set/serialize state): a
+Each model holds the values of its table (``tethersat.fmu.tables``), calls the core, and keeps
+everything that determines its future in ``get_state`` (FMU get/set/serialize state): a
 state restored into a fresh instance replays bit for bit. The contract the pythonfmu glue relies
-on is :class:`FMUModel`.
+on is ``FMUModel``.
 
-Errors: :class:`~tethersat.errors.ParameterError` means "refused" (a parameter or a request out
+Errors: ``ParameterError`` means "refused" (a parameter or a request out
 of its rule; the FMU answers fmi2Error and changes nothing); any other
-:class:`~tethersat.errors.TetherSatError` while stepping means "the physics cannot go on from
+``TetherSatError`` while stepping means "the physics cannot go on from
 here" (fmi2Discard, the state stays at the start of the step).
 """
 
@@ -61,7 +61,7 @@ class FMUModel(Protocol):
         """Everything that determines the future, as JSON-compatible data."""
 
     def set_state(self, d: dict) -> None:
-        """Restore :meth:`get_state`; raise (and change nothing) when ``d`` is not such a state."""
+        """Restore ``get_state``; raise (and change nothing) when ``d`` is not such a state."""
 
 
 def validate_values(fmu: str, values: dict, inputs=()) -> None:

@@ -1,7 +1,7 @@
 """What each FMU exposes: one table of variables per FMU, and the facts about the FMUs that the
 slaves, the build, the C front, the documentation and the SSP export all derive from.
 
-Each :class:`Var` carries its unit, display unit, meaning, start value and bounds. The pythonfmu
+Each ``Var`` carries its unit, display unit, meaning, start value and bounds. The pythonfmu
 slaves in ``fmu_src/`` register from these tables; ``tethersat build`` writes units, display
 units, bounds, descriptions and the model structure into ``modelDescription.xml`` from them, and
 compiles the causality, variability and bounds into the FMU's C front, which refuses what they

@@ -1,0 +1,113 @@
+"""The documentation: each example notebook runs top to bottom in a fresh kernel and shows
+what it says; the API reference lists public, documented names only; the generated parts of
+the guides are their sources' text. The site itself is built strictly and rendered in
+tests/test_browser.py (and, with the notebooks executed, by .ci/run)."""
+
+import importlib
+import re
+import shutil
+import sys
+from pathlib import Path
+
+import nbformat
+import pytest
+from nbclient import NotebookClient
+
+ROOT = Path(__file__).resolve().parents[1]
+NOTEBOOKS = sorted(p.name for p in (ROOT / "examples").glob("*.ipynb"))
+
+# what each notebook must print: the numbers it is there to show
+SHOWS = {
+    "stability.ipynb": [
+        r"Routh discriminant R = -2\.627e-03 \(paper: -2\.7e-3\), stable: False",
+        r"critical length for 500 kg: 63\.2 km \(paper: 61 km\)",
+        r"\|mu\| = 1\.0552 per orbit, unstable in pitch",
+    ],
+    "polar_cosim.ipynb": [r"largest pitch difference over two orbits: (\S+) rad"],
+    "sweep.ipynb": [r"54 points in", r"the same numbers, to the bit: True"],
+}
+
+
+def test_there_are_the_three_notebooks_the_site_shows():
+    assert NOTEBOOKS == ["polar_cosim.ipynb", "stability.ipynb", "sweep.ipynb"]
+    nav = (ROOT / "mkdocs.yml").read_text()
+    assert all(f"examples/{n}" in nav for n in NOTEBOOKS)
+
+
+@pytest.mark.parametrize("name", NOTEBOOKS)
+def test_each_notebook_runs_top_to_bottom_in_a_fresh_kernel(tmp_path, name):
+    """In a copy of the folders it reads (its FMUs are built into the copy's build/)."""
+    for d in ("examples", "scenarios", "sweeps"):
+        shutil.copytree(ROOT / d, tmp_path / d)
+    path = tmp_path / "examples" / name
+    nb = nbformat.read(path, as_version=4)
+    assert all(not c.get("outputs") for c in nb.cells if c.cell_type == "code")  # kept clean
+    NotebookClient(
+        nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(path.parent)}}
+    ).execute()  # raises CellExecutionError on the first failing cell
+    text = "\n".join(
+        o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.outputs
+    )
+    images = sum("image/png" in o.get("data", {}) for c in nb.cells for o in c.get("outputs", []))
+    assert images >= 1, "no figure shown"
+    for pattern in SHOWS[name]:
+        m = re.search(pattern, text)
+        assert m, f"{name} does not print {pattern!r}:\n{text}"
+    if name == "polar_cosim.ipynb":  # the coupled run and TetherSat alone agree
+        assert float(re.search(SHOWS[name][0], text).group(1)) < 1e-3
+
+
+def _reference():
+    """(page, object path, member names) of every ::: block of docs/api/."""
+    out = []
+    for page in sorted((ROOT / "docs" / "api").glob("*.md")):
+        text = page.read_text()
+        for m in re.finditer(r"^::: ([\w.]+)\n((?:    .*\n)*)", text, re.M):
+            members = re.search(r"members: \[([^\]]*)\]", m.group(2))
+            names = [n.strip() for n in members.group(1).split(",")] if members else []
+            out.append((page.name, m.group(1), names))
+    return out
+
+
+def test_the_api_reference_lists_public_documented_names_that_exist():
+    blocks = _reference()
+    assert len(blocks) >= 20
+    seen = set()
+    for page, path, members in blocks:
+        module_name, _, obj_name = path.rpartition(".")
+        try:
+            obj = importlib.import_module(path)
+        except ModuleNotFoundError:
+            obj = getattr(importlib.import_module(module_name), obj_name)
+        assert (obj.__doc__ or "").strip(), f"{page}: {path} has no docstring"
+        for name in members:
+            assert not name.startswith("_"), f"{page}: {path}.{name} is private"
+            member = getattr(obj, name)  # AttributeError: listed but not there
+            if callable(member) and not isinstance(member, type(sys)):
+                assert (member.__doc__ or "").strip(), f"{page}: {path}.{name} has no docstring"
+            seen.add(f"{path}.{name}")
+    # the entry points a newcomer reaches for are all in it
+    for must in (
+        "tethersat.simulation.simulate",
+        "tethersat.stability.linear_analysis",
+        "tethersat.floquet.floquet",
+        "tethersat.verdict.verdict",
+        "tethersat.cosim.run.run_scenario",
+        "tethersat.cosim.sweep.run_batched",
+        "tethersat.fmu.build.build_fmus",
+    ):
+        assert must in seen, must
+
+
+def test_the_parameter_table_of_the_reference_is_the_schema():
+    sys.path.insert(0, str(ROOT / "tools"))
+    try:
+        from docs_hooks import expand
+    finally:
+        sys.path.pop(0)
+    from tethersat.schema import PARAMS
+
+    page = expand((ROOT / "docs" / "api" / "params.md").read_text())
+    for p in PARAMS:
+        assert f"| `{p.name}`" in page, p.name
+    assert "| `ea_N` (system) | N | 20000 | (0, 1e12] | TetherSat.`EA` (parameter)" in page
