@@ -5,7 +5,11 @@
 Both as a user runs them (a fresh process each, FMUs already built), best of 3:
   tethersat run scenarios/default.toml     (three FMUs, plots, report)
   tethersat simulate --length-km 100 --mass-kg 500 --inclination-deg 90   (one process)
-and the master's share of the first (the co-simulation alone, in-process).
+and the master's share of the first (the co-simulation alone, in-process), then the phases of
+``run_scenario`` in a fresh process, as `tethersat run` meets them (the first co-simulation
+loads the FMUs and their kernel; the first plots import matplotlib), and warm, beside the
+co-simulation in each: issue #24 asks for the verdict and the report's plots within 1.5 times
+the co-simulation.
 """
 
 import subprocess
@@ -26,6 +30,31 @@ def wall(cmd, n=3):
         if r.returncode != 0:
             raise SystemExit(r.stderr)
     return best
+
+
+# run_scenario's phases, timed in the process that runs this (fresh, or after a first run)
+PHASES = """
+import sys, tempfile, time
+from pathlib import Path
+from tethersat.cosim import plots
+from tethersat.cosim.run import run_provenance, scenario_atmosphere, simulate_scenario, tether_run
+from tethersat.cosim.scenario import load
+from tethersat.provenance import header_lines
+from tethersat.verdict import verdict
+
+sc = load(sys.argv[1] + "/../scenarios/default.toml", sys.argv[2])
+for label in ("fresh", "warm"):
+    d = Path(tempfile.mkdtemp())
+    t0 = time.perf_counter()
+    res = simulate_scenario(sc, False, d / "results.csv", header_lines(run_provenance(sc)))
+    t1 = time.perf_counter()
+    run = tether_run(sc, res)
+    ver = verdict(run.params, scenario_atmosphere(sc, run.params))
+    t2 = time.perf_counter()
+    plots.scenario_plots(sc, res, run, ver, d)
+    t3 = time.perf_counter()
+    print(label, t1 - t0, t2 - t1, t3 - t2)
+"""
 
 
 def main():
@@ -60,11 +89,24 @@ def main():
         t0 = time.perf_counter()
         simulate_scenario(sc)
         t_master = time.perf_counter() - t0
+        r = subprocess.run(
+            [sys.executable, "-c", PHASES, str(ROOT / "benchmarks"), f"{d}/build"],
+            capture_output=True,
+            text=True,
+            cwd=ROOT,
+            check=True,
+        )
     print("default scenario: TSS-2, 100 km, polar, 11 orbits, 10 s communication step")
     print(f"  tethersat run (3 FMUs, plots, report): {t_run:6.2f} s")
     print(f"    of which the co-simulation itself:   {t_master:6.2f} s")
     print(f"  tethersat simulate (in-process):       {t_sim:6.2f} s")
     print(f"  ratio run / simulate:                  {t_run / t_sim:6.2f}")
+    print("run_scenario's phases [s]: co-simulation | verdict | plots | (verdict + plots) / co-sim")
+    for line in r.stdout.split("\n"):
+        if line:
+            label, cosim, ver, figs = line.split()
+            c, v, f = float(cosim), float(ver), float(figs)
+            print(f"  {label:6s} {c:6.2f} | {v:6.2f} | {f:6.2f} | {(v + f) / c:5.2f} (target 1.5)")
 
 
 if __name__ == "__main__":

@@ -316,6 +316,8 @@ def _merged(marks, span: float) -> list[tuple[float, str]]:
 
 
 def spectrum_plot(fig, sc, spec, res, run, verdict) -> str | None:
+    from matplotlib.ticker import NullLocator  # deferred: matplotlib is for reports only
+
     shown, flat = _panels(sc, spec, res)
     if not shown:
         return None
@@ -350,6 +352,9 @@ def spectrum_plot(fig, sc, spec, res, run, verdict) -> str | None:
         (f, amp), floor = spectra[r], floors[r]
         near = f <= 1.02 * fmax  # draw what the axes show: the spectrum runs to Nyquist
         ax.semilogy(f[near], np.maximum(amp[near], floor))
+        # six decades and more: the decades alone; minor ticks there would be ~80 tick
+        # objects a panel, most of a figure's drawing time, and a comb the eye cannot read
+        ax.yaxis.set_minor_locator(NullLocator())
         ax.set_xlim(0.0, fmax)
         ax.set_ylim(bottom=floor)
         what = info.name if info.inst == sc.tether else info.ref
@@ -407,6 +412,7 @@ def spectrum_plot(fig, sc, spec, res, run, verdict) -> str | None:
         if axe is not None:
             win = (f >= 0.78 * f_el) & (f <= 1.22 * f_el)
             axe.semilogy(f[win], np.maximum(amp[win], floor))
+            axe.yaxis.set_minor_locator(NullLocator())
             axe.set_xlim(0.8 * f_el, 1.2 * f_el)
             axe.tick_params(labelleft=False)
         for tx in texts:
