@@ -654,6 +654,10 @@ def test_a_forged_state_payload_is_refused_field_by_field():
         (lambda d: d.update(prop=None), "says ready but holds no propagator"),
         (lambda d: d["values"].update(l_u="far"), "l_u must be a Real"),
         (lambda d: d["values"].update(aero=1), "aero must be a Boolean"),
+        # in type but out of the range the front lets a host set: as forged
+        (lambda d: d["values"].update(rho=-5.0), "the state's rho must be in [0, inf), got -5.0"),
+        (lambda d: d["values"].update(m=1e300), "the state's m must be in [1, 1e6], got 1e+300"),
+        (lambda d: d["values"].update(drho_dh=math.inf), "the state's drho_dh must be finite"),
         (lambda d: d.update(samples=[[0.0, 1.0]]), "an orbiter sample must be a list of 4"),
         (lambda d: d.update(compiled="yes"), "'compiled' must be bool"),
     ]:
@@ -713,3 +717,18 @@ def test_the_reel_fmu_follows_its_law_refuses_bad_values_and_replays_a_state(fmu
     for k in range(5):
         sl.s.doStep(k * 600.0, 600.0)
     assert sl.real("commanded_length", "phase", "reel_rate") == after
+
+
+def test_a_step_lost_in_the_rounding_of_the_time_is_refused(fmus):
+    """From t = 1e17 s a 5 s step does not change the time (its ulp is 16 s): the front says
+    so instead of returning fmi2OK for steps that never advance (issue #22)."""
+    sl = Slave(fmus["Orbit"], "late")
+    sl.s.setupExperiment(startTime=1e17)
+    sl.s.enterInitializationMode()
+    sl.s.exitInitializationMode()
+    with pytest.raises(FMICallException, match="error"):
+        sl.s.doStep(1e17, 5.0)
+    assert "communicationStepSize 5.0 s is below the resolution of the time 1e+17 s" in (
+        sl.messages()
+    )
+    sl.s.doStep(1e17, 100.0)  # a step the time resolves goes on

@@ -113,8 +113,8 @@ HOST_RULES = (
         "logged; still in initialization mode: correct them and exit again, or fmi2Reset",
     ),
     (
-        "fmi2DoStep with currentCommunicationPoint other than the FMU's time, or a step that is "
-        "not finite and > 0",
+        "fmi2DoStep with currentCommunicationPoint other than the FMU's time, a step that is "
+        "not finite and > 0, or one too small to change the time at its magnitude",
         "fmi2Error",
         "logged; the state stays",
     ),

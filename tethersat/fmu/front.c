@@ -1271,6 +1271,11 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
                     "time %s s, got %s s", real_text(in->time, a), real_text(t, b));
     if (!isfinite(t + h))
         return fail(in, fmi2Error, "fmi2DoStep: t + h overflows");
+    /* at |t| ~ 1e17 s a 10 s step is lost in rounding: the time would never advance */
+    if (!(in->time + h > in->time))
+        return fail(in, fmi2Error, "fmi2DoStep: communicationStepSize %s s is below the "
+                    "resolution of the time %s s: the time would not advance",
+                    real_text(h, a), real_text(in->time, b));
     if (in->ended)   /* a host that retries a terminal step: the same answer at once */
         return fail(in, fmi2Discard, "fmi2DoStep: the run has ended (fmi2Terminated is true): %s",
                     in->ended_msg);

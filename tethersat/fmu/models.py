@@ -22,7 +22,7 @@ from .. import kernel
 from ..atmosphere import DensityModel, Exponential, default_us76
 from ..constants import PAPER_EARTH_RATE_RAD_S
 from ..epoch import gmst_rad, parse_epoch
-from ..errors import ParameterError, TetherSatError
+from ..errors import ParameterError, TetherSatError, interval_text
 from ..frame import (
     altitude_m,
     ground_point_at,
@@ -62,6 +62,14 @@ class FMUModel(Protocol):
 
     def set_state(self, d: dict) -> None:
         """Restore ``get_state``; raise (and change nothing) when ``d`` is not such a state."""
+
+
+def _within(v: Var, x) -> bool:
+    """x finite and in the variable's declared range: what the front lets a host set."""
+    if not math.isfinite(x):
+        return False
+    low = v.min is None or (x > v.min if v.min_open else x >= v.min)
+    return low and (v.max is None or x <= v.max)
 
 
 def validate_values(fmu: str, values: dict, inputs=()) -> None:
@@ -165,6 +173,10 @@ class _Model:
             }[v.type]
             if not good:
                 raise ParameterError(f"the state's {v.name} must be a {v.type}, got {x!r}")
+            if v.type in ("Real", "Integer") and not _within(v, x):
+                bounded = v.min is not None or v.max is not None
+                rng = "in " + interval_text(v.min, v.max, v.min_open) if bounded else "finite"
+                raise ParameterError(f"the state's {v.name} must be {rng}, got {x!r}")
         self.values = dict(values)
         self.ready = _typed(d, "ready", bool)
 
