@@ -71,7 +71,7 @@ tether's aerodynamic instability is continuous. Model 2 is &rho;0 exp(-(h - h0)/
 }
 
 # What a host may and may not do, and what it gets: (the call, the status, what happens).
-# The README's "Use the FMUs in your tool" shows the same rows (a test checks it).
+# docs/fmus.md shows the same rows, written from here when the site is built.
 HOST_RULES = (
     (
         "fmi2Instantiate with another GUID, fmuType ModelExchange, or a resource location without "
@@ -197,7 +197,7 @@ res = simulate_fmu("{name}.fmu", stop_time={stop}, output_interval=10.0,
 """
 
 # Receiving these FMUs: what a team that gets them by mail installs, checks and may be told.
-# The README shows the same text (a test checks it); the messages are the front's own.
+# docs/receiving.md shows the same text, written from here; the messages are the front's own.
 RECEIVING_TEXT = (
     "The FMUs run on Linux x86_64 in any CPython 3.{minor} or newer that has the packages in "
     "each FMU's `resources/requirements.txt` (numpy and scipy; pymsis too for the Atmosphere). "
@@ -279,7 +279,7 @@ def _md_code(text: str) -> str:
 
 
 def receiving_markdown(minor: int) -> str:
-    """The "Receiving these FMUs" section of the README."""
+    """The "Receiving these FMUs" section of docs/receiving.md."""
     intro, steps = RECEIVING_TEXT
     lines = [intro.format(minor=minor), ""]
     lines += [f"- **{a}**: {b}" for a, b in steps]
@@ -322,7 +322,7 @@ def _unit(v) -> str:
 
 
 def variables_markdown(name: str) -> str:
-    """The FMU's variables as the README lists them: unit, start and range from the schema."""
+    """The FMU's variables as docs/fmus.md lists them: unit, start and range from the schema."""
     rows = "".join(
         f"| `{v.name}` | {v.causality} | {_unit(v)} | "
         f"{'' if v.start is None else human(v.start)} | {_range(v)} |\n"
