@@ -181,6 +181,11 @@ class _Model:
         self.ready = _typed(d, "ready", bool)
 
 
+# the schema's tether outputs as the FMU publishes them at every step: its variable names and
+# the core's keys, in one order (made once: a property per output per step cost ~2 us)
+_OUTPUT_NAMES = tuple(o.name for o in TETHER_OUTPUTS)
+_OUTPUT_KEYS = tuple(o.key for o in TETHER_OUTPUTS)
+
 ORBIT_SAMPLES = 4  # the communication points the orbiter's extrapolation is fitted through
 ORBITER_INPUTS = ("x_B", "y_B", "arg_latitude")  # what orbit_from_inputs reads at every step
 
@@ -384,8 +389,7 @@ class TetherSatModel(_Model):
             rate = (float(v["u_B"]) / vL, float(v["v_B"]) / vL)
         out = self.prop.outputs(orbiter, rate)
         out["reel_rate_applied_m_s"] = self._applied  # the reel's, not the tether state's
-        for o in TETHER_OUTPUTS:  # the schema's names: the core's key, the FMU's variable
-            v[o.name] = out[o.key]
+        v.update(zip(_OUTPUT_NAMES, map(out.__getitem__, _OUTPUT_KEYS)))
 
     def time_now(self) -> float | None:
         """The model's own time [s] (its propagator's), None before initialization."""
