@@ -48,7 +48,6 @@ _ORBIT = ("eccentricity", "inclination_rad")
 
 
 def _option(ap: argparse.ArgumentParser | argparse._ArgumentGroup, p, required=False) -> None:
-
     unit = p.cli_unit or p.unit
     unit_s = f" [{unit}]" if unit and unit != "1" else ""
     default = p.default
@@ -67,7 +66,6 @@ def _option(ap: argparse.ArgumentParser | argparse._ArgumentGroup, p, required=F
 
 
 def _system_args(ap: argparse.ArgumentParser, orbit: bool) -> None:
-
     for name in SYSTEM_FIELDS:
         p = BY_NAME[name]
         if p.cli and (orbit or name not in _ORBIT):
@@ -88,7 +86,6 @@ _PLACE = ("latitude_rad", "longitude_rad")
 
 
 def _atmosphere_args(ap: argparse.ArgumentParser, place: bool) -> None:
-
     ap.add_argument(
         "--atmosphere",
         choices=ATMOSPHERES,
@@ -178,7 +175,6 @@ def _params(a):
 
 
 def cmd_linear(a) -> int:
-
     atm = _atmosphere(a)
     p = _params(a)
     la = linear_analysis(p, atm)
@@ -297,7 +293,6 @@ def _claim(a, default: Path):
 
 
 def cmd_simulate(a) -> int:
-
     p = _params(a)
     atm = _atmosphere(a, p)
     reel = _reel(a, p)
@@ -354,7 +349,6 @@ def cmd_simulate(a) -> int:
 
 
 def cmd_reproduce(a) -> int:
-
     cs = claims()
     if a.markdown is not None:  # written only when asked for
         md = Path(a.markdown)
@@ -374,7 +368,6 @@ def cmd_reproduce(a) -> int:
 
 
 def cmd_build(a) -> int:
-
     names = a.names or list(FMU_NAMES)
     if Path(a.out).exists() and not Path(a.out).is_dir():
         raise BuildError(f"--out {a.out}: is a file, not a folder")
@@ -553,7 +546,6 @@ def _sub(sub, name: str, help: str) -> argparse.ArgumentParser:
 
 
 def parser() -> argparse.ArgumentParser:
-
     ap = argparse.ArgumentParser(
         prog="tethersat",
         description="Tethered subsatellite dynamics (de Matteis & de Socio) and its FMUs.",
@@ -680,7 +672,6 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-
     args = parser().parse_args(argv)
     # the command as typed, for the provenance of what it writes
     args.command = shlex.join(["tethersat", *(sys.argv[1:] if argv is None else argv)])

@@ -236,7 +236,6 @@ class _Instance:
     """One FMU instance with its logger and typed access by variable name."""
 
     def __init__(self, comp: Component, unzip_dir: str, log: list):
-
         self.name = comp.name
         self.md = describe(comp.fmu)
         self.vars = {v.name: v for v in self.md.modelVariables}

@@ -136,7 +136,6 @@ def parameter_table(sc) -> str:
 
 
 def provenance_table(prov: dict) -> str:
-
     rows = []
     for line in header_lines(prov):
         k, _, v = line.partition(": ")

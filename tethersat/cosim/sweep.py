@@ -487,7 +487,6 @@ def fmu_point_metrics(sc: Scenario, metrics, blobs) -> dict:
 
 
 def _point_metrics(sc: Scenario, metrics) -> dict:
-
     res = simulate_scenario(sc)
     if res.error:
         return {"error": res.error}
