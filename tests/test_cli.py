@@ -186,3 +186,53 @@ def test_check_reports_every_problem_once_with_suggestions_and_unit_hints(tmp_pa
     ]
     for e in expected:
         assert sum(e in line for line in lines) == 1, (e, lines)
+
+
+NUMBER = r"[-+]?\d[\d,]*\.?\d*(?:e[-+]?\d+)?"
+
+
+def _same_line(shown: str, got: str) -> bool:
+    """The same words, and numbers equal to 4 digits; a number at rounding-noise level (below
+    1e-9, as a circular orbit's periodic pitch of ~1e-12 deg) only needs to be as small."""
+    import re
+
+    if re.split(NUMBER, shown) != re.split(NUMBER, got):
+        return False
+    for a, b in zip(re.findall(NUMBER, shown), re.findall(NUMBER, got)):
+        x, y = float(a.replace(",", "")), float(b.replace(",", ""))
+        if not (abs(x - y) <= 1e-4 * abs(x) or max(abs(x), abs(y)) < 1e-9):
+            return False
+    return True
+
+
+def test_the_readmes_tour_prints_what_the_readme_shows(build_dir, tmp_path):
+    """Each `$ tethersat ...` of the README's five-minute tour, run in a fresh folder, prints
+    every line the README shows for it (`...` elides); the fmpy snippet prints its comment."""
+    import re
+    import shutil
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    readme = (root / "README.md").read_text()
+    shutil.copytree(root / "scenarios", tmp_path / "scenarios")  # run from the repository
+    tour = readme.split("## A five-minute tour", 1)[1].split("\n## ", 1)[0]
+    blocks = re.findall(r"\n    \$ (tethersat [^\n]+)\n((?:    [^\n]*\n)+)", tour)
+    assert [b[0].split()[1] for b in blocks] == ["linear", "simulate", "run"]
+    for command, shown in blocks:
+        args = command.split()[1:]
+        if args[0] == "run":
+            args += ["--build-dir", str(build_dir)]  # the session's FMUs, not a new build
+        r = tethersat(*args, cwd=tmp_path)
+        assert r.returncode == 0, r.stderr
+        got = r.stdout.splitlines()
+        for line in shown.splitlines():
+            line = line[4:]
+            if line.strip() != "...":
+                assert any(_same_line(line, g) for g in got), (command, line, r.stdout)
+    code = re.search(r"```python\n(from fmpy import simulate_fmu\n.*?)```", tour, re.S).group(1)
+    (tmp_path / "build").mkdir()
+    shutil.copy(build_dir / "TetherSat.fmu", tmp_path / "build")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    expected = re.search(r"\n# (\d+ rows; [^\n]+)\n", code).group(1)
+    assert r.stdout.strip() == expected
