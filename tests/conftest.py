@@ -24,6 +24,17 @@ def fmus(build_dir):
     return {p.stem: p for p in sorted(build_dir.glob("*.fmu"))}
 
 
+def docs_page(name: str) -> str:
+    """docs/NAME as the site shows it: its generated parts written (tools/docs_hooks.py)."""
+    root = Path(__file__).resolve().parents[1]
+    sys.path.insert(0, str(root / "tools"))
+    try:
+        from docs_hooks import expand
+    finally:
+        sys.path.pop(0)
+    return expand((root / "docs" / name).read_text())
+
+
 @pytest.fixture(scope="session")
 def us76():
     return default_us76()

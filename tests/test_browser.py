@@ -25,18 +25,15 @@ pytestmark = pytest.mark.skipif(
 ROOT = Path(__file__).resolve().parents[1]
 WIDTH = 900  # a laptop window beside another: narrower than the report's 60em column
 
-# runs in the page once everything has loaded; its verdict is read back from the DOM
-CHECK = """<script>
+# runs in the page once everything has loaded; its verdict is read back from the DOM. Every
+# image must have loaded and the page be no wider than the window; /*BOXES*/ is the rule for
+# the boxes' contents
+_FRAME = """<script>
 window.addEventListener('load', () => {
   const bad = [];
   for (const img of document.images)
     if (!(img.complete && img.naturalWidth > 0)) bad.push('image not loaded: ' + img.src);
-  for (const el of document.body.querySelectorAll('*')) {
-    const cs = getComputedStyle(el);
-    if (cs.display === 'inline' || ['auto', 'scroll'].includes(cs.overflowX)) continue;
-    if (el.scrollWidth > el.clientWidth + 1)
-      bad.push('overflow: <' + el.tagName.toLowerCase() + '> ' + el.textContent.slice(0, 60));
-  }
+/*BOXES*/
   if (document.documentElement.scrollWidth > window.innerWidth + 1)
     bad.push('page wider than the window');
   const out = document.createElement('pre');
@@ -46,16 +43,23 @@ window.addEventListener('load', () => {
 });
 </script>"""
 
+# our pages (the reports, the FMUs' documentation): no box's text overflows it
+CHECK = _FRAME.replace(
+    "/*BOXES*/",
+    """  for (const el of document.body.querySelectorAll('*')) {
+    const cs = getComputedStyle(el);
+    if (cs.display === 'inline' || ['auto', 'scroll'].includes(cs.overflowX)) continue;
+    if (el.scrollWidth > el.clientWidth + 1)
+      bad.push('overflow: <' + el.tagName.toLowerCase() + '> ' + el.textContent.slice(0, 60));
+  }""",
+)
 
 # the documentation site's pages: Material lays out its own navigation off-screen and lets tables
-# scroll within the column, so there the check is what our content does: every image loaded,
-# nothing past the text column unless a box scrolls it, the page no wider than the window
-SITE_CHECK = """<script>
-window.addEventListener('load', () => {
-  const bad = [];
-  for (const img of document.images)
-    if (!(img.complete && img.naturalWidth > 0)) bad.push('image not loaded: ' + img.src);
-  const scrolled = el => {
+# scroll within the column, so there the rule is what our content does: nothing past the text
+# column unless a box scrolls it
+SITE_CHECK = _FRAME.replace(
+    "/*BOXES*/",
+    """  const scrolled = el => {
     for (let a = el.parentElement; a; a = a.parentElement)
       if (['auto', 'scroll', 'hidden'].includes(getComputedStyle(a).overflowX)) return true;
     return false;
@@ -68,15 +72,8 @@ window.addEventListener('load', () => {
     if (r.width > 0 && (r.right > column + 20 || spills) && !scrolled(el))
       bad.push('past the column: <' + el.tagName.toLowerCase() + '> ' +
         el.textContent.slice(0, 60));
-  }
-  if (document.documentElement.scrollWidth > window.innerWidth + 1)
-    bad.push('page wider than the window');
-  const out = document.createElement('pre');
-  out.id = 'tethersat-check';
-  out.textContent = JSON.stringify({images: document.images.length, problems: bad});
-  document.body.appendChild(out);
-});
-</script>"""
+  }""",
+)
 
 
 def render(page: Path, shot: Path, check: str = CHECK) -> dict:

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import nbformat
 import pytest
+from conftest import docs_page
 from nbclient import NotebookClient
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -100,14 +101,9 @@ def test_the_api_reference_lists_public_documented_names_that_exist():
 
 
 def test_the_parameter_table_of_the_reference_is_the_schema():
-    sys.path.insert(0, str(ROOT / "tools"))
-    try:
-        from docs_hooks import expand
-    finally:
-        sys.path.pop(0)
     from tethersat.schema import PARAMS
 
-    page = expand((ROOT / "docs" / "api" / "params.md").read_text())
+    page = docs_page("api/params.md")
     for p in PARAMS:
         assert f"| `{p.name}`" in page, p.name
     assert "| `ea_N` (system) | N | 20000 | (0, 1e12] | TetherSat.`EA` (parameter)" in page

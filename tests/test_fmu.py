@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import docs_page
 from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
@@ -358,24 +359,10 @@ def test_angles_show_in_degrees_lengths_in_km_with_a_default_experiment_of_its_o
     assert float(md.defaultExperiment.stepSize) == step == 10.0
 
 
-def _guide(name: str) -> str:
-    """docs/NAME as the site shows it: its generated parts written (tools/docs_hooks.py)."""
-    import sys
-    from pathlib import Path
-
-    root = Path(__file__).resolve().parents[1]
-    sys.path.insert(0, str(root / "tools"))
-    try:
-        from docs_hooks import expand
-    finally:
-        sys.path.pop(0)
-    return expand((root / "docs" / name).read_text())
-
-
 def test_the_fmu_guide_states_the_host_rules_of_the_fmu_documentation(fmus):
     from tethersat.fmu.docs import HOST_RULES, host_rules_markdown
 
-    assert host_rules_markdown() in _guide("fmus.md")
+    assert host_rules_markdown() in docs_page("fmus.md")
     with zipfile.ZipFile(fmus["TetherSat"]) as z:
         doc = z.read("documentation/index.html").decode()
     assert len(HOST_RULES) >= 12 and all(r[1] in doc for r in HOST_RULES)
@@ -386,8 +373,8 @@ def test_the_guides_and_the_fmu_documentation_say_how_to_receive_them(fmus):
     from tethersat.fmu.docs import receiving_html, receiving_markdown, variables_markdown
 
     minor = min_python()[1]
-    assert receiving_markdown(minor) in _guide("receiving.md")
-    fmu_guide = _guide("fmus.md")
+    assert receiving_markdown(minor) in docs_page("receiving.md")
+    fmu_guide = docs_page("fmus.md")
     for name in FMU_NAMES:
         table = variables_markdown(name).replace("<details>", '<details markdown="1">', 1)
         assert table in fmu_guide
@@ -655,9 +642,9 @@ def test_a_forged_state_payload_is_refused_field_by_field():
         (lambda d: d["values"].update(l_u="far"), "l_u must be a Real"),
         (lambda d: d["values"].update(aero=1), "aero must be a Boolean"),
         # in type but out of the range the front lets a host set: as forged
-        (lambda d: d["values"].update(rho=-5.0), "the state's rho must be in [0, inf), got -5.0"),
-        (lambda d: d["values"].update(m=1e300), "the state's m must be in [1, 1e6], got 1e+300"),
-        (lambda d: d["values"].update(drho_dh=math.inf), "the state's drho_dh must be finite"),
+        (lambda d: d["values"].update(rho=-5.0), "the state's rho must be in [0, inf) kg/m3, got"),
+        (lambda d: d["values"].update(m=1e300), "the state's m must be in [1, 1e6] kg, got 1e+300"),
+        (lambda d: d["values"].update(drho_dh=math.inf), "drho_dh must be in (-inf, inf) kg/m4"),
         (lambda d: d.update(samples=[[0.0, 1.0]]), "an orbiter sample must be a list of 4"),
         (lambda d: d.update(compiled="yes"), "'compiled' must be bool"),
     ]:

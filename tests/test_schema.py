@@ -3,8 +3,11 @@ that spans parameters reads in each surface's own names and units."""
 
 import dataclasses
 import math
+import os
+import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -168,9 +171,6 @@ def test_a_new_parameter_is_one_schema_entry(tmp_path):
     """Copy the package, add one entry to the schema and nothing else: SystemParams, ParamBatch,
     its docstring, the FMU's table, the built FMU's modelDescription and C front, and the
     command line all have it, with its range."""
-    import shutil
-    from pathlib import Path
-
     root = Path(__file__).resolve().parents[1]
     copy = tmp_path / "src"
     ignore = shutil.ignore_patterns("__pycache__")
@@ -181,7 +181,7 @@ def test_a_new_parameter_is_one_schema_entry(tmp_path):
     anchor = "    # --- a run ---"
     assert text.count(anchor) == 1
     schema.write_text(text.replace(anchor, NEW_ENTRY + anchor))
-    env = {**__import__("os").environ, "PYTHONPATH": str(copy)}
+    env = {**os.environ, "PYTHONPATH": str(copy)}
     r = subprocess.run(
         [sys.executable, "-c", NEW_ENTRY_CHECK, str(tmp_path / "build")],
         capture_output=True,

@@ -17,7 +17,7 @@ from . import __version__, errors
 from .analysis import summary
 from .atmosphere import Exponential, default_us76
 from .cosim.archive import file_problem
-from .errors import ParameterError, ScenarioError, TetherSatError, number_text
+from .errors import ParameterError, ScenarioError, TetherSatError, interval_text, number_text
 from .floquet import NoPeriodicSolution, floquet
 from .fmu.build import BuildError, build_fmus
 from .fmu.tables import FMU_NAMES
@@ -54,7 +54,7 @@ def _option(ap: argparse.ArgumentParser | argparse._ArgumentGroup, p, required=F
     if p.cli_unit:
         default = default * DISPLAY_UNITS[p.cli_unit][1]
     lo, hi = p.cli_bounds
-    rng = f"{'(' if p.min_open else '['}{number_text(lo)}, {number_text(hi)}]"
+    rng = interval_text(lo, hi, p.min_open)
     ap.add_argument(
         p.cli,
         type=float,

@@ -41,12 +41,13 @@ from ..analysis import delta_y_e
 from ..atmosphere import default_us76
 from ..batch import simulate_batch
 from ..errors import ParameterError, ScenarioError, SimulationError, TetherSatError
+from ..fmu.tables import check_declared
 from ..limits import MAX_FMU_GRID_POINTS, MAX_GRID_POINTS
 from ..params import ParamBatch
 from ..provenance import header_lines, provenance, scenario_file
 from ..record import column_header, split_key, unit_key
 from ..reel import ReelProfile
-from ..schema import BY_NAME, SYSTEM_FIELDS, check_range, for_fmu
+from ..schema import BY_NAME, SYSTEM_FIELDS, for_fmu
 from ..scratch import scratch
 from ..stability import critical_length_m, linear_analyses
 from .master import System, check_system, variables
@@ -144,11 +145,9 @@ def _axis(where, spec):
 
 def _in_range(where, v, values) -> str | None:
     """The first grid value outside the variable's declared bounds, as a problem."""
-    lo = -math.inf if v.min is None else float(v.min)
-    hi = math.inf if v.max is None else float(v.max)
     for x in values:
         try:
-            check_range(where, x, lo, hi, low_open=getattr(v, "min_open", False), unit=v.unit or "")
+            check_declared(v, x, where)
         except ParameterError as exc:
             return str(exc)
     return None

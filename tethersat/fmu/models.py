@@ -22,7 +22,7 @@ from .. import kernel
 from ..atmosphere import DensityModel, Exponential, default_us76
 from ..constants import PAPER_EARTH_RATE_RAD_S
 from ..epoch import gmst_rad, parse_epoch
-from ..errors import ParameterError, TetherSatError, interval_text
+from ..errors import ParameterError, TetherSatError
 from ..frame import (
     altitude_m,
     ground_point_at,
@@ -39,7 +39,7 @@ from ..params import SystemParams
 from ..reel import PHASE_NAMES, TensionLaw, hold, saturated
 from ..schema import SYSTEM_FIELDS, TETHER_OUTPUTS, fmu_name, for_fmu
 from ..simulation import Propagator, initial_state
-from .tables import ATMOSPHERE_VARS, ORBIT_VARS, REEL_VARS, TETHERSAT_VARS, Var
+from .tables import ATMOSPHERE_VARS, ORBIT_VARS, REEL_VARS, TETHERSAT_VARS, Var, check_declared
 
 
 class FMUModel(Protocol):
@@ -62,14 +62,6 @@ class FMUModel(Protocol):
 
     def set_state(self, d: dict) -> None:
         """Restore ``get_state``; raise (and change nothing) when ``d`` is not such a state."""
-
-
-def _within(v: Var, x) -> bool:
-    """x finite and in the variable's declared range: what the front lets a host set."""
-    if not math.isfinite(x):
-        return False
-    low = v.min is None or (x > v.min if v.min_open else x >= v.min)
-    return low and (v.max is None or x <= v.max)
 
 
 def validate_values(fmu: str, values: dict, inputs=()) -> None:
@@ -173,10 +165,8 @@ class _Model:
             }[v.type]
             if not good:
                 raise ParameterError(f"the state's {v.name} must be a {v.type}, got {x!r}")
-            if v.type in ("Real", "Integer") and not _within(v, x):
-                bounded = v.min is not None or v.max is not None
-                rng = "in " + interval_text(v.min, v.max, v.min_open) if bounded else "finite"
-                raise ParameterError(f"the state's {v.name} must be {rng}, got {x!r}")
+            if v.type in ("Real", "Integer"):  # and where the front lets a host set it
+                check_declared(v, x, f"the state's {v.name}")
         self.values = dict(values)
         self.ready = _typed(d, "ready", bool)
 

@@ -22,6 +22,7 @@ from ..schema import (
     MIN_ALTITUDE_M,
     MIN_TETHER_M,
     TETHER_OUTPUTS,
+    check_range,
     for_fmu,
 )
 
@@ -45,6 +46,14 @@ class Var:
     @property
     def variability(self) -> str:
         return "fixed" if self.causality == "parameter" else "continuous"
+
+
+def check_declared(v, value, name: str) -> None:
+    """ParameterError, named ``name``, unless value is a finite number in v's declared range:
+    a Var of ours, or an fmpy model variable of any FMU (its bounds are strings)."""
+    lo = -math.inf if v.min is None else float(v.min)
+    hi = math.inf if v.max is None else float(v.max)
+    check_range(name, value, lo, hi, low_open=getattr(v, "min_open", False), unit=v.unit or "")
 
 
 def _from_schema(fmu: str) -> tuple[Var, ...]:
