@@ -417,25 +417,29 @@ def _print_events(summ: dict, first: int = 3) -> None:
         print(f"  {summ['ended_by']['detail']}")
 
 
-def _print_verdict(summ: dict) -> None:
-    """The report's verdict in one line: stable or not on the orbit flown, the growing mode,
-    its e-folding time and the critical length there."""
+def _print_verdict(summ: dict, fmt) -> None:
+    """The report's verdict in one line, its numbers as the report writes them (``fmt``, the
+    report's formatter): stable or not on the orbit flown, the growing mode, its e-folding
+    time and the critical length there."""
     st = summ.get("stability")
     if not st:
         return
     line = f"verdict ({st['analysis']}, {st['atmosphere']}): {st['classification']}"
     if st["classification"] == "unstable":
-        e_fold = float(f"{st['e_folding_s']:.3g}")  # three digits, as the report
-        line += f" in {st['mode']}, e-folding {e_fold:,.0f} s ({st['e_folding_orbits']:.3g} orbits)"
+        line += (
+            f" in {st['mode']}, e-folding {fmt(st['e_folding_s'], 3)} s "
+            f"({fmt(st['e_folding_orbits'], 3)} orbits)"
+        )
     elif st["classification"] == "stable":
         line += f" (least damped: {st['mode']})"
     if st["classification"] != "neutral" and st.get("critical_length_m"):
-        line += f"; critical length on this orbit {st['critical_length_m'] / 1e3:.1f} km"
+        line += f"; critical length on this orbit {fmt(st['critical_length_m'] / 1e3, 3)} km"
     print(line + " (report.html says why)")
 
 
 def cmd_run(a) -> int:
     # deferred: the core commands run without fmpy (tests/test_layers.py)
+    from .cosim.report import fmt
     from .cosim.run import run_scenario
 
     with _scenario(a.file, a.build_dir) as sc, _claim(a, Path("results") / sc.name) as folder:
@@ -446,7 +450,7 @@ def cmd_run(a) -> int:
         print(json.dumps(summ, indent=2))
     else:
         print(f"wrote {out}/results.csv, summary.json, report.html")
-        _print_verdict(summ)
+        _print_verdict(summ, fmt)
         _print_events(summ)
     if "error" in summ:
         print(f"tethersat: error: {summ['error']} (results so far in {out})", file=sys.stderr)

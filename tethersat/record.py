@@ -16,7 +16,7 @@ import numpy as np
 
 from .limits import KEEP_SAMPLES
 from .provenance import read_header
-from .schema import UNIT_SUFFIXES
+from .schema import SUFFIX_OF_UNIT, UNIT_SUFFIXES
 
 CHUNK_ROWS = 4096
 
@@ -114,7 +114,7 @@ def unit_key(name: str, unit: str | None) -> str:
     (``1``); a unit with no suffix of its own in brackets, as a column header."""
     if unit is None or unit == "1":
         return name
-    suffix = next((s for s, u in UNIT_SUFFIXES if u == unit), None)
+    suffix = SUFFIX_OF_UNIT.get(unit)
     return name + suffix if suffix else column_header(name, unit)
 
 

@@ -536,7 +536,7 @@ UNIT_SUFFIXES = (
     ("_omega", "omega"),
     ("_orbits", "orbits"),
 )
-_SUFFIX = {unit: suffix for suffix, unit in UNIT_SUFFIXES}
+SUFFIX_OF_UNIT = {unit: suffix for suffix, unit in UNIT_SUFFIXES}  # the inverse
 
 
 @dataclass(frozen=True)
@@ -552,7 +552,7 @@ class Output:
     @property
     def key(self) -> str:
         """The core's name, with its unit: ``tension`` [N] -> ``tension_N``."""
-        return self.name + _SUFFIX[self.unit]
+        return self.name + SUFFIX_OF_UNIT[self.unit]
 
 
 # the tether model's outputs, in the FMU's order: tethersat.simulation.outputs computes each
