@@ -6,9 +6,10 @@
    defaults a user gets (``simulate(p, orbits=11)``: output every 10 s, RK4 at 5 s): the limit
    is the same RK4 and right-hand side in plain C -O2 (benchmarks/limit_rk4.c, compiled here
    with gcc); beside it the compiled kernel alone, the whole ``simulate`` warm (equilibrium,
-   every output row, events, the Run) and its first call in a fresh process (numba loaded from
-   its cache), the pure-Python path (TETHERSAT_KERNEL=python) and the whole ``tethersat
-   simulate`` process.
+   every output row, events, the Run) and its first call in a fresh process with its peak
+   memory (the kernel compiled ahead of time where `tethersat build` made it, and numba's
+   compile loaded from its cache, TETHERSAT_KERNEL=jit), the pure-Python path
+   (TETHERSAT_KERNEL=python) and the whole ``tethersat simulate`` process.
 2. The Fig. 9 sweep, 1,000 points, six orbits: the batched compiled kernel on both cores
    (ns per trajectory-step) against the C limit per step over 2 cores, and against the
    one-at-a-time pure-Python loop over the same 1,000 points, measured.
@@ -19,6 +20,7 @@
 """
 
 import math
+import os
 import resource
 import shutil
 import subprocess
@@ -76,14 +78,28 @@ def c_limit(p, s0, h, n):
 
 
 _FIRST = """
-import math, time
+import math, resource, sys, time
 t0 = time.perf_counter()
 from tethersat.params import SystemParams
 from tethersat.simulation import simulate
 t1 = time.perf_counter()
 simulate(SystemParams(length_m=100e3, eccentricity=1.5e-4, inclination_rad=math.pi / 2))
-print(t1 - t0, time.perf_counter() - t1)
+form = "jit" if "numba" in sys.modules else "aot"
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+print(t1 - t0, time.perf_counter() - t1, form, peak)
 """
+
+
+def first_calls() -> list:
+    """simulate(p)'s first call in a fresh process, on the default backend (the ahead-of-time
+    kernel where `tethersat build` made it) and on numba's compile (TETHERSAT_KERNEL=jit)."""
+    out = []
+    for backend in ("auto", "jit"):
+        env = {**os.environ, "TETHERSAT_KERNEL": backend}
+        r = subprocess.run([sys.executable, "-c", _FIRST], capture_output=True, text=True,
+                           check=True, env=env)  # fmt: skip
+        out.append(r.stdout.split())
+    return out
 
 
 def one_run():
@@ -99,9 +115,7 @@ def one_run():
     t_kernel, _ = best(7, lambda: kernel.rk4_point(0.0, np.array(s0), h, n, K, *form, rest))
     simulate(p, orbits=11)  # the same signatures compiled or loaded
     t_sim, run = best(7, lambda: simulate(p, orbits=11))  # the defaults: the backend rule
-    first = subprocess.run(
-        [sys.executable, "-c", _FIRST], capture_output=True, text=True, check=True
-    ).stdout.split()
+    firsts = first_calls()
     t_pure, _ = best(3, lambda: rk4(0.0, s0, h, n, Coefficients.of(p), atm.delta))
     cmd = [
         sys.executable,
@@ -134,10 +148,12 @@ def one_run():
     )
     lim = f"  {t_sim * 1e9 / n / ns_c:4.1f}x the limit" if ns_c else ""
     print(f"   simulate(p) at its defaults, warm     {t_sim * 1e3:8.2f} ms{lim}")
-    print(
-        f"   simulate(p) first call, fresh process {float(first[1]) * 1e3:8.2f} ms  "
-        f"(import tethersat {float(first[0]) * 1e3:.0f} ms before it)"
-    )
+    for imp, call, form, peak in firsts:
+        print(
+            f"   simulate(p) first call, fresh process {float(call) * 1e3:8.2f} ms  "
+            f"(kernel {form}; import tethersat {float(imp) * 1e3:.0f} ms before it; "
+            f"peak memory {float(peak):.0f} MB)"
+        )
     print(
         f"   pure Python (integrate.rk4)           {t_pure * 1e3:8.2f} ms  "
         f"{t_pure / n * 1e9:6.0f} ns/step"

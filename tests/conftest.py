@@ -4,9 +4,16 @@ from pathlib import Path
 
 import pytest
 
-from tethersat import kernel
+from tethersat import aot, kernel
 from tethersat.atmosphere import default_us76
 from tethersat.reproduce import case  # noqa: F401  (one copy: the paper's cases)
+
+
+def pytest_sessionstart(session):
+    """The kernel's ahead-of-time module before anything loads a kernel (as `tethersat build`
+    makes it): every test then runs on one backend, whatever its order. TETHERSAT_KERNEL=jit
+    and python (.ci/run) run without it."""
+    aot.ensure()
 
 
 @pytest.fixture(scope="session")

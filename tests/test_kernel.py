@@ -6,8 +6,10 @@ import dataclasses
 import json
 import math
 import os
+import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,6 +19,7 @@ from tethersat.atmosphere import Exponential, HeldDensity, default_us76
 from tethersat.batch import simulate_batch
 from tethersat.dynamics import Coefficients, no_air
 from tethersat.errors import SimulationError
+from tethersat.frame import altitude_m
 from tethersat.integrate import rk4
 from tethersat.params import SystemParams
 from tethersat.simulation import initial_state, simulate
@@ -196,7 +199,7 @@ def test_an_unknown_backend_is_refused_by_name(tmp_path):
         cwd=tmp_path,
     )  # fmt: skip
     assert r.returncode == 2 and list(tmp_path.iterdir()) == []  # nothing written
-    assert "TETHERSAT_KERNEL must be one of auto, compiled, python, got 'fast'" in r.stderr
+    assert "TETHERSAT_KERNEL must be one of auto, compiled, jit, python, got 'fast'" in r.stderr
 
 
 _SIM_PURE = """
@@ -239,3 +242,180 @@ def test_an_atmosphere_the_kernel_does_not_know_runs_on_the_pure_paths():
     # denser air, other answer: the model was used, not silently replaced by US76
     us76 = simulate(ps[1], **kw)
     assert np.abs(us76.states[-1] - one.states[-1]).max() > 1e-9
+
+
+def test_the_kernels_outputs_are_simulations_outputs_to_the_bit():
+    """kernel.outputs_row (what the compiled step publishes) against simulation.outputs, the
+    one reference, on random states: slack and taut tethers, a reeled length, a roll clipped
+    at +-90 deg, every orbit; as Python here and compiled through a Propagator's step."""
+    from tethersat.simulation import ROW_KEYS, Propagator, output_terms, outputs
+
+    rng = np.random.default_rng(7)
+    for p in (POLAR, SystemParams(length_m=60e3, mass_kg=1e3, eccentricity=0.008)):
+        op = output_terms(p)
+        for j in range(300):
+            t = float(rng.uniform(-50.0, 50.0))
+            s = rng.normal(0.0, 0.5, 6) + (1.0, 0, 0, 0, 0, 0)
+            if j % 10 == 0:
+                s[:2] = 1e-9  # a roll of 90 deg: z / l rounds past 1
+            lam = float(rng.uniform(0.5, 1.5))
+            row = np.zeros(len(ROW_KEYS))
+            kernel.outputs_row(t, s, lam, op, row)  # the module keeps it as Python
+            want = outputs(p, t, tuple(s.tolist()), lam=lam)
+            assert row.tolist() == [want[k] for k in ROW_KEYS], j
+    s0, _ = initial_state(POLAR, default_us76(), 100.0)
+    prop = Propagator(POLAR, s0, 0.0, default_us76(), 5.0, compiled=True)
+    for k in range(200):
+        prop.advance(10.0 * k, 10.0)
+        made = prop.outputs_row()  # the kernel's row, made in the step
+        want = prop.outputs()
+        assert made == [want[key] for key in ROW_KEYS], k
+    prop.set_params(POLAR.with_(eccentricity=1e-3))  # another orbit: computed afresh
+    assert prop.outputs_row() == [prop.outputs()[key] for key in ROW_KEYS]
+
+
+def test_a_compiled_step_that_fails_says_what_the_pure_step_says():
+    """advance_point's statuses raise advance's own errors, at the same step as the pure
+    path: US76's floor inside the steps (the model's words), a held density extrapolated
+    below zero, a non-finite state; the end of a step outside the range is LEFT, at the
+    altitude the pure path computes there."""
+    from tethersat.errors import AtmosphereRangeError, PhysicalEvent
+    from tethersat.simulation import Propagator, output_terms
+
+    def fail(compiled, p, dy, held):
+        s0, _ = initial_state(p, default_us76(), dy)
+        prop = Propagator(p, s0, 0.0, default_us76(), 5.0, compiled=compiled)
+        if held is not None:
+            prop.hold_density(held[0], held[1], prop.outputs()["altitude_m"])
+        with pytest.raises((SimulationError, AtmosphereRangeError)) as exc:
+            for k in range(20_000):
+                start = prop.get_state()
+                prop.advance(10.0 * k, 10.0)
+        assert prop.get_state() == start  # a failed step changes nothing
+        # the altitude in the message to rounding: the two paths agree to ~1e-13 per orbit
+        words, _, got = str(exc.value).rpartition(" got ")
+        return type(exc.value), words or got, k, float(got.rstrip(")")) if words else 0.0
+
+    def same(a, b):
+        return a[:3] == b[:3] and abs(a[3] - b[3]) <= 1e-9 * abs(a[3])
+
+    floor = [fail(c, SystemParams(length_m=110e3), 100.0, None) for c in (False, True)]
+    assert same(*floor) and floor[0][0] is PhysicalEvent and floor[0][2] == 9426
+    assert "atmosphere's floor at 80 km" in floor[0][1]
+    negative = [fail(c, POLAR, 0.0, (1e-9, -2e-10)) for c in (False, True)]
+    assert same(*negative) and negative[0][0] is AtmosphereRangeError
+    water = [fail(c, POLAR, 0.0, (1e3, 0.0)) for c in (False, True)]
+    assert water[0] == water[1] == (SimulationError, _non_finite_at_zero(), 0, 0.0)
+
+    s0, _ = initial_state(POLAR, default_us76(), 0.0)
+    s, row = np.array(s0), np.zeros(13)
+    K = kernel.coefficients(Coefficients.of(POLAR))
+    h = POLAR.omega * 5.0
+    st, alt = kernel.advance_point(0.0, s, h, 2, K, *kernel.atmosphere_form(default_us76()),
+                                   kernel.NO_REEL.copy(), 2 * h, 150e3, 1e6,
+                                   output_terms(POLAR), row)  # fmt: skip
+    k = Coefficients.of(POLAR)
+    assert st == kernel.LEFT and alt == altitude_m(
+        k.R0, s[0], k.l_u, k.sin2_i * math.sin(2 * h) ** 2
+    )
+
+
+def _non_finite_at_zero() -> str:
+    return "state became non-finite in the step from t=0.0 s"
+
+
+# --- the ahead-of-time module (tethersat.aot) against numba's just-in-time compile ---------
+
+_EVERY_PATH = """
+import json, math, sys
+import numpy as np
+from tethersat import kernel
+from tethersat.atmosphere import Exponential, HeldDensity, default_us76
+from tethersat.batch import simulate_batch
+from tethersat.dynamics import Coefficients
+from tethersat.floquet import floquet
+from tethersat.params import SystemParams
+from tethersat.reel import ReelProfile
+from tethersat.simulation import simulate
+from tethersat.stability import equilibria
+polar = SystemParams(length_m=100e3, eccentricity=1.5e-4, inclination_rad=math.pi / 2)
+out = {"numba": "numba" in sys.modules}
+out["polar"] = simulate(polar, orbits=3).states[-1].tolist()  # run_point, US76
+out["exponential"] = simulate(polar, orbits=1, atmosphere=Exponential()).states[-1].tolist()
+out["no air"] = simulate(polar.with_(aero=False), orbits=1).states[-1].tolist()
+reel = ReelProfile(rate_m_s=-2.0)
+out["reel"] = simulate(polar, orbits=1, reel=reel).states[-1].tolist()
+low = simulate(SystemParams(length_m=110e3), orbits=40, perturbation_m=100.0)  # leaves
+out["leaves"] = [low.error or str(low.ended_by), low.time_s[-1].item()]
+s = np.array(simulate(polar, orbits=0.1).states[-1])
+held = kernel.atmosphere_form(HeldDensity(2.5e-10, -2.5e-10 / 40e3, 150e3))
+K = kernel.coefficients(Coefficients.of(polar))
+st, alt = kernel.rk4_point(0.0, s, 0.01, 50, K, *held, kernel.NO_REEL.copy())
+out["held"] = [int(st), s.tolist()]
+from tethersat.simulation import Propagator, initial_state
+prop = Propagator(polar, initial_state(polar, default_us76(), 50.0)[0], 0.0, default_us76(), 5.0,
+                  compiled=True)  # the FMU's step: advance_point
+for k in range(500):
+    prop.hold_density(2.5e-10, -2.5e-10 / 40e3, 100e3)
+    prop.advance(10.0 * k, 10.0)
+out["advance_point"] = [list(prop.state), prop.outputs_row()]
+grid = [SystemParams(length_m=L, inclination_rad=i) for L in (60e3, 90e3) for i in (0.3, 1.4)]
+b = simulate_batch(grid, duration_s=3000.0, keep_states=True)  # run_batch on all cores
+out["batch"] = b.states[-1].tolist()
+eq = equilibria([SystemParams(length_m=L) for L in np.linspace(20e3, 110e3, 1200)],
+                default_us76())  # the parallel equilibrium search
+out["equilibria"] = eq.x.tolist()
+out["floquet"] = [[m.real, m.imag] for m in floquet(polar).multipliers]  # run_batch, serial
+out["numba after"] = "numba" in sys.modules
+print(json.dumps(out))
+"""
+
+
+def _every_path(backend: str, **env) -> dict:
+    r = subprocess.run(
+        [sys.executable, "-c", _EVERY_PATH],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "TETHERSAT_KERNEL": backend, **env},
+    )
+    assert r.returncode == 0, r.stderr
+    return json.loads(r.stdout)
+
+
+@pytest.fixture(scope="module")
+def ahead_of_time():
+    from tethersat import aot
+
+    path = aot.build()
+    if path is None:
+        pytest.skip("numba.pycc cannot compile here")
+    return path
+
+
+def test_the_ahead_of_time_kernel_gives_the_jit_kernels_bits_without_numba(ahead_of_time):
+    aot, jit = _every_path("auto"), _every_path("jit")
+    # a single run never imports numba; a batch on all cores (a sweep) does, on demand
+    assert aot.pop("numba") is False and jit.pop("numba") is False
+    assert aot.pop("numba after") is True and jit.pop("numba after") is True
+    assert aot == jit  # every path, the failure's message and time included, to the bit
+    assert "reached the atmosphere's floor at 80 km" in aot["leaves"][0]  # a failed step too
+
+
+def test_a_damaged_ahead_of_time_module_falls_back_to_numbas_compile(tmp_path, ahead_of_time):
+    env = {"XDG_CACHE_HOME": str(tmp_path)}
+    code = (
+        "import sys\nfrom tethersat import kernel\nprint(kernel.aot_path())\n"
+        "assert kernel.load()\nprint(type(kernel.rk4_point).__name__, 'numba' in sys.modules)"
+    )
+    run = [sys.executable, "-c", code]
+    env = {**os.environ, "TETHERSAT_KERNEL": "auto", **env}
+    path = subprocess.run(run, capture_output=True, text=True, env=env, check=True).stdout
+    damaged = Path(path.splitlines()[0])
+    damaged.parent.mkdir(parents=True)
+    damaged.write_bytes(b"\x7fELF not a module")
+    r = subprocess.run(run, capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.splitlines()[1] == "CPUDispatcher True"  # numba's, the same bits (above)
+    shutil.copy(ahead_of_time, damaged)
+    r = subprocess.run(run, capture_output=True, text=True, env=env, check=True)
+    assert r.stdout.splitlines()[1] == "builtin_function_or_method False"

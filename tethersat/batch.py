@@ -208,9 +208,10 @@ def _compiled(
     dz, dye = np.zeros(N), np.zeros(N)
     status, fail_k, fail_h = np.zeros(N, np.int64), np.zeros(N, np.int64), np.zeros(N)
     kept = np.zeros((n_out + 1, N, 6) if keep_states else (0, N, 6))
+    run_batch = kernel.parallel("run_batch")
     for a in range(0, N, CHUNK_POINTS):
         b = min(N, a + CHUNK_POINTS)
-        kernel.run_batch(
+        run_batch(
             states[a:b],
             K[a:b],
             omega,

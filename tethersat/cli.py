@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, errors
+from . import __version__, aot, errors
 from .analysis import summary
 from .atmosphere import Exponential, default_us76
 from .cosim.archive import file_problem
@@ -373,6 +373,9 @@ def cmd_build(a) -> int:
         raise BuildError(f"--out {a.out}: is a file, not a folder")
     for path in build_fmus(Path(a.out), names):
         print(f"built {path}")
+    kernel = aot.ensure()  # in the user's cache folder: every run's, and TetherSat's
+    if kernel is not None:
+        print(f"kernel {kernel}")
     return 0
 
 

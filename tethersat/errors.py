@@ -165,5 +165,10 @@ class Interrupted(KeyboardInterrupt):
 received: list[int] = []
 
 
+class BuildError(TetherSatError):
+    """`tethersat build` failed: pythonfmu, the C front, the FMU's completion or the kernel's
+    ahead-of-time compile; the message says which and what the tool said."""
+
+
 class FMUError(TetherSatError, RuntimeError):
     """An FMU call failed during a co-simulation; the message names instance, call and time."""

@@ -21,7 +21,9 @@ from __future__ import annotations
 import hashlib
 import math
 import os
-from importlib.util import find_spec
+import types
+from importlib.machinery import EXTENSION_SUFFIXES
+from importlib.util import find_spec, module_from_spec, spec_from_file_location
 from pathlib import Path
 
 import numpy as np
@@ -34,22 +36,33 @@ from .frame import altitude_m
 
 # The one backend rule, for simulate, the batch, Floquet and the TetherSat FMU alike, and never
 # depending on what the process did before: TETHERSAT_KERNEL = auto (the default: the compiled
-# kernel wherever numba works here), compiled (the compiled kernel, an error where it cannot
-# load) or python (this module's source run as Python). Exceptions, the same in every process:
-# a density model the kernel has no form for (``supports``) and an orbiter from outside
-# (TetherSat's orbit_from_inputs) run as Python. numba is imported on first use (``load``),
-# not with this module; its cache is in the user's cache folder, keyed by the kernel's source
+# kernel wherever it works here), compiled (the compiled kernel, an error where it cannot load),
+# jit (numba's just-in-time compile only, never the ahead-of-time module) or python (this
+# module's source run as Python). The compiled kernel is the ahead-of-time module where
+# `tethersat build` made one for these sources and this interpreter (``aot_path``: no numba in
+# the process, ~0.3 MB), else numba's just-in-time compile of the same source; both give the
+# same bits (tests/test_kernel.py). Batches of PARALLEL_POINTS points or more run on all cores
+# (numba's parallel compile: ``parallel``). Exceptions, the same in every process: a density
+# model the kernel has no form for (``supports``) and an orbiter from outside (TetherSat's
+# orbit_from_inputs) run as Python. numba is imported on first use (``load``), not with this
+# module; its cache is in the user's cache folder, keyed by the kernel's source
 # (``_cache_folder``), so an FMU's every extraction loads what the first compiled.
-BACKENDS = ("auto", "compiled", "python")
+BACKENDS = ("auto", "compiled", "jit", "python")
 BACKEND = os.environ.get("TETHERSAT_KERNEL", "auto").strip().lower() or "auto"
-COMPILED = BACKEND != "python" and find_spec("numba") is not None
 _prange = range
 _altitude = altitude_m
+# the functions callers take from this module (the rest are the ones these call) and the
+# ahead-of-time module's name (tethersat.aot builds it with these exported)
+PUBLIC = ("rk4_point", "advance_point", "run_point", "run_batch", "equilibrium_x")
+AOT_MODULE = "_tethersat_kernel"
 
 
 NO_AIR, TABLE, EXPONENTIAL, HELD = 0, 1, 2, 3
 CLIPPED = 4  # added to TABLE or EXPONENTIAL: altitudes held inside the model's range
-OK, OUT_OF_RANGE, NON_FINITE = 0, 1, 2
+# numpy integers, not Python's: numba's ahead-of-time typing takes a Python int global as a
+# literal of its own type and then cannot assign another status to the same variable
+OK, OUT_OF_RANGE, NON_FINITE = np.int64(0), np.int64(1), np.int64(2)
+LEFT = np.int64(3)  # advance_point: the end of the step outside the altitude range
 _EMPTY = np.zeros((0, 4))
 
 # positions in the kernel's coefficient array: tethersat.dynamics.Coefficients' field order
@@ -252,6 +265,56 @@ def _rk4_steps(t0, s, h, n, k, kind, ap, coef, trig, reel):
     return OK, 0.0
 
 
+def advance_point(t0, s, h, n, k, kind, ap, coef, reel, u_end, lo, hi, op, row):
+    """Propagator.advance's compiled step with its checks and the outputs at its end, in one
+    call: rk4_point's n steps on s (six floats, updated in place) and reel; then the end state
+    checked finite and its altitude at the argument of latitude u_end [rad] within [lo, hi]
+    [m]; then ``outputs_row`` at u_end into ``row``. ``op``: what the outputs take of the
+    parameters (``outputs_row``). Returns (status, altitude [m]): OK; OUT_OF_RANGE inside the
+    steps (the altitude there; s and reel unchanged); NON_FINITE; LEFT, the end outside
+    [lo, hi] (its altitude)."""
+    st, alt = rk4_point(t0, s, h, n, k, kind, ap, coef, reel)
+    if st != OK:
+        return st, alt
+    for c in range(6):
+        if not math.isfinite(s[c]):
+            return NON_FINITE, 0.0
+    su = math.sin(u_end)
+    alt = _altitude(k[R0], s[0], k[L_U], k[SIN2_I] * (su * su))
+    if not (lo <= alt <= hi):
+        return LEFT, alt
+    outputs_row(u_end, s, reel[LAM], op, row)
+    return OK, 0.0
+
+
+def outputs_row(t, s, lam, op, row):
+    """tethersat.simulation.outputs with Eq. (4)'s orbiter at time t [-] for the state s and
+    the unstretched length lam [-], operation for operation, into ``row`` in the order of
+    simulation.ROW_KEYS: pitch, roll [rad], tension [N], x, y, z [m], u, v, w [m/s], altitude
+    [m], latitude [rad], unstretched length [m], length rate [m/s]. ``op``: e Pi_l [-],
+    sin i [-], the reference length L [m], L omega [m/s], EA [N] and R0 [m]
+    (simulation.output_terms)."""
+    x, y, z, u, v, w = s[0], s[1], s[2], s[3], s[4], s[5]
+    eP, sin_u, cos_u = op[0], math.sin(t), math.cos(t)
+    dx = x - eP * cos_u  # Eq. (4)
+    dy = y + 2.0 * eP * sin_u
+    du, dv = u + eP * sin_u, v + 2.0 * eP * cos_u  # minus Eq. (4)'s rates
+    l = math.sqrt(dx * dx + dy * dy + z * z)
+    sin_phi = op[1] * sin_u
+    L, vL = op[2], op[3]
+    q = z / l
+    stretch = l / lam - 1.0
+    row[0] = math.atan2(dy, dx)
+    row[1] = math.asin(-1.0 if q < -1.0 else (1.0 if q > 1.0 else q))
+    row[2] = op[4] * (stretch if stretch > 0.0 else 0.0)
+    row[3], row[4], row[5] = x * L, y * L, z * L
+    row[6], row[7], row[8] = u * vL, v * vL, w * vL
+    row[9] = _altitude(op[5], x, L, sin_phi * sin_phi)
+    row[10] = math.asin(sin_phi)
+    row[11] = lam * L
+    row[12] = (dx * du + dy * dv + z * w) / l * vL
+
+
 def run_point(
     s, k, omega, out_step_s, duration_s, step_s, k0, rows, kind, ap, coef, lo, hi, reel, rates
 ):
@@ -314,7 +377,7 @@ def run_batch(
     kept,
     reels,
 ):
-    """Every point of the batch over the whole output grid, the points in parallel.
+    """Every point of the batch over the whole output grid (on all cores: ``parallel``).
 
     states (N, 6) [-] is advanced in place at each point's own RK4 step steps_s (N,) [s]; per
     point: dz = max |z - z(0)|, dye = max
@@ -405,9 +468,9 @@ def use_compiled(model=None) -> bool:
         return False
     if load():
         return True
-    if BACKEND == "compiled":
+    if BACKEND in ("compiled", "jit"):
         raise SimulationError(
-            "TETHERSAT_KERNEL=compiled, but the compiled kernel cannot load here (numba "
+            f"TETHERSAT_KERNEL={BACKEND}, but the compiled kernel cannot load here (numba "
             + ("is not installed" if find_spec("numba") is None else "failed to compile it")
             + "): install numba, or set TETHERSAT_KERNEL=python or auto"
         )
@@ -415,28 +478,59 @@ def use_compiled(model=None) -> bool:
 
 
 def load() -> bool:
-    """Compile the kernel (or load it from numba's cache) once per process; True when the
-    functions of this module are now the compiled ones. Where numba cannot work here (not
-    installed, no cache folder it can write, a failed compile), False and the pure ones stay."""
+    """Load the compiled kernel once per process: the ahead-of-time module where one is built
+    for these sources and this interpreter (not with TETHERSAT_KERNEL=jit), else numba's
+    compile (from its cache on disk); True when the public functions of this module (PUBLIC)
+    are now compiled ones. Where neither works here (numba not installed, no cache folder it
+    can write, a failed compile), False and the pure ones stay."""
     global _loaded
     if not COMPILED or _failed:
         return False
     if not _loaded:
-        # cached on disk; uncached where numba finds no folder for its cache (an FMU's frozen
-        # copy whose extraction folder a host removed and loaded again from another)
-        for cache in (True, False):
-            try:
-                compiled = _dispatchers(cache)
-                break
-            except Exception:  # numba missing or unusable here: the pure functions stay
-                continue
-        else:
-            _fail()
-            return False
-        _PURE.update({name: globals()[name] for name in compiled})  # restored if a compile fails
+        compiled = None if BACKEND == "jit" else _ahead_of_time()
+        if compiled is None:
+            ns = _jit()
+            if ns is None:
+                _fail()
+                return False
+            compiled = {name: ns[name] for name in PUBLIC}
         globals().update(compiled)
         _loaded = True
     return True
+
+
+def parallel(name: str):
+    """The public function ``name`` on all cores (numba's parallel compile), for a batch of
+    PARALLEL_POINTS points or more: the same bits as ``name``, point by point. The loaded one
+    where numba's compile cannot load (the ahead-of-time module is serial)."""
+    ns = _jit() if load() else None
+    return globals()[name] if ns is None else ns[f"{name}_parallel"]
+
+
+def _ahead_of_time() -> dict | None:
+    """PUBLIC from the ahead-of-time module (``aot_path``), or None where there is none for
+    this interpreter or it does not import (built for another numpy, a damaged file)."""
+    path = aot_path()
+    if not os.path.isfile(path):
+        return None
+    try:
+        spec = spec_from_file_location(AOT_MODULE, path)
+        if spec is None or spec.loader is None:
+            return None
+        mod = module_from_spec(spec)
+        spec.loader.exec_module(mod)
+        return {name: getattr(mod, name) for name in PUBLIC}
+    except Exception:  # numba's JIT then, or the pure functions
+        return None
+
+
+def aot_path() -> str:
+    """Where `tethersat build` puts the ahead-of-time module of these sources for this
+    interpreter: in the kernel's cache folder (``_cache_folder``), a subfolder per numpy major
+    version (the module is built against numpy's C API), named with this interpreter's
+    extension suffix (cpython-311-x86_64-linux-gnu), so another Python never finds it."""
+    folder = os.path.join(_cache_folder(), f"aot-numpy{np.__version__.partition('.')[0]}")
+    return os.path.join(folder, AOT_MODULE + EXTENSION_SUFFIXES[0])
 
 
 def _cache_folder() -> str:
@@ -491,8 +585,26 @@ def _register_locator(folder: str) -> None:
     impl._locator_classes = [_Locator, *impl._locator_classes]
 
 
-def _dispatchers(cache: bool) -> dict:
-    import numba  # deferred: 0.3 s, and the python backend must run without it
+def _jit() -> dict | None:
+    """numba's compile of this module's functions, once per process: a namespace of its own
+    (a copy of this module's, the functions rebound to it), so that the compiled functions
+    call one another while this module's stay what ``load`` made them; PUBLIC and
+    ``<name>_parallel`` (run_batch, equilibrium_x on all cores). None where numba cannot work
+    here. Cached on disk; uncached where numba finds no folder for its cache (an FMU's frozen
+    copy whose extraction folder a host removed and loaded again from another)."""
+    global _jitted
+    if _jitted is None and not _failed:
+        for cache in (True, False):
+            try:
+                _jitted = _jit_namespace(cache)
+                break
+            except Exception:  # numba missing or unusable here
+                continue
+    return _jitted
+
+
+def _jit_namespace(cache: bool) -> dict:
+    import numba  # deferred: 0.3 s and ~130 MB, and the other backends run without it
 
     global _located
     if cache and not _located:
@@ -507,21 +619,29 @@ def _dispatchers(cache: bool) -> dict:
     jit = numba.njit(cache=cache, nogil=True, error_model="numpy")
     inline = numba.njit(cache=cache, nogil=True, error_model="numpy", inline="always")
     parallel = numba.njit(cache=cache, nogil=True, parallel=True, error_model="numpy")
-    g = globals()
-    return {
-        "_altitude": inline(altitude_m),
-        "_prange": numba.prange,
-        "_delta": inline(g["_delta"]),
-        "_deriv": inline(g["_deriv"]),
-        "reel_length": inline(g["reel_length"]),
-        "_rk4_steps": jit(g["_rk4_steps"]),
-        "rk4_point": jit(g["rk4_point"]),
-        "run_point": jit(g["run_point"]),
-        "run_batch": parallel(g["run_batch"]),
-        # serial for a few points (a parallel launch costs more), parallel for a map's many
-        "equilibrium_x": jit(g["equilibrium_x"]),
-        "equilibrium_x_parallel": parallel(g["equilibrium_x"]),
-    }
+    ns = dict(_SOURCE)
+
+    def own(name):  # the pure function, its globals this namespace
+        f = _SOURCE[name]
+        return types.FunctionType(f.__code__, ns, f.__name__, f.__defaults__, f.__closure__)
+
+    ns.update(
+        _altitude=inline(altitude_m),
+        _prange=numba.prange,
+        _delta=inline(own("_delta")),
+        _deriv=inline(own("_deriv")),
+        reel_length=inline(own("reel_length")),
+        _rk4_steps=jit(own("_rk4_steps")),
+        rk4_point=jit(own("rk4_point")),
+        outputs_row=inline(own("outputs_row")),
+        advance_point=jit(own("advance_point")),
+        run_point=jit(own("run_point")),
+        run_batch=jit(own("run_batch")),
+        run_batch_parallel=parallel(own("run_batch")),
+        equilibrium_x=jit(own("equilibrium_x")),
+        equilibrium_x_parallel=parallel(own("equilibrium_x")),
+    )
+    return ns
 
 
 def warm_up() -> bool:
@@ -544,11 +664,16 @@ def _fail() -> None:
     _failed, _loaded = True, False
 
 
-equilibrium_x_parallel = equilibrium_x
-_PURE: dict = {}  # the pure functions load() replaced
+_SOURCE = dict(globals())  # this module's functions as written: the pure backend and numba's
+_PURE = {name: _SOURCE[name] for name in PUBLIC}  # restored if a compiled call fails
+_jitted: dict | None = None
 _failed = False
 _located = False  # this module's cache locator is registered with numba
 PARALLEL_POINTS = 1000  # points above which the equilibrium search runs on all cores
+# a compiled kernel may load: numba, or an ahead-of-time module (that needs no numba)
+COMPILED = BACKEND != "python" and (
+    find_spec("numba") is not None or (BACKEND != "jit" and os.path.isfile(aot_path()))
+)
 _loaded = False
 
 

@@ -188,6 +188,18 @@ def outputs(p: SystemParams, t, state, orbiter=None, lam=1.0, orbiter_rate=None)
     }
 
 
+# the keys of ``outputs`` in its order: kernel.outputs_row's row (one source, the dict above)
+ROW_KEYS = tuple(outputs(SystemParams(), 0.0, (1.0, 0.0, 0.0, 0.0, 0.0, 0.0)))
+
+
+def output_terms(p: SystemParams) -> np.ndarray:
+    """What kernel.outputs_row takes of p, computed as ``outputs`` computes it: e Pi_l [-],
+    sin i [-], L [m], L omega [m/s], EA [N], R0 [m]."""
+    L, _, _, vL, _, _ = state_scales_si(p.length_m, p.omega)
+    terms = (p.eccentricity * p.Pi_l, math.sin(p.inclination_rad), L, vL, p.ea_N)
+    return np.array((*terms, p.orbit_radius_m))
+
+
 def pitch_and_tension(p: SystemParams, t, states, lam=1.0) -> tuple[np.ndarray, np.ndarray]:
     """Pitch [rad] and tension [N] of states (..., 6) at times t [-] with the unstretched
     length lam [-]: what the events need of ``outputs``, the same arithmetic (Eq. 4's
@@ -222,6 +234,10 @@ def steps_per_advance(dt_s: float, internal_step_s: float) -> int:
             f"take: make the step at most {MAX_STEPS_PER_ADVANCE * internal_step_s:g} s"
         )
     return n
+
+
+def _non_finite(t_start_s: float) -> SimulationError:
+    return SimulationError(f"state became non-finite in the step from t={t_start_s!r} s")
 
 
 def _left_atmosphere(t_start_s: float, h: float, why: str | None) -> PhysicalEvent:
@@ -277,6 +293,12 @@ class Propagator:
         # (rho, drho_dh, h_ref) when the density comes from outside
         self.held: tuple[float, ...] | None = None
         self.rhs_evaluations = 0
+        # the compiled step's outputs at its end (ROW_KEYS order), and what they were made of:
+        # valid while the propagator still holds these very objects (``outputs_row``)
+        self._row = np.zeros(len(ROW_KEYS))
+        self._row_of: tuple = ()
+        self._s = np.zeros(6)  # the compiled step's state array: self.state after a step
+        self._steps_for: tuple = (None, None, 0)  # the last (dt_s, internal step, steps)
 
     def set_params(self, p: SystemParams) -> None:
         """Change the parameters between steps (an FMU input such as e or i changed)."""
@@ -301,7 +323,12 @@ class Propagator:
         return self.atmosphere.delta
 
     def steps_for(self, dt_s: float) -> int:
-        return steps_per_advance(dt_s, self.internal_step_s)
+        last = self._steps_for
+        if last[0] == dt_s and last[1] == self.internal_step_s:  # a host's one step size
+            return last[2]
+        n = steps_per_advance(dt_s, self.internal_step_s)
+        self._steps_for = (dt_s, self.internal_step_s, n)
+        return n
 
     def advance(
         self, t_start_s: float, dt_s: float, orbit=None, reel=None, step_s: float | None = None
@@ -330,17 +357,20 @@ class Propagator:
         try:
             if orbit is not None:
                 new = rk4(t0, self.state, h, n, self.k, self._delta(), driven(orbit), reel)
-            elif self.compiled:
-                new = self._advance_compiled(t0, h, n, reel)
+            elif self.compiled:  # the checks below and the outputs made in the kernel's call
+                new = self._advance_compiled(t0, h, n, reel, t_start_s, dt_s)
+                self.rhs_evaluations += 4 * n
+                self._commit(new, reel, t_start_s + dt_s)
+                self._row_of = (self.state, self.params, self.lam, self.time_s)
+                return
             else:
                 new = rk4(t0, self.state, h, n, self.k, self._delta(), reel=reel)
         except AtmosphereRangeError as exc:  # the embedded atmosphere's own range
             if exc.altitude_m is None:  # a held density extrapolated below 0: a shorter step
                 raise
             raise _left_atmosphere(t_start_s, exc.altitude_m, str(exc)) from exc
-        self.rhs_evaluations += 4 * n
         if not all(math.isfinite(c) for c in new):
-            raise SimulationError(f"state became non-finite in the step from t={t_start_s!r} s")
+            raise _non_finite(t_start_s)
         # with a density from outside nothing above checked the range: the same floor here
         u_end = (
             orbit(omega * (t_start_s + dt_s))[2]
@@ -350,27 +380,52 @@ class Propagator:
         h_end = altitude_m(self.k.R0, new[0], self.k.l_u, self.k.sin2_i * math.sin(u_end) ** 2)
         if not MIN_ALTITUDE_M <= h_end <= MAX_ALTITUDE_M:
             raise _left_atmosphere(t_start_s, h_end, None)
+        self.rhs_evaluations += 4 * n  # a failed step changes nothing, this count included
+        self._commit(new, reel, t_start_s + dt_s)
+
+    def _commit(self, new: tuple, reel: np.ndarray, time_s: float) -> None:
         self.state = new
         self.lam = float(reel[kernel.LAM])
-        self.time_s = t_start_s + dt_s
+        self.time_s = time_s
 
-    def _advance_compiled(self, t0: float, h: float, n: int, reel) -> tuple:
-        """The same steps by the compiled kernel (tethersat.kernel; equal to rounding)."""
+    def _advance_compiled(self, t0: float, h: float, n: int, reel, t_start_s, dt_s) -> tuple:
+        """The same steps by the compiled kernel (tethersat.kernel; equal to rounding), with
+        advance's checks and the outputs at the end (into ``_row``) in the same call."""
         held = HeldDensity(*self.held) if self.held is not None else None
-        key = (self.k, self.held, self.params.aero)
+        key = (self.k, self.held, self.params.aero, self.params)
         if self._forms is None or self._forms[0] != key:  # built once per parameter change
             air = kernel.atmosphere_form(held or self.atmosphere, self.params.aero)
-            self._forms = (key, kernel.coefficients(self.k), air)
-        _, K, (kind, ap, coef) = self._forms
-        s = np.array(self.state)
-        status, alt = kernel.rk4_point(t0, s, h, n, K, kind, ap, coef, reel)
-        if status != kernel.OK:
+            self._forms = (key, kernel.coefficients(self.k), air, output_terms(self.params))
+        _, K, (kind, ap, coef), op = self._forms
+        s = self._s
+        if not (self._row_of and self._row_of[0] is self.state):  # else it holds the state
+            s[:] = self.state
+        self._row_of = ()  # s changes now; a failed step leaves it unlike self.state
+        status, alt = kernel.advance_point(
+            t0, s, h, n, K, kind, ap, coef, reel, self.params.omega * (t_start_s + dt_s),
+            MIN_ALTITUDE_M, MAX_ALTITUDE_M, op, self._row,
+        )  # fmt: skip
+        if status == kernel.OUT_OF_RANGE:
             (held or self.atmosphere).delta(alt)  # raises the model's own error there
+        elif status == kernel.NON_FINITE:
+            raise _non_finite(t_start_s)
+        elif status == kernel.LEFT:
+            raise _left_atmosphere(t_start_s, alt, None)
         return tuple(s.tolist())
 
     def outputs(self, orbiter=None, orbiter_rate=None) -> dict:
         t = self.params.omega * self.time_s
         return outputs(self.params, t, self.state, orbiter, self.lam, orbiter_rate)
+
+    def outputs_row(self) -> list[float]:
+        """``outputs()`` as a list in ROW_KEYS order: the compiled step's own when it made
+        the state held now (the same bits, tests/test_kernel.py), else computed here."""
+        made = self._row_of
+        if made and made[0] is self.state and made[1] is self.params:
+            if made[2] is self.lam and made[3] is self.time_s:
+                return self._row.tolist()
+        out = self.outputs()
+        return [out[k] for k in ROW_KEYS]
 
     def get_state(self) -> dict:
         return {
@@ -456,7 +511,7 @@ def _compiled_rows(
             continue
         t0 = (k0 + done) * output_step_s
         if status == kernel.NON_FINITE:
-            return None, f"state became non-finite in the step from t={t0!r} s"
+            return None, str(_non_finite(t0))
         why = None
         try:
             prop.atmosphere.delta(alt)  # the model's own words, where it has a range

@@ -140,7 +140,7 @@ def _compiled_x(k, l_s, atmosphere, aero):
         kind += kernel.CLIPPED
     x, ok = np.zeros(len(l_s)), np.zeros(len(l_s), dtype=np.bool_)
     many = len(l_s) > kernel.PARALLEL_POINTS
-    search = kernel.equilibrium_x_parallel if many else kernel.equilibrium_x
+    search = kernel.parallel("equilibrium_x") if many else kernel.equilibrium_x
     search(kernel.coefficients(k), np.ascontiguousarray(l_s), kind, ap, coef, x, ok)
     return x, ok
 

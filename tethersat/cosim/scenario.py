@@ -27,6 +27,7 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .. import aot
 from ..constants import PAPER_R0_M
 from ..epoch import parse_epoch
 from ..errors import FMUError, ParameterError, ScenarioError, TetherSatError, number_text
@@ -161,6 +162,7 @@ def ensure_built(build_dir: Path, names) -> dict:
     if build_dir.exists() and not build_dir.is_dir():
         raise FMUError(f"--build-dir {build_dir}: is a file, not a folder")
     newest = max(p.stat().st_mtime for p in source_files())
+    aot.ensure()  # the compiled kernel without numba in the process (TetherSat, the verdict)
     out = {}
     for n in names:
         p = build_dir / f"{n}.fmu"

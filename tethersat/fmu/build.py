@@ -39,17 +39,13 @@ from pathlib import Path
 from lxml import etree
 
 from .. import __author__, __copyright__, __license__, __version__
-from ..errors import TetherSatError
+from ..errors import BuildError
 from ..scratch import scratch
 from . import docs
 from .tables import DEFAULT_EXPERIMENTS, DESCRIPTIONS, DISPLAY_UNITS, FMU_NAMES, SPECS, UNITS
 
 ZIP_DATE = (1980, 1, 1, 0, 0, 0)  # the earliest a zip can hold: no build time in the file
 ENTRY_MODULE = "tethersat.fmu.models"  # what a slave imports; the FMU carries its closure
-
-
-class BuildError(TetherSatError):
-    """pythonfmu failed, or the FMU could not be completed."""
 
 
 def sources_dir() -> Path:

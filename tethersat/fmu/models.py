@@ -14,6 +14,7 @@ here" (fmi2Discard, the state stays at the start of the step).
 from __future__ import annotations
 
 import math
+from operator import itemgetter
 from typing import Protocol
 
 import numpy as np
@@ -38,7 +39,7 @@ from ..nrlmsis import NRLMSIS
 from ..params import SystemParams
 from ..reel import PHASE_NAMES, TensionLaw, hold, saturated
 from ..schema import SYSTEM_FIELDS, TETHER_OUTPUTS, fmu_name, for_fmu
-from ..simulation import Propagator, initial_state
+from ..simulation import ROW_KEYS, Propagator, initial_state
 from .tables import ATMOSPHERE_VARS, ORBIT_VARS, REEL_VARS, TETHERSAT_VARS, Var, check_declared
 
 
@@ -175,6 +176,11 @@ class _Model:
 # the core's keys, in one order (made once: a property per output per step cost ~2 us)
 _OUTPUT_NAMES = tuple(o.name for o in TETHER_OUTPUTS)
 _OUTPUT_KEYS = tuple(o.key for o in TETHER_OUTPUTS)
+# the same from the propagator's row (simulation.ROW_KEYS): the names of the row's entries the
+# FMU publishes, their positions, and the one output that is not the tether state's
+_ROW_NAMES = tuple(n for n, k in zip(_OUTPUT_NAMES, _OUTPUT_KEYS) if k in ROW_KEYS)
+_ROW_AT = itemgetter(*(ROW_KEYS.index(k) for k in _OUTPUT_KEYS if k in ROW_KEYS))
+_APPLIED = TETHER_OUTPUTS[_OUTPUT_KEYS.index("reel_rate_applied_m_s")].name
 
 ORBIT_SAMPLES = 4  # the communication points the orbiter's extrapolation is fitted through
 ORBITER_INPUTS = ("x_B", "y_B", "arg_latitude")  # what orbit_from_inputs reads at every step
@@ -369,10 +375,15 @@ class TetherSatModel(_Model):
 
     def _publish(self, orbiter=None) -> None:
         assert self.prop is not None
-        if orbiter is None and self.values["orbit_from_inputs"]:
+        v = self.values
+        if orbiter is None and not v["orbit_from_inputs"]:  # Eq. (4)'s orbiter: the row
+            v.update(zip(_ROW_NAMES, _ROW_AT(self.prop.outputs_row())))
+            v[_APPLIED] = self._applied
+            self._orbiter = None
+            return
+        if orbiter is None:
             orbiter = self._input_orbiter(self.prop.params)
         self._orbiter = orbiter
-        v = self.values
         rate = None
         if v["orbit_from_inputs"]:
             vL = self.prop.params.length_m * self.prop.params.omega
