@@ -78,14 +78,15 @@ def c_limit(p, s0, h, n):
 
 
 _FIRST = """
-import math, resource, sys, time
+import math, sys, time
 t0 = time.perf_counter()
 from tethersat.params import SystemParams
 from tethersat.simulation import simulate
 t1 = time.perf_counter()
 simulate(SystemParams(length_m=100e3, eccentricity=1.5e-4, inclination_rad=math.pi / 2))
 form = "jit" if "numba" in sys.modules else "aot"
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+# VmHWM, not getrusage: Linux keeps ru_maxrss across exec, the parent's peak included
+peak = next(int(ln.split()[1]) for ln in open("/proc/self/status") if ln.startswith("VmHWM")) / 1024
 print(t1 - t0, time.perf_counter() - t1, form, peak)
 """
 

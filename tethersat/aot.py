@@ -20,6 +20,7 @@ import subprocess
 import sys
 import tempfile
 import warnings
+from importlib.util import find_spec
 from pathlib import Path
 
 from . import kernel
@@ -79,8 +80,13 @@ def ensure() -> Path | None:
     the compile fails, why and that numba's just-in-time kernel runs instead: the FMUs and
     every run work without the module."""
     target = Path(kernel.aot_path())
-    if target.is_file() or kernel.BACKEND in ("python", "jit") or not _pycc_available():
+    if target.is_file() or kernel.BACKEND in ("python", "jit"):
         return target if target.is_file() else None
+    if not _pycc_available():
+        if find_spec("numba") is not None:  # without numba there is no compiled kernel at all
+            print("tethersat: numba.pycc cannot load here (it needs setuptools): the kernel is "
+                  "numba's just-in-time one (~130 MB more a process)", file=sys.stderr)  # fmt: skip
+        return None
     print(f"tethersat: compiling the kernel ahead of time into {target} (once)", file=sys.stderr)
     try:
         return build()
