@@ -55,6 +55,8 @@ _altitude = altitude_m
 # ahead-of-time module's name (tethersat.aot builds it with these exported)
 PUBLIC = ("rk4_point", "advance_point", "run_point", "run_batch", "equilibrium_x")
 AOT_MODULE = "_tethersat_kernel"
+_INLINED = ("_delta", "_deriv", "reel_length", "outputs_row")  # into their callers, for LLVM
+_PARALLEL = ("run_batch", "equilibrium_x")  # also on all cores (``parallel``)
 
 
 NO_AIR, TABLE, EXPONENTIAL, HELD = 0, 1, 2, 3
@@ -625,22 +627,10 @@ def _jit_namespace(cache: bool) -> dict:
         f = _SOURCE[name]
         return types.FunctionType(f.__code__, ns, f.__name__, f.__defaults__, f.__closure__)
 
-    ns.update(
-        _altitude=inline(altitude_m),
-        _prange=numba.prange,
-        _delta=inline(own("_delta")),
-        _deriv=inline(own("_deriv")),
-        reel_length=inline(own("reel_length")),
-        _rk4_steps=jit(own("_rk4_steps")),
-        rk4_point=jit(own("rk4_point")),
-        outputs_row=inline(own("outputs_row")),
-        advance_point=jit(own("advance_point")),
-        run_point=jit(own("run_point")),
-        run_batch=jit(own("run_batch")),
-        run_batch_parallel=parallel(own("run_batch")),
-        equilibrium_x=jit(own("equilibrium_x")),
-        equilibrium_x_parallel=parallel(own("equilibrium_x")),
-    )
+    ns.update(_altitude=inline(altitude_m), _prange=numba.prange)
+    ns.update({name: inline(own(name)) for name in _INLINED})
+    ns.update({name: jit(own(name)) for name in ("_rk4_steps", *PUBLIC)})
+    ns.update({f"{name}_parallel": parallel(own(name)) for name in _PARALLEL})
     return ns
 
 
