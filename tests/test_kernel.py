@@ -419,3 +419,16 @@ def test_a_damaged_ahead_of_time_module_falls_back_to_numbas_compile(tmp_path, a
     shutil.copy(ahead_of_time, damaged)
     r = subprocess.run(run, capture_output=True, text=True, env=env, check=True)
     assert r.stdout.splitlines()[1] == "builtin_function_or_method False"
+
+
+def test_the_ahead_of_time_compile_refuses_a_target_of_other_sources(tmp_path):
+    """The module's path names the hash of the sources it is made of: a compile whose own
+    kernel would not be found there (another tethersat first on the path) writes nothing."""
+    other = tmp_path / "kernel-0000" / "aot-numpy2" / f"{kernel.AOT_MODULE}.so"
+    r = subprocess.run(
+        [sys.executable, "-m", "tethersat.aot", str(tmp_path), str(other)],
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode != 0 and f"are not those of {other}" in r.stderr
+    assert list(tmp_path.iterdir()) == []

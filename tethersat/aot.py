@@ -44,7 +44,7 @@ SIGNATURES = {
     ),
     "equilibrium_x": f"void({_M}, {_V}, i8, {_V}, {_M}, {_V}, b1[:])",
 }
-TIMEOUT_S = 600.0  # the compile takes ~20 s on the 2-core development machine
+TIMEOUT_S = 600.0  # the compile takes ~25 s on the 2-core development machine
 
 
 def build(force: bool = False) -> Path | None:
@@ -57,12 +57,19 @@ def build(force: bool = False) -> Path | None:
         return None
     if target.is_file() and not force:
         return target
-    target.parent.mkdir(parents=True, exist_ok=True)
-    work = Path(tempfile.mkdtemp(prefix=".build-", dir=target.parent))
     try:
-        cmd = [sys.executable, "-m", "tethersat.aot", str(work)]
+        target.parent.mkdir(parents=True, exist_ok=True)
+        work = Path(tempfile.mkdtemp(prefix=".build-", dir=target.parent))
+    except OSError as exc:
+        raise BuildError(f"the kernel's cache folder {target.parent}: {exc}") from exc
+    # the child compiles these very sources (their hash names the target): this package
+    # first on its path, whatever else is installed
+    here = str(Path(kernel.__file__).resolve().parents[1])
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([here, os.environ.get("PYTHONPATH", "")]))
+    try:
+        cmd = [sys.executable, "-m", "tethersat.aot", str(work), str(target)]
         try:
-            r = subprocess.run(cmd, capture_output=True, text=True, timeout=TIMEOUT_S)
+            r = subprocess.run(cmd, capture_output=True, text=True, timeout=TIMEOUT_S, env=env)
         except subprocess.TimeoutExpired as exc:
             why = f"the kernel's ahead-of-time compile took over {TIMEOUT_S:g} s"
             raise BuildError(why) from exc
@@ -76,7 +83,7 @@ def build(force: bool = False) -> Path | None:
 
 
 def ensure() -> Path | None:
-    """``build``, saying on stderr when it compiles (~20 s, once per kernel source) and, where
+    """``build``, saying on stderr when it compiles (~25 s, once per kernel source) and, where
     the compile fails, why and that numba's just-in-time kernel runs instead: the FMUs and
     every run work without the module."""
     target = Path(kernel.aot_path())
@@ -90,7 +97,7 @@ def ensure() -> Path | None:
     print(f"tethersat: compiling the kernel ahead of time into {target} (once)", file=sys.stderr)
     try:
         return build()
-    except BuildError as exc:
+    except BuildError as exc:  # an unwritable cache folder too
         print(f"tethersat: {exc}\n  numba's just-in-time kernel runs instead", file=sys.stderr)
         return None
 
@@ -105,9 +112,13 @@ def _pycc_available() -> bool:
     return True
 
 
-def compile_into(folder: str) -> None:
+def compile_into(folder: str, target: str) -> None:
     """Compile the kernel's PUBLIC functions into ``folder`` (the child process of ``build``):
-    numba's own compile of each, the functions they call inlined as in the JIT kernel."""
+    numba's own compile of each, the functions they call inlined as in the JIT kernel.
+    ``target``: where the parent will put it, which names the sources' hash: refused unless
+    this process's kernel is made of the same sources."""
+    if kernel.aot_path() != target:
+        raise SystemExit(f"the sources here ({kernel.__file__}) are not those of {target}")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # pycc's pending deprecation (module docstring)
         from numba.pycc import CC  # deferred: numba's compiler, in the build's child only
@@ -123,4 +134,4 @@ def compile_into(folder: str) -> None:
 
 
 if __name__ == "__main__":
-    compile_into(sys.argv[1])
+    compile_into(sys.argv[1], sys.argv[2])

@@ -39,10 +39,11 @@ from .frame import altitude_m
 # kernel wherever it works here), compiled (the compiled kernel, an error where it cannot load),
 # jit (numba's just-in-time compile only, never the ahead-of-time module) or python (this
 # module's source run as Python). The compiled kernel is the ahead-of-time module where
-# `tethersat build` made one for these sources and this interpreter (``aot_path``: no numba in
-# the process, ~0.3 MB), else numba's just-in-time compile of the same source; both give the
-# same bits (tests/test_kernel.py). Batches of PARALLEL_POINTS points or more run on all cores
-# (numba's parallel compile: ``parallel``). Exceptions, the same in every process: a density
+# `tethersat build` made one for these sources and this interpreter (``aot_path``: 0.8 MB,
+# no numba in the process), else numba's just-in-time compile of the same source; both give
+# the same bits (tests/test_kernel.py). simulate_batch's points and equilibrium searches of
+# more than PARALLEL_POINTS points run on all cores (numba's parallel compile, imported then:
+# ``parallel``); Floquet's few trajectories on one. Exceptions, the same in every process: a density
 # model the kernel has no form for (``supports``) and an orbiter from outside (TetherSat's
 # orbit_from_inputs) run as Python. numba is imported on first use (``load``), not with this
 # module; its cache is in the user's cache folder, keyed by the kernel's source
@@ -502,9 +503,10 @@ def load() -> bool:
 
 
 def parallel(name: str):
-    """The public function ``name`` on all cores (numba's parallel compile), for a batch of
-    PARALLEL_POINTS points or more: the same bits as ``name``, point by point. The loaded one
-    where numba's compile cannot load (the ahead-of-time module is serial)."""
+    """The public function ``name`` on all cores (numba's parallel compile, which imports
+    numba), for many points (a sweep's batch, a map's equilibria): the same bits as ``name``,
+    point by point. The loaded one where numba's compile cannot load (the ahead-of-time
+    module is serial)."""
     ns = _jit() if load() else None
     return globals()[name] if ns is None else ns[f"{name}_parallel"]
 
