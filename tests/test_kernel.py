@@ -247,31 +247,51 @@ def test_an_atmosphere_the_kernel_does_not_know_runs_on_the_pure_paths():
 def test_the_kernels_outputs_are_simulations_outputs_to_the_bit():
     """kernel.outputs_row (what the compiled step publishes) against simulation.outputs, the
     one reference, on random states: slack and taut tethers, a reeled length, a roll clipped
-    at +-90 deg, every orbit; as Python here and compiled through a Propagator's step."""
+    at +-90 deg, every orbit; as Python to the bit, compiled (advance_point without a step,
+    and a Propagator's steps) to the bit but the Earth radius's last one (``_same``)."""
     from tethersat.simulation import ROW_KEYS, Propagator, output_terms, outputs
 
     rng = np.random.default_rng(7)
     for p in (POLAR, SystemParams(length_m=60e3, mass_kg=1e3, eccentricity=0.008)):
-        op = output_terms(p)
+        op, K = output_terms(p), kernel.coefficients(Coefficients.of(p))
         for j in range(300):
             t = float(rng.uniform(-50.0, 50.0))
             s = rng.normal(0.0, 0.5, 6) + (1.0, 0, 0, 0, 0, 0)
             if j % 10 == 0:
                 s[:2] = 1e-9  # a roll of 90 deg: z / l rounds past 1
             lam = float(rng.uniform(0.5, 1.5))
-            row = np.zeros(len(ROW_KEYS))
+            row, made = np.zeros(len(ROW_KEYS)), np.zeros(len(ROW_KEYS))
             kernel.outputs_row(t, s, lam, op, row)  # the module keeps it as Python
-            want = outputs(p, t, tuple(s.tolist()), lam=lam)
-            assert row.tolist() == [want[k] for k in ROW_KEYS], j
+            reel = kernel.NO_REEL.copy()
+            reel[kernel.LAM] = lam
+            st, _ = kernel.advance_point(  # compiled: no step, then the outputs at t
+                t, s.copy(), 0.0, 0, K, kernel.NO_AIR, np.zeros(1), kernel._EMPTY, reel, t,
+                -math.inf, math.inf, op, made,
+            )  # fmt: skip
+            want = [outputs(p, t, tuple(s.tolist()), lam=lam)[k] for k in ROW_KEYS]
+            assert st == kernel.OK and row.tolist() == want and _same(made.tolist(), want), j
     s0, _ = initial_state(POLAR, default_us76(), 100.0)
     prop = Propagator(POLAR, s0, 0.0, default_us76(), 5.0, compiled=True)
     for k in range(200):
         prop.advance(10.0 * k, 10.0)
         made = prop.outputs_row()  # the kernel's row, made in the step
         want = prop.outputs()
-        assert made == [want[key] for key in ROW_KEYS], k
+        assert _same(made, [want[key] for key in ROW_KEYS]), k
     prop.set_params(POLAR.with_(eccentricity=1e-3))  # another orbit: computed afresh
     assert prop.outputs_row() == [prop.outputs()[key] for key in ROW_KEYS]
+
+
+def _same(made: list, want: list) -> bool:
+    """Compiled outputs against simulation.outputs's: every bit, but the altitude's Earth
+    radius's last one. frame.altitude_m's ``** 0.5`` is libm's pow(x, 0.5) as Python runs
+    it, a correctly rounded square root compiled (and in numpy): the radius (6.4e6 m) differs
+    by one ulp (9.3e-10 m) for some states, and so does the altitude, R0 - radius - x l_u."""
+    from tethersat.constants import WGS84_A_M
+    from tethersat.simulation import ROW_KEYS
+
+    j = ROW_KEYS.index("altitude_m")
+    rest = made[:j] + made[j + 1 :] == want[:j] + want[j + 1 :]
+    return rest and abs(made[j] - want[j]) <= np.spacing(WGS84_A_M)
 
 
 def test_a_compiled_step_that_fails_says_what_the_pure_step_says():
