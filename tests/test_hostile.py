@@ -572,3 +572,26 @@ def test_a_foreign_file_where_a_run_writes_is_refused_not_overwritten(tmp_path):
     r, _ = hostile(tmp_path, *SMALL_RUN, "--out", "o", out="o")
     assert r.returncode == 2 and "not written by tethersat" in r.stderr
     assert (out / "results.csv").read_text() == "my own table"
+
+
+def test_a_signal_while_fmpy_loads_an_fmu_leaves_the_working_folder_alone(
+    tmp_path, fmus, monkeypatch
+):
+    """fmpy changes into an FMU's binaries folder while it loads the library, and back after
+    it, not in a finally: a signal there (Ctrl-C, SIGTERM, SIGHUP: the CLI raises
+    KeyboardInterrupt) left the process in that folder, and the run's output folder, given
+    relative, was then looked for there (its lock stayed behind, seen once in CI). The master
+    puts the working folder back."""
+    from fmpy import fmi1
+
+    from tethersat.cosim.master import Component, Master, System
+
+    def interrupted(path):
+        raise KeyboardInterrupt
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(fmi1.cdll, "LoadLibrary", interrupted)
+    system = System([Component("tether", fmus["TetherSat"], {})], [])
+    with pytest.raises(KeyboardInterrupt):
+        Master(system, 10.0, record=["tether.pitch"]).run(100.0)
+    assert Path.cwd() == tmp_path

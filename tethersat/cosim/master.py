@@ -19,6 +19,7 @@ from __future__ import annotations
 import difflib
 import itertools
 import math
+import os
 import shutil
 from ctypes import byref, c_double, c_int, c_size_t, c_uint, c_void_p
 from dataclasses import dataclass, field
@@ -255,12 +256,20 @@ class _Instance:
         self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         addLoggerProxy(byref(self.callbacks))
-        self.slave = FMU2Slave(
-            guid=self.md.guid,
-            unzipDirectory=unzip_dir,
-            modelIdentifier=self.md.coSimulation.modelIdentifier,
-            instanceName=comp.name,
-        )
+        here = os.getcwd()
+        try:
+            self.slave = FMU2Slave(
+                guid=self.md.guid,
+                unzipDirectory=unzip_dir,
+                modelIdentifier=self.md.coSimulation.modelIdentifier,
+                instanceName=comp.name,
+            )
+        finally:
+            # fmpy changes into the FMU's binaries folder to load its library and back after,
+            # not in a finally: a signal while the library loads left the process there, and
+            # every relative path of the run (the output folder, its lock) pointed elsewhere
+            if os.getcwd() != here:
+                os.chdir(here)
         self.alive = False
         self.stepping = False  # fmi2ExitInitializationMode succeeded
 
