@@ -103,13 +103,9 @@ def ensure() -> Path | None:
 
 
 def _pycc_available() -> bool:
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            import numba.pycc  # noqa: F401  (deferred: numba's compiler, ~1 s)
-    except Exception:
-        return False
-    return True
+    """Whether numba.pycc can be there, without importing numba into this process (63 MB):
+    the child that compiles reports any other reason it cannot."""
+    return find_spec("numba") is not None and find_spec("setuptools") is not None
 
 
 def compile_into(folder: str, target: str) -> None:
