@@ -452,3 +452,16 @@ def test_the_ahead_of_time_compile_refuses_a_target_of_other_sources(tmp_path):
     )
     assert r.returncode != 0 and f"are not those of {other}" in r.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_asking_for_the_ahead_of_time_build_never_imports_numba():
+    """The process that asks for the build (a first `tethersat run`) runs on the module
+    afterwards: numba, 63 MB, must not have entered it to see whether pycc is there."""
+    code = (
+        "import sys\nfrom tethersat import aot, kernel\n"
+        "assert aot._pycc_available() and aot.ensure() is not None\n"
+        "assert kernel.load()\nprint('numba' in sys.modules)"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "False"
