@@ -278,7 +278,8 @@ class Propagator:
         check_range(
             "internal_step_s", internal_step_s, MIN_INTERNAL_STEP_S, MAX_INTERNAL_STEP_S, unit="s"
         )
-        self._forms: tuple | None = None
+        self._forms: tuple | None = None  # (params, K, output terms) of the compiled step
+        self._air: tuple | None = None  # ((held, aero), the kernel's atmosphere form)
         self.params = p
         self.k = Coefficients.of(p)
         self.user_step_s = float(internal_step_s)
@@ -315,12 +316,12 @@ class Propagator:
             )
         self.held = tuple(float(v) for v in vals)
 
+    def _density(self):
+        """The density model of the next step: the one held from outside, else the embedded."""
+        return HeldDensity(*self.held) if self.held is not None else self.atmosphere
+
     def _delta(self):
-        if not self.params.aero:
-            return no_air
-        if self.held is not None:
-            return HeldDensity(*self.held).delta
-        return self.atmosphere.delta
+        return self._density().delta if self.params.aero else no_air
 
     def steps_for(self, dt_s: float) -> int:
         last = self._steps_for
@@ -391,12 +392,15 @@ class Propagator:
     def _advance_compiled(self, t0: float, h: float, n: int, reel, t_start_s, dt_s) -> tuple:
         """The same steps by the compiled kernel (tethersat.kernel; equal to rounding), with
         advance's checks and the outputs at the end (into ``_row``) in the same call."""
-        held = HeldDensity(*self.held) if self.held is not None else None
-        key = (self.k, self.held, self.params.aero, self.params)
-        if self._forms is None or self._forms[0] != key:  # built once per parameter change
-            air = kernel.atmosphere_form(held or self.atmosphere, self.params.aero)
-            self._forms = (key, kernel.coefficients(self.k), air, output_terms(self.params))
-        _, K, (kind, ap, coef), op = self._forms
+        # the parameters' arrays once per parameter change, the air's once per held density
+        # (an Atmosphere FMU's changes at every step)
+        if self._forms is None or self._forms[0] is not self.params:
+            self._forms = (self.params, kernel.coefficients(self.k), output_terms(self.params))
+        _, K, op = self._forms
+        air_key = (self.held, self.params.aero)
+        if self._air is None or self._air[0] != air_key:
+            self._air = (air_key, kernel.atmosphere_form(self._density(), self.params.aero))
+        kind, ap, coef = self._air[1]
         s = self._s
         if not (self._row_of and self._row_of[0] is self.state):  # else it holds the state
             s[:] = self.state
@@ -406,7 +410,7 @@ class Propagator:
             MIN_ALTITUDE_M, MAX_ALTITUDE_M, op, self._row,
         )  # fmt: skip
         if status == kernel.OUT_OF_RANGE:
-            (held or self.atmosphere).delta(alt)  # raises the model's own error there
+            self._density().delta(alt)  # raises the model's own error there
         elif status == kernel.NON_FINITE:
             raise _non_finite(t_start_s)
         elif status == kernel.LEFT:
