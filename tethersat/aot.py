@@ -57,6 +57,12 @@ def build(force: bool = False) -> Path | None:
         return None
     if target.is_file() and not force:
         return target
+    _compile(target)
+    return target
+
+
+def _compile(target: Path) -> None:
+    """Compile the module into ``target`` in a child process (BuildError if it fails)."""
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
         work = Path(tempfile.mkdtemp(prefix=".build-", dir=target.parent))
@@ -79,7 +85,6 @@ def build(force: bool = False) -> Path | None:
         os.replace(built, target)  # atomic: a reader finds the whole module or none
     finally:
         shutil.rmtree(work, ignore_errors=True)
-    return target
 
 
 def ensure() -> Path | None:
@@ -96,7 +101,8 @@ def ensure() -> Path | None:
         return None
     print(f"tethersat: compiling the kernel ahead of time into {target} (once)", file=sys.stderr)
     try:
-        return build()
+        _compile(target)  # what build() does, its checks made above with their notes
+        return target
     except BuildError as exc:  # an unwritable cache folder too
         print(f"tethersat: {exc}\n  numba's just-in-time kernel runs instead", file=sys.stderr)
         return None
