@@ -2,10 +2,13 @@
 
     python benchmarks/bench_floquet.py
 
-For each case: the first analysis in a fresh process (numba's kernel loaded from its cache,
-pymsis imported where NRLMSIS is used), then the best of 3 warm, the Newton iterations, and
-the limit measured in the same run: one batch of the 13 trajectories that one Newton iteration
-integrates over one orbit on the compiled kernel (an analysis is at least iterations x that).
+For each case: the first analysis in a fresh process (the kernel loaded, pymsis imported where
+NRLMSIS is used), then the best of 3 warm, the shooting's iterations, the orbits of
+integration the analysis spent (trajectories times their span, a half-period map's counting
+one half), and the limit measured in the same run: one trajectory over one orbit on the
+compiled kernel (a batch of 13, divided by 13). The ratio is warm / (orbits x limit): what the
+analysis spends beyond integrating. The least any finite-difference analysis could spend is
+its monodromy, 13 trajectories over one orbit (6.5 orbits on a circular one, over half).
 Then the report's whole verdict (the analysis and the critical length on this orbit) and a
 stability map over the inclination (19 inclinations, 0-90 deg).
 """
@@ -21,8 +24,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from tethersat import floquet as F  # noqa: E402
 from tethersat.atmosphere import default_us76  # noqa: E402
-from tethersat.floquet import NoPeriodicSolution, _Flow, floquet  # noqa: E402
 from tethersat.nrlmsis import NRLMSIS  # noqa: E402
 from tethersat.params import SystemParams  # noqa: E402
 from tethersat.schema import DEFAULT_INTERNAL_STEP_S  # noqa: E402
@@ -46,10 +49,19 @@ floquet(SystemParams(inclination_rad=math.pi / 2))
 print(time.perf_counter() - t0)
 """
 
+ORBITS = [0.0]  # orbits of integration since the last reset
+_call = F._Flow.__call__
+
+
+def _counted(self, states, samples=False):
+    ORBITS[0] += states.shape[0] * self.span_s / self.T
+    return _call(self, states, samples)
+
 
 def best(fn, n=3):
     t = float("inf")
     for _ in range(n):
+        ORBITS[0] = 0.0
         t0 = time.perf_counter()
         out = fn()
         t = min(t, time.perf_counter() - t0)
@@ -67,37 +79,43 @@ def main() -> None:
         ).stdout
     )
     print(f"first analysis in a fresh process (polar default, imports included): {cold:.2f} s")
-    print(f"{'case':30s} {'warm':>9s} {'iter':>5s} {'limit/iter':>11s} {'ratio':>6s}  growth")
+    F._Flow.__call__ = _counted
+    print(
+        f"{'case':30s} {'warm':>9s} {'iter':>5s} {'orbits':>7s} {'limit/orbit':>12s} "
+        f"{'ratio':>6s}  growth"
+    )
     for name, kw in CASES.items():
         p = SystemParams(**kw)
-        flow = _Flow(p, us76, DEFAULT_INTERNAL_STEP_S)
-        probes = np.repeat(np.array(floquet(p, us76).state0)[None, :], 13, axis=0)
-        limit, _ = best(lambda flow=flow, probes=probes: flow(probes), 5)
-        warm, fl = best(lambda p=p: floquet(p, us76))
-        ratio = warm / (fl.iterations * limit)
+        flow = F._Flow(p, us76, DEFAULT_INTERNAL_STEP_S)
+        probes = np.repeat(np.array(F.floquet(p, us76).state0)[None, :], 13, axis=0)
+        limit = best(lambda flow=flow, probes=probes: flow(probes), 5)[0] / 13
+        warm, fl = best(lambda p=p: F.floquet(p, us76))
+        orbits = ORBITS[0]
         print(
-            f"{name:30s} {1e3 * warm:7.1f} ms {fl.iterations:5d} {1e3 * limit:8.2f} ms "
-            f"{ratio:6.2f}  {fl.growth_rate_1_s:.4g} 1/s ({fl.mode})"
+            f"{name:30s} {1e3 * warm:7.1f} ms {fl.iterations:5d} {orbits:7.1f} "
+            f"{1e3 * limit:9.3f} ms {warm / (orbits * limit):6.2f}  "
+            f"{fl.growth_rate_1_s:.4g} 1/s ({fl.mode})"
         )
     p = SystemParams(inclination_rad=math.pi / 2)
     for level, f107, ap in (("min", 70.0, 4.0), ("max", 250.0, 50.0)):
-        col = NRLMSIS(f107=f107, f107a=f107, ap=ap).column(0.0, 0.0, 0.0)
+        col = NRLMSIS(f107=f107, f107a=f107, ap=ap).column(0.0, 0.0, 0.0).tabulated()
         t0 = time.perf_counter()
         try:
-            fl = floquet(p, col)
+            fl = F.floquet(p, col)
             what = f"{fl.iterations:5d}  {fl.growth_rate_1_s:.4g} 1/s ({fl.mode})"
-        except NoPeriodicSolution as exc:
+        except F.NoPeriodicSolution as exc:
             what = f"  no periodic motion: {str(exc)[:110]}..."
         t = time.perf_counter() - t0
         print(f"{'polar, NRLMSIS solar ' + level:30s} {1e3 * t:7.1f} ms {what}")
     t, v = best(lambda: verdict(p, us76), 1)
     print(
         f"the report's verdict, polar default (analysis + critical length on this orbit): "
-        f"{t:.2f} s; critical length {v.critical_length_m / 1e3:.2f} km"
+        f"{t:.2f} s, {ORBITS[0]:.0f} orbits of integration; critical length "
+        f"{v.critical_length_m / 1e3:.2f} km"
     )
     incl = np.radians(np.linspace(0.0, 90.0, 19))
     t0 = time.perf_counter()
-    rates = [floquet(p.with_(inclination_rad=float(i)), us76).growth_rate_1_s for i in incl]
+    rates = [F.floquet(p.with_(inclination_rad=float(i)), us76).growth_rate_1_s for i in incl]
     t = time.perf_counter() - t0
     print(
         f"a map over the inclination, 19 points 0-90 deg: {t:.2f} s "

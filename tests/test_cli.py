@@ -46,7 +46,7 @@ def test_linear_gives_the_floquet_answer_of_the_orbit_flown():
     ):
         assert key in fl, key
     assert fl["mode"] == "pitch" and fl["classification"] == "unstable"
-    assert fl["multiplier_abs"] == pytest.approx(1.05516, rel=1e-4)
+    assert fl["multiplier_abs"] == pytest.approx(1.05038, rel=1e-4)
     # the equilibrium and modes stay the circular equatorial analysis, Floquet follows the orbit
     assert d["routh_discriminant"] == eq["routh_discriminant"]
     omega = 2.0 * math.pi / fl["period_s"]

@@ -22,7 +22,7 @@ SHOWS = {
     "stability.ipynb": [
         r"Routh discriminant R = -2\.627e-03 \(paper: -2\.7e-3\), stable: False",
         r"critical length for 500 kg: 63\.2 km \(paper: 61 km\)",
-        r"\|mu\| = 1\.0552 per orbit, unstable in pitch",
+        r"\|mu\| = 1\.0504 per orbit, unstable in pitch",
     ],
     "polar_cosim.ipynb": [r"largest pitch difference over two orbits: (\S+) rad"],
     "sweep.ipynb": [r"54 points in", r"the same numbers, to the bit: True"],

@@ -70,7 +70,7 @@ def test_a_long_nonlinear_run_grows_at_the_floquet_rate(us76, i_deg, orbits):
     run = _run_along_the_mode(p, fl, orbits)
     measured = deviation_growth(fl, run.time_s, run.states)
     assert measured["growth_rate_1_s"] == pytest.approx(fl.growth_rate_1_s, rel=0.05)
-    # the circular analysis frozen at the node is not this orbit's answer: 2.4 times too fast
+    # the circular analysis frozen at the node is not this orbit's answer: 2.7 times too fast
     la = linear_analysis(p, us76)
     if i_deg == 90:
         assert la.growth_rate_1_s > 2.0 * measured["growth_rate_1_s"]
@@ -79,13 +79,16 @@ def test_a_long_nonlinear_run_grows_at_the_floquet_rate(us76, i_deg, orbits):
 @pytest.mark.needs_compiled
 def test_the_default_polar_case_has_the_periodic_motion_and_rate_a_long_run_confirms(us76):
     fl = floquet(case(100, i_rad=POLAR), us76)
-    # measured 2026-12-16: |mu| = 1.05516 per orbit, e-folding 18.6 orbits, 11 deg of pitch
-    assert fl.multiplier_abs == pytest.approx(1.05516, rel=1e-4)
-    assert fl.growth_rate_1_s * fl.period_s == pytest.approx(math.log(1.05516), rel=1e-3)
-    assert math.degrees(fl.periodic_pitch_amplitude_rad) == pytest.approx(11.02, rel=1e-2)
-    assert math.degrees(fl.periodic_roll_amplitude_rad) == pytest.approx(6.19, rel=1e-2)
+    # measured 2026-12-20: |mu| = 1.05038 per orbit, e-folding 20.3 orbits, 11 deg of pitch,
+    # and the roll's real multiplier 1.0457 (the parametric resonance, e-folding 22.4 orbits)
+    assert fl.multiplier_abs == pytest.approx(1.05038, rel=1e-4)
+    assert fl.growth_rate_1_s * fl.period_s == pytest.approx(math.log(1.05038), rel=1e-3)
+    assert math.degrees(fl.periodic_pitch_amplitude_rad) == pytest.approx(11.19, rel=1e-2)
+    assert math.degrees(fl.periodic_roll_amplitude_rad) == pytest.approx(0.338, rel=1e-2)
+    roll = [m for m, k in zip(fl.multipliers, fl.modes) if k == "roll"]
+    assert max(abs(m) for m in roll) == pytest.approx(1.04566, rel=1e-4)
     # its libration frequency is the spectrum's peak of a deviation, not arg(mu) + any k omega
-    assert fl.libration_frequency_rad_s / fl.params.omega == pytest.approx(1.6096, rel=1e-3)
+    assert fl.libration_frequency_rad_s / fl.params.omega == pytest.approx(1.6087, rel=1e-3)
     # a periodic motion: one period brings it back
     assert fl.period_s == pytest.approx(2 * math.pi / fl.params.omega, rel=1e-15)
     back = simulate(
@@ -96,6 +99,44 @@ def test_the_default_polar_case_has_the_periodic_motion_and_rate_a_long_run_conf
         internal_step_s=fl.internal_step_s,
     )
     np.testing.assert_allclose(back.states[-1], fl.state0, atol=1e-9)
+
+
+@pytest.mark.needs_compiled
+def test_the_periodic_motion_is_the_one_a_run_from_the_equilibrium_flies_near(us76):
+    # On the polar orbit a second periodic motion, rolling 6 deg, lies close to the one
+    # continued from the equator's equilibrium (which rolls 0.34 deg); shooting in long
+    # continuation stages once landed on it. A run from the static equilibrium stays within
+    # half a degree of roll for its first ten orbits: its periodic motion is the small one.
+    p = case(100, i_rad=POLAR)
+    fl = floquet(p, us76)
+    T = fl.period_s
+    run = simulate(p, duration_s=10 * T, output_step_s=60.0)
+    run_roll = float(np.abs(run.out["roll_rad"]).max())
+    assert math.degrees(run_roll) < 0.7
+    assert fl.periodic_roll_amplitude_rad < run_roll
+
+
+@pytest.mark.needs_compiled
+@pytest.mark.parametrize("i_deg, e", [(90, 0.0), (30, 0.0), (60, 1e-3)])
+def test_the_monodromy_is_the_one_independent_runs_give(us76, i_deg, e):
+    # On a circular orbit the analysis shoots over half a period (the out-of-plane reflection
+    # with half a period's shift leaves the equations as they are) and squares that map's
+    # Jacobian; here the monodromy again, from twelve one-period runs by simulate()
+    p = case(100, i_rad=math.radians(i_deg), e=e)
+    fl = floquet(p, us76)
+    T, h = fl.period_s, 1e-5
+    end = []
+    for j in range(12):
+        s0 = fl.state0.copy()
+        s0[j // 2] += h if j % 2 == 0 else -h
+        run = simulate(
+            p, state0=s0, duration_s=T, output_step_s=T, internal_step_s=fl.internal_step_s
+        )
+        end.append(run.states[-1])
+    M = np.column_stack([(end[2 * k] - end[2 * k + 1]) / (2 * h) for k in range(6)])
+    np.testing.assert_allclose(fl.monodromy, M, atol=2e-6 * np.abs(M).max())
+    got = np.sort(np.abs(np.linalg.eigvals(M)))
+    np.testing.assert_allclose(np.sort(np.abs(fl.multipliers)), got, rtol=1e-5)
 
 
 @pytest.mark.needs_compiled

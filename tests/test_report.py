@@ -64,9 +64,9 @@ def test_a_polar_verdict_is_the_floquet_answer_for_the_orbit_flown(us76):
     v = verdict(p, us76)
     assert v.analysis == "floquet" and v.floquet is not None
     assert v.growth_rate_1_s == v.floquet.growth_rate_1_s and v.mode == "pitch"
-    # the circular analysis frozen at the node says 2.4 times faster growth: not used
+    # the circular analysis frozen at the node says 2.7 times faster growth: not used
     assert v.linear.growth_rate_1_s > 2.0 * v.growth_rate_1_s > 0.0
-    assert v.e_folding_s / v.orbit_period_s == pytest.approx(18.62, rel=1e-3)
+    assert v.e_folding_s / v.orbit_period_s == pytest.approx(20.34, rel=1e-3)
     # the critical length of this orbit (Floquet, the libration) and the paper's, both named
     assert v.critical_length_m == pytest.approx(critical_length_flown_m(p, us76), rel=1e-12)
     assert v.critical_length_m == pytest.approx(65_124, rel=1e-3)

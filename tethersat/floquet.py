@@ -10,16 +10,19 @@ after one period, as a linear map of the deviation at its start) and its eigenva
 Floquet multipliers mu: the largest |mu| gives the growth rate ln|mu| / T [1/s].
 
 ``floquet`` finds the periodic motion by shooting (Newton on phi_T(s) - s = 0 from the
-static equilibrium, phi_T the flow over one period) and M by central finite differences of the
-flow, all thirteen trajectories of one Newton iteration integrated as one batch by the same
-RK4 the runs use (the compiled kernel where it loads). On the circular equatorial orbit the
-system is autonomous, the periodic motion is the equilibrium and M = exp(J T): the growth rate
-is the eigenvalue analysis's (Eq. 12) to ~1e-8 (tests/test_floquet.py).
+static equilibrium, phi_T the flow over one period, with Broyden's secant updates of the
+Jacobian between finite-difference ones; on a circular orbit over half a period, by the
+symmetry of ``REFLECT``), by pseudo-arclength continuation from the equator's rest point
+where the forced response is out of Newton's reach, and M by central finite differences of
+the flow, thirteen trajectories integrated as one batch by the same RK4 the runs use (the
+compiled kernel where it loads). On the circular equatorial orbit the system is autonomous,
+the periodic motion is the equilibrium and M = exp(J T): the growth rate is the eigenvalue
+analysis's (Eq. 12) to ~1e-8 (tests/test_floquet.py).
 
-Cost (benchmarks/bench_floquet.py, docs/benchmarks.md): each Newton iteration integrates 13
-trajectories over one orbit, ~1,100 RK4 steps each (~0.9 ms on the compiled kernel). The
-circular equatorial case takes 1 iteration (4 ms), the eccentric one 5 (8 ms), i = 30 deg 22
-(45 ms), the polar default 36 by continuation (~100 ms); on the python backend ~100x longer.
+Cost (benchmarks/bench_floquet.py, docs/benchmarks.md): a Broyden iteration integrates one
+trajectory, a finite-difference Jacobian thirteen, over one orbit (half an orbit on a circular
+one), ~1,100 RK4 steps an orbit. The polar default takes ~190 orbits of integration
+(~50 ms on the compiled kernel), the circular equatorial case 6.5 (the monodromy alone).
 """
 
 from __future__ import annotations
@@ -45,7 +48,7 @@ from .stability import linear_analysis
 # (tests/test_floquet.py)
 FD_STEP = 1e-5
 NEWTON_TOL = 1e-10  # max |phi_T(s) - s| of the periodic motion [-]
-MAX_NEWTON = 40
+MAX_JACOBIANS = 4  # the finite-difference Jacobians one shooting may take
 # a drift above this between two periods (in tether lengths) is no small periodic response
 MAX_RESIDUAL = 0.5
 # |ln|mu|| per period below which the motion is neutral: the resolution of the analysis
@@ -134,14 +137,26 @@ class Floquet:
         return np.abs(np.asarray(deviation, dtype=float) @ self.left[0])
 
 
-class _Flow:
-    """phi_T: N states of p carried over one period by RK4 at n equal steps, as one batch."""
+# the reflection of the out-of-plane coordinates z, w: on a circular orbit the equations are
+# unchanged by it together with half a period's shift (the latitude's sin t, the cross-track
+# wind's cos t and the oblate rise's sin^2 t become -sin t, -cos t, sin^2 t)
+REFLECT = np.diag([1.0, 1.0, -1.0, 1.0, 1.0, -1.0])
 
-    def __init__(self, p: SystemParams, atmosphere, internal_step_s: float):
-        self.p, self.atmosphere = p, atmosphere
+
+class _Flow:
+    """phi_T: N states of p carried over one period by RK4 at n equal steps (n even), as one
+    batch. With ``half``, the half-period map R phi_(T/2) (R = REFLECT) over the first n/2 of
+    those steps: on a circular orbit its fixed point is the periodic motion that the reflection
+    leaves as it is, the one continued from the equator's equilibrium, and the monodromy there
+    is the square of its Jacobian (``_monodromy``)."""
+
+    def __init__(self, p: SystemParams, atmosphere, internal_step_s: float, half: bool = False):
+        self.p, self.atmosphere, self.half = p, atmosphere, half
         self.T = 2.0 * math.pi / p.omega
-        self.n = max(1, math.ceil(self.T / resolved_step_s(p, internal_step_s) - 1e-9))
+        self.n = 2 * max(1, math.ceil(0.5 * self.T / resolved_step_s(p, internal_step_s) - 1e-9))
         self.step_s = self.T / self.n
+        self.span_s = 0.5 * self.T if half else self.T  # how long a call carries a state [s]
+        self.n_span = self.n // 2 if half else self.n
         self.k = Coefficients.of(p)
         self.compiled = kernel.use_compiled(atmosphere if p.aero else None)
         if self.compiled:
@@ -149,17 +164,18 @@ class _Flow:
             self.air = kernel.atmosphere_form(atmosphere, p.aero)
 
     def __call__(self, states: np.ndarray, samples: bool = False) -> np.ndarray:
-        """The states (N, 6) after one period; with ``samples``, (n + 1, N, 6) at every step."""
+        """The states (N, 6) after the span (reflected by R on a half map); with ``samples``,
+        (n_span + 1, N, 6) at every step, not reflected."""
         N = states.shape[0]
         if self.compiled:
             out = np.ascontiguousarray(states, dtype=float).copy()
-            n_out, dt = (self.n, self.step_s) if samples else (1, self.T)
+            n_out, dt = (self.n_span, self.step_s) if samples else (1, self.span_s)
             kept = np.zeros((n_out + 1, N, 6) if samples else (0, N, 6))
             status = np.zeros(N, np.int64)
             fail_k, fail_h = np.zeros(N, np.int64), np.zeros(N)
             kind, ap, coef = self.air
             kernel.run_batch(
-                out, np.repeat(self.K[None, :], N, axis=0), self.p.omega, dt, self.T,
+                out, np.repeat(self.K[None, :], N, axis=0), self.p.omega, dt, self.span_s,
                 np.full(N, self.step_s), n_out, kind, ap, coef, np.zeros(N), np.zeros(N),
                 status, fail_k, fail_h, kept, np.repeat(kernel.NO_REEL[None, :], N, axis=0),
             )  # fmt: skip
@@ -171,18 +187,18 @@ class _Flow:
                 )
             if (status != kernel.OK).any():
                 raise NoPeriodicSolution("the motion becomes non-finite within one orbit")
-            return kept if samples else out
+            return kept if samples else self._reflected(out)
         delta = self.atmosphere.delta_array if self.p.aero else no_air
         h = self.p.omega * self.step_s
         s = tuple(np.array(states[:, j], dtype=float) for j in range(6))
         rows = [np.stack(s, axis=1)]
         try:
             if samples:
-                for j in range(self.n):
+                for j in range(self.n_span):
                     s = rk4(j * h, s, h, 1, self.k, delta)
                     rows.append(np.stack(s, axis=1))
             else:
-                s = rk4(0.0, s, h, self.n, self.k, delta)
+                s = rk4(0.0, s, h, self.n_span, self.k, delta)
         except AtmosphereRangeError as exc:
             raise NoPeriodicSolution(
                 f"the motion leaves the atmosphere's range within one orbit ({exc})"
@@ -190,11 +206,21 @@ class _Flow:
         out = np.stack(s, axis=1)
         if not np.isfinite(out).all():
             raise NoPeriodicSolution("the motion becomes non-finite within one orbit")
-        return np.array(rows) if samples else out
+        return np.array(rows) if samples else self._reflected(out)
+
+    def _reflected(self, out: np.ndarray) -> np.ndarray:
+        return out @ REFLECT if self.half else out  # REFLECT is diagonal: rows times R
+
+
+def _monodromy(flow: _Flow, P: np.ndarray) -> np.ndarray:
+    """The monodromy from the Jacobian P of the flow's map at its fixed point: P itself, or on
+    a half map (R phi_(T/2)) P^2, as phi_T = (R phi_(T/2))^2 on a circular orbit."""
+    return P @ P if flow.half else P
 
 
 def _shoot(flow: _Flow, s: np.ndarray, fd_step: float):
-    """phi_T(s) - s and the monodromy at s by central differences: 13 trajectories."""
+    """map(s) - s and the map's Jacobian at s by central differences, 13 trajectories (the
+    map: phi_T, or R phi_(T/2) on a half flow)."""
     probes = np.repeat(s[None, :], 13, axis=0)
     for j in range(6):
         probes[1 + 2 * j, j] += fd_step
@@ -230,17 +256,36 @@ def floquet(
     central-difference step. Raises ``NoPeriodicSolution`` (with the reason) when there
     is no small periodic motion: shooting does not converge, the response tumbles (pitch past
     90 deg), the tether goes slack, or the motion leaves the atmosphere."""
+    return _floquet(p, atmosphere, internal_step_s, fd_step)[0]
+
+
+def _floquet(
+    p: SystemParams, atmosphere, internal_step_s: float, fd_step: float, guess=None,
+    frequencies: bool = True,
+):  # fmt: skip
+    """``floquet`` and the shooting's last Jacobian: (Floquet, (state0, J)). ``guess`` is a
+    neighbouring case's (state0, J), tried first (a tether a little longer or shorter has a
+    periodic motion close to this one's, in units of its length). Without ``frequencies`` the
+    pairs' frequencies are NaN, not computed (a search that reads only growth rates)."""
     atmosphere = atmosphere or default_us76()
     if not kernel.supports(atmosphere) and hasattr(atmosphere, "tabulated"):
         atmosphere = atmosphere.tabulated()  # NRLMSIS at one place: its spline, for the kernel
-    s0 = np.array(initial_state(p, atmosphere, 0.0)[0])  # the static equilibrium's start
-    flow = _Flow(p, atmosphere, internal_step_s)
+    # shooting on the half-period map where the orbit is circular (``_Flow``), else on phi_T
+    shooting = _Flow(p, atmosphere, internal_step_s, half=p.eccentricity == 0.0)
+    flow = _Flow(p, atmosphere, internal_step_s)  # the whole period, for the motion's samples
     try:
-        s, M, it = _newton(flow, s0, fd_step, MAX_NEWTON // 4)
-    except NoPeriodicSolution as direct:
-        if not (p.inclination_rad or p.eccentricity):
-            raise
-        s, M, it = _continued(p, atmosphere, internal_step_s, fd_step, direct)
+        if guess is None:
+            raise NoPeriodicSolution("no neighbouring case")
+        s, P, it, J = _newton(shooting, guess[0], fd_step, MAX_JACOBIANS, guess[1])
+    except NoPeriodicSolution:
+        s0 = np.array(initial_state(p, atmosphere, 0.0)[0])  # the static equilibrium's start
+        try:
+            s, P, it, J = _newton(shooting, s0, fd_step, MAX_JACOBIANS)
+        except NoPeriodicSolution as direct:
+            if not (p.inclination_rad or p.eccentricity):
+                raise
+            s, P, it, J = _continued(p, atmosphere, internal_step_s, fd_step, direct)
+    M = _monodromy(shooting, P)
     mu, V = np.linalg.eig(M)
     order = np.argsort(-np.abs(mu), kind="stable")
     mu, V = mu[order], V[:, order]
@@ -253,11 +298,14 @@ def floquet(
         raise NoPeriodicSolution("the periodic motion tumbles: its pitch passes 90 deg")
     if tension.min() <= 0.0:
         raise NoPeriodicSolution("the tether goes slack on the periodic motion (tension 0)")
-    ref = linear_analysis(p, atmosphere)
-    T = flow.T
-    return Floquet(
+    f_pitch = f_elastic = math.nan
+    if frequencies:
+        ref = linear_analysis(p, atmosphere)
+        f_pitch = _pair_frequency(flow, s, mu, V, modes, "pitch", ref.libration.frequency_rad_s)
+        f_elastic = _pair_frequency(flow, s, mu, V, modes, "elastic", ref.elastic.frequency_rad_s)
+    fl = Floquet(
         p,
-        T,
+        flow.T,
         s,
         M,
         mu,
@@ -268,78 +316,207 @@ def floquet(
         0.5 * float(pitch.max() - pitch.min()),
         0.5 * float(roll.max() - roll.min()),
         float(tension.min()),
-        _pair_frequency(flow, s, mu, V, modes, "pitch", ref.libration.frequency_rad_s),
-        _pair_frequency(flow, s, mu, V, modes, "elastic", ref.elastic.frequency_rad_s),
+        f_pitch,
+        f_elastic,
     )
+    return fl, (s, J)
 
 
-def _newton(flow: _Flow, s: np.ndarray, fd_step: float, max_iter: int = MAX_NEWTON):
-    """The periodic motion from the guess s by damped Newton: (state, monodromy, iterations)."""
-    p = flow.p
-    eye = np.eye(6)
-    r_norm = math.inf
-    for it in range(1, max_iter + 1):
-        F, M = _shoot(flow, s, fd_step)
-        r_norm = float(np.abs(F).max())
+def _residual(flow: _Flow, s: np.ndarray) -> np.ndarray | None:
+    """map(s) - s (``_Flow``), one trajectory; None where the motion leaves the atmosphere's
+    range."""
+    try:
+        return flow(s[None, :])[0] - s
+    except NoPeriodicSolution:
+        return None
+
+
+def _broyden(residual, jacobian, x, A, tol: float, max_jacobians: int, length_m: float):
+    """Newton on G(x) = 0 from x to max |G| <= tol with Broyden's rank-one updates of its
+    Jacobian A: an iteration costs one residual (one trajectory), not a finite-difference
+    Jacobian (thirteen). ``residual(x)`` is G, None where the motion leaves the atmosphere's
+    range; ``jacobian(x)`` is (G, A) by finite differences, taken at the start when A is None
+    and whenever a step on the secant A fails or only halves the residual less than once.
+    With a fresh A the step is damped (halved until the residual falls); shooting gives up when
+    even that cannot lower it, or when it would need more than ``max_jacobians``
+    finite-difference Jacobians. Returns (x, A, iterations, whether A is the fresh one at x)."""
+    fresh = A is None  # A is the finite-difference Jacobian at x, not a secant estimate
+    if A is None:
+        G, A = jacobian(x)
+    else:
+        G = residual(x)
+        if G is None:
+            raise NoPeriodicSolution("the guess leaves the atmosphere's range within one orbit")
+    r_norm, it, jacobians = math.inf, 0, 1
+    while jacobians <= max_jacobians:
+        it += 1
+        r_norm = float(np.abs(G).max())
         if not r_norm <= MAX_RESIDUAL:
             raise NoPeriodicSolution(
                 f"no periodic motion near the equilibrium: after one orbit the state is "
-                f"{r_norm * p.length_m / 1e3:.3g} km from where it started"
+                f"{r_norm * length_m / 1e3:.3g} km from where it started"
             )
-        if r_norm <= NEWTON_TOL:
-            return s, M, it
+        if r_norm <= tol:
+            return x, A, it, fresh
         try:
-            ds = np.linalg.solve(M - eye, -F)
+            dx = np.linalg.solve(A, -G)
         except np.linalg.LinAlgError as exc:
             raise NoPeriodicSolution(
                 "a Floquet multiplier is exactly 1: the periodic motion is not isolated"
             ) from exc
-        lam = 1.0  # damped Newton: halve the step until the residual falls
-        for _ in range(8):
-            trial = s + lam * ds
-            try:
-                if float(np.abs(flow(trial[None, :])[0] - trial).max()) < r_norm:
-                    break
-            except NoPeriodicSolution:  # the full step overshoots out of the atmosphere
-                pass
-            lam *= 0.5
-        s = s + lam * ds
+        lam, G_t = 1.0, residual(x + dx)
+        if fresh:  # damped Newton: halve the step until the residual falls
+            while (G_t is None or np.abs(G_t).max() >= r_norm) and lam > 1.0 / 256.0:
+                lam *= 0.5
+                G_t = residual(x + lam * dx)
+        if G_t is None or not np.abs(G_t).max() < r_norm:
+            if fresh:
+                raise NoPeriodicSolution(
+                    f"shooting stalls after {it} Newton iterations: no step along Newton's "
+                    f"direction lowers the drift of {r_norm * length_m:.3g} m per orbit"
+                )
+            (G, A), fresh, jacobians = jacobian(x), True, jacobians + 1  # the secant went stale
+            continue
+        step = lam * dx
+        x = x + step
+        if fresh or np.abs(G_t).max() <= 0.5 * r_norm:
+            A = A + np.outer(G_t - G - A @ step, step) / float(step @ step)  # Broyden's update
+            G, fresh = G_t, False
+        else:  # a slow step on a secant Jacobian: a fresh one at the new point
+            (G, A), fresh, jacobians = jacobian(x), True, jacobians + 1
     raise NoPeriodicSolution(
-        f"shooting did not converge in {max_iter} Newton iterations (the state drifts "
-        f"by {r_norm * p.length_m:.3g} m per orbit)"
+        f"shooting did not converge in {it} Newton iterations with {max_jacobians} "
+        f"monodromies (the state drifts by {r_norm * length_m:.3g} m per orbit)"
     )
+
+
+def _newton(
+    flow: _Flow, s: np.ndarray, fd_step: float, max_iter: int = MAX_JACOBIANS,
+    J: np.ndarray | None = None,
+):  # fmt: skip
+    """The periodic motion from the guess s by shooting, Newton-Broyden (``_broyden``) on
+    F(s) = map(s) - s (the flow's map: phi_T, or R phi_(T/2)) with Jacobian J = P - I, from
+    the finite-difference P at s or from ``J`` (a neighbouring case's): (state, the
+    finite-difference P at it, iterations, J), at most ``max_iter`` finite-difference Ps."""
+    eye = np.eye(6)
+
+    def jacobian(x):
+        F, P = _shoot(flow, x, fd_step)
+        return F, P - eye
+
+    s, J, it, fresh = _broyden(
+        lambda x: _residual(flow, x), jacobian, s, J, NEWTON_TOL, max_iter, flow.p.length_m
+    )
+    P = J + eye if fresh else _shoot(flow, s, fd_step)[1]  # at the periodic motion itself
+    return s, P, it, J
+
+
+# pseudo-arclength continuation in (state, lambda): the first step and the largest, the
+# iterations that let the next step be twice as long, the steps the branch takes before
+# giving up; lambda's forward-difference step
+ARC_FIRST, ARC_MAX, ARC_EASY, ARC_STEPS = 0.02, 0.2, 6, 200
+ARC_TOL = 1e-6  # max |G| of a corrector [-]
+ARC_MIN = 1e-4  # the shortest step: continuation stops there
+# the least cosine between two successive steps: a step that turns further has left the
+# branch for another one close by (where a multiplier crosses +1) or cut across a tight bend
+ARC_COS = math.cos(math.radians(60.0))
+D_LAMBDA = 1e-4
 
 
 def _continued(p: SystemParams, atmosphere, internal_step_s, fd_step, direct):
     """The periodic motion by continuation from the circular equatorial orbit (where it is the
     equilibrium) to p's inclination and eccentricity, scaled together by lambda in [0, 1]: a
     large forced response (a polar orbit's ~30 deg) is out of Newton's reach from the static
-    equilibrium, not from the motion of a slightly less inclined orbit."""
-    lam, dlam, total = 0.0, 0.25, 0
-    s = np.array(initial_state(p.with_(inclination_rad=0.0, eccentricity=0.0), atmosphere, 0.0)[0])
-    prev: tuple[float, np.ndarray] | None = None
-    while lam < 1.0:
-        nxt = min(1.0, lam + dlam)
-        q = p.with_(inclination_rad=nxt * p.inclination_rad, eccentricity=nxt * p.eccentricity)
-        guess = s if prev is None else s + (s - prev[1]) * (nxt - lam) / (lam - prev[0])
+    equilibrium, not from the motion of a slightly less inclined orbit.
+
+    Pseudo-arclength continuation of the branch that starts at the equator's equilibrium:
+    the unknowns are the state and lambda, the equations F(s, lambda) = map(s) - s = 0 (the
+    half-period map on a circular orbit, ``_Flow``) and a step of given length along the
+    branch's tangent (the null vector of [dF/ds, dF/dlambda]). It passes where dF/ds is nearly
+    singular along the way, which stops a continuation in lambda alone (default_solar_max's
+    NRLMSIS column on the polar orbit, at 7 %); it stops where the branch folds back (a light
+    subsatellite on the polar orbit) and says so. The last point is solved at lambda = 1 by
+    shooting alone."""
+    i, e, h, L = p.inclination_rad, p.eccentricity, internal_step_s, p.length_m
+    eye = np.eye(6)
+
+    def flow(lam: float) -> _Flow:
+        q = p.with_(inclination_rad=lam * i, eccentricity=lam * e)
+        return _Flow(q, atmosphere, h, half=e == 0.0)
+
+    def residual(x: np.ndarray) -> np.ndarray | None:  # x: the state and lambda
+        if not 0.0 <= x[6] <= 1.0 + D_LAMBDA:
+            return None  # no orbit there to shoot on
+        return _residual(flow(float(x[6])), x[:6])
+
+    def jacobian(x: np.ndarray):  # [dF/ds, dF/dlambda] by differences: 14 trajectories
+        F, P = _shoot(flow(float(x[6])), x[:6], fd_step)
+        F_up = residual(x + D_LAMBDA * np.eye(7)[6])
+        if F_up is None:
+            raise NoPeriodicSolution("the branch leaves the atmosphere's range")
+        return F, np.column_stack([P - eye, (F_up - F) / D_LAMBDA])
+
+    def tangent(A: np.ndarray, along: np.ndarray) -> np.ndarray:
+        tn = np.linalg.svd(A)[2][-1]  # the null vector of the 6 x 7 Jacobian
+        return tn if tn @ along >= 0.0 else -tn
+
+    s0 = initial_state(p.with_(inclination_rad=0.0, eccentricity=0.0), atmosphere, 0.0)[0]
+    x = np.append(s0, 0.0)
+    F, A = jacobian(x)
+    t = tangent(A, np.eye(7)[6])  # the branch's direction: towards lambda = 1
+    ds, total = ARC_FIRST, 0
+    last_chord = None  # the direction of the last step taken
+    for _ in range(ARC_STEPS):
+        if t[6] > 0.0 and x[6] + ds * t[6] >= 1.0:  # the step passes lambda = 1: solve there
+            guess = x[:6] + (1.0 - x[6]) / t[6] * t[:6]
+            try:
+                s, M, it, J = _newton(flow(1.0), guess, fd_step, MAX_JACOBIANS, A[:, :6])
+                return s, M, total + it, J
+            except NoPeriodicSolution:
+                ds *= 0.5
+                continue
+        x0 = x
+
+        def augmented(y, x0=x0, t=t, ds=ds):
+            G = residual(y)
+            return None if G is None else np.append(G, t @ (y - x0) - ds)
+
+        def augmented_jacobian(y, x0=x0, t=t, ds=ds):
+            G, Ay = jacobian(y)
+            return np.append(G, t @ (y - x0) - ds), np.vstack([Ay, t])
+
         try:
-            s_new, M, it = _newton(_Flow(q, atmosphere, internal_step_s), guess, fd_step, 12)
+            x, A_aug, it, _ = _broyden(
+                augmented, augmented_jacobian, x0 + ds * t, np.vstack([A, t]), ARC_TOL,
+                MAX_JACOBIANS, L,
+            )  # fmt: skip
         except NoPeriodicSolution:
-            dlam *= 0.5
-            if dlam < 1.0 / 256.0:
-                raise NoPeriodicSolution(
-                    f"no periodic motion found near the static equilibrium: continuation "
-                    f"from the equatorial orbit (where the motion is at rest) stops at "
-                    f"{lam * 100:.3g} % of this orbit's inclination and eccentricity, where "
-                    f"the forced response stops being periodic (a fold or a resonance); "
-                    f"shooting from the equilibrium: {direct}"
-                ) from direct
+            x, ds = x0, 0.5 * ds
+            if ds < ARC_MIN:
+                break
             continue
-        total += it
-        prev, s, lam = (lam, s), s_new, nxt
-        if it <= 4:
-            dlam = min(0.5, 2.0 * dlam)
-    return s, M, total
+        chord = (x - x0) / np.linalg.norm(x - x0)
+        if last_chord is not None and chord @ last_chord < ARC_COS:
+            # the branch turned more than a step may: a shorter one, along the tangent of a
+            # finite-difference Jacobian (a secant one may point off the branch)
+            x, ds = x0, 0.5 * ds
+            if ds < ARC_MIN:
+                break
+            F, A = jacobian(x)
+            t = tangent(A, t)
+            continue
+        if x[6] < x0[6]:  # the branch folds back: this periodic motion merges with another
+            x = x0
+            break
+        A, t, total, last_chord = A_aug[:6], tangent(A_aug[:6], t), total + it, chord
+        if it <= ARC_EASY:
+            ds = min(ARC_MAX, 2.0 * ds)
+    raise NoPeriodicSolution(
+        f"no periodic motion found near the static equilibrium: continuation from the "
+        f"equatorial orbit (where the motion is at rest) stops at {100 * x[6]:.3g} % of this "
+        f"orbit's inclination and eccentricity, where the forced response stops being "
+        f"periodic (a fold or a resonance); shooting from the equilibrium: {direct}"
+    ) from direct
 
 
 def _pair_frequency(flow: _Flow, s, mu, V, modes, mode: str, near: float) -> float:
@@ -384,8 +561,26 @@ def critical_length_flown_m(
     atmosphere = atmosphere or default_us76()
     hi_m = min(hi_m or p.max_length_m * 0.999, p.max_length_m * 0.999)
 
+    solved: dict[float, tuple] = {}  # length [m] -> (growth rate, periodic motion, Jacobian)
+
     def g(L: float) -> float:
-        return floquet(p.with_(length_m=float(L)), atmosphere).mode_growth_rate_1_s("pitch")
+        L = float(L)
+        if L not in solved:  # brentq asks again for the bracket's ends
+            # from the two nearest lengths solved, along the line through their motions (in
+            # units of the length, a motion changes little with it) and with the nearest
+            # one's Jacobian: shooting from there follows the branch the scan is on
+            near = sorted(solved, key=lambda k: abs(k - L))[:2]
+            guess = None
+            if near:
+                s, J = solved[near[0]][1]
+                if len(near) == 2:
+                    s1 = solved[near[1]][1][0]
+                    s = s + (s - s1) * (L - near[0]) / (near[0] - near[1])
+                guess = (s, J)
+            q = p.with_(length_m=L)
+            fl, motion = _floquet(q, atmosphere, DEFAULT_INTERNAL_STEP_S, FD_STEP, guess, False)
+            solved[L] = (fl.mode_growth_rate_1_s("pitch"), motion)
+        return solved[L][0]
 
     grid = np.linspace(lo_m, hi_m, n_scan)
     prev = None
