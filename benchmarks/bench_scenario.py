@@ -8,10 +8,11 @@ Both as a user runs them (a fresh process each, FMUs already built), best of 3:
 and the master's share of the first (the co-simulation alone, in-process), then the phases of
 ``run_scenario`` in a fresh process, as `tethersat run` meets them (the first co-simulation
 loads the FMUs and their kernel; the first plots import matplotlib), and warm, beside the
-co-simulation in each: issue #24 asks for the verdict and the report's plots within 1.5 times
-the co-simulation.
+co-simulation in each, in five fresh processes (their median printed): issue #24 asks for the
+verdict and the report's plots within 1.5 times the co-simulation.
 """
 
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -19,6 +20,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+FRESH = 5  # fresh processes timing run_scenario's phases
 
 
 def wall(cmd, n=3):
@@ -89,24 +91,30 @@ def main():
         t0 = time.perf_counter()
         simulate_scenario(sc)
         t_master = time.perf_counter() - t0
-        r = subprocess.run(
-            [sys.executable, "-c", PHASES, str(ROOT / "benchmarks"), f"{d}/build"],
-            capture_output=True,
-            text=True,
-            cwd=ROOT,
-            check=True,
-        )
+        lines = []
+        for _ in range(FRESH):  # a fresh process each: the first run's costs vary most
+            r = subprocess.run(
+                [sys.executable, "-c", PHASES, str(ROOT / "benchmarks"), f"{d}/build"],
+                capture_output=True,
+                text=True,
+                cwd=ROOT,
+                check=True,
+            )
+            lines += [line for line in r.stdout.split("\n") if line]
     print("default scenario: TSS-2, 100 km, polar, 11 orbits, 10 s communication step")
     print(f"  tethersat run (3 FMUs, plots, report): {t_run:6.2f} s")
     print(f"    of which the co-simulation itself:   {t_master:6.2f} s")
     print(f"  tethersat simulate (in-process):       {t_sim:6.2f} s")
     print(f"  ratio run / simulate:                  {t_run / t_sim:6.2f}")
     print("run_scenario's phases [s]: co-simulation | verdict | plots | (verdict + plots) / co-sim")
-    for line in r.stdout.split("\n"):
-        if line:
-            label, cosim, ver, figs = line.split()
-            c, v, f = float(cosim), float(ver), float(figs)
-            print(f"  {label:6s} {c:6.2f} | {v:6.2f} | {f:6.2f} | {(v + f) / c:5.2f} (target 1.5)")
+    ratios: dict[str, list[float]] = {}
+    for line in sorted(lines, key=lambda ln: ln.split()[0]):
+        label, cosim, ver, figs = line.split()
+        c, v, f = float(cosim), float(ver), float(figs)
+        ratios.setdefault(label, []).append((v + f) / c)
+        print(f"  {label:6s} {c:6.2f} | {v:6.2f} | {f:6.2f} | {(v + f) / c:5.2f} (target 1.5)")
+    for label, rs in ratios.items():
+        print(f"  {label:6s} median of {len(rs)} processes: {statistics.median(rs):.2f}")
 
 
 if __name__ == "__main__":

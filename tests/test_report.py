@@ -14,7 +14,12 @@ from fmpy import read_model_description
 from tethersat.analysis import pitch_growth
 from tethersat.constants import WGS84_A_M, WGS84_B_M
 from tethersat.cosim.master import Result
-from tethersat.cosim.plots import overlapping_texts, scenario_figures, sweep_figures
+from tethersat.cosim.plots import (
+    decade_label,
+    overlapping_texts,
+    scenario_figures,
+    sweep_figures,
+)
 from tethersat.cosim.run import run_scenario
 from tethersat.cosim.scenario import load
 from tethersat.cosim.sweep import load_sweep, run_batched
@@ -253,6 +258,19 @@ def test_the_polar_spectra_mark_and_label_the_papers_peaks_without_overlap(us76)
     # the roll frequency is drawn where it applies: out of plane (z), not in plane (y)
     assert any("roll" in t for t in _texts(z_ax)) and not any("roll" in t for t in _texts(y_ax))
     assert any("1 (orbit)" in t for t in _texts(z_ax))
+    # the decades read 10 to a power, in plain text (no mathtext to parse), one per tick
+    labels = [t.get_text() for t in z_ax.get_yticklabels() if t.get_text()]
+    assert labels and all(lab.startswith("10") and "$" not in lab for lab in labels)
+    powers = [v for v, lab in zip(z_ax.get_yticks(), z_ax.get_yticklabels()) if lab.get_text()]
+    assert [decade_label(v) for v in powers] == labels
+
+
+def test_a_decade_label_is_ten_to_its_power():
+    assert decade_label(1e-6) == "10\u207b\u2076"
+    assert decade_label(100.0) == "10\u00b2" and decade_label(1.0) == "10\u2070"
+    assert decade_label(1e-12) == "10\u207b\u00b9\u00b2"
+    assert decade_label(2e-3) == "0.002"  # not a decade: the number itself
+    assert decade_label(0.0) == "" and decade_label(-1.0) == ""
 
 
 def test_an_equatorial_circular_case_draws_no_flat_panel_and_no_orbital_harmonics(us76):
@@ -277,6 +295,17 @@ def test_an_equatorial_circular_case_draws_no_flat_panel_and_no_orbital_harmonic
     ax = phase_fig.axes[0]
     assert [t.get_text() for t in ax.get_legend().get_texts()] == ["start", "end", "equilibrium"]
     assert phase_fig.axes[1].get_ylabel() == "time [orbits]"
+    # drawn in pieces of one colour each, which together pass through every sample in order
+    # and are coloured in time from the start to the end
+    segs = ax.collections[0].get_segments()
+    path = np.concatenate([seg[:-1] for seg in segs] + [segs[-1][-1:]])
+    assert len(segs) <= 256 and len(path) == len(run.t)
+    np.testing.assert_allclose(
+        path[:, 0], np.degrees(run.out["pitch_rad"] - run.eq.pitch_rad), rtol=1e-12
+    )
+    colours = np.asarray(ax.collections[0].get_array())
+    assert (np.diff(colours) > 0).all()
+    assert 0.0 < colours[0] < colours[-1] < run.t[-1] / (2 * math.pi)
     for fig, _ in figs.values():
         _every_axis_has_units(fig)
         assert overlapping_texts(fig) == []

@@ -117,6 +117,23 @@ def thinned(res, run):
     return res, run
 
 
+# the superscript minus and digits, as DejaVu Sans (matplotlib's font) draws them
+SUPERSCRIPT = str.maketrans(
+    "-0123456789", "\u207b\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079"
+)
+
+
+def decade_label(value: float, _pos=None) -> str:
+    """A log axis' decade as 10 with a superscript exponent in plain text ("10\u207b\u2076"):
+    what mathtext's 10^{-6} shows, without its parser (~0.1 s a figure)."""
+    if value <= 0.0 or not math.isfinite(value):
+        return ""
+    k = round(math.log10(value))
+    if abs(value / 10.0**k - 1.0) > 1e-9:  # not a decade: the number as it is
+        return f"{value:g}"
+    return "10" + str(k).translate(SUPERSCRIPT)
+
+
 def _moves(v: np.ndarray) -> bool:
     """Whether a signal carries information (it changes beyond rounding)."""
     v = np.asarray(v, dtype=float)
@@ -158,6 +175,8 @@ def scenario_figures(sc, res, run, verdict):
             if caption is None:  # nothing to draw
                 continue
             fig.suptitle(spec.get("title", f"{sc.name}: {caption.split(';')[0]}"))
+            if any(hasattr(t, "xyann") for ax in fig.axes for t in ax.texts):  # annotations
+                declutter(fig)  # after the title: the layout it fixes has room for it
             yield j, kind, fig, caption
 
 
@@ -260,6 +279,9 @@ def _shade_phases(axes, res, ref) -> list[str]:
     return seen
 
 
+PHASE_BANDS = 256  # the phase plane's colours along the path
+
+
 def phase_plot(fig, sc, spec, res, run, verdict) -> str:
     from matplotlib.collections import LineCollection  # deferred: reports only
 
@@ -270,9 +292,12 @@ def phase_plot(fig, sc, spec, res, run, verdict) -> str:
     # d theta / d(omega t) is an angle per radian of orbit: drawn in theta's own unit
     rate = pitch_rate(run.params, run.t, run.states) * info.factor
     orbits = run.t / (2.0 * math.pi)
-    pts = np.column_stack([theta, rate]).reshape(-1, 1, 2)
-    lc = LineCollection(list(np.concatenate([pts[:-1], pts[1:]], axis=1)), cmap="viridis")
-    lc.set_array(orbits[:-1])
+    pts = np.column_stack([theta, rate])
+    # coloured by time in PHASE_BANDS pieces of the path, each one colour: the eye sees no
+    # steps between them, and a piece per sample (~6,000 here) is 70 ms of matplotlib a figure
+    edges = np.unique(np.linspace(0, len(pts) - 1, PHASE_BANDS + 1).round().astype(int))
+    lc = LineCollection([pts[a : b + 1] for a, b in zip(edges[:-1], edges[1:])], cmap="viridis")
+    lc.set_array(0.5 * (orbits[edges[:-1]] + orbits[edges[1:]]))
     lc.set_linewidth(0.8)
     ax.add_collection(lc)
     ax.autoscale()
@@ -316,7 +341,7 @@ def _merged(marks, span: float) -> list[tuple[float, str]]:
 
 
 def spectrum_plot(fig, sc, spec, res, run, verdict) -> str | None:
-    from matplotlib.ticker import NullLocator  # deferred: matplotlib is for reports only
+    from matplotlib.ticker import FuncFormatter, NullLocator  # deferred: reports only
 
     shown, flat = _panels(sc, spec, res)
     if not shown:
@@ -355,6 +380,7 @@ def spectrum_plot(fig, sc, spec, res, run, verdict) -> str | None:
         # six decades and more: the decades alone; minor ticks there would be ~80 tick
         # objects a panel, most of a figure's drawing time, and a comb the eye cannot read
         ax.yaxis.set_minor_locator(NullLocator())
+        ax.yaxis.set_major_formatter(FuncFormatter(decade_label))
         ax.set_xlim(0.0, fmax)
         ax.set_ylim(bottom=floor)
         what = info.name if info.inst == sc.tether else info.ref
@@ -424,7 +450,6 @@ def spectrum_plot(fig, sc, spec, res, run, verdict) -> str | None:
         ax.tick_params(labelbottom=False)
         if axe is not None:
             axe.tick_params(labelbottom=False)
-    declutter(fig)
     caption = (
         "amplitude spectra (Hann window) of "
         + ", ".join(i.ref for i in shown)
@@ -448,8 +473,10 @@ def _bbox(fig, t):
 
 def declutter(fig) -> None:
     """Lift each annotation (a measured peak's label) until it overlaps no other text of its
-    axes: labels never cover each other."""
+    axes: labels never cover each other. The layout is kept as this draw made it (the
+    annotations are out of it): saving does not lay the figure out a second time."""
     fig.draw_without_rendering()  # the layout, without rasterizing
+    fig.set_layout_engine("none")
     for ax in fig.axes:
         placed = [_bbox(fig, t) for t in ax.texts if not hasattr(t, "xyann")]
         for t in [t for t in ax.texts if hasattr(t, "xyann")]:
