@@ -21,8 +21,9 @@ analysis's (Eq. 12) to ~1e-8 (tests/test_floquet.py).
 
 Cost (benchmarks/bench_floquet.py, docs/benchmarks.md): a Broyden iteration integrates one
 trajectory, a finite-difference Jacobian thirteen, over one orbit (half an orbit on a circular
-one), ~1,100 RK4 steps an orbit. The polar default takes ~190 orbits of integration
-(~50 ms on the compiled kernel), the circular equatorial case 6.5 (the monodromy alone).
+one), ~1,100 RK4 steps an orbit. The polar default takes ~190 orbits of integration, 95 ms
+in all (1.3x their cost on the compiled kernel, 2026-12-20); the circular equatorial case 13.5
+(the monodromy over half a period, the motion's samples and its pairs' frequencies).
 """
 
 from __future__ import annotations
