@@ -414,7 +414,7 @@ def _newton(
 
 # pseudo-arclength continuation in (state, lambda): the first step and the largest, the
 # iterations that let the next step be twice as long, the steps the branch takes before
-# giving up; lambda's forward-difference step
+# giving up; lambda's difference step
 ARC_FIRST, ARC_MAX, ARC_EASY, ARC_STEPS = 0.02, 0.2, 6, 200
 ARC_TOL = 1e-6  # max |G| of a corrector [-]
 ARC_MIN = 1e-4  # the shortest step: continuation stops there
@@ -446,16 +446,17 @@ def _continued(p: SystemParams, atmosphere, internal_step_s, fd_step, direct):
         return _Flow(q, atmosphere, h, half=e == 0.0)
 
     def residual(x: np.ndarray) -> np.ndarray | None:  # x: the state and lambda
-        if not 0.0 <= x[6] <= 1.0 + D_LAMBDA:
-            return None  # no orbit there to shoot on
+        if not 0.0 <= x[6] <= 1.0:
+            return None  # no orbit there to shoot on (past p's own i and e, maybe none)
         return _residual(flow(float(x[6])), x[:6])
 
     def jacobian(x: np.ndarray):  # [dF/ds, dF/dlambda] by differences: 14 trajectories
         F, P = _shoot(flow(float(x[6])), x[:6], fd_step)
-        F_up = residual(x + D_LAMBDA * np.eye(7)[6])
-        if F_up is None:
+        d = D_LAMBDA if x[6] < D_LAMBDA else -D_LAMBDA  # within [0, 1]: orbits that exist
+        F_d = residual(x + d * np.eye(7)[6])
+        if F_d is None:
             raise NoPeriodicSolution("the branch leaves the atmosphere's range")
-        return F, np.column_stack([P - eye, (F_up - F) / D_LAMBDA])
+        return F, np.column_stack([P - eye, (F_d - F) / d])
 
     def tangent(A: np.ndarray, along: np.ndarray) -> np.ndarray:
         tn = np.linalg.svd(A)[2][-1]  # the null vector of the 6 x 7 Jacobian
