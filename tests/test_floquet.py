@@ -105,8 +105,9 @@ def test_the_default_polar_case_has_the_periodic_motion_and_rate_a_long_run_conf
 def test_the_periodic_motion_is_the_one_a_run_from_the_equilibrium_flies_near(us76):
     # On the polar orbit a second periodic motion, rolling 6 deg, lies close to the one
     # continued from the equator's equilibrium (which rolls 0.34 deg); shooting in long
-    # continuation stages once landed on it. A run from the static equilibrium stays within
-    # half a degree of roll for its first ten orbits: its periodic motion is the small one.
+    # continuation stages once landed on it. A run from the static equilibrium stays under
+    # 0.7 deg of roll for its first ten orbits (0.56 measured): its periodic motion is the
+    # small one.
     p = case(100, i_rad=POLAR)
     fl = floquet(p, us76)
     T = fl.period_s
