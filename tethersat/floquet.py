@@ -273,19 +273,9 @@ def _floquet(
         atmosphere = atmosphere.tabulated()  # NRLMSIS at one place: its spline, for the kernel
     # shooting on the half-period map where the orbit is circular (``_Flow``), else on phi_T
     shooting = _Flow(p, atmosphere, internal_step_s, half=p.eccentricity == 0.0)
-    flow = _Flow(p, atmosphere, internal_step_s)  # the whole period, for the motion's samples
-    try:
-        if guess is None:
-            raise NoPeriodicSolution("no neighbouring case")
-        s, P, it, J = _newton(shooting, guess[0], fd_step, MAX_JACOBIANS, guess[1])
-    except NoPeriodicSolution:
-        s0 = np.array(initial_state(p, atmosphere, 0.0)[0])  # the static equilibrium's start
-        try:
-            s, P, it, J = _newton(shooting, s0, fd_step, MAX_JACOBIANS)
-        except NoPeriodicSolution as direct:
-            if not (p.inclination_rad or p.eccentricity):
-                raise
-            s, P, it, J = _continued(p, atmosphere, internal_step_s, fd_step, direct)
+    # the whole period, for the motion's samples
+    flow = _Flow(p, atmosphere, internal_step_s) if shooting.half else shooting
+    s, P, it, J = _periodic(shooting, atmosphere, internal_step_s, fd_step, guess)
     M = _monodromy(shooting, P)
     mu, V = np.linalg.eig(M)
     order = np.argsort(-np.abs(mu), kind="stable")
@@ -321,6 +311,25 @@ def _floquet(
         f_elastic,
     )
     return fl, (s, J)
+
+
+def _periodic(shooting: _Flow, atmosphere, internal_step_s: float, fd_step: float, guess):
+    """The periodic motion of shooting.p: (state, the map's Jacobian P there, iterations, J),
+    shot from ``guess`` (a neighbour's (state, J)) where there is one and it converges, else
+    from the static equilibrium, else by continuation from the equator (``_continued``)."""
+    p = shooting.p
+    if guess is not None:
+        try:
+            return _newton(shooting, guess[0], fd_step, MAX_JACOBIANS, guess[1])
+        except NoPeriodicSolution:
+            pass  # too far from this case's motion: as if there were no neighbour
+    s0 = np.array(initial_state(p, atmosphere, 0.0)[0])  # the static equilibrium's start
+    try:
+        return _newton(shooting, s0, fd_step, MAX_JACOBIANS)
+    except NoPeriodicSolution as direct:
+        if not (p.inclination_rad or p.eccentricity):
+            raise
+        return _continued(p, atmosphere, internal_step_s, fd_step, direct)
 
 
 def _residual(flow: _Flow, s: np.ndarray) -> np.ndarray | None:
@@ -464,7 +473,7 @@ def _continued(p: SystemParams, atmosphere, internal_step_s, fd_step, direct):
 
     s0 = initial_state(p.with_(inclination_rad=0.0, eccentricity=0.0), atmosphere, 0.0)[0]
     x = np.append(s0, 0.0)
-    F, A = jacobian(x)
+    _, A = jacobian(x)
     t = tangent(A, np.eye(7)[6])  # the branch's direction: towards lambda = 1
     ds, total = ARC_FIRST, 0
     last_chord = None  # the direction of the last step taken
@@ -504,7 +513,7 @@ def _continued(p: SystemParams, atmosphere, internal_step_s, fd_step, direct):
             x, ds = x0, 0.5 * ds
             if ds < ARC_MIN:
                 break
-            F, A = jacobian(x)
+            _, A = jacobian(x)
             t = tangent(A, t)
             continue
         if x[6] < x0[6]:  # the branch folds back: this periodic motion merges with another
