@@ -119,7 +119,7 @@ def test_simulate_writes_results_and_summary(tmp_path):
             ["--length-km", "60", "--mass-kg", "500", "--inclination-deg", "181"],
             "--inclination-deg must be in [0, 180] deg, got 181.0",
         ),
-        (["--length-km", "130", "--mass-kg", "500"], "--length-km must be in [0.1, 118.275] km"),
+        (["--length-km", "130", "--mass-kg", "500"], "--length-km must be in [0.1, 118.2752] km"),
         (
             ["--length-km", "60", "--mass-kg", "500", "--orbits", "0"],
             "--orbits must be in (0, 1000]",
@@ -180,7 +180,7 @@ def test_check_reports_every_problem_once_with_suggestions_and_unit_hints(tmp_pa
         "experiment: unknown key 'stepsize' (did you mean 'step_s'?)",
         "tether.mass: no such variable in TetherSat.fmu (did you mean 'm'?)",
         "components.orbit.parameters: e0 must be in [0, 0.01], got 0.5",
-        "i0 must be in [0, 3.14159] rad, got 90 (90 looks like deg: 90 deg = 1.5708 rad)",
+        "i0 must be in [0, 3.141593] rad, got 90 (90 looks like deg: 90 deg = 1.570796 rad)",
         "R0 must be in [6.458137e6, 8.378137e6] m, got 6578 (6578 looks like km: "
         "6578 km = 6.578e6 m)",
     ]

@@ -142,11 +142,11 @@ def test_out_of_range_values_are_errors_naming_the_variable_value_and_range(buil
     for needle in (
         "m must be in [1, 1e6] kg, got -1.0",
         "m must be in [1, 1e6] kg, got 0.0",
-        "i must be in [0, 3.14159] rad, got 4.0",
+        "i must be in [0, 3.141593] rad, got 4.0",
         "rho must be in [0, inf) kg/m3, got nan",
         "drho_dh must be a finite number, got inf",
         "aero must be fmi2True (1) or fmi2False (0), got 5",
-        "l_u must be in [100, 118275] m for this orbit and tether",
+        "l_u must be in [100, 118275.2] m for this orbit and tether",
         "model must be in [1, 3], got 7",
         "altitude must be in [80000, 1e6] m, got 50000.0",
     ):
@@ -206,7 +206,7 @@ def test_a_freed_or_foreign_instance_pointer_is_refused_not_dereferenced(build_d
 def test_fifty_failed_initializations_then_a_run_equal_to_a_clean_process(build_dir):
     failed = probe("fifty_failed_initializations", build_dir)
     clean = probe("clean_good_run", build_dir)
-    assert failed["text"].count("l_u must be in [100, 118275] m for this orbit and tether") == 50
+    assert failed["text"].count("l_u must be in [100, 118275.2] m for this orbit and tether") == 50
     assert failed["values"]["good"] == clean["values"]["good"]  # bit for bit
     assert len(clean["values"]["good"]) == 30
 

@@ -465,7 +465,7 @@ def test_a_sweep_workers_failure_keeps_the_fmus_own_reason_and_its_scratch_is_go
     monkeypatch.setattr(tempfile, "tempdir", None)  # TMPDIR read again
     r = fmu_point_metrics(sw.scenario_at(sw.points()[0]), sw.metrics, blobs)
     assert "t: fmi2SetReal failed at t = 2650.0 s" in r["error"]
-    assert "FMU log: fmi2SetReal: i must be in [0, 3.14159] rad, got 3.14789" in r["error"]
+    assert "FMU log: fmi2SetReal: i must be in [0, 3.141593] rad, got 3.14789" in r["error"]
     assert list((tmp_path / "tmp").iterdir()) == []
 
 

@@ -219,7 +219,7 @@ BAD = {
     "physics": (
         '[experiment]\nstop_s = 100\nstep_s = 10\n[components.t]\nfmu = "TetherSat"\n'
         "parameters = { l_u = 150e3 }\n",
-        "components.t.parameters: l_u must be in [100, 118275] m for this orbit and tether",
+        "components.t.parameters: l_u must be in [100, 118275.2] m for this orbit and tether",
     ),
 }
 
@@ -254,7 +254,7 @@ def test_fmu_failing_mid_run_keeps_partial_results_and_says_where(build_dir, tmp
     assert w * 2650 < math.pi < w * 2660
     assert "t: fmi2SetReal failed at t = 2650.0 s" in r.stderr
     assert "status 3 (error)" in r.stderr
-    assert "i must be in [0, 3.14159] rad, got 3.147890552628" in r.stderr
+    assert "i must be in [0, 3.141593] rad, got 3.147890552628" in r.stderr
     data = read_results(tmp_path / "o" / "results.csv").data
     assert data["time"][-1] == 2650.0 and len(data["time"]) == 266
     summ = json.loads((tmp_path / "o" / "summary.json").read_text())

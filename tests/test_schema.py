@@ -63,11 +63,11 @@ def test_every_option_of_the_schema_is_on_the_command_line_with_its_range():
 def test_a_rule_across_parameters_reads_in_each_surfaces_own_terms(tmp_path):
     with pytest.raises(ParameterError) as core:
         SystemParams(length_m=130e3)
-    assert str(core.value).startswith("length_m must be in [100, 118275] m for this orbit")
+    assert str(core.value).startswith("length_m must be in [100, 118275.2] m for this orbit")
     values = {v.name: v.start for v in SPECS["TetherSat"] if v.causality != "output"}
     with pytest.raises(ParameterError) as fmu:
         params_from_values({**values, "l_u": 130e3})
-    assert str(fmu.value).startswith("l_u must be in [100, 118275] m for this orbit")
+    assert str(fmu.value).startswith("l_u must be in [100, 118275.2] m for this orbit")
     r = subprocess.run(
         [
             sys.executable,
@@ -85,7 +85,7 @@ def test_a_rule_across_parameters_reads_in_each_surfaces_own_terms(tmp_path):
         text=True,
     )
     assert r.returncode == 2
-    assert "--length-km must be in [0.1, 118.275] km for this orbit and tether" in r.stderr
+    assert "--length-km must be in [0.1, 118.2752] km for this orbit and tether" in r.stderr
     assert "got 130.0" in r.stderr  # the value as the user wrote it
     # the same bound in the three: 118275 m
     assert core.value.high == pytest.approx(118275, abs=0.5) == fmu.value.high

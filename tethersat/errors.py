@@ -13,7 +13,8 @@ class TetherSatError(Exception):
 
 def number_text(x) -> str:
     """A number as a person writes it, the one form of every bound we print (messages, help,
-    the FMUs' documentation and the C front's messages): 1e12, 3.14159, 7.292115e-5, 80000."""
+    the FMUs' documentation and the C front's messages): 1e12, 3.141593, 7.292115e-5, 80000;
+    float() of it is within 5e-7 of x."""
     if isinstance(x, bool):
         return "true" if x else "false"
     if isinstance(x, int) or not isinstance(x, float):
@@ -23,10 +24,12 @@ def number_text(x) -> str:
     if x.is_integer() and abs(x) < 1e6:
         return str(int(x))
     mantissa = repr(x).split("e")[0].lstrip("-").replace(".", "").strip("0")
-    p = len(mantissa) if len(mantissa) <= 8 else 6  # an exact value in full, pi to 6 digits
+    # an exact value in full, a computed one (pi) to 7 digits: within 5e-7 of itself
+    p = len(mantissa) if len(mantissa) <= 8 else 7
     if 1e-3 <= abs(x) < 1e6:
         decimals = max(p - 1 - math.floor(math.log10(abs(x))), 0)
-        return f"{x:.{decimals}f}".rstrip("0").rstrip(".")
+        text = f"{x:.{decimals}f}"
+        return text.rstrip("0").rstrip(".") if "." in text else text
     mant, _, exp = f"{x:.{p - 1}e}".partition("e")
     return f"{mant.rstrip('0').rstrip('.') if '.' in mant else mant}e{int(exp)}"
 

@@ -501,7 +501,7 @@ def _epochs_agree(f, system, fmu_names) -> list[str]:
 
 def unit_hint(p, value) -> str:
     """A hint when an out-of-range value would fit in the parameter's display unit (degrees
-    for an angle in rad, km for a length in m): ' (90 looks like deg: 90 deg = 1.5708 rad)'."""
+    for an angle in rad, km for a length in m): ' (90 looks like deg: 90 deg = 1.570796 rad)'."""
     if p.display_unit is None or not isinstance(value, (int, float)) or isinstance(value, bool):
         return ""
     si = value / DISPLAY_UNITS[p.display_unit][1]

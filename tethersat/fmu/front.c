@@ -484,7 +484,7 @@ static fmi2Status fail(Instance *in, fmi2Status st, const char *fmt, ...) {
 
 /* A value as Python's repr writes it (the shortest text that reads back as the same double,
  * "-1.0" rather than "-1"), and a bound as tethersat.errors.number_text writes it (1e6, 80000,
- * 3.14159): the front's messages then read exactly like the model's own
+ * 3.141593): the front's messages then read exactly like the model's own
  * (tethersat.errors.ParameterError.out_of_range). */
 static const char *real_text(double v, char buf[40]) {
     if (!isfinite(v)) {
@@ -516,7 +516,7 @@ static const char *bound_text(double v, char buf[40]) {
         if (strtod(buf, NULL) == v) break;
         p++;
     }
-    if (p > 8) p = 6;
+    if (p > 8) p = 7;   /* a computed value to 7 digits: within 5e-7 of itself */
     if (fabs(v) >= 1e-3 && fabs(v) < 1e6) {
         int decimals = p - 1 - (int)floor(log10(fabs(v)));
         snprintf(buf, 40, "%.*f", decimals > 0 ? decimals : 0, v);
