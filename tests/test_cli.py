@@ -4,6 +4,7 @@ import json
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -188,6 +189,7 @@ def test_check_reports_every_problem_once_with_suggestions_and_unit_hints(tmp_pa
         assert sum(e in line for line in lines) == 1, (e, lines)
 
 
+ROOT = Path(__file__).resolve().parents[1]
 NUMBER = r"[-+]?\d[\d,]*\.?\d*(?:e[-+]?\d+)?"
 
 
@@ -236,3 +238,41 @@ def test_the_readmes_tour_prints_what_the_readme_shows(build_dir, tmp_path):
     assert r.returncode == 0, r.stderr
     expected = re.search(r"\n# (\d+ rows; [^\n]+)\n", code).group(1)
     assert r.stdout.strip() == expected
+
+
+@pytest.mark.parametrize(
+    "option, value, shown",
+    [
+        ("--reel-growth-1-s", "-1e-4", "--reel-growth-1-s must be in [-0.01, 0.01] 1/s, got -0.1"),
+        ("--reel-rate-m-s", "-0.5", None),
+        ("--inclination-deg", "-10", "--inclination-deg must be in [0, 180] deg, got -10.0"),
+        ("--eccentricity", "-1e-3", "--eccentricity must be in [0, 0.01], got -0.001"),
+        ("--ea-n", "-2E+4", "--ea-n must be in (0, 1e12] N, got -20000.0"),
+    ],
+)
+def test_a_negative_number_in_any_notation_is_read_as_a_number(option, value, shown, tmp_path):
+    """argparse took "-1e-4" after an option for an option of its own ("expected one
+    argument"); every numeric option reads it as the number it is, in range or not."""
+    from tethersat.cli import negatives_joined, parser
+
+    args = parser().parse_args(
+        negatives_joined(["simulate", "--length-km", "20", "--mass-kg", "500", option, value])
+    )
+    assert getattr(args, option[2:].replace("-", "_")) == float(value)
+    if shown is not None:  # out of range: the range error, not a parse error
+        bad = "-0.1" if option == "--reel-growth-1-s" else value
+        r = tethersat("simulate", "--length-km", "20", "--mass-kg", "500", option, bad,
+                      "--out", str(tmp_path))  # fmt: skip
+        assert r.returncode == 2 and shown in r.stderr and "expected one argument" not in r.stderr
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "sweeps").glob("*.toml")), ids=lambda p: p.stem)
+def test_check_applies_a_sweeps_limits_and_passes_every_shipped_sweep(path, tmp_path):
+    r = tethersat("check", str(path))
+    assert r.returncode == 0, r.stderr
+    assert f"{path}: ok (sweep, " in r.stdout
+    bad = tmp_path / "bad.toml"
+    text = path.read_text().replace("[sweep]", "[sweep]\nmod = 1", 1)
+    bad.write_text(text.replace('"tether.m" = ', '"tether.m" = [0.0] #', 1))
+    r = tethersat("check", str(bad))
+    assert r.returncode == 2 and "sweep: unknown key 'mod'" in r.stderr

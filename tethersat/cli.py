@@ -6,6 +6,7 @@ import argparse
 import contextlib
 import json
 import math
+import re
 import shlex
 import signal
 import sys
@@ -397,6 +398,16 @@ def _scenario(path: str, build_dir: str, build: bool = True):
 
 
 def cmd_check(a) -> int:
+    from .cosim.scenario import read_toml  # deferred: the core commands run without fmpy
+    from .cosim.sweep import load_sweep
+
+    if a.file.endswith(".toml") and "sweep" in read_toml(a.file)[0]:  # a sweep file
+        sw = load_sweep(a.file, "build")  # its grid, limits and metrics; nothing is built
+        print(
+            f"{a.file}: ok (sweep, {sw.mode} mode, {len(sw.points())} points over "
+            f"{', '.join(sw.columns)}; metrics {', '.join(sw.metrics)})"
+        )
+        return 0
     with _scenario(a.file, "build", build=False) as sc:
         print(
             f"{a.file}: ok ({len(sc.system.components)} components, "
@@ -531,7 +542,8 @@ EXAMPLES = {
     "reproduce": "tethersat reproduce\n  tethersat reproduce --json > claims.json\n"
     "  tethersat reproduce --markdown docs/reproduction.md",
     "build": "tethersat build\n  tethersat build TetherSat --out /tmp/fmus",
-    "check": "tethersat check scenarios/default.toml\n  tethersat check default.ssp",
+    "check": "tethersat check scenarios/default.toml\n  tethersat check default.ssp\n"
+    "  tethersat check sweeps/fig9.toml",
     "run": "tethersat run scenarios/default.toml\n"
     "  tethersat run scenarios/fig8_polar_90km.toml --out results/fig8 --force",
     "export-ssp": "tethersat export-ssp scenarios/default.toml -o default.ssp",
@@ -619,10 +631,10 @@ def parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(func=cmd_reproduce)
     p = _sub(sub, "build", "build the FMUs")
-    p.add_argument("names", nargs="*", metavar="NAME", help="TetherSat, Orbit, Atmosphere (all)")
+    p.add_argument("names", nargs="*", metavar="NAME", help=f"{', '.join(FMU_NAMES)} (all)")
     p.add_argument("--out", default="build", help="output folder (build)")
     p.set_defaults(func=cmd_build)
-    p = _sub(sub, "check", "check a scenario (.toml) or SSP (.ssp) file")
+    p = _sub(sub, "check", "check a scenario (.toml), sweep (.toml) or SSP (.ssp) file")
     p.add_argument("file", help="a scenario (.toml) or SSP (.ssp) file")
     p.set_defaults(func=cmd_check)
     p = _sub(sub, "run", "run a scenario (.toml) or SSP (.ssp) with the FMUs")
@@ -678,10 +690,30 @@ def parser() -> argparse.ArgumentParser:
     return ap
 
 
+# a negative number as a person writes it: -2, -0.5, -.5, -1e-4, -2.5E+3, -inf
+_NEGATIVE = re.compile(r"-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?|-inf(inity)?", re.IGNORECASE)
+
+
+def negatives_joined(argv: list[str]) -> list[str]:
+    """``--opt -1e-4`` as ``--opt=-1e-4``: argparse takes a token that starts with "-" for an
+    option unless it is a plain decimal (Python 3.10-3.12), so a negative value in scientific
+    notation after an option was refused ("expected one argument"). No command takes a
+    negative number as a positional argument."""
+    out: list[str] = []
+    for a in argv:
+        prev = out[-1] if out else ""
+        if _NEGATIVE.fullmatch(a) and re.fullmatch(r"--[a-z][a-z0-9-]*", prev):
+            out[-1] = f"{prev}={a}"
+        else:
+            out.append(a)
+    return out
+
+
 def main(argv=None) -> int:
-    args = parser().parse_args(argv)
+    typed = list(sys.argv[1:] if argv is None else argv)
+    args = parser().parse_args(negatives_joined(typed))
     # the command as typed, for the provenance of what it writes
-    args.command = shlex.join(["tethersat", *(sys.argv[1:] if argv is None else argv)])
+    args.command = shlex.join(["tethersat", *typed])
     # SIGINT, SIGTERM and SIGHUP (a closed terminal) unwind alike: scratch folders removed,
     # the output folder left INCOMPLETE, its lock released, exit 128 + the signal's number
 
