@@ -151,13 +151,25 @@ class SlaveBase(Fmi2Slave):
         cast = _CAST[var.type]
 
         def set_(value):
-            # The front has checked type, causality, state and range: nothing here can fail.
-            self.model.values[var.name] = cast(value)
+            # The front has checked type, causality, state and range; a value the model still
+            # refuses is put back, so that a refused call changes nothing.
+            values = self.model.values
+            old = values[var.name]
+            values[var.name] = cast(value)
             self._dirty = True
             try:
                 self.on_set(var.name)
             except Exception as exc:  # never into pythonfmu
-                _internal(f"fmi2Set{var.type}({var.name})", exc)
+                values[var.name] = old
+                try:
+                    self.on_set(var.name)  # the outputs of the value put back
+                except Exception:
+                    pass
+                where = f"fmi2Set{var.type}({var.name} = {value!r})"
+                if isinstance(exc, TetherSatError):
+                    report(ERROR, f"{where}: {exc}; {var.name} keeps {old!r}")
+                else:
+                    _internal(where, exc)
 
         return set_
 

@@ -224,14 +224,14 @@ def test_too_long_tether_fails_initialization(fmus):
     sl.inst.set("l_u", 200e3, 0.0)
     with pytest.raises(FMICallException):
         sl.s.exitInitializationMode()
-    assert "l_u must be in [100, 118275] m for this orbit and tether" in sl.messages()
+    assert "l_u must be in [100, 118275.2] m for this orbit and tether" in sl.messages()
 
 
 @pytest.mark.parametrize(
     "name, value, needle",
     [
         ("rho", math.nan, "rho must be in [0, inf) kg/m3, got nan"),
-        ("i", 4.0, "i must be in [0, 3.14159] rad, got 4.0"),
+        ("i", 4.0, "i must be in [0, 3.141593] rad, got 4.0"),
         ("e", math.nan, "e must be in [0, 0.01], got nan"),
         ("drho_dh", math.inf, "drho_dh must be a finite number, got inf"),
     ],
@@ -694,7 +694,7 @@ def test_the_reel_fmu_follows_its_law_refuses_bad_values_and_replays_a_state(fmu
     assert sl.real("reel_rate") == [law.rate_m_s(state, p, 30.0, 20e3, 0.0, 0.0)]
     with pytest.raises(FMICallException, match="error"):
         sl.s.setReal([sl.vr("pitch")], [4.0])
-    assert "pitch must be in [-3.14159, 3.14159] rad, got 4.0" in sl.messages()
+    assert "pitch must be in [-3.141593, 3.141593] rad, got 4.0" in sl.messages()
     blob = sl.s.serializeFMUstate(sl.s.getFMUstate())
     for k in range(5):
         sl.s.doStep(k * 600.0, 600.0)
@@ -719,3 +719,87 @@ def test_a_step_lost_in_the_rounding_of_the_time_is_refused(fmus):
         sl.messages()
     )
     sl.s.doStep(1e17, 100.0)  # a step the time resolves goes on
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_every_declared_range_is_what_the_fmu_accepts(fmus, name):
+    """modelDescription's min and max are inclusive (FMI 2.0): an open lower bound (a mass
+    > 0, k_length > 3) is declared as the next double above it. The front accepts each
+    declared bound and refuses the double beyond it, by name, value and range."""
+    md = read_model_description(str(fmus[name]))
+    spec = {v.name: v for v in SPECS[name]}
+    sl = Slave(fmus[name], "ranges")
+    sl.s.setupExperiment(startTime=0.0)
+    sl.s.enterInitializationMode()
+    checked = 0
+    for mv in md.modelVariables:
+        var = spec[mv.name]
+        if mv.type != "Real" or var.causality == "output":
+            continue
+        for attr, inside_toward in (("min", math.inf), ("max", -math.inf)):
+            bound = getattr(var, attr)
+            if bound is None:
+                assert getattr(mv, attr) is None, (mv.name, attr)
+                continue
+            declared = float(getattr(mv, attr))
+            want = math.nextafter(bound, math.inf) if attr == "min" and var.min_open else bound
+            assert declared == want, (mv.name, attr)
+            sl.s.setReal([mv.valueReference], [declared])  # the declared bound: accepted
+            beyond = math.nextafter(declared, -inside_toward)
+            with pytest.raises(FMICallException):
+                sl.s.setReal([mv.valueReference], [beyond])
+            assert f"{mv.name} must be in " in sl.messages()
+            checked += 1
+        sl.s.setReal([mv.valueReference], [float(var.start)])
+    assert checked >= 2
+
+
+def _reel_rows(sl, n=6):
+    rows = []
+    for k in range(n):
+        sl.s.doStep(k * 600.0, 600.0)
+        rows.append(sl.real("reel_rate", "commanded_length", "phase"))
+    return rows
+
+
+def test_a_refused_reel_input_changes_nothing_and_every_declared_length_runs(fmus):
+    """The Reel FMU: a length anywhere in its declared [100, 1e6] m gives a finite command
+    (200 km once gave "internal error ParameterError: length_m must be in [100, 118275]"
+    and left the instance failing every later call); a value outside the range is refused
+    at fmi2SetReal by name, value and range, and the instance then steps bit for bit as one
+    that never saw it."""
+    values = dict(target_length=2e3, phase_rate=-1e-4, unstretched_length=20e3, tension=40.0)
+    clean = Slave(fmus["Reel"], "clean")
+    clean.init(**values)
+    sl = Slave(fmus["Reel"], "tried")
+    sl.init(**values)
+    for name, bad in (("unstretched_length", 50.0), ("pitch", 4.0), ("tension", -1.0)):
+        with pytest.raises(FMICallException):
+            sl.s.setReal([sl.vr(name)], [bad])
+        assert f"{name} must be in " in sl.messages() and repr(bad) in sl.messages()
+    assert _reel_rows(sl) == _reel_rows(clean)
+    for length in (200e3, 1e6, 100.0):
+        sl.s.setReal([sl.vr("unstretched_length")], [length])
+        assert math.isfinite(sl.real("reel_rate")[0])
+    assert "internal error" not in sl.messages()
+
+
+def test_an_unstable_rupp_gain_is_refused_and_a_reel_command_beyond_the_reel_saturates(fmus):
+    """k_length <= 3 makes Rupp's length mode unstable: refused at fmi2SetReal. TetherSat
+    takes any finite reel_rate (the Reel once commanded 100.9 m/s, which TetherSat refused)
+    and runs the reel at max_reel_rate, as reel_rate_applied says."""
+    reel = Slave(fmus["Reel"], "gain")
+    reel.s.setupExperiment(startTime=0.0)
+    reel.s.enterInitializationMode()
+    with pytest.raises(FMICallException):
+        reel.s.setReal([reel.vr("k_length")], [3.0])
+    assert "k_length must be in (3, 100], got 3.0" in reel.messages()
+    tether = Slave(fmus["TetherSat"], "fast")
+    tether.init(l_u=20e3, max_reel_rate=3.0)
+    for cmd, applied in ((100.9, 3.0), (-1e6, -3.0), (1.5, 1.5)):
+        tether.s.setReal([tether.vr("reel_rate")], [cmd])
+        assert tether.real("reel_rate_applied") == [applied]
+    tether.s.doStep(0.0, 10.0)
+    assert tether.real("unstretched_length")[0] == pytest.approx(20e3 + 15.0, rel=1e-12)
+    with pytest.raises(FMICallException):
+        tether.s.setReal([tether.vr("reel_rate")], [math.inf])

@@ -190,7 +190,7 @@ def test_a_batch_with_reels_equals_each_point_run_alone():
     "kw, said",
     [
         ({"rate_m_s": 1.0, "growth_1_s": 1e-4}, "one of a constant rate, an exponential law"),
-        ({"rate_m_s": 1e3}, "reel_rate_m_s must be in [-100, 100] m/s, got 1000.0"),
+        ({"rate_m_s": math.inf}, "reel_rate_m_s must be in (-inf, inf) m/s, got inf"),
         ({"max_rate_m_s": 0.0}, "max_reel_rate_m_s must be in (0, 100] m/s, got 0.0"),
         ({"table": ((10.0, 1.0), (5.0, 1.0))}, "reel table row 2: times must be"),
     ],

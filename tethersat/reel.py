@@ -176,6 +176,16 @@ def length_events(lam_min: float, lam_max: float, times_s, lam, moving) -> list[
     return out
 
 
+@dataclass(frozen=True)
+class Plant:
+    """What Rupp's law knows of the tethered system (``SystemParams`` has the same fields):
+    the orbit rate ``omega`` [rad/s], the subsatellite's mass [kg] and the tether's EA [N]."""
+
+    omega: float
+    mass_kg: float
+    ea_N: float
+
+
 RAMP, PAUSED, STATION = 1, 2, 3  # the controller's phases
 PHASE_NAMES = {RAMP: "ramp", PAUSED: "paused", STATION: "station-keeping"}
 
@@ -213,9 +223,11 @@ class TensionLaw:
     max_rate_m_s: float = float(BY_NAME["max_reel_rate_m_s"].default)
     min_length_m: float = float(BY_NAME["min_length_m"].default)
 
-    def rate_m_s(self, state: dict, p: SystemParams, tension_N, l_u_m, length_rate_m_s, pitch):
+    def rate_m_s(
+        self, state: dict, p: SystemParams | Plant, tension_N, l_u_m, length_rate_m_s, pitch
+    ):
         """The reel rate [m/s] asked for now, from the controller's ``state`` (l_c [m], phase)
-        and the tether's outputs."""
+        and the tether's outputs; of ``p`` it reads the orbit rate, the mass and EA only."""
         ramp = state["phase"] == RAMP
         if not self.control:
             return self.ramp_rate_m_s(l_u_m) if ramp else 0.0

@@ -73,7 +73,7 @@ class Param:
 
     @property
     def cli_bounds(self) -> tuple[float, float]:
-        lo = 0.0 if self.min is None else self.min
+        lo = -math.inf if self.min is None else self.min
         hi = math.inf if self.max is None else self.max
         return lo / self.cli_scale, hi / self.cli_scale
 
@@ -270,11 +270,12 @@ PARAMS = (
     Param(
         "reel_rate_m_s",
         "m/s",
-        "commanded reel rate dl_u/dt (positive pays out); saturated at max_reel_rate, held "
-        "within [min_length, the longest l_u]",
+        "commanded reel rate dl_u/dt (positive pays out): any finite rate, saturated at "
+        "max_reel_rate (reel_rate_applied says what ran), held within [min_length, the "
+        "longest l_u]",
         0.0,
-        -REEL_RATE_LIMIT_M_S,
-        REEL_RATE_LIMIT_M_S,
+        None,
+        None,
         fmu={_T: ("reel_rate", _IN)},
         cli="--reel-rate-m-s",
     ),
@@ -347,10 +348,11 @@ PARAMS = (
         "k_length",
         "1",
         "Rupp's length gain k_l: T_c = m omega^2 [3 l_c + k_l (l - l_c) + k_v l'/omega]; the "
-        "length mode is stable for k_l > 3",
+        "length mode is stable for k_l > 3 only, so k_l <= 3 is refused",
         4.0,
-        0.0,
+        3.0,
         100.0,
+        min_open=True,
         fmu={_R: ("k_length", _PAR)},
     ),
     Param(

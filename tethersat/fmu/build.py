@@ -26,6 +26,7 @@ import hashlib
 import importlib.metadata
 import importlib.util
 import io
+import math
 import os
 import re
 import shutil
@@ -243,6 +244,8 @@ def complete_model_description(xml: bytes, name: str, guid: str) -> bytes:
         for attr in ("min", "max"):
             bound = getattr(var, attr)
             if bound is not None and var.type in ("Real", "Integer"):
+                if attr == "min" and var.min_open:  # FMI's min is inclusive: the next value
+                    bound = bound + 1 if var.type == "Integer" else math.nextafter(bound, math.inf)
                 typed.set(attr, repr(int(bound) if var.type == "Integer" else float(bound)))
     ms = root.find("ModelStructure")
     for child in list(ms):

@@ -37,7 +37,7 @@ from ..frame import (
 # package (its __path__ names the first folder). pymsis itself loads when model 3 is built.
 from ..nrlmsis import NRLMSIS
 from ..params import SystemParams
-from ..reel import PHASE_NAMES, TensionLaw, hold, saturated
+from ..reel import PHASE_NAMES, Plant, TensionLaw, hold, saturated
 from ..schema import SYSTEM_FIELDS, TETHER_OUTPUTS, fmu_name, for_fmu
 from ..simulation import ROW_KEYS, Propagator, initial_state
 from .tables import ATMOSPHERE_VARS, ORBIT_VARS, REEL_VARS, TETHERSAT_VARS, Var, check_declared
@@ -627,32 +627,33 @@ class ReelModel(_Model):
     def __init__(self):
         super().__init__()
         self.law_state: dict | None = None
+        self.plant: Plant | None = None  # from the fixed parameters, at initialization
 
     def _law(self) -> TensionLaw:
         return reel_law(self.values)
 
-    def _params(self) -> SystemParams:
+    def _plant(self) -> Plant:
         v = self.values
-        return SystemParams(
-            mass_kg=float(v["m"]),
-            length_m=float(v["unstretched_length"]),
-            ea_N=float(v["EA"]),
-            orbit_radius_m=float(v["R0"]),
-        )
+        return Plant(orbit_rate_rad_s(float(v["R0"])), float(v["m"]), float(v["EA"]))
 
     def initialize(self, start_time_s: float = 0.0, stop_time_s: float | None = None) -> None:
         validate_values("Reel", self.values)
-        self.law_state = self._law().start(float(self.values["unstretched_length"]))
+        v = self.values
+        # the law reads the orbit rate, m and EA only: no SystemParams of the input length,
+        # whose rules across parameters are TetherSat's to apply (a length the Reel declares
+        # and TetherSat's R0 refuses is TetherSat's error, not the Reel's)
+        self.plant = self._plant()
+        self.law_state = self._law().start(float(v["unstretched_length"]))
         self.ready = True
         self.evaluate()
 
     def evaluate(self) -> None:
         """The outputs from the state and the inputs as they are now."""
-        if self.law_state is None:
+        if self.law_state is None or self.plant is None:
             return
         v = self.values
         v["reel_rate"] = self._law().rate_m_s(
-            self.law_state, self._params(), float(v["tension"]),
+            self.law_state, self.plant, float(v["tension"]),
             float(v["unstretched_length"]), float(v["length_rate"]), float(v["pitch"]),
         )  # fmt: skip
         v["commanded_length"] = float(self.law_state["l_c"])
@@ -683,4 +684,6 @@ class ReelModel(_Model):
         l_c = _typed(law, "l_c", float, "controller state")
         if not l_c > 0.0:
             raise ParameterError(f"the state's commanded length must be > 0, got {l_c!r}")
+        validate_values("Reel", self.values)  # the fixed parameters the plant is made of
         self.law_state = {"l_c": l_c, "phase": int(phase)}
+        self.plant = self._plant()
