@@ -89,6 +89,7 @@ def test_the_fmu_ends_the_run_with_discard_and_terminated_and_says_so_to_a_retry
     assert sl.s.getBooleanStatus(FMI2_TERMINATED)  # no host retries it
     assert sl.s.getRealStatus(FMI2_LAST_SUCCESSFUL_TIME) == t
     assert "reached the atmosphere's floor at 80 km" in sl.messages()
+    assert sl.real("ended_by") == [1.0]  # the kind, as an output: no host parses the text
     altitude = sl.real("altitude")[0]
     assert altitude >= 80e3
     n = len(sl.log)
@@ -103,6 +104,7 @@ def test_the_fmu_ends_the_run_with_discard_and_terminated_and_says_so_to_a_retry
     sl.init(**_falls_fast())
     assert not sl.s.getBooleanStatus(FMI2_TERMINATED)
     sl.s.doStep(0.0, 10.0)
+    assert sl.real("ended_by") == [0.0]
 
 
 def test_a_run_that_ends_on_the_floor_exits_0_and_reports_it(build_dir, tmp_path):

@@ -296,3 +296,21 @@ def test_the_reels_work_accounts_for_the_change_of_the_jacobi_integral():
     change = J - J[0]
     assert np.abs(change).max() > 1e-2  # the reel does work: a test of the balance, not of 0
     assert np.abs(change - work).max() < 1e-4 * np.abs(change).max()
+
+
+def test_a_reel_tables_rate_is_held_from_its_own_time_between_output_steps():
+    """Pulses of 2 m/s lasting 1 s at t = 3, 13, 23, ... s, shorter than the 10 s output step:
+    each pays out 2 m (the rates were once sampled at output-step starts only, and the length
+    never moved); a rate from t = 5 s starts at 5 s, not at the next output step (10 s)."""
+    p = P.with_(length_m=2e3)
+    pulses = tuple(r for k in range(106) for r in ((10.0 * k + 3.0, 2.0), (10.0 * k + 4.0, 0.0)))
+    run = simulate(p, duration_s=1060.0, reel=ReelProfile(table=pulses), perturbation_m=0.0)
+    l_u = run.out["unstretched_length_m"]
+    assert l_u[-1] - l_u[0] == pytest.approx(212.0, rel=1e-12)  # 106 pulses of 2 m
+    # between outputs: after step k the pulse of that step is paid out, 2 (k + 1) m
+    np.testing.assert_allclose(l_u[1:] - l_u[0], 2.0 * np.arange(1, len(l_u)), rtol=1e-12)
+    late = simulate(p, duration_s=60.0, reel=ReelProfile(table=((0.0, 0.0), (5.0, 2.0))))
+    np.testing.assert_allclose(
+        late.out["unstretched_length_m"] - 2e3, 2.0 * np.maximum(late.time_s - 5.0, 0.0),
+        rtol=1e-12, atol=1e-9,
+    )  # fmt: skip

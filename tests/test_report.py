@@ -165,6 +165,15 @@ UNITLESS = {
     "neglects",
     "analysis",
     "atmosphere",
+    "held",
+    "no_verdict",
+    "measured_left_out",
+    "not_computed",
+    "elastic_from",
+    "reel_saturated",
+    "reel_min_length",
+    "reel_max_length",
+    "reel_phase",
 }
 
 

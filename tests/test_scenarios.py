@@ -76,6 +76,28 @@ def test_every_scenario_checks_and_runs(path, build_dir, tmp_path):
         tol = 2e-5  # the Orbit FMU's orbiter extrapolated in each step: 6e-8 rad at the start
     assert np.abs(pitch - ref.out["pitch_rad"]).max() <= tol * np.ptp(ref.out["pitch_rad"])
     assert summ["equilibrium_pitch_rad"] == pytest.approx(ref.eq.pitch_rad, rel=1e-12)
+    assert_summary_is_the_recorded_outputs(summ, results, sc.tether)
+
+
+def assert_summary_is_the_recorded_outputs(summ: dict, results, tether: str) -> None:
+    """Every figure of summary.json is the one results.csv holds: nothing recomputed from the
+    starting parameters (a reeled run's tension was EA (l / l_u(0) - 1): 19.6 MN for 245 N)."""
+    col = {k.partition(".")[2]: v for k, v in results.data.items() if k.startswith(tether + ".")}
+    t = results.data["time"]
+    assert summ["tension_N"] == {"min": col["tension"].min(), "max": col["tension"].max()}
+    assert summ["max_abs_roll_rad"] == np.abs(col["roll"]).max()
+    assert summ["max_abs_z_dev_m"] == np.abs(col["z"] - col["z"][0]).max()
+    dev = np.abs(col["pitch"] - summ["equilibrium_pitch_rad"]).max()
+    assert summ["max_abs_pitch_dev_rad"] == pytest.approx(dev, rel=1e-15, abs=1e-15)
+    assert summ["duration_s"] == t[-1] and summ["samples"] == len(t)
+    status = col["reel_status"]  # every reel event is a spell of TetherSat's reel_status
+    spells = np.count_nonzero((status[1:] != status[:-1]) & (status[1:] != 0))
+    counts = summ.get("event_counts", {})
+    reel_kinds = ("reel_saturated", "reel_min_length", "reel_max_length")
+    assert sum(counts.get(k, 0) for k in reel_kinds) == spells
+    phases = [v for k, v in results.data.items() if k.endswith(".phase")]
+    changes = sum(int(np.count_nonzero(np.diff(ph))) for ph in phases)
+    assert counts.get("reel_phase", 0) == changes
 
 
 def test_fig4_pair_shows_growth_and_the_effect_of_eccentricity(build_dir):
@@ -390,3 +412,39 @@ def test_one_earth_rate_per_coupled_system(tmp_path):
     assert r.returncode == 2
     assert "one Earth rate for the whole system" in r.stdout + r.stderr
     assert "orbit.Omega_E = 7.292115e-05, tether.Omega_E = 7.3e-05" in r.stdout + r.stderr
+
+
+def test_a_reeled_runs_summary_events_and_verdict_are_the_runs_own(build_dir, tmp_path):
+    """The deployment to 100 km and the retrieval to 2 km, run in full: the summary's figures
+    are results.csv's, the Reel's phases and the reel's saturations are events, and the
+    verdict is for the length the run holds at its end (station-keeping), not the length
+    it started with."""
+    for name in ("retrieval", "deployment"):
+        sc = load(ROOT / "scenarios" / f"{name}.toml", build_dir)
+        out = tmp_path / name
+        summ = run_scenario(sc, out, progress=False)
+        results = read_results(out / "results.csv")
+        assert_summary_is_the_recorded_outputs(summ, results, sc.tether)
+        counts = summ["event_counts"]
+        assert counts["reel_phase"] == 1  # ramp -> station-keeping
+        st = summ["stability"]
+        assert st["held"] == "station-keeping"
+        phase = results.data["reel.phase"]
+        span = phase == 3
+        lengths = results.data["tether.unstretched_length"]
+        assert st["held_length_m"] == pytest.approx(lengths[span].mean(), rel=1e-12)
+        assert st["margin_m"] == pytest.approx(st["critical_length_m"] - st["held_length_m"])
+        first = next(e for e in summ["events"] if e["kind"] == "reel_phase")
+        assert first["time_s"] == results.data["time"][np.flatnonzero(span)[0]]
+        assert "station-keeping phase" in first["detail"]
+        if name == "deployment":  # the tether flies at 95 km, beyond the 65 km critical length
+            assert st["held_length_m"] == pytest.approx(95.2e3, rel=1e-3)
+            assert st["margin_m"] < -25e3 and st["classification"] == "unstable"
+            assert counts["reel_saturated"] >= 1
+            assert results.data["tether.tension"].max() < 300.0
+            assert summ["tension_N"]["max"] < 300.0
+        else:
+            assert st["held_length_m"] == pytest.approx(1758.0, rel=1e-3)
+        assert "measured" not in summ and "needs at least 3" in summ["measured_left_out"]
+        page = (out / "report.html").read_text()
+        assert "it holds at the end of the run (station-keeping" in page

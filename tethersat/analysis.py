@@ -66,15 +66,17 @@ def pitch_growth(run: Run) -> dict | None:
     """The measured growth of the pitch response: max |theta - theta_s| in each whole orbit
     and the least-squares slope of its logarithm against time from the second orbit on (the
     first holds the start's transient) [1/s]; None for runs of fewer than three orbits. For a
-    free libration this is the real part of its eigenvalue times omega (Eq. 12)."""
+    free libration this is the real part of its eigenvalue times omega (Eq. 12). The orbits
+    are counted from the first row (a span of a run may start later than t = 0)."""
     T = 2.0 * math.pi / run.params.omega
-    n = int(run.time_s[-1] // T + 1e-9)
+    t0 = float(run.time_s[0])
+    n = int((run.time_s[-1] - t0) // T + 1e-9)
     if n < 3:
         return None
     theta = np.abs(run.out["pitch_rad"] - run.eq.pitch_rad)
-    k = np.floor(run.time_s / T).astype(int)
+    k = np.floor((run.time_s - t0) / T).astype(int)
     amp = np.array([theta[k == j].max() for j in range(n)])
-    mid = (np.arange(n) + 0.5) * T
+    mid = t0 + (np.arange(n) + 0.5) * T
     rate = float(np.polyfit(mid[1:], np.log(np.maximum(amp[1:], 1e-300)), 1)[0])
     return {
         "growth_rate_1_s": rate,

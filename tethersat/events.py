@@ -15,6 +15,9 @@ from dataclasses import dataclass
 import numpy as np
 
 ROTATION, ROTATION_END, SLACK = "rotation", "rotation_end", "slack"
+FLOOR, CEILING = "floor", "ceiling"  # the physical events that end a run (PhysicalEvent.kind)
+# the TetherSat FMU's ended_by output: 0 while the run goes on, else the kind that ended it
+ENDED_BY = {1: FLOOR, 2: CEILING}
 # events of each kind a run lists one by one (a tumbling tether goes slack and over the top
 # every few minutes); beyond them only the counts per kind grow (EventDetector.counts)
 MAX_LISTED = 20

@@ -25,12 +25,15 @@ from functools import cached_property
 import numpy as np
 
 from . import kernel
-from .errors import ParameterError
+from .errors import ParameterError, number_text
 from .integrate import reel_length
 from .params import SystemParams
 from .schema import BY_NAME, MAX_TETHER_M
 
 SATURATED, MIN_LENGTH, MAX_LENGTH = "reel_saturated", "reel_min_length", "reel_max_length"
+# the TetherSat FMU's reel_status output: 0 the reel ran as commanded, else the event's kind
+REEL_STATUS = {1: SATURATED, 2: MIN_LENGTH, 3: MAX_LENGTH}
+STATUS_OF_KIND = {kind: code for code, kind in REEL_STATUS.items()}
 REEL_PHASE = "reel_phase"  # the controller entered another phase (TensionLaw)
 MAX_TABLE_ROWS = 100_000  # a reel table's rows (a CSV of one rate per second over a day)
 
@@ -110,31 +113,50 @@ class ReelProfile:
             return self.table[j][1] if j >= 0 else 0.0
         return self.rate_m_s
 
+    def pieces(self, t0_s: float, t1_s: float) -> list[tuple[float, float]]:
+        """[t0_s, t1_s] [s] cut at the table's times inside it: (start, end) [s] of each
+        piece, over which the table's rate is one; the whole span for a rate or a law."""
+        if not self.table:
+            return [(t0_s, t1_s)]
+        lo = bisect.bisect_right(self._times, t0_s)
+        hi = bisect.bisect_left(self._times, t1_s)
+        edges = [t0_s, *self._times[lo:hi], t1_s]
+        return list(zip(edges[:-1], edges[1:]))
+
     def plan(self, p: SystemParams, times_s: np.ndarray, ends_s: np.ndarray):
         """The reel over output steps [times_s[j], ends_s[j]]: (rates (n, 2) of the kernel's
-        RATE and GROWTH [-] per step, the length at each step's end [-], the steps saturated).
+        RATE and GROWTH [-] per step, the length at each step's end [-], the steps saturated,
+        and for a table the pieces of each step: [(duration [s], RATE [-]), ...], else None).
         Open loop: the exponential law keeps its closed form while it is within the rate;
-        beyond it, and for a rate, the saturated rate is held over the step."""
+        beyond it, and for a rate, the saturated rate is held over the step. A table's rate
+        is held from its own time on: a step is cut where a row's time falls inside it, and
+        ``rates`` holds the rate of its last piece."""
         L, w = p.length_m, p.omega
         n = len(times_s)
         rates = np.zeros((n, 2))
         lam_end = np.empty(n)
         held = np.zeros(n, dtype=bool)  # the steps whose command was saturated
+        parts: list | None = [] if self.table else None
         reel = self.array(p)
         for j in range(n):
-            lam = reel[kernel.LAM]
-            want = self.command_m_s(float(times_s[j]), lam * L)
-            c = self.growth_1_s / w
-            if self.growth_1_s and abs(want) <= self.max_rate_m_s:
-                rates[j] = 0.0, c
-            else:
-                rate = saturated(want, self.max_rate_m_s)
-                held[j] = rate != want
-                rates[j] = rate / (w * L), 0.0
-            reel[kernel.RATE], reel[kernel.GROWTH] = rates[j]
-            reel[kernel.LAM] = reel_length(reel, w * float(ends_s[j] - times_s[j]))
+            mine = []
+            for ta, tb in self.pieces(float(times_s[j]), float(ends_s[j])):
+                lam = reel[kernel.LAM]
+                want = self.command_m_s(ta, lam * L)
+                c = self.growth_1_s / w
+                if self.growth_1_s and abs(want) <= self.max_rate_m_s:
+                    rates[j] = 0.0, c
+                else:
+                    rate = saturated(want, self.max_rate_m_s)
+                    held[j] |= rate != want
+                    rates[j] = rate / (w * L), 0.0
+                reel[kernel.RATE], reel[kernel.GROWTH] = rates[j]
+                reel[kernel.LAM] = reel_length(reel, w * (tb - ta))
+                mine.append((tb - ta, float(rates[j, 0])))
             lam_end[j] = reel[kernel.LAM]
-        return rates, lam_end, held
+            if parts is not None:
+                parts.append(mine)
+        return rates, lam_end, held, parts
 
     def array(self, p: SystemParams, lam: float = 1.0) -> np.ndarray:
         """The kernel's reel array (LAM, RATE, GROWTH, LAM_MIN, LAM_MAX) [-], at rest."""
@@ -163,6 +185,31 @@ def hold(p: SystemParams, lam: float, rate_m_s: float, max_rate_m_s: float, min_
          MAX_TETHER_M / p.length_m]
     )  # fmt: skip
     return reel, rate != rate_m_s
+
+
+def saturated_text(asked_m_s: float | None, max_rate_m_s: float, t_s: float) -> str:
+    """The words of a reel event of kind SATURATED from t_s [s] (``simulate`` and ``run``)."""
+    asked = "" if asked_m_s is None else f" ({asked_m_s:.4g} m/s)"
+    return (
+        f"the reel command{asked} exceeded max_reel_rate = {number_text(max_rate_m_s)} m/s "
+        f"from t = {t_s:.0f} s: the reel ran at its limit"
+    )
+
+
+def bound_text(kind: str, bound_m: float, t_s: float) -> str:
+    """The words of a reel event of kind MIN_LENGTH or MAX_LENGTH at t_s [s]."""
+    return (
+        f"the tether reached its {'shortest' if kind == MIN_LENGTH else 'longest'} length, "
+        f"{number_text(bound_m)} m, at t = {t_s:.0f} s: the reel stopped there"
+    )
+
+
+def phase_text(phase: int, t_s: float, l_c_m: float) -> str:
+    """The words of a REEL_PHASE event: the controller entered ``phase`` at t_s [s]."""
+    return (
+        f"the reel controller entered its {PHASE_NAMES[phase]} phase at t = {t_s:.0f} s "
+        f"(commanded length {l_c_m / 1e3:.3g} km)"
+    )
 
 
 def length_events(lam_min: float, lam_max: float, times_s, lam, moving) -> list[tuple[str, float]]:

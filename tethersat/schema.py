@@ -553,8 +553,9 @@ class Output:
 
     @property
     def key(self) -> str:
-        """The core's name, with its unit: ``tension`` [N] -> ``tension_N``."""
-        return self.name + SUFFIX_OF_UNIT[self.unit]
+        """The core's name, with its unit: ``tension`` [N] -> ``tension_N``; a code or a
+        count (unit "1") has none."""
+        return self.name + SUFFIX_OF_UNIT.get(self.unit, "")
 
 
 # the tether model's outputs, in the FMU's order: tethersat.simulation.outputs computes each
@@ -619,6 +620,21 @@ TETHER_OUTPUTS = (
         "the reel rate applied over the last step: reel_rate saturated at max_reel_rate, and 0 "
         "where the length is at min_length (or the longest l_u) and the command pushes on",
         ("reel_rate",),
+    ),
+    Output(
+        "reel_status",
+        "1",
+        "how the reel ran over the last step, a code: 0 as commanded (or at rest), 1 the "
+        "command saturated at max_reel_rate, 2 stopped at min_length, 3 stopped at the longest "
+        "l_u",
+        ("reel_rate",),
+    ),
+    Output(
+        "ended_by",
+        "1",
+        "0 while the run goes on; why the last step ended it (fmi2Discard with fmi2Terminated), "
+        "a code: 1 the subsatellite reached the atmosphere's floor, 2 it left the model's range "
+        "at the top",
     ),
 )
 

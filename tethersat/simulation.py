@@ -23,7 +23,7 @@ from .errors import (
     SimulationError,
     number_text,
 )
-from .events import Event, EventDetector
+from .events import CEILING, FLOOR, Event, EventDetector
 from .frame import altitude_m, orbiter_offset, orbiter_velocity, state_scales_si
 from .integrate import reel_length, rk4
 from .limits import (
@@ -38,13 +38,15 @@ from .params import SystemParams
 from .record import Recorder
 from .reel import (
     MIN_LENGTH,
-    PHASE_NAMES,
     REEL_PHASE,
     SATURATED,
     ReelProfile,
     TensionLaw,
+    bound_text,
     hold,
     length_events,
+    phase_text,
+    saturated_text,
 )
 from .schema import (
     DEFAULT_INTERNAL_STEP_S,
@@ -252,7 +254,7 @@ def _left_atmosphere(t_start_s: float, h: float, why: str | None) -> PhysicalEve
     return PhysicalEvent(
         f"the subsatellite {where} in the step from t = {t_start_s:.6g} s"
         + (f" ({why})" if why else ""),
-        kind="floor" if low else "ceiling",
+        kind=FLOOR if low else CEILING,
         time_s=t_start_s,
         altitude_m=h,
     )
@@ -455,17 +457,25 @@ def _stepped_rows(prop: Propagator, n_out, output_step_s, duration_s, rec, local
     (n_out, 2)) of a reel profile, or None."""
     for k in range(n_out):
         t0 = k * output_step_s
+        dt = min(output_step_s, duration_s - t0)
         held = None
+        pieces = [(t0, dt, None)]
         if reel is not None:
             held = reel[0].copy()
             held[kernel.RATE], held[kernel.GROWTH] = reel[1][k]
+            if reel[2] is not None:  # a table: the step cut at its times, each piece's rate
+                starts = t0 + np.concatenate([[0.0], np.cumsum([d for d, _ in reel[2][k]])])
+                pieces = [(a, d, r) for a, (d, r) in zip(starts, reel[2][k])]
         try:
             if local is not None and prop.params.aero:
                 h = float(prop.outputs()["altitude_m"])
                 rho, drho_dh = local(t0, h)
                 prop.hold_density(rho, drho_dh, h)
             step = None if reel is None else prop.internal_step_s
-            prop.advance(t0, min(output_step_s, duration_s - t0), reel=held, step_s=step)
+            for start, d, rate in pieces:
+                if rate is not None and held is not None:
+                    held[kernel.RATE] = rate
+                prop.advance(float(start), d, reel=held, step_s=step)
         except PhysicalEvent as exc:  # a result: the run ends here, on the physics
             return exc, None
         except SimulationError as exc:
@@ -632,7 +642,7 @@ def simulate(
     prop = Propagator(p, s0, 0.0, atmosphere, user_step_s, compiled=compiled)
     prop.internal_step_s = internal_step_s
     events = EventDetector(orbit_duration_s(p, 1.0))
-    lengths = None if plan is None or reel is None else (reel.array(p), plan[0])
+    lengths = None if plan is None or reel is None else (reel.array(p), plan[0], plan[3])
 
     def rows_out(rows: np.ndarray) -> None:  # every row: the events, then the caller's sink
         t = p.omega * rows[:, 0]
@@ -648,7 +658,8 @@ def simulate(
         ended, error = _controlled_rows(
             prop, n_out, output_step_s, duration_s, rec, controller, events
         )
-    elif prop.compiled and local is None:  # the kernel makes the rows, a block per call
+    elif prop.compiled and local is None and (lengths is None or lengths[2] is None):
+        # the kernel makes the rows, a block per call (a reel table cuts steps: stepped)
         ended, error = _compiled_rows(prop, n_out, output_step_s, duration_s, rec, lengths)
     else:
         ended, error = _stepped_rows(prop, n_out, output_step_s, duration_s, rec, local, lengths)
@@ -691,16 +702,9 @@ def _controlled_rows(prop, n_out, output_step_s, duration_s, rec, law: TensionLa
         new = law.advance(state, dt, float(out["pitch_rad"]))
         if new["phase"] != state["phase"]:
             t1 = t0 + dt
-            events.add(
-                REEL_PHASE, t1, f"the reel controller entered its {PHASE_NAMES[new['phase']]} "
-                f"phase at t = {t1:.0f} s (commanded length {new['l_c'] / 1e3:.3g} km)",
-            )  # fmt: skip
+            events.add(REEL_PHASE, t1, phase_text(new["phase"], t1, new["l_c"]))
         if saturated and not was_saturated:
-            events.add(
-                SATURATED, t0, f"the reel controller asked {rate:.3g} m/s, beyond max_reel_rate "
-                f"= {number_text(law.max_rate_m_s)} m/s, from t = {t0:.0f} s: the reel ran at "
-                "its limit",
-            )  # fmt: skip
+            events.add(SATURATED, t0, saturated_text(rate, law.max_rate_m_s, t0))
         was_saturated = saturated
         state = new
         rec.add((prop.time_s, *prop.state, prop.lam))
@@ -710,27 +714,17 @@ def _controlled_rows(prop, n_out, output_step_s, duration_s, rec, law: TensionLa
 def _reel_events(events: EventDetector, reel: ReelProfile, p, plan, output_step_s, done):
     """The reel's events of the output steps done: each spell of a saturated command, and the
     length reaching its bounds while the reel pushes on (tethersat.reel)."""
-    _, lam_end, saturated = plan
+    _, lam_end, saturated, _ = plan
     rates = plan[0][:done]
     sat = saturated[:done]
     for j in np.flatnonzero(sat & ~np.concatenate([[False], sat[:-1]])):
         t = j * output_step_s
-        events.add(
-            SATURATED,
-            t,
-            f"the reel command ({reel.command_m_s(t, lam_end[max(j - 1, 0)] * p.length_m):.3g}"
-            f" m/s) exceeded max_reel_rate = {number_text(reel.max_rate_m_s)} m/s from "
-            f"t = {t:.0f} s: the reel ran at its limit",
-        )
+        asked = reel.command_m_s(t, lam_end[max(j - 1, 0)] * p.length_m)
+        events.add(SATURATED, t, saturated_text(asked, reel.max_rate_m_s, t))
     arr = reel.array(p)
     moving = (rates[:, 0] != 0.0) | (rates[:, 1] != 0.0)
     ends = (np.arange(done) + 1) * output_step_s
     hits = length_events(arr[kernel.LAM_MIN], arr[kernel.LAM_MAX], ends, lam_end[:done], moving)
     for kind, t in hits:
         bound = reel.min_length_m if kind == MIN_LENGTH else arr[kernel.LAM_MAX] * p.length_m
-        events.add(
-            kind,
-            t,
-            f"the tether reached its {'shortest' if kind == MIN_LENGTH else 'longest'} length, "
-            f"{number_text(bound)} m, at t = {t:.0f} s: the reel stopped there",
-        )
+        events.add(kind, t, bound_text(kind, bound, t))

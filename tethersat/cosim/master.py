@@ -207,11 +207,13 @@ FMI2_TERMINATED = 3  # fmi2StatusKind fmi2Terminated
 
 class RunEnded(FMUError):
     """An FMU ended the run on its physics (fmi2Discard with fmi2Terminated true): not a
-    failure; the results up to ``time_s`` [s] stand."""
+    failure; the results up to ``time_s`` [s] stand. ``outputs``: that FMU's Real outputs
+    as it ended (what it says of why, TetherSat's ended_by), by name."""
 
-    def __init__(self, instance: str, time_s: float, message: str):
+    def __init__(self, instance: str, time_s: float, message: str, outputs=None):
         super().__init__(f"{instance}: {message}")
         self.instance, self.time_s, self.message = instance, float(time_s), message
+        self.outputs: dict[str, float] = dict(outputs or {})
 
 
 def _raise(exc):
@@ -367,7 +369,15 @@ class _Instance:
         status = self._step(self._component, c_double(t), c_double(h), self._true)
         if status == 2 and self.slave.getBooleanStatus(FMI2_TERMINATED):
             msgs = [m for inst, st, m in self.log if inst == self.name and st == 2]
-            raise RunEnded(self.name, t, msgs[-1] if msgs else "fmi2DoStep returned fmi2Discard")
+            names = [
+                v.name for v in self.vars.values() if v.causality == "output" and v.type == "Real"
+            ]
+            raise RunEnded(
+                self.name,
+                t,
+                msgs[-1] if msgs else "fmi2DoStep returned fmi2Discard",
+                zip(names, self.get_many(names, t)),
+            )
         if status > 1:
             self._status("fmi2DoStep", t, status)
 

@@ -156,8 +156,12 @@ def _mode_words(mode: str | None) -> str:
 
 
 def verdict_html(ver, summ: dict) -> str:
-    """The answer to "is this configuration safe, and why", for the orbit the case flies."""
+    """The answer to "is this configuration safe, and why", for the orbit the case flies (and,
+    when a reel moves the tether, for the length the run holds at its end)."""
+    none = (summ.get("stability") or {}).get("no_verdict")
     if ver is None:
+        if none:
+            return f"<p>No stability verdict: {_e(none)}.</p>"
         return "<p>No TetherSat component: no stability verdict.</p>"
     p = ver.params
     T = ver.orbit_period_s
@@ -166,7 +170,10 @@ def verdict_html(ver, summ: dict) -> str:
     kind = ver.classification
     cls = {"stable": "stable", "neutral": "stable"}.get(kind, "unstable")
     what = _mode_words(ver.mode)
-    if kind == "no periodic motion":
+    if kind == "not computed":
+        head = f"NOT COMPUTED: {ver.not_computed}."
+        why = ""
+    elif kind == "no periodic motion":
         head = (
             f"NO PERIODIC MOTION to analyse on this orbit: {ver.no_periodic_motion}. The run "
             "below shows what the motion does."
@@ -291,6 +298,17 @@ def verdict_html(ver, summ: dict) -> str:
             f"<b>End.</b> {_e(ended['detail'][0].upper() + ended['detail'][1:])}. This is the "
             "physics the case leads to, not a software failure: the results up to then stand."
         )
+    st = summ.get("stability") or {}
+    if st.get("held", "fixed") != "fixed":
+        items.insert(
+            0,
+            f"<b>Length.</b> The reel moved the tether: this verdict is for the "
+            f"{_f(L_km)} km it holds at the end of the run ({_e(st['held'])}, the mean "
+            "unstretched length over that span), as a tether of that fixed length.",
+        )
+    left_out = summ.get("measured_left_out")
+    if left_out:
+        items.append(f"<b>Simulated.</b> Not compared with the prediction: {_e(left_out)}.")
     lis = "".join(f"<li>{i}</li>" for i in items)
     return f'<div class="verdict {cls}"><p class="big">{_e(head)}</p><ul>{lis}</ul></div>'
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -14,8 +15,8 @@ from tqdm import tqdm
 from ..analysis import pitch_growth
 from ..analysis import summary as run_summary
 from ..atmosphere import default_us76
-from ..errors import PhysicalEvent
-from ..events import EventDetector
+from ..errors import PhysicalEvent, number_text
+from ..events import ENDED_BY, EventDetector
 from ..floquet import deviation_growth
 from ..fmu.models import default_values, density_model
 from ..fmu.tables import SPECS
@@ -23,6 +24,17 @@ from ..frame import state_scales_si
 from ..nrlmsis import NRLMSIS
 from ..provenance import file_sha256, header_lines, provenance, scenario_file
 from ..record import CSVSink, column_header
+from ..reel import (
+    MIN_LENGTH,
+    REEL_PHASE,
+    REEL_STATUS,
+    SATURATED,
+    STATION,
+    bound_text,
+    phase_text,
+    saturated_text,
+)
+from ..schema import BY_NAME, MAX_TETHER_M, TETHER_OUTPUTS
 from ..simulation import Run
 from ..stability import equilibrium
 from ..verdict import verdict
@@ -31,7 +43,9 @@ from .plots import scenario_plots
 from .report import write_report
 from .scenario import Scenario, tether_params
 
-TETHER_VARS = ("x", "y", "z", "u", "v", "w", "pitch", "roll", "tension", "altitude")
+# what a run records of its tether: every output of the tether model (the schema's)
+TETHER_VARS = tuple(o.name for o in TETHER_OUTPUTS)
+REEL_VARS = ("phase", "commanded_length", "reel_rate")  # of each Reel FMU in the system
 
 
 class Progress:
@@ -72,6 +86,8 @@ def record_list(sc: Scenario) -> list[str]:
     rec = list(sc.record)
     if sc.tether:
         rec += [f"{sc.tether}.{v}" for v in TETHER_VARS]
+    for name in _reels(sc):
+        rec += [f"{name}.{v}" for v in REEL_VARS]
     for pl in sc.plots:
         rec += pl.get("variables", [])
     return list(dict.fromkeys(rec))
@@ -147,26 +163,91 @@ def scenario_atmosphere(sc: Scenario, p):
     return model.start_column(p, raan)
 
 
-def tether_run(sc: Scenario, res) -> Run | None:
-    """The recorded TetherSat outputs as a core Run (for the summary and the phase plane)."""
-    if sc.tether is None or len(res.time_s) < 2:
+def _reels(sc: Scenario) -> list[str]:
+    """The Reel FMUs of the scenario, by instance name."""
+    return [c.name for c in sc.system.components if sc.fmu_names.get(c.name) == "Reel"]
+
+
+@dataclass(frozen=True)
+class Held:
+    """The span of a run flown at one unstretched length: its rows from ``start`` on, the
+    length [m] (the mean over the span) and how it was held: 'fixed' (no reel moved it),
+    'station-keeping' (a Reel's last phase) or 'held at the end' (the reel at rest)."""
+
+    start: int
+    length_m: float
+    how: str
+
+
+def held_length(sc: Scenario, res) -> Held | None:
+    """The length the run holds at its end (``Held``), or None when it never holds one."""
+    l = np.asarray(res[f"{sc.tether}.unstretched_length"])
+    if np.ptp(l) == 0.0:
+        return Held(0, float(l[0]), "fixed")
+    reels = [r for r in _reels(sc) if f"{r}.phase" in res.data]
+    if reels:  # a controller: its station-keeping phase, when the run ends in it
+        phase = np.asarray(res[f"{reels[0]}.phase"])
+        if phase[-1] != STATION:
+            return None
+        start = int(np.flatnonzero(phase != STATION)[-1]) + 1 if (phase != STATION).any() else 0
+        return Held(start, float(l[start:].mean()), "station-keeping")
+    still = np.flatnonzero(np.diff(l) != 0.0)  # open loop: the rows after the last change
+    start = int(still[-1]) + 1
+    return Held(start, float(l[-1]), "held at the end") if start < len(l) - 1 else None
+
+
+def tether_run(sc: Scenario, res, held: Held | None = None, start: int = 0) -> Run | None:
+    """The recorded TetherSat outputs as a core Run, rows from ``start`` on: its summary and
+    its figures are the outputs the FMU computed (tension, length, pitch, ...), never
+    recomputed; the states are scaled by the held length (the scenario's l_u without one),
+    and the equilibrium is that length's."""
+    if sc.tether is None or len(res.time_s) - start < 2:
         return None
     p, _ = tether_params(sc)
+    if held is not None and held.length_m != p.length_m:
+        p = p.with_(length_m=held.length_m)
     scales = state_scales_si(p.length_m, p.omega)
-    st = np.column_stack([res[f"{sc.tether}.{v}"] / s for v, s in zip("xyzuvw", scales)])
-    return Run(p, res.time_s, st, equilibrium(p, scenario_atmosphere(sc, p)), samples=res.samples)
+    rows = slice(start, None)
+    st = np.column_stack([res[f"{sc.tether}.{v}"][rows] / s for v, s in zip("xyzuvw", scales)])
+    lam = res[f"{sc.tether}.unstretched_length"][rows] / p.length_m
+    eq = equilibrium(p, scenario_atmosphere(sc, p))
+    samples = res.samples if start == 0 else None
+    run = Run(p, res.time_s[rows], st, eq, samples=samples, lam=lam)
+    run.out.update({o.key: res[f"{sc.tether}.{o.name}"][rows] for o in TETHER_OUTPUTS})
+    return run
 
 
 def tether_events(sc: Scenario, res, run: Run) -> None:
-    """The run's events (tethersat.events) from the recorded tether outputs, and the one that
-    ended it when an FMU did (fmi2Discard with fmi2Terminated): into ``run``."""
+    """The run's events (tethersat.events) from the recorded outputs: rotation and slack
+    from the tether's pitch and tension; the reel's saturation and length bounds from
+    TetherSat's reel_status, each spell once; a Reel's phases from its phase output; and the
+    physical event that ended the run from the ending FMU's ended_by output: into ``run``."""
+    t = res.time_s
     det = EventDetector(2.0 * math.pi / run.params.omega)
-    det.feed(res.time_s, res[f"{sc.tether}.pitch"], res[f"{sc.tether}.tension"])
+    det.feed(t, res[f"{sc.tether}.pitch"], res[f"{sc.tether}.tension"])
+    comp = sc.component(sc.tether).parameters
+    status = np.asarray(res[f"{sc.tether}.reel_status"])
+    asked = res.data.get(f"{_reels(sc)[0]}.reel_rate") if _reels(sc) else None
+    for k in np.flatnonzero((status[1:] != status[:-1]) & (status[1:] != 0)) + 1:
+        kind = REEL_STATUS[int(status[k])]
+        if kind == SATURATED:  # over the step that ends at row k: from its start
+            top = float(comp.get("max_reel_rate", BY_NAME["max_reel_rate_m_s"].default))
+            rate = None if asked is None else float(asked[k - 1])
+            det.add(kind, t[k - 1], saturated_text(rate, top, float(t[k - 1])))
+        else:
+            low = float(comp.get("min_length", BY_NAME["min_length_m"].default))
+            bound = low if kind == MIN_LENGTH else MAX_TETHER_M
+            det.add(kind, t[k], bound_text(kind, bound, float(t[k])))
+    for r in _reels(sc):
+        phase, l_c = res[f"{r}.phase"], res[f"{r}.commanded_length"]
+        for k in np.flatnonzero(phase[1:] != phase[:-1]) + 1:
+            det.add(REEL_PHASE, t[k], phase_text(int(phase[k]), float(t[k]), float(l_c[k])))
     ended = None
     if res.ended is not None:  # "fmi2DoStep from t = ... s: <why>; the run has ended ..."
         msg = res.ended.message
         why = msg.partition(" s: ")[2].partition("; the run has ended")[0] or msg
-        kind = "floor" if "floor" in why else "ended"
+        code = res.ended.outputs.get("ended_by")
+        kind = ENDED_BY.get(int(code), "ended") if code is not None and code == code else "ended"
         ended = PhysicalEvent(
             f"{why} ({res.ended.instance} ended it with fmi2Discard, fmi2Terminated)",
             kind=kind,
@@ -185,21 +266,35 @@ def run_scenario(
     out.mkdir(parents=True, exist_ok=True)
     prov = run_provenance(sc, command)
     res = simulate_scenario(sc, progress, out / "results.csv", header_lines(prov))
-    run = tether_run(sc, res)
+    held = held_length(sc, res) if sc.tether is not None and len(res.time_s) >= 2 else None
+    run = tether_run(sc, res, held)
     if run is not None:
         tether_events(sc, res, run)
     summ = run_summary(run) if run is not None else {}
     if res.error:
         summ["error"] = res.error
     ver = None
-    if run is not None:
+    if run is not None and held is None:
+        summ["stability"] = {
+            "held_length_m": None,
+            "no_verdict": "the run holds no single length at its end (its reel still moves): "
+            "the verdict is for no single length",
+        }
+    elif run is not None and held is not None:
         ver = verdict(run.params, scenario_atmosphere(sc, run.params))
-        summ["stability"] = ver.as_dict()
-        growth = pitch_growth(run)
-        if growth is not None:
+        summ["stability"] = {**ver.as_dict(), "held_length_m": held.length_m, "held": held.how}
+        span = run if held.start == 0 else tether_run(sc, res, held, held.start)
+        growth = pitch_growth(span) if span is not None else None
+        if growth is None:
+            orbits = (res.time_s[-1] - res.time_s[held.start]) / ver.orbit_period_s
+            summ["measured_left_out"] = (
+                f"the run holds {number_text(round(held.length_m))} m ({held.how}) for "
+                f"{orbits:.3g} orbits; the fit of its growth needs at least 3"
+            )
+        else:
             summ["measured"] = growth
-            if ver.floquet is not None:
-                dev = deviation_growth(ver.floquet, run.time_s, run.states)
+            if ver.floquet is not None and span is not None:
+                dev = deviation_growth(ver.floquet, span.time_s, span.states)
                 if dev is not None:
                     summ["measured"]["floquet_deviation"] = dev
     summ["provenance"] = prov

@@ -23,7 +23,8 @@ from .. import kernel
 from ..atmosphere import DensityModel, Exponential, default_us76
 from ..constants import PAPER_EARTH_RATE_RAD_S
 from ..epoch import gmst_rad, parse_epoch
-from ..errors import ParameterError, TetherSatError
+from ..errors import ParameterError, PhysicalEvent, TetherSatError
+from ..events import ENDED_BY
 from ..frame import (
     altitude_m,
     ground_point_at,
@@ -37,7 +38,18 @@ from ..frame import (
 # package (its __path__ names the first folder). pymsis itself loads when model 3 is built.
 from ..nrlmsis import NRLMSIS
 from ..params import SystemParams
-from ..reel import PHASE_NAMES, Plant, TensionLaw, hold, saturated
+from ..reel import (
+    MAX_LENGTH,
+    MIN_LENGTH,
+    PHASE_NAMES,
+    REEL_STATUS,
+    SATURATED,
+    STATUS_OF_KIND,
+    Plant,
+    TensionLaw,
+    hold,
+    saturated,
+)
 from ..schema import SYSTEM_FIELDS, TETHER_OUTPUTS, fmu_name, for_fmu
 from ..simulation import ROW_KEYS, Propagator, initial_state
 from .tables import ATMOSPHERE_VARS, ORBIT_VARS, REEL_VARS, TETHERSAT_VARS, Var, check_declared
@@ -182,6 +194,7 @@ _ROW_NAMES = tuple(n for n, k in zip(_OUTPUT_NAMES, _OUTPUT_KEYS) if k in ROW_KE
 _ROW_AT = itemgetter(*(ROW_KEYS.index(k) for k in _OUTPUT_KEYS if k in ROW_KEYS))
 _APPLIED = TETHER_OUTPUTS[_OUTPUT_KEYS.index("reel_rate_applied_m_s")].name
 
+END_CODE = {kind: code for code, kind in ENDED_BY.items()}
 ORBIT_SAMPLES = 4  # the communication points the orbiter's extrapolation is fitted through
 ORBITER_INPUTS = ("x_B", "y_B", "arg_latitude")  # what orbit_from_inputs reads at every step
 
@@ -200,7 +213,7 @@ class TetherSatModel(_Model):
     def __init__(self):
         super().__init__()
         self.prop: Propagator | None = None
-        self._applied = 0.0  # the reel rate of the last step [m/s]
+        self._applied = (0.0, 0)  # the reel rate of the last step [m/s], its reel_status
         self.samples: list[list[float]] = []  # [tau, x_B, y_B, u] [-] at communication points
         self._orbiter: tuple | None = None  # the (x_B, y_B, u) [-] of the outputs
 
@@ -338,6 +351,9 @@ class TetherSatModel(_Model):
         reel = self._reel(prop)
         try:
             prop.advance(t_s, dt_s, orbit, reel)
+        except PhysicalEvent as exc:  # the run ends: the state stays, the output says why
+            v["ended_by"] = float(END_CODE[exc.kind])
+            raise
         except Exception:
             if orbit is not None:
                 self.samples = kept  # a refused step changes nothing
@@ -357,28 +373,33 @@ class TetherSatModel(_Model):
         )
         return reel
 
-    def _applied_rate(self, reel, lam: float) -> float:
-        """The rate [m/s] the reel ran at: the saturated command, 0 at a length bound."""
+    def _applied_rate(self, reel, lam: float) -> tuple[float, int]:
+        """The rate [m/s] the reel ran at (the saturated command, 0 at a length bound) and its
+        reel_status code (tethersat.reel.REEL_STATUS)."""
         if reel is None:
-            return 0.0
+            return 0.0, 0
         if lam <= reel[kernel.LAM_MIN] and reel[kernel.RATE] < 0.0:
-            return 0.0
+            return 0.0, STATUS_OF_KIND[MIN_LENGTH]
         if lam >= reel[kernel.LAM_MAX] and reel[kernel.RATE] > 0.0:
-            return 0.0
-        return saturated(float(self.values["reel_rate"]), float(self.values["max_reel_rate"]))
+            return 0.0, STATUS_OF_KIND[MAX_LENGTH]
+        asked = float(self.values["reel_rate"])
+        rate = saturated(asked, float(self.values["max_reel_rate"]))
+        return rate, (STATUS_OF_KIND[SATURATED] if rate != asked else 0)
 
     def reel_changed(self) -> None:
-        """reel_rate was set: reel_rate_applied follows at once (direct feedthrough)."""
+        """reel_rate was set: reel_rate_applied and reel_status follow at once (direct
+        feedthrough)."""
         if self.prop is not None:
             self._applied = self._applied_rate(self._reel(self.prop), self.prop.lam)
-            self.values["reel_rate_applied"] = self._applied
+            self.values[_APPLIED], self.values["reel_status"] = map(float, self._applied)
 
     def _publish(self, orbiter=None) -> None:
         assert self.prop is not None
         v = self.values
         if orbiter is None and not v["orbit_from_inputs"]:  # Eq. (4)'s orbiter: the row
             v.update(zip(_ROW_NAMES, _ROW_AT(self.prop.outputs_row())))
-            v[_APPLIED] = self._applied
+            v[_APPLIED], v["reel_status"] = map(float, self._applied)
+            v["ended_by"] = 0.0
             self._orbiter = None
             return
         if orbiter is None:
@@ -389,7 +410,9 @@ class TetherSatModel(_Model):
             vL = self.prop.params.length_m * self.prop.params.omega
             rate = (float(v["u_B"]) / vL, float(v["v_B"]) / vL)
         out = self.prop.outputs(orbiter, rate)
-        out["reel_rate_applied_m_s"] = self._applied  # the reel's, not the tether state's
+        # the reel's and the end's, not the tether state's
+        out["reel_rate_applied_m_s"], out["reel_status"] = map(float, self._applied)
+        out["ended_by"] = 0.0
         v.update(zip(_OUTPUT_NAMES, map(out.__getitem__, _OUTPUT_KEYS)))
 
     def time_now(self) -> float | None:
@@ -401,7 +424,7 @@ class TetherSatModel(_Model):
         d["prop"] = None if self.prop is None else self.prop.get_state()
         d["samples"] = [list(row) for row in self.samples]
         d["compiled"] = self.prop is not None and bool(self.prop.compiled)
-        d["reel_applied"] = self._applied
+        d["reel_applied"] = list(self._applied)
         return d
 
     def set_state(self, d: dict) -> None:
@@ -429,7 +452,12 @@ class TetherSatModel(_Model):
                 compiled=bool(d.get("compiled", False)) and kernel.warm_up(),
             )
             self.prop.set_state(d["prop"])
-        self._applied = _typed(d, "reel_applied", float) if "reel_applied" in d else 0.0
+        applied = d.get("reel_applied", [0.0, 0])
+        rate, status = _finite_list(applied, 2, "the applied reel rate and status")
+        if status not in REEL_STATUS and status != 0:
+            raise ParameterError(f"the state's reel status must be 0 or one of "
+                                 f"{sorted(REEL_STATUS)}, got {status!r}")  # fmt: skip
+        self._applied = (rate, int(status))
 
 
 def _lagrange_coefficients(tau: list[float], values) -> list[float]:
