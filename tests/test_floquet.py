@@ -7,12 +7,15 @@ import numpy as np
 import pytest
 from conftest import case
 
+from tethersat.atmosphere import default_us76
 from tethersat.floquet import (
     NoPeriodicSolution,
+    WorkBound,
     critical_length_flown_m,
     deviation_growth,
     floquet,
 )
+from tethersat.params import SystemParams
 from tethersat.simulation import simulate
 from tethersat.stability import critical_length_m, linear_analysis
 
@@ -195,3 +198,47 @@ def test_a_light_subsatellite_on_the_polar_orbit_has_no_periodic_motion_and_says
     with pytest.raises(NoPeriodicSolution, match="no periodic motion found") as exc:
         floquet(case(100, mass_kg=100.0, i_rad=POLAR), us76)
     assert "km from where it started" in str(exc.value)
+
+
+STIFF = pytest.mark.needs_compiled  # a 0.35-0.0035 s step: minutes as Python
+
+
+@pytest.mark.parametrize(
+    "ea_n",
+    [1e3, 1e4, 2e4, 1e5, 1e6, *(pytest.param(ea, marks=STIFF) for ea in (1e8, 1e10, 1e12))],
+)
+def test_floquet_agrees_with_the_eigenvalues_at_any_accepted_stiffness(ea_n):
+    """On the circular equatorial orbit the periodic motion is the rest point and Floquet is
+    the eigenvalue analysis (Eqs. 10-13): its pitch and elastic rates agree to 1e-3 from EA =
+    1e3 to 1e12 N. A stiff tether once gave |mu| = 5,920 at EA = 1e10 N: the finite
+    differences' probe of 1e-5 slackened a tether stretched by 2e-8, and RK4 at the step
+    that keeps it stable damped the elastic mode by e^-18 an orbit (taken out here)."""
+    p = SystemParams(mass_kg=500.0, length_m=100e3 if ea_n >= 1e4 else 60e3, ea_N=ea_n)
+    fl = floquet(p, default_us76())
+    la = linear_analysis(p, default_us76())
+    w = p.omega
+    for mode, eig in (("pitch", la.libration), ("elastic", la.elastic)):
+        want = eig.eigenvalue.real * w
+        assert fl.mode_growth_rate_1_s(mode) == pytest.approx(want, rel=1e-3), mode
+    in_plane = max(fl.mode_growth_rate_1_s("pitch"), fl.mode_growth_rate_1_s("elastic"))
+    assert in_plane == pytest.approx(la.growth_rate_1_s, rel=1e-3)
+    assert (fl.mode_growth_rate_1_s("pitch") > 0) == (la.libration.eigenvalue.real > 0)
+    assert fl.as_dict()["elastic_from"].startswith("eigenvalues" if ea_n >= 1e8 else "floquet")
+
+
+def test_a_floquet_analysis_past_its_work_bound_stops_and_says_what_it_needs(monkeypatch):
+    """A polar orbit at EA = 1e12 N: the 0.0035 s step the elastic mode asks for would take
+    minutes of shooting; the analysis stops at its bound (here lowered, to stop at once; the
+    bound itself is timed in benchmarks/bench_floquet.py) and names --ea-n and the mode. The
+    polar default stays far inside it, and one bound covers the critical-length search."""
+    import tethersat.floquet as fq
+
+    monkeypatch.setattr(fq, "MAX_WORK_STEPS", 2_000_000)
+    p = SystemParams(mass_kg=500.0, length_m=100e3, ea_N=1e12, inclination_rad=math.pi / 2)
+    with pytest.raises(WorkBound, match=r"141.4 rad/s at EA = 1e12 N \(--ea-n\), asks for"):
+        floquet(p, default_us76())
+    monkeypatch.setattr(fq, "MAX_WORK_STEPS", 250_000)
+    assert floquet(case(100, i_rad=POLAR)).growth_rate_1_s > 0.0  # 2.1e5 steps
+    monkeypatch.setattr(fq, "MAX_WORK_STEPS", 100_000)  # the search: 1.8e5 steps in all
+    with pytest.raises(WorkBound, match="stopped after 1e\\+05 RK4 steps"):
+        critical_length_flown_m(case(100, i_rad=POLAR))  # a dozen analyses, one bound

@@ -19,7 +19,7 @@ from .analysis import summary
 from .atmosphere import Exponential, default_us76
 from .cosim.archive import file_problem
 from .errors import ParameterError, ScenarioError, TetherSatError, interval_text, number_text
-from .floquet import NoPeriodicSolution, floquet
+from .floquet import NoPeriodicSolution, WorkBound, floquet
 from .fmu.build import BuildError, build_fmus
 from .fmu.tables import FMU_NAMES
 from .kernel import check_backend
@@ -180,13 +180,17 @@ def cmd_linear(a) -> int:
     p = _params(a)
     la = linear_analysis(p, atm)
     res = {**la.as_dict(), "atmosphere": _atmosphere_json(atm, la.equilibrium)}
+    rc = 0
     try:  # the orbit flown (at e = 0, i = 0 the same answer as the eigenvalues)
         res["floquet"] = floquet(p, atm).as_dict()
     except NoPeriodicSolution as exc:
         res["floquet"] = {"error": str(exc)}
+    except WorkBound as exc:  # the eigenvalues stand; the run asked for did not finish
+        res["floquet"] = {"error": str(exc), "not_computed": True}
+        rc = 1
     if a.json:
         print(json.dumps(res, indent=2))
-        return 0
+        return rc
     eq = res["equilibrium"]
     print(
         f"equilibrium: x = {eq['x_m']:.3f} m, y = {eq['y_m']:.3f} m, pitch = {eq['pitch_rad']:.6g}"
@@ -203,7 +207,9 @@ def cmd_linear(a) -> int:
         f"{'stable' if res['stable'] else 'UNSTABLE'} (circular equatorial orbit)"
     )
     fl = res["floquet"]
-    if "error" in fl:
+    if fl.get("not_computed"):
+        print(f"Floquet, orbit flown: not computed: {fl['error']}")
+    elif "error" in fl:
         print(f"Floquet, orbit flown: no periodic motion: {fl['error']}")
     else:
         print(
@@ -218,7 +224,7 @@ def cmd_linear(a) -> int:
         f"atmosphere {air['model']}: rho = {air['rho_kg_m3']:.4g} kg/m3, lambda = "
         f"{air['lambda_1_m']:.4g} 1/m at {air['altitude_m'] / 1e3:.3f} km"
     )
-    return 0
+    return rc
 
 
 REEL_OPTIONS = ("reel_rate_m_s", "reel_growth_1_s", "max_reel_rate_m_s", "min_length_m")
@@ -438,7 +444,13 @@ def _print_verdict(summ: dict, fmt) -> None:
     st = summ.get("stability")
     if not st:
         return
-    line = f"verdict ({st['analysis']}, {st['atmosphere']}): {st['classification']}"
+    if st.get("no_verdict"):
+        print(f"verdict: none: {st['no_verdict']}")
+        return
+    line = f"verdict ({st['analysis']}, {st['atmosphere']})"
+    if st.get("held", "fixed") != "fixed":  # a reeled run: the length it holds at its end
+        line += f" for the {fmt(st['held_length_m'] / 1e3, 3)} km it holds ({st['held']})"
+    line += f": {st['classification']}"
     if st["classification"] == "unstable":
         line += (
             f" in {st['mode']}, e-folding {fmt(st['e_folding_s'], 3)} s "

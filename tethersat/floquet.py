@@ -29,7 +29,9 @@ in all (1.3x their cost on the compiled kernel, 2026-12-20); the circular equato
 from __future__ import annotations
 
 import cmath
+import functools
 import math
+from contextvars import ContextVar
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,7 +39,7 @@ import numpy as np
 from . import kernel
 from .atmosphere import default_us76
 from .dynamics import Coefficients, no_air
-from .errors import AtmosphereRangeError, SimulationError
+from .errors import AtmosphereRangeError, SimulationError, number_text
 from .integrate import rk4
 from .params import SystemParams
 from .schema import DEFAULT_INTERNAL_STEP_S
@@ -48,6 +50,7 @@ from .stability import linear_analysis
 # good to ~6 digits, ten times larger or smaller moves the multipliers by < 1e-4
 # (tests/test_floquet.py)
 FD_STEP = 1e-5
+FD_STRAIN_FRACTION = 0.1  # the largest step as a fraction of the static strain [-]
 NEWTON_TOL = 1e-10  # max |phi_T(s) - s| of the periodic motion [-]
 MAX_JACOBIANS = 4  # the finite-difference Jacobians one shooting may take
 # a drift above this between two periods (in tether lengths) is no small periodic response
@@ -62,6 +65,54 @@ MODES = ("elastic", "pitch", "roll")  # along the tether, in the orbit plane, ou
 class NoPeriodicSolution(SimulationError):
     """The motion on this orbit has no small periodic response to analyse; the message says
     why (it tumbles, goes slack, leaves the atmosphere, or shooting does not converge)."""
+
+
+class WorkBound(SimulationError):
+    """The analysis would take more RK4 steps than MAX_WORK_STEPS (a stiff tether's elastic
+    mode asks for a short step); the message says what the case needs."""
+
+
+# RK4 steps of one trajectory that one analysis (``floquet``, ``critical_length_flown_m``)
+# may take: ~30 s of the kernel's shooting on this project's 2-core machine (0.2-0.5 us a
+# trajectory-step, benchmarks/bench_floquet.py), so that no `linear` runs past a minute; the
+# polar default takes 2e5, a circular orbit at EA = 1e12 N 2.6e7
+MAX_WORK_STEPS = 50_000_000
+_WORK: ContextVar[list | None] = ContextVar("tethersat_floquet_work", default=None)
+
+
+def _bounded(fn):
+    """``fn`` under one budget of MAX_WORK_STEPS (the outermost bounded call sets it)."""
+
+    @functools.wraps(fn)
+    def call(*args, **kw):
+        if _WORK.get() is not None:
+            return fn(*args, **kw)
+        token = _WORK.set([0])
+        try:
+            return fn(*args, **kw)
+        finally:
+            _WORK.reset(token)
+
+    return call
+
+
+def _spend(flow, steps: int) -> None:
+    """Count steps against the analysis's budget; WorkBound past it, naming what it needs."""
+    spent = _WORK.get()
+    if spent is None:
+        return
+    spent[0] += steps
+    if spent[0] > MAX_WORK_STEPS:
+        p = flow.p
+        raise WorkBound(
+            f"the Floquet analysis stopped after {MAX_WORK_STEPS:.3g} RK4 steps (its bound, "
+            f"~30 s here): this tether's elastic mode, {p.elastic_rate_rad_s:.4g} rad/s at "
+            f"EA = {number_text(p.ea_N)} N (--ea-n), asks for a "
+            f"{flow.step_s:.3g} s step, {flow.n:,} an orbit, and the shooting needs more "
+            "orbits of integration than that allows. A softer tether (the step grows as "
+            "1/sqrt(EA)), or the circular equatorial orbit (eigenvalues, exact there), is what "
+            "it would need"
+        )
 
 
 @dataclass(frozen=True)
@@ -82,6 +133,7 @@ class Floquet:
     min_tension_N: float  # the smallest tension on the periodic motion [N]
     libration_frequency_rad_s: float  # the pitch pair's frequency on this orbit [rad/s]
     elastic_frequency_rad_s: float  # the elastic pair's frequency on this orbit [rad/s]
+    elastic_from: str = "floquet"  # where the elastic multipliers' modulus comes from
 
     @property
     def multiplier_abs(self) -> float:
@@ -124,6 +176,7 @@ class Floquet:
             "min_tension_N": self.min_tension_N,
             "libration_frequency_rad_s": self.libration_frequency_rad_s,
             "elastic_frequency_rad_s": self.elastic_frequency_rad_s,
+            "elastic_from": self.elastic_from,
             "multipliers": [[float(m.real), float(m.imag)] for m in self.multipliers],
             "multiplier_modes": list(self.modes),
             "mode_growth_rates_1_s": {m: self.mode_growth_rate_1_s(m) for m in MODES},
@@ -168,6 +221,7 @@ class _Flow:
         """The states (N, 6) after the span (reflected by R on a half map); with ``samples``,
         (n_span + 1, N, 6) at every step, not reflected."""
         N = states.shape[0]
+        _spend(self, N * self.n_span)
         if self.compiled:
             out = np.ascontiguousarray(states, dtype=float).copy()
             n_out, dt = (self.n_span, self.step_s) if samples else (1, self.span_s)
@@ -221,16 +275,31 @@ def _monodromy(flow: _Flow, P: np.ndarray) -> np.ndarray:
 
 def _shoot(flow: _Flow, s: np.ndarray, fd_step: float):
     """map(s) - s and the map's Jacobian at s by central differences, 13 trajectories (the
-    map: phi_T, or R phi_(T/2) on a half flow)."""
+    map: phi_T, or R phi_(T/2) on a half flow), along the state's axes. A probe that stretches
+    the tether by more than FD_STRAIN_FRACTION of its static strain (a stiff tether stretches
+    by 2e-8 of its length at EA = 1e10 N; a probe of 1e-5 made it go slack, which gave |mu| =
+    5,920 for a stable case) is taken along and across the tether instead: across it (pitch,
+    roll and their rates) at fd_step, along it at the strain's fraction."""
+    strain = FD_STRAIN_FRACTION * (flow.p.stretched_length - 1.0)
+    basis, steps = np.eye(6), np.full(6, fd_step)
+    if strain < fd_step:
+        along, across, out = _tether_axes(flow.p, s)
+        axes = np.column_stack([along, across, out])
+        basis = np.zeros((6, 6))
+        basis[:3, :3] = basis[3:, 3:] = axes  # columns: along, across, out; their rates
+        # along the tether: the position at the strain's fraction; its rate too, scaled by the
+        # elastic mode's rate sqrt(Pi_s) [omega], which turns it into a stretch
+        steps[0] = strain
+        steps[3] = min(fd_step, strain * math.sqrt(flow.p.Pi_s))
     probes = np.repeat(s[None, :], 13, axis=0)
     for j in range(6):
-        probes[1 + 2 * j, j] += fd_step
-        probes[2 + 2 * j, j] -= fd_step
+        probes[1 + 2 * j] += steps[j] * basis[:, j]
+        probes[2 + 2 * j] -= steps[j] * basis[:, j]
     end = flow(probes)
     M = np.empty((6, 6))
     for j in range(6):
-        M[:, j] = (end[1 + 2 * j] - end[2 + 2 * j]) / (2.0 * fd_step)
-    return end[0] - s, M
+        M[:, j] = (end[1 + 2 * j] - end[2 + 2 * j]) / (2.0 * steps[j])
+    return end[0] - s, M @ basis.T  # the basis is orthonormal: its inverse is its transpose
 
 
 def _tether_axes(p: SystemParams, s: np.ndarray):
@@ -243,6 +312,7 @@ def _tether_axes(p: SystemParams, s: np.ndarray):
     return along, across, out
 
 
+@_bounded
 def floquet(
     p: SystemParams,
     atmosphere=None,
@@ -290,10 +360,17 @@ def _floquet(
     if tension.min() <= 0.0:
         raise NoPeriodicSolution("the tether goes slack on the periodic motion (tension 0)")
     f_pitch = f_elastic = math.nan
+    elastic_from = "floquet"
     if frequencies:
         ref = linear_analysis(p, atmosphere)
         f_pitch = _pair_frequency(flow, s, mu, V, modes, "pitch", ref.libration.frequency_rad_s)
-        f_elastic = _pair_frequency(flow, s, mu, V, modes, "elastic", ref.elastic.frequency_rad_s)
+        mu, f_elastic, elastic_from = _elastic_unbiased(
+            mu, modes, flow, ref,
+            lambda: _pair_frequency(flow, s, mu, V, modes, "elastic", ref.elastic.frequency_rad_s),
+        )  # fmt: skip
+        order = np.argsort(-np.abs(mu), kind="stable")
+        mu, V, left = mu[order], V[:, order], left[order]
+        modes = tuple(modes[j] for j in order)
     fl = Floquet(
         p,
         flow.T,
@@ -309,8 +386,57 @@ def _floquet(
         float(tension.min()),
         f_pitch,
         f_elastic,
+        elastic_from,
     )
     return fl, (s, J)
+
+
+# the least |mu| per orbit of an elastic pair whose RK4 damping is taken out: the multipliers'
+# noise is ~1e-5 (3e-6 and 5e-6 where RK4 leaves e^-18 of the mode, at EA = 1e10 N), and the
+# drag damps the mode by ~2 % an orbit, so the rate is good to 1e-3 only above 0.5 (0.96 at
+# EA = 1e6 N, 100 km, 500 kg: 1e-7 off the eigenvalues; 0.17 at 1e8 N)
+ELASTIC_NOISE = 0.5
+
+
+def _rk4_exponent(w: complex) -> complex:
+    """z with RK4's amplification 1 + z + z^2/2 + z^3/6 + z^4/24 = w, near log(w) (Newton)."""
+    z = cmath.log(w)
+    for _ in range(50):
+        R = 1 + z * (1 + z * (0.5 + z * (1 / 6 + z / 24)))
+        dz = (R - w) / (1 + z * (1 + z * (0.5 + z / 6)))
+        z -= dz
+        if abs(dz) < 1e-15 * max(1.0, abs(z)):
+            break
+    return z
+
+
+def _elastic_unbiased(mu, modes, flow: _Flow, ref, frequency):
+    """The multipliers with RK4's own damping of the elastic pair taken out: (multipliers, the
+    pair's frequency [rad/s] (``frequency()`` on this flow, else the eigenvalues'), where the
+    elastic rate comes from). At the step that keeps RK4 stable (omega_el h = 0.5)
+    each step damps an oscillation by |R(i omega_el h)| = 0.99989, e^-18 over an orbit of a
+    stiff tether, where drag damps it by 2 %: the elastic multiplier measured the step, not
+    the tether. Per step the pair's multiplier is w = |mu|^(1/n) e^(i f h) (f its frequency on
+    this flow), RK4's R(z) = w gives the mode's exponent z / h, exact for a constant-
+    coefficient system (the equator) and the elastic mode's fast part elsewhere. A pair lost in
+    the differences' noise (|mu| < ELASTIC_NOISE) takes the eigenvalue analysis's rate (exact
+    on the circular equatorial orbit; there frozen at the node otherwise)."""
+    mu = np.array(mu, dtype=complex)
+    js = [j for j in range(len(mu)) if modes[j] == "elastic"]
+    pair = [j for j in js if mu[j].imag != 0.0]
+    h, n, T = flow.step_s, flow.n, flow.T
+    if len(pair) == 2 and min(abs(mu[j]) for j in pair) >= ELASTIC_NOISE:
+        f = frequency()
+        w = abs(mu[pair[0]]) ** (1.0 / n) * cmath.exp(1j * f * h)
+        rate, source = _rk4_exponent(w).real / h, "floquet, RK4's damping taken out"
+    else:
+        f = ref.elastic.frequency_rad_s
+        rate = ref.elastic.eigenvalue.real * flow.p.omega
+        source = "eigenvalues: the step cannot resolve the elastic mode's damping"
+    for j in js:
+        phase = mu[j] / abs(mu[j]) if mu[j] != 0.0 else 1.0
+        mu[j] = math.exp(rate * T) * phase
+    return mu, f, source
 
 
 def _periodic(shooting: _Flow, atmosphere, internal_step_s: float, fd_step: float, guess):
@@ -559,6 +685,7 @@ def _angles(p: SystemParams, flow: _Flow, path: np.ndarray):
     return out["pitch_rad"], out["roll_rad"], out["tension_N"]
 
 
+@_bounded
 def critical_length_flown_m(
     p: SystemParams, atmosphere=None, lo_m: float = 20e3, hi_m: float | None = None,
     n_scan: int = 9,
@@ -610,13 +737,15 @@ def deviation_growth(fl: Floquet, time_s, states) -> dict | None:
     """A run's deviation from the periodic motion once per period, against the prediction:
     the modal amplitude |w^H (s(kT) - s_p)| at t = kT (states interpolated linearly between
     output rows) and the least-squares slope of its logarithm from the second period on [1/s];
-    None for a run of fewer than three periods."""
+    None for a run of fewer than three periods. The periods are those of the orbit (t = kT)
+    within the rows given, which may start later than t = 0 (a span of a run)."""
     time_s = np.asarray(time_s, dtype=float)
     states = np.asarray(states, dtype=float)
-    n = int(time_s[-1] // fl.period_s + 1e-9)
+    k0 = math.ceil(time_s[0] / fl.period_s - 1e-9)
+    n = int(time_s[-1] // fl.period_s + 1e-9) - k0
     if n < 3:
         return None
-    tk = fl.period_s * np.arange(n + 1)
+    tk = fl.period_s * np.arange(k0, k0 + n + 1)
     at = np.column_stack([np.interp(tk, time_s, states[:, j]) for j in range(6)])
     amp = fl.modal_amplitude(at - fl.state0)
     rate = float(np.polyfit(tk[1:], np.log(np.maximum(amp[1:], 1e-300)), 1)[0])

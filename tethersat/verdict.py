@@ -17,6 +17,7 @@ from .floquet import (
     NEUTRAL_LOG_MULTIPLIER,
     Floquet,
     NoPeriodicSolution,
+    WorkBound,
     critical_length_flown_m,
     floquet,
 )
@@ -25,6 +26,7 @@ from .params import SystemParams
 from .stability import LinearAnalysis, critical_length_m, linear_analysis
 
 STABLE, UNSTABLE, NEUTRAL, UNRESOLVED = "stable", "unstable", "neutral", "no periodic motion"
+NOT_COMPUTED = "not computed"  # the analysis passed its work bound (floquet.WorkBound)
 
 
 @dataclass(frozen=True)
@@ -43,6 +45,7 @@ class Verdict:
     highest_altitude_m: float  # at the orbit's highest latitude over the oblate Earth [m]
     density_ratio: float  # rho at the node / rho at the highest latitude [-]
     atmosphere: str = "US76"  # the density model's name
+    not_computed: str | None = None  # why Floquet stopped at its work bound, if it did
 
     @property
     def circular_equatorial(self) -> bool:
@@ -79,7 +82,7 @@ class Verdict:
         'no periodic motion'."""
         g = self.growth_rate_1_s
         if g is None:
-            return UNRESOLVED
+            return NOT_COMPUTED if self.not_computed else UNRESOLVED
         if abs(g * self.orbit_period_s) <= NEUTRAL_LOG_MULTIPLIER:
             return NEUTRAL
         return UNSTABLE if g > 0.0 else STABLE
@@ -164,6 +167,8 @@ class Verdict:
             d["floquet"] = self.floquet.as_dict()
         if self.no_periodic_motion is not None:
             d["no_periodic_motion"] = self.no_periodic_motion
+        if self.not_computed is not None:
+            d["not_computed"] = self.not_computed
         return d
 
 
@@ -174,12 +179,14 @@ def verdict(p: SystemParams, atmosphere) -> Verdict:
         crit_eq: float | None = critical_length_m(p, atmosphere)
     except SimulationError:  # R keeps one sign over the lengths this mass allows
         crit_eq = None
-    fl, why, crit = None, None, crit_eq
+    fl, why, crit, bound = None, None, crit_eq, None
     if p.inclination_rad or p.eccentricity:
         try:
             fl = floquet(p, atmosphere)
         except NoPeriodicSolution as exc:
             why = str(exc)
+        except WorkBound as exc:
+            why = bound = str(exc)
         try:
             crit = critical_length_flown_m(p, atmosphere)
         except SimulationError:  # the growth keeps one sign, or no periodic motion somewhere
@@ -203,4 +210,5 @@ def verdict(p: SystemParams, atmosphere) -> Verdict:
         h1,
         ratio,
         getattr(atmosphere, "name", "US76"),
+        bound,
     )
