@@ -242,3 +242,40 @@ def test_a_floquet_analysis_past_its_work_bound_stops_and_says_what_it_needs(mon
     monkeypatch.setattr(fq, "MAX_WORK_STEPS", 100_000)  # the search: 1.8e5 steps in all
     with pytest.raises(WorkBound, match="stopped after 1e\\+05 RK4 steps"):
         critical_length_flown_m(case(100, i_rad=POLAR))  # a dozen analyses, one bound
+
+
+def _pitch_rate_by_linear(ea_n: float, inclination_deg: float) -> float:
+    """The libration's growth rate [1/s] as `tethersat linear --ea-n ... --json` gives it: the
+    eigenvalues' on the equator, the pitch multiplier's on an inclined orbit."""
+    import json
+    import subprocess
+    import sys
+
+    r = subprocess.run(
+        [sys.executable, "-m", "tethersat", "linear", "--length-km", "100", "--mass-kg", "500",
+         "--ea-n", repr(ea_n), "--inclination-deg", repr(inclination_deg), "--json"],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    res = json.loads(r.stdout)
+    if inclination_deg == 0.0:
+        return res["modes"]["libration"]["eigenvalue_omega"][0]
+    fl = res["floquet"]
+    mus = [abs(complex(*m)) for m, k in zip(fl["multipliers"], fl["multiplier_modes"])]
+    pitch = [m for m, k in zip(mus, fl["multiplier_modes"]) if k == "pitch"]
+    return math.log(max(pitch)) / (2 * math.pi / SystemParams().omega)
+
+
+@pytest.mark.parametrize("inclination_deg", [0.0, 90.0])
+def test_the_critical_stiffness_divides_a_growing_from_a_damped_libration(inclination_deg):
+    """The default's libration grows at the paper's EA = 2e4 N and is damped for a stiffer
+    tether: the critical EA the verdict gives (77 kN on the equator, 79 kN on the polar
+    orbit; measured independently between 7e4 and 1e5 N) has `linear --ea-n` unstable 5 %
+    below it and stable 5 % above it."""
+    from tethersat.floquet import critical_ea_N
+
+    p = case(100, i_rad=math.radians(inclination_deg))
+    ea, text = critical_ea_N(p)
+    assert 7e4 < ea < 1e5 and "stable for a tether stiffer than" in text
+    assert _pitch_rate_by_linear(0.95 * ea, inclination_deg) > 0.0
+    assert _pitch_rate_by_linear(1.05 * ea, inclination_deg) < 0.0

@@ -170,6 +170,7 @@ UNITLESS = {
     "measured_left_out",
     "not_computed",
     "elastic_from",
+    "critical_ea_text",
     "reel_saturated",
     "reel_min_length",
     "reel_max_length",

@@ -460,6 +460,8 @@ def _print_verdict(summ: dict, fmt) -> None:
         line += f" (least damped: {st['mode']})"
     if st["classification"] != "neutral" and st.get("critical_length_m"):
         line += f"; critical length on this orbit {fmt(st['critical_length_m'] / 1e3, 3)} km"
+    if st.get("critical_ea_N"):
+        line += f", critical EA {fmt(st['critical_ea_N'], 3)} N"
     print(line + " (report.html says why)")
 
 

@@ -39,10 +39,10 @@ import numpy as np
 from . import kernel
 from .atmosphere import default_us76
 from .dynamics import Coefficients, no_air
-from .errors import AtmosphereRangeError, SimulationError, number_text
+from .errors import AtmosphereRangeError, ParameterError, SimulationError, number_text
 from .integrate import rk4
 from .params import SystemParams
-from .schema import DEFAULT_INTERNAL_STEP_S
+from .schema import BY_NAME, DEFAULT_INTERNAL_STEP_S
 from .simulation import initial_state, outputs, resolved_step_s
 from .stability import linear_analysis
 
@@ -754,3 +754,81 @@ def deviation_growth(fl: Floquet, time_s, states) -> dict | None:
         "predicted_growth_rate_1_s": fl.growth_rate_1_s,
         "period_modal_amplitude": [float(a) for a in amp],
     }
+
+
+EA_MAX_N = float(BY_NAME["ea_N"].max or math.inf)  # the stiffest tether the schema takes [N]
+
+
+def _3(x: float) -> str:
+    """x to three significant digits, as number_text writes it: 77000, 1.55e5, 1e12."""
+    return number_text(float(f"{x:.3g}"))
+
+
+@_bounded
+def critical_ea_N(
+    p: SystemParams, atmosphere=None, per_decade: int = 2
+) -> tuple[float | None, str]:
+    """The tether stiffness EA [N] at which p's libration (the pitch mode) changes stability on
+    p's own orbit, and the finding in words: (EA, text), or (None, text) when its growth rate
+    keeps one sign over the stiffnesses scanned. From p's EA the scan goes up (an unstable
+    libration) to 1e12 N, or down (a stable one) to the softest EA that keeps the subsatellite
+    in the atmosphere, ``per_decade`` points a decade, continued from each neighbour as the
+    critical length is; the crossing by brentq in log10 EA (to 0.2 %). The rate is the
+    eigenvalues' on the circular equatorial orbit, Floquet's on any other."""
+    from scipy.optimize import brentq  # deferred: 0.6 s, only where used
+
+    atmosphere = atmosphere or default_us76()
+    equatorial = p.inclination_rad == 0.0 and p.eccentricity == 0.0
+    solved: dict[float, tuple] = {}  # log10 EA -> (pitch growth rate [1/s], motion)
+
+    def g(x: float) -> float:
+        x = float(x)
+        if x not in solved:
+            q = p.with_(ea_N=10.0**x)
+            if equatorial:
+                w = q.omega
+                solved[x] = (linear_analysis(q, atmosphere).libration.eigenvalue.real * w, None)
+            else:
+                near = min(solved, key=lambda k: abs(k - x), default=None)
+                guess = None if near is None else solved[near][1]
+                fl, motion = _floquet(q, atmosphere, DEFAULT_INTERNAL_STEP_S, FD_STEP, guess, False)
+                solved[x] = (fl.mode_growth_rate_1_s("pitch"), motion)
+        return solved[x][0]
+
+    x0 = math.log10(p.ea_N)
+    unstable = g(x0) > 0.0
+    step = (1.0 if unstable else -1.0) / per_decade
+    a, why = x0, ""
+    while True:
+        b = a + step
+        if unstable and b > math.log10(EA_MAX_N):
+            b = math.log10(EA_MAX_N)
+        try:
+            gb = g(b)
+        except ParameterError:  # softer: the subsatellite would sag out of the atmosphere
+            why = f"; below {_3(10.0**a)} N the tether sags too far"
+            break
+        except (NoPeriodicSolution, WorkBound) as exc:
+            why = f"; beyond {_3(10.0**a)} N Floquet has no answer ({exc})"
+            break
+        if (gb > 0.0) != unstable:
+            lo, hi = (a, b) if a < b else (b, a)
+            ea = 10.0 ** float(brentq(g, lo, hi, xtol=1e-3))
+            if unstable:
+                return ea, (
+                    f"the libration is stable for a tether stiffer than {_3(ea)} N "
+                    f"({ea / p.ea_N:.3g} times this tether's EA)"
+                )
+            return ea, (
+                f"the libration is stable for any tether stiffer than {_3(ea)} N, this one "
+                f"({number_text(p.ea_N)} N) included"
+            )
+        a = b
+        if unstable and a >= math.log10(EA_MAX_N):
+            break
+    seen = f"{_3(10.0 ** min(a, x0))} to {_3(10.0 ** max(a, x0))} N"
+    if unstable:
+        return None, f"the libration is unstable at every EA from {seen}: stable for no EA" + (
+            f" up to {_3(EA_MAX_N)} N" if not why else ""
+        ) + why
+    return None, f"the libration is stable at every EA from {seen}{why}"

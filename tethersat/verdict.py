@@ -18,6 +18,7 @@ from .floquet import (
     Floquet,
     NoPeriodicSolution,
     WorkBound,
+    critical_ea_N,
     critical_length_flown_m,
     floquet,
 )
@@ -46,6 +47,8 @@ class Verdict:
     density_ratio: float  # rho at the node / rho at the highest latitude [-]
     atmosphere: str = "US76"  # the density model's name
     not_computed: str | None = None  # why Floquet stopped at its work bound, if it did
+    critical_ea_N: float | None = None  # the libration changes stability at this EA [N]
+    stiffness: str = ""  # what the libration's stability does with EA, in words
 
     @property
     def circular_equatorial(self) -> bool:
@@ -169,6 +172,8 @@ class Verdict:
             d["no_periodic_motion"] = self.no_periodic_motion
         if self.not_computed is not None:
             d["not_computed"] = self.not_computed
+        d["critical_ea_N"] = self.critical_ea_N
+        d["critical_ea_text"] = self.stiffness
         return d
 
 
@@ -191,6 +196,10 @@ def verdict(p: SystemParams, atmosphere) -> Verdict:
             crit = critical_length_flown_m(p, atmosphere)
         except SimulationError:  # the growth keeps one sign, or no periodic motion somewhere
             crit = None
+    try:  # the stiffness the libration's stability hangs on (the paper's EA is soft)
+        ea, stiffness = critical_ea_N(p, atmosphere)
+    except SimulationError as exc:  # the scan's start has no answer, or its work bound
+        ea, stiffness = None, f"not found: {exc}"
     eq = la.equilibrium
     h0 = eq.altitude_m
     h1 = altitude_m(p.orbit_radius_m, eq.x, p.length_m, math.sin(p.inclination_rad) ** 2)
@@ -211,4 +220,6 @@ def verdict(p: SystemParams, atmosphere) -> Verdict:
         ratio,
         getattr(atmosphere, "name", "US76"),
         bound,
+        ea,
+        stiffness,
     )

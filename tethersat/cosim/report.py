@@ -209,6 +209,13 @@ def verdict_html(ver, summ: dict) -> str:
             f"with the swing (the lambda term of Eq. 13c)"
         )
         text += f"; {why}." if why else "."
+        text += (
+            " Drag damps the swing; the tether's stiffness decides which wins: "
+            f"{_e(ver.stiffness)} (EA = {_e(fmt(p.ea_N))} N here; a flown Kevlar tether's EA "
+            "is of order 1e5-1e6 N, the paper's 2e4 N is soft)."
+            if ver.stiffness
+            else ""
+        )
         if ver.mode == "roll" and kind == "unstable":
             text += (
                 " Here the roll is pumped by the density's variation twice per orbit (the "
