@@ -51,6 +51,7 @@ from .stability import linear_analysis
 # (tests/test_floquet.py)
 FD_STEP = 1e-5
 FD_STRAIN_FRACTION = 0.1  # the largest step as a fraction of the static strain [-]
+MAX_SAMPLES = 20_000  # the periodic motion's samples a period (the default's: 1,168)
 NEWTON_TOL = 1e-10  # max |phi_T(s) - s| of the periodic motion [-]
 MAX_JACOBIANS = 4  # the finite-difference Jacobians one shooting may take
 # a drift above this between two periods (in tether lengths) is no small periodic response
@@ -73,7 +74,7 @@ class WorkBound(SimulationError):
 
 
 # RK4 steps of one trajectory that one analysis (``floquet``, ``critical_length_flown_m``)
-# may take: ~30 s of the kernel's shooting on this project's 2-core machine (0.2-0.5 us a
+# may take: ~20 s of the kernel's shooting on this project's 2-core machine (~0.4 us a
 # trajectory-step, benchmarks/bench_floquet.py), so that no `linear` runs past a minute; the
 # polar default takes 2e5, a circular orbit at EA = 1e12 N 2.6e7
 MAX_WORK_STEPS = 50_000_000
@@ -106,7 +107,7 @@ def _spend(flow, steps: int) -> None:
         p = flow.p
         raise WorkBound(
             f"the Floquet analysis stopped after {MAX_WORK_STEPS:.3g} RK4 steps (its bound, "
-            f"~30 s here): this tether's elastic mode, {p.elastic_rate_rad_s:.4g} rad/s at "
+            f"~20 s here): this tether's elastic mode, {p.elastic_rate_rad_s:.4g} rad/s at "
             f"EA = {number_text(p.ea_N)} N (--ea-n), asks for a "
             f"{flow.step_s:.3g} s step, {flow.n:,} an orbit, and the shooting needs more "
             "orbits of integration than that allows. A softer tether (the step grows as "
@@ -208,7 +209,13 @@ class _Flow:
         self.p, self.atmosphere, self.half = p, atmosphere, half
         self.T = 2.0 * math.pi / p.omega
         self.n = 2 * max(1, math.ceil(0.5 * self.T / resolved_step_s(p, internal_step_s) - 1e-9))
+        # a stiff tether's samples every ``every`` steps, at most MAX_SAMPLES a period (the
+        # pitch and roll vary over the orbit, not over the elastic mode's 0.0035 s); n then a
+        # multiple of 2 every, the step a little shorter
+        self.every = max(1, math.ceil(self.n / MAX_SAMPLES))
+        self.n = 2 * self.every * math.ceil(self.n / (2 * self.every))
         self.step_s = self.T / self.n
+        self.sample_s = self.every * self.step_s
         self.span_s = 0.5 * self.T if half else self.T  # how long a call carries a state [s]
         self.n_span = self.n // 2 if half else self.n
         self.k = Coefficients.of(p)
@@ -219,12 +226,12 @@ class _Flow:
 
     def __call__(self, states: np.ndarray, samples: bool = False) -> np.ndarray:
         """The states (N, 6) after the span (reflected by R on a half map); with ``samples``,
-        (n_span + 1, N, 6) at every step, not reflected."""
+        (n_span / every + 1, N, 6) at every ``every``-th step, not reflected."""
         N = states.shape[0]
         _spend(self, N * self.n_span)
         if self.compiled:
             out = np.ascontiguousarray(states, dtype=float).copy()
-            n_out, dt = (self.n_span, self.step_s) if samples else (1, self.span_s)
+            n_out, dt = (self.n_span // self.every, self.sample_s) if samples else (1, self.span_s)
             kept = np.zeros((n_out + 1, N, 6) if samples else (0, N, 6))
             status = np.zeros(N, np.int64)
             fail_k, fail_h = np.zeros(N, np.int64), np.zeros(N)
@@ -249,8 +256,8 @@ class _Flow:
         rows = [np.stack(s, axis=1)]
         try:
             if samples:
-                for j in range(self.n_span):
-                    s = rk4(j * h, s, h, 1, self.k, delta)
+                for j in range(0, self.n_span, self.every):
+                    s = rk4(j * h, s, h, self.every, self.k, delta)
                     rows.append(np.stack(s, axis=1))
             else:
                 s = rk4(0.0, s, h, self.n_span, self.k, delta)
@@ -670,17 +677,18 @@ def _pair_frequency(flow: _Flow, s, mu, V, modes, mode: str, near: float) -> flo
     path = flow(np.array([s, s + eps * v.real, s + eps * v.imag]), samples=True)
     dev = (path[:, 1, :3] - path[:, 0, :3]) + 1j * (path[:, 2, :3] - path[:, 0, :3])
     sigma = cmath.log(complex(mu[j])) / flow.T
-    t = flow.step_s * np.arange(flow.n)
+    m = flow.n // flow.every  # samples a period
+    t = flow.sample_s * np.arange(m)
     q = dev[:-1] * np.exp(-sigma * t)[:, None]
     power = (np.abs(np.fft.fft(q, axis=0)) ** 2).sum(axis=1)
     k = int(np.argmax(power))
-    k = k if k <= flow.n // 2 else k - flow.n
+    k = k if k <= m // 2 else k - m
     return abs(sigma.imag + k * flow.p.omega)
 
 
 def _angles(p: SystemParams, flow: _Flow, path: np.ndarray):
     """Pitch [rad], roll [rad] and tension [N] along sampled states (n + 1, 6)."""
-    t = p.omega * flow.step_s * np.arange(len(path))
+    t = p.omega * flow.sample_s * np.arange(len(path))
     out = outputs(p, t, path)
     return out["pitch_rad"], out["roll_rad"], out["tension_N"]
 
