@@ -429,7 +429,8 @@ def test_declared_output_dependencies_are_the_ones_a_perturbed_input_moves(fmus,
     declared = {u.variable.name: {d.name for d in u.dependencies} for u in md.outputs}
     other = {"e": 5e-4, "i": 1.3, "rho": 1e-9, "drho_dh": -1e-13, "altitude": 150e3}
     other.update(latitude=0.7, longitude=1.2)
-    other.update(x_B=50.0, y_B=-80.0, u_B=0.1, v_B=-0.2, arg_latitude=0.4, reel_rate=1.5)
+    # a reel command beyond max_reel_rate (5 m/s): the applied rate and reel_status move
+    other.update(x_B=50.0, y_B=-80.0, u_B=0.1, v_B=-0.2, arg_latitude=0.4, reel_rate=7.5)
     unread = {True: {"e"}, False: {"x_B", "y_B", "u_B", "v_B", "arg_latitude"}}.get(mode, set())
     for v in md.modelVariables:
         if v.causality != "input":

@@ -134,7 +134,7 @@ CASES = {
         ("check", "s.toml"),
         {"s.toml": scenario_text(stop_orbits="stop_s = 1e12")},
         2,
-        "experiment.stop_s must be in (0, 5.30936e6] s, got 1000000000000.0 (at most 1000 orbits)",
+        "experiment.stop_s must be in (0, 5.309356e6] s, got 1000000000000.0 (at most 1000 orbits)",
     ),
     "tiny internal step": (
         ("check", "s.toml"),

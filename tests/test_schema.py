@@ -108,7 +108,7 @@ def test_the_core_computes_each_output_the_schema_names_and_the_fmu_publishes_th
 
     p = SystemParams()
     keys = set(outputs(p, 0.0, list(initial_state(p)[0])))
-    own = {"reel_rate_applied_m_s"}  # the FMU's reel, not the tether state
+    own = {"reel_rate_applied_m_s", "reel_status", "ended_by"}  # the FMU's reel and end
     assert keys | own == {o.key for o in TETHER_OUTPUTS}
     assert [v.name for v in TETHERSAT_VARS if v.causality == "output"] == [
         o.name for o in TETHER_OUTPUTS

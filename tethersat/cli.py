@@ -405,7 +405,7 @@ def _scenario(path: str, build_dir: str, build: bool = True):
 
 def cmd_check(a) -> int:
     from .cosim.scenario import read_toml  # deferred: the core commands run without fmpy
-    from .cosim.sweep import load_sweep
+    from .cosim.sweep import load_sweep  # deferred: the same (it imports the master)
 
     if a.file.endswith(".toml") and "sweep" in read_toml(a.file)[0]:  # a sweep file
         sw = load_sweep(a.file, "build")  # its grid, limits and metrics; nothing is built
