@@ -419,7 +419,7 @@ def test_a_reeled_runs_summary_events_and_verdict_are_the_runs_own(build_dir, tm
     are results.csv's, the Reel's phases and the reel's saturations are events, and the
     verdict is for the length the run holds at its end (station-keeping), not the length
     it started with."""
-    for name in ("retrieval", "deployment"):
+    for name in ("retrieval", "retrieval_uncontrolled", "deployment"):
         sc = load(ROOT / "scenarios" / f"{name}.toml", build_dir)
         out = tmp_path / name
         summ = run_scenario(sc, out, progress=False)
@@ -437,14 +437,24 @@ def test_a_reeled_runs_summary_events_and_verdict_are_the_runs_own(build_dir, tm
         first = next(e for e in summ["events"] if e["kind"] == "reel_phase")
         assert first["time_s"] == results.data["time"][np.flatnonzero(span)[0]]
         assert "station-keeping phase" in first["detail"]
+        pitch_deg = np.degrees(np.abs(results.data["tether.pitch"]).max())
+        slack = counts.get("slack", 0)
+        # docs/deployment.md's figures
         if name == "deployment":  # the tether flies at 95 km, beyond the 65 km critical length
+            assert first["time_s"] / 3600.0 == pytest.approx(17.5, abs=0.05)
+            assert lengths[span].min() == pytest.approx(93.3e3, abs=50.0)
+            assert lengths[span].max() == pytest.approx(97.3e3, abs=50.0)
+            assert lengths[-1] == pytest.approx(93.6e3, abs=50.0)
             assert st["held_length_m"] == pytest.approx(95.2e3, rel=1e-3)
             assert st["margin_m"] < -25e3 and st["classification"] == "unstable"
             assert counts["reel_saturated"] >= 1
             assert results.data["tether.tension"].max() < 300.0
             assert summ["tension_N"]["max"] < 300.0
-        else:
+        elif name == "retrieval":
             assert st["held_length_m"] == pytest.approx(1758.0, rel=1e-3)
+            assert pitch_deg == pytest.approx(5.0, abs=0.05) and slack == 0
+        else:  # open loop: the Coriolis force pumps the libration
+            assert pitch_deg == pytest.approx(38.9, abs=0.05) and slack == 128
         assert "measured" not in summ and "needs at least 3" in summ["measured_left_out"]
         page = (out / "report.html").read_text()
         assert "it holds at the end of the run (station-keeping" in page

@@ -1,0 +1,80 @@
+"""Every command the README and the guides show runs as written (issue: a documented command
+exited with "expected one argument"). Commands are taken from code blocks (fenced or indented,
+with or without a "$ " prompt) and from inline code; synopsis lines with placeholders
+([--opt N], FILE, DIR, ...) are forms, not commands, and are left out."""
+
+import re
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+# a synopsis, not a command: an ellipsis, brackets, alternatives, a wildcard, a placeholder
+FORM = re.compile(r"\.\.\.|[\[\]|*]|\b[A-Z]{2,}\b|\bX\.ssp\b|\bN\b")
+
+
+def commands(text: str) -> list[str]:
+    """The tethersat commands of a Markdown page, in order, each once."""
+    found, fence = [], False
+    lines = text.splitlines()
+    for j, line in enumerate(lines):
+        if line.strip().startswith("```"):
+            fence = not fence
+            continue
+        indented = line.startswith("    ") and (
+            j == 0 or not lines[j - 1].strip() or lines[j - 1].startswith("    ")
+        )
+        if fence or indented:
+            m = re.search(r"(?:^|&& )(tethersat .*?)\s*(?:#.*)?$", line.strip().removeprefix("$ "))
+            found += [m.group(1)] if m else []
+        else:
+            found += re.findall(r"`(tethersat [^`]+)`", line)
+    return [c for c in dict.fromkeys(found) if _runnable(c)]
+
+
+def _runnable(c: str) -> bool:
+    """A whole command: no placeholder, and a subcommand with arguments (or --help)."""
+    return not FORM.search(c) and (len(c.split()) > 2 or c.split()[1].startswith("--"))
+
+
+CASES = [(page, c) for page in PAGES for c in commands(page.read_text())]
+# each command once, on the first page that shows it (four pages show the default's run)
+FIRST: dict[str, Path] = {}
+for _page, _c in CASES:
+    FIRST.setdefault(_c, _page)
+
+
+def test_the_pages_show_commands_to_run():
+    assert len(CASES) >= 15
+    assert any("--reel-growth-1-s -1e-4" in c for _, c in CASES)
+
+
+@pytest.fixture(scope="module")
+def folder(build_dir, tmp_path_factory):
+    """One working folder for every page, as a reader's clone is one: the repository's
+    scenarios and sweeps, and the FMUs built for this test session as build/ (a command a
+    page shows once, as fmus.md's export-ssp, leaves its file for a later page's run)."""
+    d = tmp_path_factory.mktemp("reader")
+    for name in ("scenarios", "sweeps"):
+        (d / name).symlink_to(ROOT / name)
+    (d / "build").symlink_to(build_dir)
+    return d
+
+
+@pytest.mark.parametrize("page", [p for p in PAGES if p in FIRST.values()], ids=lambda p: p.name)
+def test_every_command_on_the_page_runs_as_written(page, folder):
+    """The page's commands in their order, those no earlier page showed."""
+    for c in commands(page.read_text()):
+        if FIRST[c] != page:
+            continue
+        args = shlex.split(c)
+        r = subprocess.run(
+            [sys.executable, "-m", "tethersat", *args[1:]],
+            capture_output=True, text=True, cwd=folder, timeout=300,
+        )  # fmt: skip
+        assert r.returncode == 0, f"{page.name}: {c}\n{r.stderr[-2000:]}"
+        assert "Traceback" not in r.stderr
