@@ -15,6 +15,8 @@ import math
 import numpy as np
 import pytest
 from fmpy import simulate_fmu
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from tethersat.batch import simulate_batch
@@ -314,3 +316,26 @@ def test_a_reel_tables_rate_is_held_from_its_own_time_between_output_steps():
         late.out["unstretched_length_m"] - 2e3, 2.0 * np.maximum(late.time_s - 5.0, 0.0),
         rtol=1e-12, atol=1e-9,
     )  # fmt: skip
+
+
+@given(
+    tension=st.floats(0.0, 1e9),
+    length=st.floats(100.0, 1e6),
+    rate=st.floats(-1.2e4, 1.2e4),
+    pitch=st.floats(-math.pi, math.pi),
+    k_length=st.floats(3.0, 100.0, exclude_min=True),
+)
+@settings(max_examples=200, deadline=None)
+def test_every_declared_reel_input_gives_a_finite_command(tension, length, rate, pitch, k_length):
+    """The Reel FMU's model over its declared inputs and gains: a command, never an error
+    (a 200 km length once reached TetherSat's rule across parameters inside the Reel)."""
+    from tethersat.fmu.models import ReelModel
+
+    m = ReelModel()
+    m.values.update(k_length=k_length, unstretched_length=length)
+    m.initialize()
+    m.values.update(tension=tension, length_rate=rate, pitch=pitch)
+    m.evaluate()
+    assert math.isfinite(m.values["reel_rate"])
+    m.step(0.0, 10.0)
+    assert math.isfinite(m.values["reel_rate"]) and m.values["phase"] in (1.0, 2.0, 3.0)
