@@ -121,6 +121,39 @@ def main() -> None:
         f"a map over the inclination, 19 points 0-90 deg: {t:.2f} s "
         f"({1e3 * t / len(incl):.0f} ms a point); growth {min(rates):.3g} to {max(rates):.3g} 1/s"
     )
+    stiff()
+
+
+STIFF = """
+import math, subprocess, sys, time
+t0 = time.perf_counter()
+r = subprocess.run([sys.executable, "-m", "tethersat", "linear", "--length-km", "100",
+                    "--mass-kg", "500", "--ea-n", "{ea}", "--inclination-deg", "{i}"],
+                   capture_output=True, text=True)
+print(time.perf_counter() - t0, r.returncode)
+"""
+
+
+def stiff() -> None:
+    """`tethersat linear` on a stiff tether as a user meets it (a fresh process, imports and
+    the kernel's load included), beside the same analysis's RK4 steps at the rate of the
+    kernel measured here: the bound of 5e7 steps must keep every call under a minute."""
+    p = SystemParams(ea_N=1e12)
+    flow = F._Flow(p, default_us76(), DEFAULT_INTERNAL_STEP_S, half=True)
+    probes = np.repeat(np.array(F.floquet(SystemParams()).state0)[None, :], 13, axis=0)
+    t = best(lambda: flow(probes), 1)[0]
+    rate = t / (13 * flow.n_span)
+    print(
+        f"the kernel at EA = 1e12 N: {1e9 * rate:.0f} ns a trajectory-step (13 in a batch); "
+        f"the bound of {F.MAX_WORK_STEPS:.0e} steps is {F.MAX_WORK_STEPS * rate:.1f} s of it"
+    )
+    for ea, i in ((1e10, 0), (1e12, 0), (1e10, 90), (1e12, 90)):
+        code = STIFF.format(ea=ea, i=i)
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+        secs, rc = out.stdout.split()
+        print(
+            f"tethersat linear --ea-n {ea:g} --inclination-deg {i}: {float(secs):.1f} s, exit {rc}"
+        )
 
 
 if __name__ == "__main__":

@@ -6,8 +6,9 @@
 Each mutant changes one term of the equations of motion (a flipped sign of a drag or wind term,
 sin for cos in the cross-wind, the oblate Earth dropped, ...) in a copy of the repository; the
 core test modules then run against that copy (its folder first on PYTHONPATH). A mutant that
-leaves them green is a hole in the tests. Exits 1 if any mutant survives. Run by hand (a few
-minutes); the result is in docs/development.md.
+leaves them green is a hole in the tests. Exits 1 if any mutant survives, and stops at once
+if a mutant's text no longer stands once in its file. .ci/run runs every mutant (under 10
+minutes on the project's machine); the last result is in docs/development.md.
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ TESTS = [
     "tests/test_properties.py",
     "tests/test_kernel.py",
     "tests/test_floquet.py",
+    "tests/test_reel.py",
 ]
 
 # (name, file, the text as it is, the mutated text)
@@ -45,20 +47,39 @@ MUTANTS = [
     (
         "floquet: the inclination dropped from the continuation",
         "tethersat/floquet.py",
-        "q = p.with_(inclination_rad=nxt * p.inclination_rad, eccentricity=nxt * p.eccentricity)",
-        "q = p.with_(inclination_rad=0.0, eccentricity=nxt * p.eccentricity)",
+        "q = p.with_(inclination_rad=lam * i, eccentricity=lam * e)",
+        "q = p.with_(inclination_rad=0.0 * i, eccentricity=lam * e)",
     ),
     (
         "floquet: one-sided monodromy column",
         "tethersat/floquet.py",
-        "M[:, j] = (end[1 + 2 * j] - end[2 + 2 * j]) / (2.0 * fd_step)",
-        "M[:, j] = (end[1 + 2 * j] - end[0]) / (2.0 * fd_step)",
+        "M[:, j] = (end[1 + 2 * j] - end[2 + 2 * j]) / (2.0 * steps[j])",
+        "M[:, j] = (end[1 + 2 * j] - end[0]) / (2.0 * steps[j])",
     ),
     (
         "floquet: the growth rate per period of the wrong length",
         "tethersat/floquet.py",
         "return math.log(self.multiplier_abs) / self.period_s",
         "return math.log(self.multiplier_abs) / (2.0 * math.pi)",
+    ),
+    (
+        "floquet: RK4's damping of the elastic pair left in",
+        "tethersat/floquet.py",
+        'rate, source = _rk4_exponent(w).real / h, "floquet',
+        'rate, source = cmath.log(w).real / h, "floquet',
+    ),
+    (
+        "floquet: a stiff tether probed as a soft one",
+        "tethersat/floquet.py",
+        "    if strain < fd_step:\n",
+        "    if strain < 0.0:\n",
+    ),
+    # the reel (tethersat/reel.py)
+    (
+        "reel: a table's rate sampled at output steps only",
+        "tethersat/reel.py",
+        "edges = [t0_s, *self._times[lo:hi], t1_s]",
+        "edges = [t0_s, t1_s]",
     ),
     # the compiled kernel's own transcription (tethersat/kernel.py)
     (
@@ -191,6 +212,17 @@ def copy_tree(dest: Path) -> None:
         shutil.copy2(ROOT / name, dest / name)
 
 
+# the test module that speaks for each mutated file: run first, so that a mutant is killed
+# (pytest -x) before the other modules run; the others follow
+OWN_TESTS = {
+    "tethersat/floquet.py": "tests/test_floquet.py",
+    "tethersat/reel.py": "tests/test_reel.py",
+    "tethersat/kernel.py": "tests/test_kernel.py",
+    "tethersat/dynamics.py": "tests/test_dynamics.py",
+    "tethersat/stability.py": "tests/test_stability.py",
+}
+
+
 def run_mutant(name, rel, old, new, dest: Path) -> tuple[bool, float, str]:
     target = dest / rel
     original = target.read_text()
@@ -199,13 +231,20 @@ def run_mutant(name, rel, old, new, dest: Path) -> tuple[bool, float, str]:
     target.write_text(original.replace(old, new))
     env = dict(os.environ, PYTHONPATH=str(dest))
     t0 = time.perf_counter()
-    r = subprocess.run(
-        [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *TESTS],
-        cwd=dest,
-        env=env,
-        capture_output=True,
-        text=True,
-    )
+    first = OWN_TESTS.get(rel)
+    # the file's own module alone first (collecting all nine costs ~10 s a mutant), then the
+    # others only if it survives that
+    phases = [[first], [t for t in TESTS if t != first]] if first else [TESTS]
+    for tests in phases:
+        r = subprocess.run(
+            [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests],
+            cwd=dest,
+            env=env,
+            capture_output=True,
+            text=True,
+        )
+        if r.returncode != 0:
+            break
     target.write_text(original)
     failed = [line for line in r.stdout.splitlines() if line.startswith("FAILED")]
     return r.returncode != 0, time.perf_counter() - t0, failed[0] if failed else r.stdout[-200:]
