@@ -200,7 +200,7 @@ def test_a_light_subsatellite_on_the_polar_orbit_has_no_periodic_motion_and_says
     assert "km from where it started" in str(exc.value)
 
 
-STIFF = pytest.mark.needs_compiled  # a 0.35-0.0035 s step: minutes as Python
+STIFF = pytest.mark.needs_compiled  # a 0.35-0.0035 s step, or a polar scan: minutes as Python
 
 
 @pytest.mark.parametrize(
@@ -226,6 +226,7 @@ def test_floquet_agrees_with_the_eigenvalues_at_any_accepted_stiffness(ea_n):
     assert fl.as_dict()["elastic_from"].startswith("eigenvalues" if ea_n >= 1e8 else "floquet")
 
 
+@pytest.mark.needs_compiled  # the polar default's shooting: minutes as Python
 def test_a_floquet_analysis_past_its_work_bound_stops_and_says_what_it_needs(monkeypatch):
     """A polar orbit at EA = 1e12 N: the 0.0035 s step the elastic mode asks for would take
     minutes of shooting; the analysis stops at its bound (here lowered, to stop at once; the
@@ -266,7 +267,7 @@ def _pitch_rate_by_linear(ea_n: float, inclination_deg: float) -> float:
     return math.log(max(pitch)) / (2 * math.pi / SystemParams().omega)
 
 
-@pytest.mark.parametrize("inclination_deg", [0.0, 90.0])
+@pytest.mark.parametrize("inclination_deg", [0.0, pytest.param(90.0, marks=STIFF)])
 def test_the_critical_stiffness_divides_a_growing_from_a_damped_libration(inclination_deg):
     """The default's libration grows at the paper's EA = 2e4 N and is damped for a stiffer
     tether: the critical EA the verdict gives (77 kN on the equator, 79 kN on the polar
