@@ -774,7 +774,7 @@ def _3(x: float) -> str:
 
 @_bounded
 def critical_ea_N(
-    p: SystemParams, atmosphere=None, per_decade: int = 2
+    p: SystemParams, atmosphere=None, per_decade: int = 2, known: Floquet | None = None
 ) -> tuple[float | None, str]:
     """The tether stiffness EA [N] at which p's libration (the pitch mode) changes stability on
     p's own orbit, and the finding in words: (EA, text), or (None, text) when its growth rate
@@ -782,7 +782,9 @@ def critical_ea_N(
     libration) to 1e12 N, or down (a stable one) to the softest EA that keeps the subsatellite
     in the atmosphere, ``per_decade`` points a decade, continued from each neighbour as the
     critical length is; the crossing by brentq in log10 EA (to 0.2 %). The rate is the
-    eigenvalues' on the circular equatorial orbit, Floquet's on any other."""
+    eigenvalues' on the circular equatorial orbit, Floquet's on any other; there the search
+    first tries a bracket of +-5 % about the circular equatorial orbit's critical EA (the
+    polar default's is 3 % above it), and ``known``, p's own analysis, is its first point."""
     from scipy.optimize import brentq  # deferred: 0.6 s, only where used
 
     atmosphere = atmosphere or default_us76()
@@ -804,9 +806,21 @@ def critical_ea_N(
         return solved[x][0]
 
     x0 = math.log10(p.ea_N)
+    if known is not None and not equatorial:
+        solved[x0] = (known.mode_growth_rate_1_s("pitch"), (known.state0, None))
     unstable = g(x0) > 0.0
     step = (1.0 if unstable else -1.0) / per_decade
     a, why = x0, ""
+    if not equatorial:  # the equator's answer, found by eigenvalues, as the first bracket
+        flat = p.with_(inclination_rad=0.0, eccentricity=0.0)
+        ea_eq = critical_ea_N(flat, atmosphere, per_decade)[0]
+        if ea_eq is not None and (ea_eq > p.ea_N) == unstable:
+            lo, hi = math.log10(ea_eq) - 0.02, math.log10(ea_eq) + 0.02
+            try:
+                if (g(lo) > 0.0) != (g(hi) > 0.0):
+                    return _crossing(p, 10.0 ** float(brentq(g, lo, hi, xtol=1e-3)), unstable)
+            except (NoPeriodicSolution, ParameterError):
+                pass  # the scan below finds where the answers stop
     while True:
         b = a + step
         if unstable and b > math.log10(EA_MAX_N):
@@ -821,16 +835,7 @@ def critical_ea_N(
             break
         if (gb > 0.0) != unstable:
             lo, hi = (a, b) if a < b else (b, a)
-            ea = 10.0 ** float(brentq(g, lo, hi, xtol=1e-3))
-            if unstable:
-                return ea, (
-                    f"the libration is stable for a tether stiffer than {_3(ea)} N "
-                    f"({ea / p.ea_N:.3g} times this tether's EA)"
-                )
-            return ea, (
-                f"the libration is stable for any tether stiffer than {_3(ea)} N, this one "
-                f"({number_text(p.ea_N)} N) included"
-            )
+            return _crossing(p, 10.0 ** float(brentq(g, lo, hi, xtol=1e-3)), unstable)
         a = b
         if unstable and a >= math.log10(EA_MAX_N):
             break
@@ -840,3 +845,16 @@ def critical_ea_N(
             f" up to {_3(EA_MAX_N)} N" if not why else ""
         ) + why
     return None, f"the libration is stable at every EA from {seen}{why}"
+
+
+def _crossing(p: SystemParams, ea: float, unstable: bool) -> tuple[float, str]:
+    """``critical_ea_N``'s answer for a crossing at ea [N]: (ea, the finding in words)."""
+    if unstable:
+        return ea, (
+            f"the libration is stable for a tether stiffer than {_3(ea)} N "
+            f"({ea / p.ea_N:.3g} times this tether's EA)"
+        )
+    return ea, (
+        f"the libration is stable for any tether stiffer than {_3(ea)} N, this one "
+        f"({number_text(p.ea_N)} N) included"
+    )

@@ -197,7 +197,7 @@ def verdict(p: SystemParams, atmosphere) -> Verdict:
         except SimulationError:  # the growth keeps one sign, or no periodic motion somewhere
             crit = None
     try:  # the stiffness the libration's stability hangs on (the paper's EA is soft)
-        ea, stiffness = critical_ea_N(p, atmosphere)
+        ea, stiffness = critical_ea_N(p, atmosphere, known=fl)
     except SimulationError as exc:  # the scan's start has no answer, or its work bound
         ea, stiffness = None, f"not found: {exc}"
     eq = la.equilibrium
