@@ -351,12 +351,11 @@ class TetherSatModel(_Model):
         reel = self._reel(prop)
         try:
             prop.advance(t_s, dt_s, orbit, reel)
-        except PhysicalEvent as exc:  # the run ends: the state stays, the output says why
-            v["ended_by"] = float(END_CODE[exc.kind])
-            raise
-        except Exception:
+        except Exception as exc:
             if orbit is not None:
                 self.samples = kept  # a refused step changes nothing
+            if isinstance(exc, PhysicalEvent):  # the run ends here: the output says why
+                v["ended_by"] = float(END_CODE[exc.kind])
             raise
         self._applied = self._applied_rate(reel, prop.lam)
         self._publish(orbit(prop.params.omega * prop.time_s) if orbit is not None else None)
