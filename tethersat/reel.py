@@ -114,8 +114,9 @@ class ReelProfile:
         return self.rate_m_s
 
     def pieces(self, t0_s: float, t1_s: float) -> list[tuple[float, float]]:
-        """[t0_s, t1_s] [s] cut at the table's times inside it: (start, end) [s] of each
-        piece, over which the table's rate is one; the whole span for a rate or a law."""
+        """The span from t0_s to t1_s [s] cut at the table's times inside it: (start, end)
+        [s] of each piece, over which the table's rate is one; the whole span for a rate or a
+        law."""
         if not self.table:
             return [(t0_s, t1_s)]
         lo = bisect.bisect_right(self._times, t0_s)
