@@ -27,6 +27,36 @@ def build_dir(tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
+def reader_folder(build_dir, tmp_path_factory):
+    """One working folder as a reader's clone is: the repository's scenarios and sweeps, and
+    the FMUs built for this test session as build/."""
+    root = Path(__file__).resolve().parents[1]
+    d = tmp_path_factory.mktemp("reader")
+    for name in ("scenarios", "sweeps"):
+        (d / name).symlink_to(root / name)
+    (d / "build").symlink_to(build_dir)
+    return d
+
+
+REELED = ("deployment", "retrieval", "retrieval_uncontrolled")
+
+
+@pytest.fixture(scope="session")
+def reeled_runs(reader_folder):
+    """`tethersat run scenarios/NAME.toml` of the three reeled scenarios, as
+    docs/deployment.md shows it, in the reader's folder, once a session (22 s): {the command:
+    its CompletedProcess}; each writes results/NAME/ there."""
+    runs = {}
+    for name in REELED:
+        command = f"tethersat run scenarios/{name}.toml"
+        runs[command] = subprocess.run(
+            [sys.executable, "-m", "tethersat", *command.split()[1:]],
+            capture_output=True, text=True, cwd=reader_folder, timeout=600,
+        )  # fmt: skip
+    return runs
+
+
+@pytest.fixture(scope="session")
 def fmus(build_dir):
     return {p.stem: p for p in sorted(build_dir.glob("*.fmu"))}
 

@@ -53,28 +53,22 @@ def test_the_pages_show_commands_to_run():
     assert any("--reel-growth-1-s -1e-4" in c for _, c in CASES)
 
 
-@pytest.fixture(scope="module")
-def folder(build_dir, tmp_path_factory):
-    """One working folder for every page, as a reader's clone is one: the repository's
-    scenarios and sweeps, and the FMUs built for this test session as build/ (a command a
-    page shows once, as fmus.md's export-ssp, leaves its file for a later page's run)."""
-    d = tmp_path_factory.mktemp("reader")
-    for name in ("scenarios", "sweeps"):
-        (d / name).symlink_to(ROOT / name)
-    (d / "build").symlink_to(build_dir)
-    return d
-
-
 @pytest.mark.parametrize("page", [p for p in PAGES if p in FIRST.values()], ids=lambda p: p.name)
-def test_every_command_on_the_page_runs_as_written(page, folder):
-    """The page's commands in their order, those no earlier page showed."""
+def test_every_command_on_the_page_runs_as_written(page, reader_folder, reeled_runs):
+    """The page's commands in their order, those no earlier page showed, in one reader's
+    folder for every page (fmus.md's export-ssp leaves its file for scenarios.md's run); the
+    reeled scenarios' runs are the session's (tests/test_scenarios.py reads them too)."""
     for c in commands(page.read_text()):
         if FIRST[c] != page:
+            continue
+        if c in reeled_runs:
+            r = reeled_runs[c]
+            assert r.returncode == 0, f"{page.name}: {c}\n{r.stderr[-2000:]}"
             continue
         args = shlex.split(c)
         r = subprocess.run(
             [sys.executable, "-m", "tethersat", *args[1:]],
-            capture_output=True, text=True, cwd=folder, timeout=300,
+            capture_output=True, text=True, cwd=reader_folder, timeout=300,
         )  # fmt: skip
         assert r.returncode == 0, f"{page.name}: {c}\n{r.stderr[-2000:]}"
         assert "Traceback" not in r.stderr

@@ -414,15 +414,20 @@ def test_one_earth_rate_per_coupled_system(tmp_path):
     assert "orbit.Omega_E = 7.292115e-05, tether.Omega_E = 7.3e-05" in r.stdout + r.stderr
 
 
-def test_a_reeled_runs_summary_events_and_verdict_are_the_runs_own(build_dir, tmp_path):
-    """The deployment to 100 km and the retrieval to 2 km, run in full: the summary's figures
-    are results.csv's, the Reel's phases and the reel's saturations are events, and the
-    verdict is for the length the run holds at its end (station-keeping), not the length
+def test_a_reeled_runs_summary_events_and_verdict_are_the_runs_own(
+    build_dir, reader_folder, reeled_runs
+):
+    """The deployment to 100 km and the retrieval to 2 km, run in full as docs/deployment.md
+    shows them (`tethersat run scenarios/NAME.toml`, conftest.reeled_runs): the summary's
+    figures are results.csv's, the Reel's phases and the reel's saturations are events, and
+    the verdict is for the length the run holds at its end (station-keeping), not the length
     it started with."""
     for name in ("retrieval", "retrieval_uncontrolled", "deployment"):
+        r = reeled_runs[f"tethersat run scenarios/{name}.toml"]
+        assert r.returncode == 0, r.stderr
         sc = load(ROOT / "scenarios" / f"{name}.toml", build_dir)
-        out = tmp_path / name
-        summ = run_scenario(sc, out, progress=False)
+        out = reader_folder / "results" / name
+        summ = json.loads((out / "summary.json").read_text())
         results = read_results(out / "results.csv")
         assert_summary_is_the_recorded_outputs(summ, results, sc.tether)
         counts = summ["event_counts"]
