@@ -73,10 +73,10 @@ class WorkBound(SimulationError):
     mode asks for a short step); the message says what the case needs."""
 
 
-# RK4 steps of one trajectory that one analysis (``floquet``, ``critical_length_flown_m``)
-# may take: ~20 s of the kernel's shooting on this project's 2-core machine (~0.4 us a
-# trajectory-step, benchmarks/bench_floquet.py), so that no `linear` runs past a minute; the
-# polar default takes 2e5, a circular orbit at EA = 1e12 N 2.6e7
+# RK4 steps of one trajectory that one analysis (``floquet``, ``critical_length_flown_m``,
+# ``critical_ea_N``) may take: ~20 s of the kernel's shooting on this project's 2-core
+# machine (~0.4 us a trajectory-step, benchmarks/bench_floquet.py), so that no `linear` runs
+# past a minute; the polar default takes 2e5, a circular orbit at EA = 1e12 N 2.6e7
 MAX_WORK_STEPS = 50_000_000
 _WORK: ContextVar[list | None] = ContextVar("tethersat_floquet_work", default=None)
 
