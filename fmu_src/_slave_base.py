@@ -1,4 +1,4 @@
-"""Generic pythonfmu glue shared by the three slaves; it never knows the equations.
+"""Generic pythonfmu glue shared by every slave (one per FMU); it never knows the equations.
 
 Variables are registered from the tables in ``tethersat.fmu.tables``; every FMI call is forwarded
 to the model object (``tethersat.fmu.models``). No Python exception ever leaves this class: in

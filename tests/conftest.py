@@ -18,7 +18,7 @@ def pytest_sessionstart(session):
 
 @pytest.fixture(scope="session")
 def build_dir(tmp_path_factory):
-    """The three FMUs, built once for the whole test session."""
+    """Every FMU (FMU_NAMES), built once for the whole test session."""
     from tethersat.fmu.build import build_fmus
 
     d = tmp_path_factory.mktemp("build")

@@ -1,4 +1,4 @@
-"""`tethersat build`: the three FMUs, built by pythonfmu and then completed.
+"""`tethersat build`: every FMU (tables.FMU_NAMES), built by pythonfmu and then completed.
 
 What pythonfmu 0.7.0 leaves to us (docs/fmi-notes.md), done here after its build:
 
