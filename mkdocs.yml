@@ -36,6 +36,9 @@ plugins:
             inherited_members: true
             show_attribute_values: false
             show_bases: false
+            # no builtin type's docstring shown for an attribute (tools/griffe_builtins.py)
+            extensions:
+              - tools/griffe_builtins.py:NoBuiltinDocstrings
   - mkdocs-jupyter:
       include: ["examples/*.ipynb"]
       execute: !ENV [TETHERSAT_DOCS_EXECUTE, true]

@@ -179,5 +179,11 @@ def test_the_documentation_site_builds_strictly_and_renders_whole(tmp_path):
         assert got["problems"] == [], name
     api = (site / "api" / "params" / "index.html").read_text()
     assert "mass_kg" in api and "Pi_s" in api and "_Groups" not in api  # no private name
+    # no builtin type's docstring as an attribute's (Run.lam read "Convert a string or number
+    # to a floating point number"): tools/griffe_builtins.py, anywhere in the site
+    builtin = ("Convert a string or number", "int([x])", "str(object=", "Built-in immutable")
+    shown = [(f.name, b) for f in site.rglob("*") if f.suffix in (".html", ".json")
+             for b in builtin if b in f.read_text(errors="replace")]  # fmt: skip
+    assert shown == []
     guide = (site / "fmus" / "index.html").read_text()
     assert guide.count("every variable, its unit, start and range") == len(FMU_NAMES)
