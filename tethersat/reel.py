@@ -127,7 +127,8 @@ class ReelProfile:
     def plan(self, p: SystemParams, times_s: np.ndarray, ends_s: np.ndarray):
         """The reel over output steps [times_s[j], ends_s[j]]: (rates (n, 2) of the kernel's
         RATE and GROWTH [-] per step, the length at each step's end [-], the steps saturated,
-        and for a table the pieces of each step: [(duration [s], RATE [-]), ...], else None).
+        and for a table the pieces of each step: [(start [s], duration [s], RATE [-]), ...],
+        else None).
         Open loop: the exponential law keeps its closed form while it is within the rate;
         beyond it, and for a rate, the saturated rate is held over the step. A table's rate
         is held from its own time on: a step is cut where a row's time falls inside it, and
@@ -153,7 +154,7 @@ class ReelProfile:
                     rates[j] = rate / (w * L), 0.0
                 reel[kernel.RATE], reel[kernel.GROWTH] = rates[j]
                 reel[kernel.LAM] = reel_length(reel, w * (tb - ta))
-                mine.append((tb - ta, float(rates[j, 0])))
+                mine.append((ta, tb - ta, float(rates[j, 0])))
             lam_end[j] = reel[kernel.LAM]
             if parts is not None:
                 parts.append(mine)

@@ -464,8 +464,7 @@ def _stepped_rows(prop: Propagator, n_out, output_step_s, duration_s, rec, local
             held = reel[0].copy()
             held[kernel.RATE], held[kernel.GROWTH] = reel[1][k]
             if reel[2] is not None:  # a table: the step cut at its times, each piece's rate
-                starts = t0 + np.concatenate([[0.0], np.cumsum([d for d, _ in reel[2][k]])])
-                pieces = [(a, d, r) for a, (d, r) in zip(starts, reel[2][k])]
+                pieces = reel[2][k]
         try:
             if local is not None and prop.params.aero:
                 h = float(prop.outputs()["altitude_m"])

@@ -81,8 +81,8 @@ class Verdict:
 
     @property
     def classification(self) -> str:
-        """'stable', 'unstable', 'neutral' (no drag: zero growth within the resolution) or
-        'no periodic motion'."""
+        """'stable', 'unstable', 'neutral' (no drag: zero growth within the resolution),
+        'no periodic motion', or 'not computed' (Floquet stopped at its work bound)."""
         g = self.growth_rate_1_s
         if g is None:
             return NOT_COMPUTED if self.not_computed else UNRESOLVED

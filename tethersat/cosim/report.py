@@ -307,11 +307,16 @@ def verdict_html(ver, summ: dict) -> str:
         )
     st = summ.get("stability") or {}
     if st.get("held", "fixed") != "fixed":
+        which = (
+            "the mean unstretched length over that span"
+            if st["held"] == "station-keeping"
+            else "the unstretched length after the reel's last move"
+        )
         items.insert(
             0,
             f"<b>Length.</b> The reel moved the tether: this verdict is for the "
-            f"{_f(L_km)} km it holds at the end of the run ({_e(st['held'])}, the mean "
-            "unstretched length over that span), as a tether of that fixed length.",
+            f"{_f(L_km)} km it holds at the end of the run ({_e(st['held'])}, {which}), as a "
+            "tether of that fixed length.",
         )
     left_out = summ.get("measured_left_out")
     if left_out:

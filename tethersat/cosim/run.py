@@ -227,7 +227,8 @@ def tether_events(sc: Scenario, res, run: Run) -> None:
     det.feed(t, res[f"{sc.tether}.pitch"], res[f"{sc.tether}.tension"])
     comp = sc.component(sc.tether).parameters
     status = np.asarray(res[f"{sc.tether}.reel_status"])
-    asked = res.data.get(f"{_reels(sc)[0]}.reel_rate") if _reels(sc) else None
+    reels = _reels(sc)
+    asked = res.data.get(f"{reels[0]}.reel_rate") if reels else None
     for k in np.flatnonzero((status[1:] != status[:-1]) & (status[1:] != 0)) + 1:
         kind = REEL_STATUS[int(status[k])]
         if kind == SATURATED:  # over the step that ends at row k: from its start
@@ -238,7 +239,7 @@ def tether_events(sc: Scenario, res, run: Run) -> None:
             low = float(comp.get("min_length", BY_NAME["min_length_m"].default))
             bound = low if kind == MIN_LENGTH else MAX_TETHER_M
             det.add(kind, t[k], bound_text(kind, bound, float(t[k])))
-    for r in _reels(sc):
+    for r in reels:
         phase, l_c = res[f"{r}.phase"], res[f"{r}.commanded_length"]
         for k in np.flatnonzero(phase[1:] != phase[:-1]) + 1:
             det.add(REEL_PHASE, t[k], phase_text(int(phase[k]), float(t[k]), float(l_c[k])))
