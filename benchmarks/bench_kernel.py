@@ -31,12 +31,11 @@ from pathlib import Path
 
 import numpy as np
 
-from tethersat import kernel
+from tethersat import backend, kernel
 from tethersat.atmosphere import default_us76
 from tethersat.batch import simulate_batch
 from tethersat.cosim import sweep as sw
 from tethersat.dynamics import Coefficients
-from tethersat.integrate import rk4
 from tethersat.params import SystemParams
 from tethersat.simulation import initial_state, simulate
 
@@ -95,8 +94,8 @@ def first_calls() -> list:
     """simulate(p)'s first call in a fresh process, on the default backend (the ahead-of-time
     kernel where `tethersat build` made it) and on numba's compile (TETHERSAT_KERNEL=jit)."""
     out = []
-    for backend in ("auto", "jit"):
-        env = {**os.environ, "TETHERSAT_KERNEL": backend}
+    for choice in ("auto", "jit"):
+        env = {**os.environ, "TETHERSAT_KERNEL": choice}
         r = subprocess.run([sys.executable, "-c", _FIRST], capture_output=True, text=True,
                            check=True, env=env)  # fmt: skip
         out.append(r.stdout.split())
@@ -111,13 +110,14 @@ def one_run():
     n = round(2 * math.pi * 11 / h)
     ns_c, s_c = c_limit(p, s0, h, n)
     K, form = kernel.coefficients(Coefficients.of(p)), kernel.atmosphere_form(atm)
-    kernel.rk4_point(0.0, np.array(s0), h, 10, K, *form, kernel.NO_REEL.copy())  # load
+    compiled, python = backend.functions(atm), backend.functions(compiled=False)
+    compiled.rk4_point(0.0, np.array(s0), h, 10, K, *form, kernel.NO_REEL.copy())  # load
     rest = kernel.NO_REEL.copy()
-    t_kernel, _ = best(7, lambda: kernel.rk4_point(0.0, np.array(s0), h, n, K, *form, rest))
+    t_kernel, _ = best(7, lambda: compiled.rk4_point(0.0, np.array(s0), h, n, K, *form, rest))
     simulate(p, orbits=11)  # the same signatures compiled or loaded
     t_sim, run = best(7, lambda: simulate(p, orbits=11))  # the defaults: the backend rule
     firsts = first_calls()
-    t_pure, _ = best(3, lambda: rk4(0.0, s0, h, n, Coefficients.of(p), atm.delta))
+    t_pure, _ = best(3, lambda: python.rk4_point(0.0, np.array(s0), h, n, K, *form, rest))
     cmd = [
         sys.executable,
         "-m",
@@ -156,7 +156,7 @@ def one_run():
             f"peak memory {float(peak):.0f} MB)"
         )
     print(
-        f"   pure Python (integrate.rk4)           {t_pure * 1e3:8.2f} ms  "
+        f"   Python backend (rk4_point)            {t_pure * 1e3:8.2f} ms  "
         f"{t_pure / n * 1e9:6.0f} ns/step"
     )
     print(f"   `tethersat simulate` process, whole   {t_proc:8.2f} s")
@@ -244,7 +244,7 @@ def scaling():
 def main():
     import numba
 
-    print(f"compiled kernel: {kernel.load()} (numba {numba.__version__})")
+    print(f"backend: {backend.resolve()} (numba {numba.__version__})")
     ns_c, _ = one_run()
     ps, T = batched(ns_c)
     dask_batched(ps, T)

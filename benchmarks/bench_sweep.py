@@ -3,7 +3,7 @@
     python benchmarks/bench_sweep.py
 
 1. Fig. 9 sweep, 1,000 points (l_u 60-100 km x m 500-1000 kg x i 17-90 deg), six orbits,
-   US76: the batched core against the same points one at a time in-process, on the pure path
+   US76: the batched core against the same points one at a time in-process, on the Python backend
    (the first 10) and on the compiled kernel (the first 100), the cost per point scaled to
    1,000, and the cost per trajectory-step.
 2. FMU runs on a LocalCluster: 16 grid points (TetherSat, 6 orbits each) with 1 and 2

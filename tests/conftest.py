@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from tethersat import aot, kernel
+from tethersat import aot, backend
 from tethersat.atmosphere import default_us76
 from tethersat.reproduce import case  # noqa: F401  (one copy: the paper's cases)
 
@@ -80,7 +80,7 @@ def us76():
 def pytest_collection_modifyitems(config, items):
     """TETHERSAT_KERNEL=python runs the physics tests on the pure backend (.ci/run); the few
     that would take minutes there (needs_compiled) run on the compiled backend only."""
-    if kernel.COMPILED:
+    if backend.resolve().compiled:
         return
     skip = pytest.mark.skip(reason="minutes on the python backend: covered on the compiled one")
     for item in items:

@@ -310,14 +310,15 @@ def case_clean_good_run(f):
 
 
 def case_host_imported_a_broken_tethersat(f):
-    import tethersat.dynamics
+    import tethersat.backend
+    import tethersat.kernel
     import tethersat.simulation
 
     def broken(*args, **kwargs):
         raise RuntimeError("the host's tethersat, not the FMU's")
 
-    tethersat.dynamics.derivatives = broken
-    tethersat.simulation.rk4 = broken
+    tethersat.kernel._rhs = broken
+    tethersat.backend.functions = broken
     tethersat.simulation.Propagator.advance = broken
     OUT["values"]["good"] = good_run(f)
 

@@ -5,10 +5,12 @@ import math
 import numpy as np
 import pytest
 from conftest import case
+from paper_inplane import rhs_inplane
 
+from tethersat import backend, kernel
 from tethersat.analysis import spectrum_peaks
-from tethersat.dynamics import Coefficients, derivatives, jacobi_integral, no_air, rhs, rhs_inplane
-from tethersat.integrate import dop853, rk4
+from tethersat.dynamics import Coefficients, derivatives, jacobi_integral, no_air, rhs
+from tethersat.integrate import dop853
 from tethersat.simulation import DEFAULT_INTERNAL_STEP_S, initial_state, simulate
 from tethersat.stability import equilibrium, linear_analysis
 
@@ -56,25 +58,10 @@ def test_3d_model_at_zero_inclination_equals_the_inplane_model(us76):
     for t in rng.uniform(0, 70, 20):
         xi = np.array([eq.x, eq.y, 0.0, 0.0]) + rng.normal(0, 1e-3, 4)
         s6 = np.array([xi[0], xi[1], 0.0, xi[2], xi[3], 0.0])
-        d6 = rhs(t, s6, k, us76.delta_array)
+        d6 = rhs(t, s6, k, us76.delta)
         d4 = rhs_inplane(t, xi, p, us76)
         np.testing.assert_allclose(d6[[0, 1, 3, 4]], d4, rtol=1e-12, atol=1e-13)
         assert d6[2] == 0.0 and d6[5] == 0.0
-
-
-def test_batched_rhs_equals_one_point_at_a_time(us76):
-    ps = [
-        case(L, m, e, i)
-        for L in (60, 90)
-        for m in (500.0, 1000.0)
-        for e in (0, 1e-3)
-        for i in (0.0, 1.0)
-    ]
-    kb = Coefficients.stack(ps)
-    states = np.array([equilibrium(p, us76).state for p in ps]) + 1e-4
-    batched = rhs(1.3, states, kb, us76.delta_array)
-    single = np.array([rhs(1.3, s, Coefficients.of(p), us76.delta) for p, s in zip(ps, states)])
-    np.testing.assert_allclose(batched, single, rtol=1e-13, atol=1e-15)
 
 
 def test_rk4_converges_at_fourth_order(us76):
@@ -83,8 +70,12 @@ def test_rk4_converges_at_fourth_order(us76):
     s0, _ = initial_state(p, us76, 100.0)  # on the orbiter's ellipse: the tether stays taut
     ref = dop853((0.0, 2.0), s0, k, us76.delta, rtol=1e-13, atol=1e-15).y[:, -1]
     errs = []
+    K, form = kernel.coefficients(k), kernel.atmosphere_form(us76)
     for n in (40, 80, 160):
-        out = np.array(rk4(0.0, s0, 2.0 / n, n, k, us76.delta))
+        out = np.array(s0)
+        status, _ = backend.functions(us76).rk4_point(0.0, out, 2.0 / n, n, K, *form,
+                                                      kernel.NO_REEL.copy())  # fmt: skip
+        assert status == kernel.OK
         errs.append(np.abs(out - ref).max())
     orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
     assert np.all(orders > 3.8) and np.all(orders < 4.6)  # 4, pre-asymptotic at these h

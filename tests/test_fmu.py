@@ -70,7 +70,11 @@ def test_fmu_validates_with_no_problem_and_is_self_describing(fmus, name):
         requirements = z.read("resources/requirements.txt").decode()
         icon = z.read("model.png")
     pkg = private_package(name, md.guid)
-    assert f"resources/{pkg}/dynamics.py" in names and f"resources/{pkg}/fmu/models.py" in names
+    assert (
+        f"resources/{pkg}/kernel.py" in names
+        and f"resources/{pkg}/backend.py" in names
+        and f"resources/{pkg}/fmu/models.py" in names
+    )
     # only what it runs: no command line, master, report or sweeps, no stray copy of tethersat
     assert not any(
         n.startswith(("resources/tethersat/", f"resources/{pkg}/cosim/"))
@@ -573,14 +577,13 @@ def test_a_set_that_changes_nothing_does_not_reach_the_slave(fmus):
 
 def test_the_fmu_takes_the_backend_rule_and_equals_simulate_to_the_bit(fmus):
     """TetherSat steps on the compiled kernel wherever numba works, whatever the stop time (the
-    one rule of tethersat.kernel): its run equals the core's compiled run to the bit, and so
-    not the pure path's (they part by ~1e-9 rad over a long run). orbit_from_inputs runs as
-    Python."""
-    from tethersat import kernel
+    one rule of tethersat.backend): its run equals the core's compiled run to the bit, and so
+    not the Python backend's (they part by ~1e-13 over a long run). orbit_from_inputs too."""
+    from tethersat import backend
     from tethersat.params import SystemParams
     from tethersat.simulation import simulate
 
-    if not kernel.COMPILED:
+    if not backend.resolve().compiled:
         pytest.skip("no compiled kernel here (numba missing, or TETHERSAT_KERNEL=python)")
     stop = 2 * 5309.36  # two orbits, no stop time given to the FMU
     tether = Component("tether", fmus["TetherSat"], {"l_u": 100e3, "e": 1.5e-4})
@@ -593,7 +596,7 @@ def test_the_fmu_takes_the_backend_rule_and_equals_simulate_to_the_bit(fmus):
     np.testing.assert_array_equal(r["tether.y"], core["y_m"])
     driven = Slave(fmus["TetherSat"], "driven")
     driven.init(orbit_from_inputs=True)
-    assert _the_slave("driven").model.prop.compiled is False
+    assert _the_slave("driven").model.prop.compiled is True
     plain = Slave(fmus["TetherSat"], "plain")
     plain.s.setupExperiment(startTime=0.0, stopTime=600.0)  # a short run: the same rule
     plain.s.enterInitializationMode()

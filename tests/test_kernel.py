@@ -1,6 +1,6 @@
-"""The compiled kernel (tethersat/kernel.py) against the pure paths: integrate.rk4 on
-dynamics.derivatives (what simulate and the FMUs run) and the batched numpy pass in a process
-without the kernel; batched against single and Dask chunks against in-process."""
+"""The compiled kernel (tethersat/kernel.py compiled by tethersat/backend.py) against the same
+source run as Python, in this process and in a process of the python backend; batched against
+single and Dask chunks against in-process."""
 
 import dataclasses
 import json
@@ -14,18 +14,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tethersat import kernel
+from tethersat import backend, kernel
 from tethersat.atmosphere import Exponential, HeldDensity, default_us76
 from tethersat.batch import simulate_batch
-from tethersat.dynamics import Coefficients, no_air
 from tethersat.errors import SimulationError
 from tethersat.frame import altitude_m
-from tethersat.integrate import rk4
+from tethersat.kernel import Coefficients
 from tethersat.params import SystemParams
 from tethersat.simulation import initial_state, simulate
 
 pytestmark = pytest.mark.skipif(
-    not kernel.load(), reason="no compiled kernel here (numba missing, or TETHERSAT_KERNEL=python)"
+    not backend.resolve().compiled,
+    reason="no compiled kernel here (numba missing, or TETHERSAT_KERNEL=python)",
 )
 
 POLAR = SystemParams(length_m=100e3, eccentricity=1.5e-4, inclination_rad=math.pi / 2)
@@ -41,23 +41,19 @@ ELEVEN = 2 * math.pi * 11
         ("no air", default_us76(), False),
     ],
 )
-def test_compiled_rk4_equals_the_pure_path_over_eleven_orbits(name, model, aero):
+def test_compiled_rk4_equals_the_source_run_as_python_over_eleven_orbits(name, model, aero):
     p = POLAR.with_(aero=aero)
     s0, _ = initial_state(p, default_us76(), 100.0)
     k = Coefficients.of(p)
     h = p.omega * 5.0
     n = round(ELEVEN / h)
-    pure = np.array(rk4(0.0, s0, h, n, k, model.delta if aero else no_air))
-    s = np.array(s0)
-    status, _ = kernel.rk4_point(
-        0.0,
-        s,
-        h,
-        n,
-        kernel.coefficients(k),
-        *kernel.atmosphere_form(model, aero),
-        kernel.NO_REEL.copy(),
+    args = (kernel.coefficients(k), *kernel.atmosphere_form(model, aero))
+    pure, s = np.array(s0), np.array(s0)
+    status, _ = backend.functions(compiled=False).rk4_point(
+        0.0, pure, h, n, *args, kernel.NO_REEL.copy()
     )
+    assert status == kernel.OK
+    status, _ = backend.functions(model).rk4_point(0.0, s, h, n, *args, kernel.NO_REEL.copy())
     assert status == kernel.OK
     # the same operations in the same order: rounding apart (measured 8e-14 for US76)
     assert np.abs(s - pure).max() <= 1e-11 * np.abs(pure).max()
@@ -92,7 +88,7 @@ def test_batched_equals_single_and_the_numpy_batch():
     for j in (0, 5, 15):
         one = simulate(ps[j], **kw)
         assert np.abs(b.states[:, j] - one.states).max() <= 1e-12 * np.abs(one.states).max()
-    # the numpy batched pass (the pure path) in a process without the compiled kernel
+    # the numpy batched pass (the python backend) in a process without the compiled kernel
     code = (
         "import json, math\nfrom tethersat.batch import simulate_batch\n"
         "from tethersat.params import SystemParams\n"
@@ -149,7 +145,7 @@ def test_a_propagator_on_the_compiled_kernel_follows_the_pure_one_step_by_step()
 
 
 def test_simulate_takes_the_compiled_kernel_by_the_rule_and_agrees_with_the_pure_path():
-    assert kernel.use_compiled(default_us76())  # numba works here: the rule says compiled
+    assert backend.functions(default_us76()).compiled  # numba works here: the rule says compiled
     mine = simulate(POLAR, orbits=11)
     assert np.array_equal(mine.states, simulate(POLAR, orbits=11, compiled=True).states)
     pure = np.array(_in_a_pure_process(_SIM_PURE))
@@ -204,10 +200,10 @@ def test_an_unknown_backend_is_refused_by_name(tmp_path):
 
 _SIM_PURE = """
 import json, math
-from tethersat import kernel
+from tethersat import backend
 from tethersat.params import SystemParams
 from tethersat.simulation import simulate
-assert not kernel.COMPILED
+assert not backend.resolve().compiled
 p = SystemParams(length_m=100e3, eccentricity=1.5e-4, inclination_rad=math.pi / 2)
 print(json.dumps(simulate(p, orbits=11).states[-1].tolist()))
 """
@@ -233,7 +229,7 @@ def test_an_atmosphere_the_kernel_does_not_know_runs_on_the_pure_paths():
         def log_gradient(self, h):
             return self.base.log_gradient(h)
 
-    assert kernel.loaded() and not kernel.supports(Scaled())
+    assert not kernel.supports(Scaled()) and not backend.functions(Scaled()).compiled
     ps = _grid()[:3]
     kw = dict(duration_s=2 * 2 * math.pi / ps[0].omega, output_step_s=10.0, perturbation_m=0.0)
     b = simulate_batch(ps, atmosphere=Scaled(), keep_states=True, **kw)
@@ -261,12 +257,12 @@ def test_the_kernels_outputs_are_simulations_outputs_to_the_bit():
                 s[:2] = 1e-9  # a roll of 90 deg: z / l rounds past 1
             lam = float(rng.uniform(0.5, 1.5))
             row, made = np.zeros(len(ROW_KEYS)), np.zeros(len(ROW_KEYS))
-            kernel.outputs_row(t, s, lam, op, row)  # the module keeps it as Python
+            kernel.outputs_row(t, s.tolist(), lam, op, row)  # the module is Python
             reel = kernel.NO_REEL.copy()
             reel[kernel.LAM] = lam
-            st, _ = kernel.advance_point(  # compiled: no step, then the outputs at t
-                t, s.copy(), 0.0, 0, K, kernel.NO_AIR, np.zeros(1), kernel._EMPTY, reel, t,
-                -math.inf, math.inf, op, made,
+            st, _ = backend.functions().advance_point(  # compiled: no step, the outputs at t
+                t, s.copy(), 0.0, 0, K, kernel.NO_AIR, np.zeros(1), kernel._EMPTY, reel,
+                kernel.EQ4_ORBIT, t, -math.inf, math.inf, np.array(op), made,
             )  # fmt: skip
             want = [outputs(p, t, tuple(s.tolist()), lam=lam)[k] for k in ROW_KEYS]
             assert st == kernel.OK and row.tolist() == want and _same(made.tolist(), want), j
@@ -298,7 +294,7 @@ def test_a_compiled_step_that_fails_says_what_the_pure_step_says():
     """advance_point's statuses raise advance's own errors, at the same step as the pure
     path: US76's floor inside the steps (the model's words), a held density extrapolated
     below zero, a non-finite state; the end of a step outside the range is LEFT, at the
-    altitude the pure path computes there."""
+    altitude the Python backend computes there."""
     from tethersat.errors import AtmosphereRangeError, PhysicalEvent
     from tethersat.simulation import Propagator, output_terms
 
@@ -331,9 +327,10 @@ def test_a_compiled_step_that_fails_says_what_the_pure_step_says():
     s, row = np.array(s0), np.zeros(13)
     K = kernel.coefficients(Coefficients.of(POLAR))
     h = POLAR.omega * 5.0
-    st, alt = kernel.advance_point(0.0, s, h, 2, K, *kernel.atmosphere_form(default_us76()),
-                                   kernel.NO_REEL.copy(), 2 * h, 150e3, 1e6,
-                                   output_terms(POLAR), row)  # fmt: skip
+    st, alt = backend.functions().advance_point(
+        0.0, s, h, 2, K, *kernel.atmosphere_form(default_us76()), kernel.NO_REEL.copy(),
+        kernel.EQ4_ORBIT, 2 * h, 150e3, 1e6, np.array(output_terms(POLAR)), row,
+    )  # fmt: skip
     k = Coefficients.of(POLAR)
     assert st == kernel.LEFT and alt == altitude_m(
         k.R0, s[0], k.l_u, k.sin2_i * math.sin(2 * h) ** 2
@@ -349,7 +346,7 @@ def _non_finite_at_zero() -> str:
 _EVERY_PATH = """
 import json, math, sys
 import numpy as np
-from tethersat import kernel
+from tethersat import backend, kernel
 from tethersat.atmosphere import Exponential, HeldDensity, default_us76
 from tethersat.batch import simulate_batch
 from tethersat.dynamics import Coefficients
@@ -370,7 +367,7 @@ out["leaves"] = [low.error or str(low.ended_by), low.time_s[-1].item()]
 s = np.array(simulate(polar, orbits=0.1).states[-1])
 held = kernel.atmosphere_form(HeldDensity(2.5e-10, -2.5e-10 / 40e3, 150e3))
 K = kernel.coefficients(Coefficients.of(polar))
-st, alt = kernel.rk4_point(0.0, s, 0.01, 50, K, *held, kernel.NO_REEL.copy())
+st, alt = backend.functions().rk4_point(0.0, s, 0.01, 50, K, *held, kernel.NO_REEL.copy())
 out["held"] = [int(st), s.tolist()]
 from tethersat.simulation import Propagator, initial_state
 prop = Propagator(polar, initial_state(polar, default_us76(), 50.0)[0], 0.0, default_us76(), 5.0,
@@ -391,12 +388,12 @@ print(json.dumps(out))
 """
 
 
-def _every_path(backend: str, **env) -> dict:
+def _every_path(choice: str, **env) -> dict:
     r = subprocess.run(
         [sys.executable, "-c", _EVERY_PATH],
         capture_output=True,
         text=True,
-        env={**os.environ, "TETHERSAT_KERNEL": backend, **env},
+        env={**os.environ, "TETHERSAT_KERNEL": choice, **env},
     )
     assert r.returncode == 0, r.stderr
     return json.loads(r.stdout)
@@ -424,8 +421,9 @@ def test_the_ahead_of_time_kernel_gives_the_jit_kernels_bits_without_numba(ahead
 def test_a_damaged_ahead_of_time_module_falls_back_to_numbas_compile(tmp_path, ahead_of_time):
     env = {"XDG_CACHE_HOME": str(tmp_path)}
     code = (
-        "import sys\nfrom tethersat import kernel\nprint(kernel.aot_path())\n"
-        "assert kernel.load()\nprint(type(kernel.rk4_point).__name__, 'numba' in sys.modules)"
+        "import sys\nfrom tethersat import backend\nprint(backend.aot_path())\n"
+        "assert backend.resolve().compiled\n"
+        "print(type(backend.functions().rk4_point).__name__, 'numba' in sys.modules)"
     )
     run = [sys.executable, "-c", code]
     env = {**os.environ, "TETHERSAT_KERNEL": "auto", **env}
@@ -444,7 +442,7 @@ def test_a_damaged_ahead_of_time_module_falls_back_to_numbas_compile(tmp_path, a
 def test_the_ahead_of_time_compile_refuses_a_target_of_other_sources(tmp_path):
     """The module's path names the hash of the sources it is made of: a compile whose own
     kernel would not be found there (another tethersat first on the path) writes nothing."""
-    other = tmp_path / "kernel-0000" / "aot-numpy2" / f"{kernel.AOT_MODULE}.so"
+    other = tmp_path / "kernel-0000" / "aot-numpy2" / f"{backend.AOT_MODULE}.so"
     r = subprocess.run(
         [sys.executable, "-m", "tethersat.aot", str(tmp_path), str(other)],
         capture_output=True,
@@ -458,9 +456,9 @@ def test_asking_for_the_ahead_of_time_build_never_imports_numba():
     """The process that asks for the build (a first `tethersat run`) runs on the module
     afterwards: numba, 63 MB, must not have entered it to see whether pycc is there."""
     code = (
-        "import sys\nfrom tethersat import aot, kernel\n"
+        "import sys\nfrom tethersat import aot, backend\n"
         "assert aot._pycc_available() and aot.ensure() is not None\n"
-        "assert kernel.load()\nprint('numba' in sys.modules)"
+        "assert backend.resolve().name == 'aot'\nprint('numba' in sys.modules)"
     )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr

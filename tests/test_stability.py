@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 from conftest import case
+from paper_inplane import rhs_inplane
 
-from tethersat.dynamics import rhs_inplane
 from tethersat.perturbation import jacobians
 from tethersat.stability import (
     characteristic_matrix,

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tethersat import analysis, kernel
+from tethersat import analysis, backend
 from tethersat.batch import simulate_batch
 from tethersat.cosim.sweep import load_sweep, run_batched, run_fmu
 from tethersat.errors import ScenarioError
@@ -159,7 +159,7 @@ def test_sweep_cli_json_and_files(build_dir, tmp_path):
     assert doc["units"] == {"tether.l_u_m": "m", "tether.m_kg": "kg", "delta_z_m": "m"}
     prov = doc["provenance"]
     assert prov["mode"] == "batched" and prov["points"] == 4
-    assert prov["kernel"] == ("compiled" if kernel.COMPILED else "python")
+    assert prov["kernel"] == ("compiled" if backend.resolve().compiled else "python")
     assert prov["command"].startswith("tethersat sweep ") and "--json" in prov["command"]
     assert prov["scenario"]["sha256"] == file_sha256(f)
     # sweep.csv opens with the same provenance, then headers with units, as results.csv

@@ -1,11 +1,11 @@
-"""The kernel compiled ahead of time: `tethersat build` makes it, ``tethersat.kernel`` loads it.
+"""The kernel compiled ahead of time: `tethersat build` makes it, ``tethersat.backend`` loads it.
 
 numba's just-in-time kernel costs a process ~130 MB and ~0.5 s before its first step
 (numba's import and its compiler's runtime), even when the compiled code comes from numba's
 cache. The same functions compiled ahead of time by ``numba.pycc`` are an extension module
 of ~0.8 MB that imports only numpy: the compiled code of one numba compile, with the same
 bits. It is built for this interpreter and numpy into the kernel's cache folder
-(``tethersat.kernel.aot_path``), for a generic x86-64 CPU (an FMU travels), in a separate
+(``tethersat.backend.aot_path``), for a generic x86-64 CPU (an FMU travels), in a separate
 process (numba's compiler then never enters the caller's), once per kernel source.
 
 numba marks pycc as pending deprecation without a replacement yet: where it is missing or
@@ -23,7 +23,7 @@ import warnings
 from importlib.util import find_spec
 from pathlib import Path
 
-from . import kernel
+from . import backend, kernel
 from .errors import BuildError
 
 # numba types of the public functions' arguments (tethersat.kernel's docstrings): any layout
@@ -32,7 +32,8 @@ _V, _M, _M3 = "f8[:]", "f8[:, :]", "f8[:, :, :]"
 SIGNATURES = {
     "rk4_point": f"Tuple((i8, f8))(f8, {_V}, f8, i8, {_V}, i8, {_V}, {_M}, {_V})",
     "advance_point": (
-        f"Tuple((i8, f8))(f8, {_V}, f8, i8, {_V}, i8, {_V}, {_M}, {_V}, f8, f8, f8, {_V}, {_V})"
+        f"Tuple((i8, f8))(f8, {_V}, f8, i8, {_V}, i8, {_V}, {_M}, {_V}, {_V}, f8, f8, f8, {_V},"
+        f" {_V})"
     ),
     "run_point": (
         f"Tuple((i8, i8, f8))({_V}, {_V}, f8, f8, f8, f8, i8, {_M}, i8, {_V}, {_M}, f8, f8,"
@@ -42,18 +43,19 @@ SIGNATURES = {
         f"void({_M}, {_M}, f8, f8, f8, {_V}, i8, i8, {_V}, {_M}, {_V}, {_V}, i8[:], i8[:],"
         f" {_V}, {_M3}, {_M})"
     ),
-    "equilibrium_x": f"void({_M}, {_V}, i8, {_V}, {_M}, {_V}, b1[:])",
+    "equilibrium_x": f"void({_M}, {_V}, i8, {_V}, {_M}, {_V}, {_V}, {_V}, b1[:])",
+    "outputs_rows": f"void({_V}, {_M}, {_V}, {_V}, {_M})",
 }
 TIMEOUT_S = 600.0  # the compile takes ~25 s on the 2-core development machine
 
 
 def build(force: bool = False) -> Path | None:
-    """The ahead-of-time module for this interpreter (``kernel.aot_path``), built in a child
+    """The ahead-of-time module for this interpreter (``backend.aot_path``), built in a child
     process unless it is there already (or ``force``). None, with nothing written, where the
     kernel runs as Python (TETHERSAT_KERNEL=python or jit) or numba.pycc is missing; BuildError
     with the compiler's words where the compile fails."""
-    target = Path(kernel.aot_path())
-    if kernel.BACKEND in ("python", "jit") or not _pycc_available():
+    target = Path(backend.aot_path())
+    if backend.REQUESTED in ("python", "jit") or not _pycc_available():
         return None
     if target.is_file() and not force:
         return target
@@ -91,8 +93,8 @@ def ensure() -> Path | None:
     """``build``, saying on stderr when it compiles (~25 s, once per kernel source) and, where
     the compile fails, why and that numba's just-in-time kernel runs instead: the FMUs and
     every run work without the module."""
-    target = Path(kernel.aot_path())
-    if target.is_file() or kernel.BACKEND in ("python", "jit"):
+    target = Path(backend.aot_path())
+    if target.is_file() or backend.REQUESTED in ("python", "jit"):
         return target if target.is_file() else None
     if not _pycc_available():
         if find_spec("numba") is not None:  # without numba there is no compiled kernel at all
@@ -119,14 +121,14 @@ def compile_into(folder: str, target: str) -> None:
     numba's own compile of each, the functions they call inlined as in the JIT kernel.
     ``target``: where the parent will put it, which names the sources' hash: refused unless
     this process's kernel is made of the same sources."""
-    if kernel.aot_path() != target:
+    if backend.aot_path() != target:
         raise SystemExit(f"the sources here ({kernel.__file__}) are not those of {target}")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # pycc's pending deprecation (module docstring)
         from numba.pycc import CC  # deferred: numba's compiler, in the build's child only
 
-    ns = kernel._jit_namespace(cache=False)
-    cc = CC(kernel.AOT_MODULE)
+    ns = backend.jit_namespace(cache=False)
+    cc = CC(backend.AOT_MODULE)
     cc.output_dir = folder
     cc.target_cpu = ""  # generic x86-64: an FMU and its cache travel to other CPUs
     cc.verbose = False

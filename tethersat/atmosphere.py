@@ -120,14 +120,15 @@ class SplineTable(_RangeChecked):
 
     def __init__(self, name: str, h_min_m: float, dh_m: float, coef: np.ndarray):
         self.name = name
-        self.h_min_m, self._dh = float(h_min_m), float(dh_m)
-        self.h_max_m = self.h_min_m + self._dh * len(coef)
+        self.h_min_m, self.dh_m = float(h_min_m), float(dh_m)
+        self.h_max_m = self.h_min_m + self.dh_m * len(coef)
         # the constant term shifted to give rho/rho_L
         c = np.array(coef, dtype=float)
         c[:, 3] -= _LN_RHO_L
         self._coef_rows = [tuple(map(float, row)) for row in c]
-        self._cols = tuple(np.ascontiguousarray(c[:, j]) for j in range(4))
-        self._inv_dh = 1.0 / self._dh
+        # the polynomials' coefficients by power, cubic first: (n,) each
+        self.columns = tuple(np.ascontiguousarray(c[:, j]) for j in range(4))
+        self._inv_dh = 1.0 / self.dh_m
         self._last = len(self._coef_rows) - 1
 
     def delta(self, h: float) -> float:
@@ -138,7 +139,7 @@ class SplineTable(_RangeChecked):
         k = int(q)
         if k > self._last:
             k = self._last
-        s = (q - k) * self._dh
+        s = (q - k) * self.dh_m
         c0, c1, c2, c3 = self._coef_rows[k]
         return math.exp(((c0 * s + c1) * s + c2) * s + c3)
 
@@ -150,7 +151,7 @@ class SplineTable(_RangeChecked):
         k = int(q)
         if k > self._last:
             k = self._last
-        s = (q - k) * self._dh
+        s = (q - k) * self.dh_m
         c0, c1, c2, c3 = self._coef_rows[k]
         rho = RHO_SEA_LEVEL_KG_M3 * math.exp(((c0 * s + c1) * s + c2) * s + c3)
         return rho, rho * ((3.0 * c0 * s + 2.0 * c1) * s + c2)
@@ -160,7 +161,7 @@ class SplineTable(_RangeChecked):
         self._check_array(h)
         q = (h - self.h_min_m) * self._inv_dh
         k = np.minimum(q.astype(np.intp), self._last)
-        return ((q - k) * self._dh, *(col.take(k) for col in self._cols))
+        return ((q - k) * self.dh_m, *(col.take(k) for col in self.columns))
 
     def delta_array(self, h: np.ndarray) -> np.ndarray:
         """rho(h)/rho_L [-] for an array of altitudes h [m]."""
@@ -223,16 +224,16 @@ class Exponential(_RangeChecked):
             raise ParameterError(f"h_min_m must be < h_max_m, got {h_min_m!r} >= {h_max_m!r}")
         self.rho0, self.h0, self.H = float(rho0_kg_m3), float(h0_m), float(scale_height_m)
         self.h_min_m, self.h_max_m = float(h_min_m), float(h_max_m)
-        self._ln_delta0 = math.log(self.rho0) - _LN_RHO_L
+        self.ln_delta0 = math.log(self.rho0) - _LN_RHO_L
 
     def delta(self, h: float) -> float:
         if not (self.h_min_m <= h <= self.h_max_m):
             raise self._out_of_range(h)
-        return math.exp(self._ln_delta0 - (h - self.h0) / self.H)
+        return math.exp(self.ln_delta0 - (h - self.h0) / self.H)
 
     def delta_array(self, h: np.ndarray) -> np.ndarray:
         self._check_array(h)
-        return np.exp(self._ln_delta0 - (h - self.h0) / self.H)
+        return np.exp(self.ln_delta0 - (h - self.h0) / self.H)
 
     def density_and_gradient(self, h: float) -> tuple[float, float]:
         rho = self.delta(h) * RHO_SEA_LEVEL_KG_M3

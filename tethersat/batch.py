@@ -1,9 +1,8 @@
-"""Many parameter points integrated in one array pass (the same arithmetic as one run).
+"""Many parameter points integrated together (the kernel's run_batch, on every core).
 
 ``simulate_batch`` mirrors ``tethersat.simulation.simulate`` step for step (the same
-output grid, the same cut of each output step into internal RK4 steps, the same initial state),
-with every state component an array over the points: each point's result equals its own
-one-at-a-time run to rounding.
+output grid, the same cut of each output step into internal RK4 steps, the same initial state):
+each point's result equals its own one-at-a-time run to rounding.
 """
 
 from __future__ import annotations
@@ -13,12 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import kernel
+from . import backend, kernel
 from .atmosphere import default_us76
-from .dynamics import Coefficients, no_air
 from .errors import AtmosphereRangeError, ParameterError, SimulationError, number_text
-from .frame import altitude_m, orbiter_offset
-from .integrate import reel_lengths, rk4
+from .kernel import Coefficients
 from .reel import saturated
 from .schema import BY_NAME, DEFAULT_INTERNAL_STEP_S
 from .simulation import (
@@ -84,65 +81,11 @@ def simulate_batch(
     atmosphere = atmosphere or default_us76()
     omega = omegas.pop()
     k = Coefficients.stack(ps)
-    delta = atmosphere.delta_array if any(p.aero for p in ps) else no_air
     s0, _ = initial_states(ps, atmosphere, perturbation_m)
-    if kernel.use_compiled(atmosphere if any(p.aero for p in ps) else None):
-        return _compiled(
-            ps,
-            k,
-            omega,
-            s0,
-            duration_s,
-            output_step_s,
-            steps_s,
-            atmosphere,
-            keep_states,
-            progress,
-            reel,
-        )
-    # the pure path: the points of each RK4 step together, each at its own step as its run
-    moving = (reel[:, kernel.RATE] != 0.0) | (reel[:, kernel.GROWTH] != 0.0)
-    groups = []
-    for h in np.unique(steps_s):
-        idx = np.flatnonzero(steps_s == h)
-        k_g = Coefficients(*(f[idx] if isinstance(f, np.ndarray) else f for f in k))
-        groups.append((idx, k_g, float(h), reel[idx] if moving[idx].any() else None))
-    state = tuple(s0[:, j].copy() for j in range(6))
-    y0, z0 = s0[:, 1].copy(), s0[:, 2].copy()
-    dz = np.zeros(len(ps))
-    dye = np.zeros(len(ps))
-    n_out = math.ceil(duration_s / output_step_s - 1e-9)
-    times = [0.0]
-    kept: list[np.ndarray] = [s0.copy()]
-    steps = 0
-    for j in range(n_out):
-        t0 = j * output_step_s
-        dt = min(output_step_s, duration_s - t0)
-        for idx, k_g, h, reel_g in groups:
-            n = steps_per_advance(dt, h)  # as Propagator.advance
-            mine = tuple(c[idx] for c in state)
-            try:
-                mine = rk4(omega * t0, mine, omega * dt / n, n, k_g, delta, reel=reel_g)
-            except AtmosphereRangeError as exc:
-                low = altitude_m(k_g.R0, mine[0], k_g.l_u, 1.0)  # lowest possible, over a pole
-                raise _left_range(ps, int(idx[np.argmin(low)]), t0, str(exc)) from exc
-            for c, v in zip(state, mine):
-                c[idx] = v
-            steps += n * len(idx)
-        t1 = t0 + dt
-        times.append(t1)
-        np.maximum(dz, np.abs(state[2] - z0), out=dz)
-        _, y_B = orbiter_offset(k.e, k.Pi_l, omega * t1)
-        np.maximum(dye, np.abs(state[1] - y0 - y_B), out=dye)
-        if keep_states:
-            kept.append(np.stack(state, axis=1))
-        if progress is not None:
-            progress(j + 1, n_out)
-    finite = np.all(np.isfinite(np.stack(state, axis=1)), axis=1)
-    if not finite.all():
-        j_bad = int(np.flatnonzero(~finite)[0])
-        raise SimulationError(f"point {j_bad}: its state became non-finite", index=j_bad)
-    return BatchRun(ps, np.array(times), np.array(kept) if keep_states else None, dz, dye, steps)
+    return _kernel_batch(
+        ps, k, omega, s0, duration_s, output_step_s, steps_s, atmosphere, keep_states, progress,
+        reel,
+    )  # fmt: skip
 
 
 def _left_range(ps, j: int, t0: float, reason: str) -> SimulationError:
@@ -191,24 +134,27 @@ def _reels(ps, reels, duration_s: float) -> np.ndarray:
 def _shortest(reel: np.ndarray, tau: float) -> np.ndarray:
     """Each point's shortest unstretched length over a run of tau [-] (its closed form is
     monotonic: at the start or at the end)."""
-    return np.minimum(reel[:, kernel.LAM], reel_lengths(reel, tau))
+    end = np.array([kernel.reel_length(row, tau) for row in reel.tolist()])
+    return np.minimum(reel[:, kernel.LAM], end)
 
 
-def _compiled(
+def _kernel_batch(
     ps, k, omega, s0, duration_s, output_step_s, steps_s, atmosphere, keep_states, progress, reel
 ) -> BatchRun:
-    """simulate_batch by tethersat.kernel.run_batch: the points in parallel on every core."""
+    """simulate_batch by kernel.run_batch: the points in parallel on every core where the
+    kernel runs compiled (tethersat.backend.parallel)."""
     N = len(ps)
     n_out = math.ceil(duration_s / output_step_s - 1e-9)
     K = kernel.coefficients(k)
-    kind, ap, coef = kernel.atmosphere_form(atmosphere, any(p.aero for p in ps))
+    aero = any(p.aero for p in ps)
+    kind, ap, coef = kernel.atmosphere_form(atmosphere, aero)
     if kind != kernel.NO_AIR and not all(p.aero for p in ps):
         raise ParameterError("a batch needs aero on for every point or for none")
     states = np.ascontiguousarray(s0, dtype=float)
     dz, dye = np.zeros(N), np.zeros(N)
     status, fail_k, fail_h = np.zeros(N, np.int64), np.zeros(N, np.int64), np.zeros(N)
     kept = np.zeros((n_out + 1, N, 6) if keep_states else (0, N, 6))
-    run_batch = kernel.parallel("run_batch")
+    run_batch = backend.parallel("run_batch", atmosphere if aero else None)
     for a in range(0, N, CHUNK_POINTS):
         b = min(N, a + CHUNK_POINTS)
         run_batch(

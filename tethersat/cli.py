@@ -17,12 +17,12 @@ import numpy as np
 from . import __version__, aot, errors
 from .analysis import summary
 from .atmosphere import Exponential, default_us76
+from .backend import check as check_backend
 from .cosim.archive import file_problem
 from .errors import ParameterError, ScenarioError, TetherSatError, interval_text, number_text
 from .floquet import NoPeriodicSolution, WorkBound, floquet
 from .fmu.build import BuildError, build_fmus
 from .fmu.tables import FMU_NAMES
-from .kernel import check_backend
 from .limits import MAX_ORBITS, MAX_POINTS_PER_RUN, MAX_SCENARIO_BYTES, MAX_WORKERS
 from .nrlmsis import NRLMSIS
 from .outdir import claim, fresh

@@ -36,11 +36,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import kernel
+from . import backend, kernel
 from .atmosphere import default_us76
-from .dynamics import Coefficients, no_air
-from .errors import AtmosphereRangeError, ParameterError, SimulationError, number_text
-from .integrate import rk4
+from .errors import ParameterError, SimulationError, number_text
+from .kernel import Coefficients
 from .params import SystemParams
 from .schema import BY_NAME, DEFAULT_INTERNAL_STEP_S
 from .simulation import initial_state, outputs, resolved_step_s
@@ -218,57 +217,35 @@ class _Flow:
         self.sample_s = self.every * self.step_s
         self.span_s = 0.5 * self.T if half else self.T  # how long a call carries a state [s]
         self.n_span = self.n // 2 if half else self.n
-        self.k = Coefficients.of(p)
-        self.compiled = kernel.use_compiled(atmosphere if p.aero else None)
-        if self.compiled:
-            self.K = kernel.coefficients(self.k)
-            self.air = kernel.atmosphere_form(atmosphere, p.aero)
+        self.K = kernel.coefficients(Coefficients.of(p))
+        self.air = kernel.atmosphere_form(atmosphere, p.aero)
+        self.run_batch = backend.functions(atmosphere if p.aero else None).run_batch
 
     def __call__(self, states: np.ndarray, samples: bool = False) -> np.ndarray:
         """The states (N, 6) after the span (reflected by R on a half map); with ``samples``,
         (n_span / every + 1, N, 6) at every ``every``-th step, not reflected."""
         N = states.shape[0]
         _spend(self, N * self.n_span)
-        if self.compiled:
-            out = np.ascontiguousarray(states, dtype=float).copy()
-            n_out, dt = (self.n_span // self.every, self.sample_s) if samples else (1, self.span_s)
-            kept = np.zeros((n_out + 1, N, 6) if samples else (0, N, 6))
-            status = np.zeros(N, np.int64)
-            fail_k, fail_h = np.zeros(N, np.int64), np.zeros(N)
-            kind, ap, coef = self.air
-            kernel.run_batch(
-                out, np.repeat(self.K[None, :], N, axis=0), self.p.omega, dt, self.span_s,
-                np.full(N, self.step_s), n_out, kind, ap, coef, np.zeros(N), np.zeros(N),
-                status, fail_k, fail_h, kept, np.repeat(kernel.NO_REEL[None, :], N, axis=0),
-            )  # fmt: skip
-            if (status == kernel.OUT_OF_RANGE).any():
-                h = float(fail_h[np.flatnonzero(status)[0]])
-                raise NoPeriodicSolution(
-                    f"the motion leaves the atmosphere's range (altitude {h / 1e3:.1f} km) "
-                    "within one orbit"
-                )
-            if (status != kernel.OK).any():
-                raise NoPeriodicSolution("the motion becomes non-finite within one orbit")
-            return kept if samples else self._reflected(out)
-        delta = self.atmosphere.delta_array if self.p.aero else no_air
-        h = self.p.omega * self.step_s
-        s = tuple(np.array(states[:, j], dtype=float) for j in range(6))
-        rows = [np.stack(s, axis=1)]
-        try:
-            if samples:
-                for j in range(0, self.n_span, self.every):
-                    s = rk4(j * h, s, h, self.every, self.k, delta)
-                    rows.append(np.stack(s, axis=1))
-            else:
-                s = rk4(0.0, s, h, self.n_span, self.k, delta)
-        except AtmosphereRangeError as exc:
+        out = np.ascontiguousarray(states, dtype=float).copy()
+        n_out, dt = (self.n_span // self.every, self.sample_s) if samples else (1, self.span_s)
+        kept = np.zeros((n_out + 1, N, 6) if samples else (0, N, 6))
+        status = np.zeros(N, np.int64)
+        fail_k, fail_h = np.zeros(N, np.int64), np.zeros(N)
+        kind, ap, coef = self.air
+        self.run_batch(
+            out, np.repeat(self.K[None, :], N, axis=0), self.p.omega, dt, self.span_s,
+            np.full(N, self.step_s), n_out, kind, ap, coef, np.zeros(N), np.zeros(N),
+            status, fail_k, fail_h, kept, np.repeat(kernel.NO_REEL[None, :], N, axis=0),
+        )  # fmt: skip
+        if (status == kernel.OUT_OF_RANGE).any():
+            h = float(fail_h[np.flatnonzero(status)[0]])
             raise NoPeriodicSolution(
-                f"the motion leaves the atmosphere's range within one orbit ({exc})"
-            ) from exc
-        out = np.stack(s, axis=1)
-        if not np.isfinite(out).all():
+                f"the motion leaves the atmosphere's range (altitude {h / 1e3:.1f} km) "
+                "within one orbit"
+            )
+        if (status != kernel.OK).any():
             raise NoPeriodicSolution("the motion becomes non-finite within one orbit")
-        return np.array(rows) if samples else self._reflected(out)
+        return kept if samples else self._reflected(out)
 
     def _reflected(self, out: np.ndarray) -> np.ndarray:
         return out @ REFLECT if self.half else out  # REFLECT is diagonal: rows times R

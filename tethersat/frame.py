@@ -55,17 +55,28 @@ def _cos_sin(t):
     return np.cos(t), np.sin(t)
 
 
-def orbiter_offset(e, Pi_l, t):
+def eq4_offset(e_Pi_l, cos_t, sin_t):
     """Orbiter position on its relative ellipse, first order in e [-]: Eq. (4), perigee at
-    t = 0: x_B = e Pi_l cos t, y_B = -2 e Pi_l sin t."""
+    t = 0, from e Pi_l [-] and cos t, sin t: x_B = e Pi_l cos t, y_B = -2 e Pi_l sin t. The
+    one transcription of Eq. (4): the kernel inlines it, the other paths call it."""
+    return e_Pi_l * cos_t, -(e_Pi_l * (2.0 * sin_t))
+
+
+def eq4_velocity(e_Pi_l, cos_t, sin_t):
+    """d/dt of Eq. (4) [-] from e Pi_l [-] and cos t, sin t: (-e Pi_l sin t, -2 e Pi_l cos t)."""
+    return -(e_Pi_l * sin_t), -(2.0 * e_Pi_l * cos_t)
+
+
+def orbiter_offset(e, Pi_l, t):
+    """Eq. (4) at time t [-] (``eq4_offset``): (x_B, y_B) [-]."""
     c, s = _cos_sin(t)
-    return e * Pi_l * c, -2.0 * e * Pi_l * s
+    return eq4_offset(e * Pi_l, c, s)
 
 
 def orbiter_velocity(e, Pi_l, t):
-    """d/dt of Eq. (4) [-]."""
+    """d/dt of Eq. (4) at time t [-] (``eq4_velocity``): (u_B, v_B) [-]."""
     c, s = _cos_sin(t)
-    return -e * Pi_l * s, -2.0 * e * Pi_l * c
+    return eq4_velocity(e * Pi_l, c, s)
 
 
 def earth_radius_m(sin2_phi):

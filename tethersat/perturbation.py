@@ -5,7 +5,7 @@ xi_0s + Phi(t) xi_0'(0) (Eqs. 10-11), with Phi the state transition matrix of Eq
 xi_1' = B(t) xi_1 + C(t) eta(t) (Eq. 14), eta = (Pi_l cos t, -2 Pi_l sin t), from
 xi_1(0) = (Pi_l, 0, 0, -2 Pi_l). The OCR of Eqs. (15)-(16) is unusable (docs/model.md): B and C
 below are derived from Eqs. (1)-(8), B = d f/d xi and C = d f/d(x_B, y_B) along xi_0(t), and the
-tests check them against finite differences of ``tethersat.dynamics.rhs_inplane``.
+tests check them against finite differences of Eqs. (1)-(8) as printed (tests/paper_inplane.py).
 """
 
 from __future__ import annotations

@@ -26,7 +26,7 @@ import numpy as np
 
 from . import kernel
 from .errors import ParameterError, number_text
-from .integrate import reel_length
+from .kernel import reel_length
 from .params import SystemParams
 from .schema import BY_NAME, MAX_TETHER_M
 

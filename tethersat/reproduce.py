@@ -15,7 +15,6 @@ from .atmosphere import default_us76
 from .constants import ORBITS_11, PAPER_ECCENTRICITY, SIX_ORBITS
 from .dynamics import Coefficients, derivatives
 from .floquet import floquet
-from .integrate import rk4
 from .nrlmsis import NRLMSIS
 from .params import SystemParams
 from .simulation import simulate
@@ -51,21 +50,31 @@ def delta_z(length_km: float, mass_kg: float, i_rad: float) -> float:
 
 
 def z_only_run(p: SystemParams, t_end: float, h: float):
-    """Fig. 6: Eq. (19) alone, x and y held at their equilibrium values; returns t, z [-]."""
+    """Fig. 6: Eq. (19) alone, x and y held at their equilibrium values.
+
+    Args:
+        p: the parameter point.
+        t_end: the duration [-].
+        h: the sampling interval [-] (samples every 4 h, as the paper's runs).
+
+    Returns:
+        tuple: the times t and z [-] (arrays).
+    """
+    from scipy.integrate import solve_ivp  # deferred: 0.6 s, this figure only
+
     eq = equilibrium(p, default_us76())
     k = Coefficients.of(p)
     delta = default_us76().delta
 
-    def f(t, x, y, z, u, v, w, k, delta, lam=1.0):
-        return 0.0, 0.0, w, 0.0, 0.0, derivatives(t, x, y, z, 0.0, 0.0, w, k, delta, lam)[5]
+    def f(t, zw):  # the kernel's dw/dt with x, y at rest at the equilibrium
+        z, w = float(zw[0]), float(zw[1])
+        return w, derivatives(t, eq.x, eq.y, z, 0.0, 0.0, w, k, delta)[5]
 
-    n_sub = 4
-    n = int(round(t_end / (h * n_sub)))
-    s, zs = eq.state, [eq.z]
-    for j in range(n):
-        s = rk4(j * h * n_sub, s, h, n_sub, k, delta, f)
-        zs.append(s[2])
-    return np.arange(n + 1) * h * n_sub, np.array(zs)
+    n = int(round(t_end / (h * 4)))
+    t = np.arange(n + 1) * h * 4
+    sol = solve_ivp(f, (0.0, float(t[-1])), [eq.z, 0.0], method="DOP853", t_eval=t,
+                    rtol=1e-10, atol=1e-13)  # fmt: skip
+    return t, sol.y[0]
 
 
 def _eigenvalues_60km(add, atm) -> None:

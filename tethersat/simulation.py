@@ -9,13 +9,11 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import NamedTuple
 
 import numpy as np
 
-from . import kernel
+from . import backend, kernel
 from .atmosphere import HeldDensity, default_us76
-from .dynamics import Coefficients, driven, no_air
 from .errors import (
     AtmosphereRangeError,
     ParameterError,
@@ -24,8 +22,8 @@ from .errors import (
     number_text,
 )
 from .events import CEILING, FLOOR, Event, EventDetector
-from .frame import altitude_m, orbiter_offset, orbiter_velocity, state_scales_si
-from .integrate import reel_length, rk4
+from .frame import orbiter_offset, orbiter_velocity, state_scales_si
+from .kernel import Coefficients
 from .limits import (
     KEEP_SAMPLES,
     MAX_INTERNAL_STEP_S,
@@ -115,103 +113,79 @@ def initial_state(p: SystemParams, atmosphere=None, perturbation_m: float | None
     return tuple(float(c) for c in states[0]), eq[0]
 
 
-class _Ops(NamedTuple):
-    """The few functions the outputs need, for floats (math) or arrays (numpy)."""
-
-    sin: Callable
-    cos: Callable
-    sqrt: Callable
-    atan2: Callable
-    asin: Callable
-    pos: Callable  # max(v, 0)
-    unit: Callable  # clip to [-1, 1]
-
-
-SCALAR = _Ops(
-    math.sin,
-    math.cos,
-    math.sqrt,
-    math.atan2,
-    math.asin,
-    lambda v: v if v > 0.0 else 0.0,
-    lambda v: -1.0 if v < -1.0 else (1.0 if v > 1.0 else v),
+# the outputs' keys in the order of the kernel's row (kernel.outputs_of)
+ROW_KEYS = (
+    "pitch_rad",
+    "roll_rad",
+    "tension_N",
+    "x_m",
+    "y_m",
+    "z_m",
+    "u_m_s",
+    "v_m_s",
+    "w_m_s",
+    "altitude_m",
+    "latitude_rad",
+    "unstretched_length_m",
+    "length_rate_m_s",
 )
-ARRAY = _Ops(
-    np.sin,
-    np.cos,
-    np.sqrt,
-    np.arctan2,
-    np.arcsin,
-    lambda v: np.maximum(v, 0.0),
-    lambda v: np.clip(v, -1.0, 1.0),
-)
+
+
+def output_terms(p: SystemParams) -> tuple[float, ...]:
+    """What the kernel's outputs take of p (kernel.outputs_of).
+
+    Args:
+        p: the parameter point.
+
+    Returns:
+        tuple: e Pi_l [-], sin i [-], L [m], L omega [m/s], EA [N], R0 [m].
+    """
+    L, _, _, vL, _, _ = state_scales_si(p.length_m, p.omega)
+    terms = (p.eccentricity * p.Pi_l, math.sin(p.inclination_rad), L, vL, p.ea_N)
+    return (*terms, p.orbit_radius_m)
 
 
 def outputs(p: SystemParams, t, state, orbiter=None, lam=1.0, orbiter_rate=None) -> dict:
-    """SI outputs at dimensionless time t from the state (x, y, z, u, v, w): one float t with a
-    sequence of six floats (the FMU's path, plain math), or an array t with states of shape
-    (..., 6). The same float-or-array rule as the kernel's (``dynamics.Num``). ``orbiter``:
-    (x_B, y_B, u) [-, -, rad] from outside instead of Eq. (4) (``dynamics.driven``), with its
-    rates ``orbiter_rate`` (u_B, v_B) [-] (zero when not given). ``lam``: the unstretched
-    length in units of p.length_m (tethersat.reel; 1 for a fixed tether)."""
-    scalar = isinstance(t, float)
-    # the functions as locals: the FMU computes these at every communication step
-    sin, cos, sqrt, atan2, asin, pos, unit = SCALAR if scalar else ARRAY
-    if scalar:
-        x, y, z, u, v, w = state
-    else:
-        s = np.asarray(state, dtype=float)
-        x, y, z, u, v, w = (s[..., j] for j in range(6))
-    if orbiter is None:
-        eP, sin_u, cos_u = p.eccentricity * p.Pi_l, sin(t), cos(t)
-        dx = x - eP * cos_u  # Eq. (4)
-        dy = y + 2.0 * eP * sin_u
-        du, dv = u + eP * sin_u, v + 2.0 * eP * cos_u  # minus Eq. (4)'s rates
-    else:
-        dx, dy, sin_u = x - orbiter[0], y - orbiter[1], sin(orbiter[2])
-        du, dv = (u, v) if orbiter_rate is None else (u - orbiter_rate[0], v - orbiter_rate[1])
-    l = sqrt(dx * dx + dy * dy + z * z)
-    sin_phi = math.sin(p.inclination_rad) * sin_u
-    L, _, _, vL, _, _ = state_scales_si(p.length_m, p.omega)
-    return {
-        "pitch_rad": atan2(dy, dx),  # docs/model.md: seen from the orbiter
-        "roll_rad": asin(unit(z / l)),
-        "tension_N": p.ea_N * pos(l / lam - 1.0),
-        "x_m": x * L,
-        "y_m": y * L,
-        "z_m": z * L,
-        "u_m_s": u * vL,
-        "v_m_s": v * vL,
-        "w_m_s": w * vL,
-        "altitude_m": altitude_m(p.orbit_radius_m, x, L, sin_phi * sin_phi),
-        "latitude_rad": asin(sin_phi),
-        "unstretched_length_m": lam * L,
-        "length_rate_m_s": (dx * du + dy * dv + z * w) / l * vL,  # of the stretched length
-    }
+    """The SI outputs, by the kernel's one transcription (kernel.outputs_of).
 
+    Args:
+        p: the parameter point.
+        t: the time [-]: a float with one state, or an array (n,) with states (n, 6).
+        state: six floats [-], or an array (n, 6).
+        orbiter: (x_B, y_B, u) [-, -, rad] from outside instead of Eq. (4) (one state only),
+            with its rates ``orbiter_rate`` (u_B, v_B) [-] (zero when not given).
+        lam: the unstretched length [-] in units of p.length_m (a float, or an array (n,)
+            of the rows'); 1 for a fixed tether.
+        orbiter_rate: see ``orbiter``.
 
-# the keys of ``outputs`` in its order: kernel.outputs_row's row (one source, the dict above)
-ROW_KEYS = tuple(outputs(SystemParams(), 0.0, (1.0, 0.0, 0.0, 0.0, 0.0, 0.0)))
-
-
-def output_terms(p: SystemParams) -> np.ndarray:
-    """What kernel.outputs_row takes of p, computed as ``outputs`` computes it: e Pi_l [-],
-    sin i [-], L [m], L omega [m/s], EA [N], R0 [m]."""
-    L, _, _, vL, _, _ = state_scales_si(p.length_m, p.omega)
-    terms = (p.eccentricity * p.Pi_l, math.sin(p.inclination_rad), L, vL, p.ea_N)
-    return np.array((*terms, p.orbit_radius_m))
+    Returns:
+        dict: ROW_KEYS to floats, or to arrays (n,) [units in the keys].
+    """
+    op = output_terms(p)
+    if isinstance(t, float):
+        s = [float(c) for c in state]
+        row = [0.0] * len(ROW_KEYS)
+        if orbiter is None:
+            kernel.outputs_row(t, s, float(lam), op, row)
+        else:
+            du, dv = (0.0, 0.0) if orbiter_rate is None else orbiter_rate
+            dx, dy = s[0] - orbiter[0], s[1] - orbiter[1]
+            sin_u = math.sin(orbiter[2])
+            kernel.outputs_of(dx, dy, s[3] - du, s[4] - dv, sin_u, s, float(lam), op, row)
+        return dict(zip(ROW_KEYS, row))
+    ts = np.ravel(np.asarray(t, dtype=float))
+    states = np.asarray(state, dtype=float).reshape(len(ts), 6)
+    lams = np.broadcast_to(np.asarray(lam, dtype=float), ts.shape)
+    rows = np.empty((len(ts), len(ROW_KEYS)))
+    backend.functions().outputs_rows(ts, states, np.ascontiguousarray(lams), np.array(op), rows)
+    return {key: rows[:, j] for j, key in enumerate(ROW_KEYS)}
 
 
 def pitch_and_tension(p: SystemParams, t, states, lam=1.0) -> tuple[np.ndarray, np.ndarray]:
-    """Pitch [rad] and tension [N] of states (..., 6) at times t [-] with the unstretched
-    length lam [-]: what the events need of ``outputs``, the same arithmetic (Eq. 4's
-    orbiter)."""
-    eP = p.eccentricity * p.Pi_l
-    dx = states[..., 0] - eP * np.cos(t)
-    dy = states[..., 1] + 2.0 * eP * np.sin(t)
-    z = states[..., 2]
-    l = np.sqrt(dx * dx + dy * dy + z * z)
-    return np.arctan2(dy, dx), p.ea_N * np.maximum(l / lam - 1.0, 0.0)
+    """Pitch [rad] and tension [N] of states (n, 6) at times t (n,) [-] with the unstretched
+    length lam [-]: what the events need of ``outputs``."""
+    out = outputs(p, t, states, lam=lam)
+    return out["pitch_rad"], out["tension_N"]
 
 
 def pitch_rate(p: SystemParams, t, state):
@@ -275,7 +249,7 @@ class Propagator:
         time_s: float = 0.0,
         atmosphere=None,
         internal_step_s: float = DEFAULT_INTERNAL_STEP_S,
-        compiled: bool = False,
+        compiled: bool | None = None,
     ):
         check_range(
             "internal_step_s", internal_step_s, MIN_INTERNAL_STEP_S, MAX_INTERNAL_STEP_S, unit="s"
@@ -291,8 +265,9 @@ class Propagator:
         self._rest = kernel.NO_REEL.copy()
         self.time_s = float(time_s)
         self.atmosphere = atmosphere or default_us76()
-        # RK4 by the compiled kernel (when it loads) or by integrate.rk4: equal to rounding
-        self.compiled = compiled and kernel.supports(self.atmosphere) and kernel.load()
+        # the kernel's functions for this atmosphere (tethersat.backend; False: as Python)
+        self._asked = compiled
+        self.fns = backend.functions(self.atmosphere, compiled)
         # (rho, drho_dh, h_ref) when the density comes from outside
         self.held: tuple[float, ...] | None = None
         self.rhs_evaluations = 0
@@ -302,6 +277,11 @@ class Propagator:
         self._row_of: tuple = ()
         self._s = np.zeros(6)  # the compiled step's state array: self.state after a step
         self._steps_for: tuple = (None, None, 0)  # the last (dt_s, internal step, steps)
+
+    @property
+    def compiled(self) -> bool:
+        """Whether the kernel runs compiled for this propagator's atmosphere."""
+        return bool(self.fns.compiled)
 
     def set_params(self, p: SystemParams) -> None:
         """Change the parameters between steps (an FMU input such as e or i changed)."""
@@ -322,9 +302,6 @@ class Propagator:
         """The density model of the next step: the one held from outside, else the embedded."""
         return HeldDensity(*self.held) if self.held is not None else self.atmosphere
 
-    def _delta(self):
-        return self._density().delta if self.params.aero else no_air
-
     def steps_for(self, dt_s: float) -> int:
         last = self._steps_for
         if last[0] == dt_s and last[1] == self.internal_step_s:  # a host's one step size
@@ -336,19 +313,30 @@ class Propagator:
     def advance(
         self, t_start_s: float, dt_s: float, orbit=None, reel=None, step_s: float | None = None
     ) -> None:
-        """Integrate from t_start_s over dt_s [s] in n = ceil(dt/internal_step) equal steps;
-        ``orbit(t) -> (x_B, y_B, u)`` drives the orbiter instead of Eq. (4)
-        (``dynamics.driven``, the pure path). ``reel``: the kernel's reel array for this step
-        (tethersat.reel.hold; its LAM is taken from the propagator), None for a length at rest.
-        ``step_s``: the RK4 step to cut by (a run's own, resolved for its shortest length),
-        instead of the one that resolves this step's lengths.
-        On failure the state (and the length) stay at t_start_s and the error says why."""
+        """Integrate from t_start_s over dt_s [s] in n = ceil(dt/internal_step) equal steps.
+
+        Args:
+            t_start_s: the start [s].
+            dt_s: the step [s].
+            orbit: the orbiter from outside as the kernel's polynomial (an array: POLYNOMIAL,
+                t_ref, m, the coefficients; kernel.polynomial_orbit) instead of Eq. (4).
+            reel: the kernel's reel array for this step (tethersat.reel.hold; its LAM is
+                taken from the propagator), None for a length at rest.
+            step_s: the RK4 step to cut by (a run's own, resolved for its shortest length),
+                instead of the one that resolves this step's lengths.
+
+        Raises:
+            PhysicalEvent: the step would take the subsatellite out of the atmosphere's range.
+            SimulationError: the state became non-finite.
+
+        On failure the state (and the length) stay at t_start_s.
+        """
         omega = self.params.omega
         if reel is not None and (reel[kernel.RATE] != 0.0 or reel[kernel.GROWTH] != 0.0):
             reel = np.array(reel, dtype=float)
             reel[kernel.LAM] = self.lam
             if step_s is None:
-                lam_low = min(self.lam, reel_length(reel, omega * dt_s))
+                lam_low = min(self.lam, float(kernel.reel_length(reel, omega * dt_s)))
                 step_s = resolved_step_s(self.params, self.user_step_s, lam_low)
         else:
             reel = None
@@ -357,65 +345,50 @@ class Propagator:
         if reel is None:  # the length at rest: one array, made once
             reel = self._rest
             reel[kernel.LAM] = self.lam
-        try:
-            if orbit is not None:
-                new = rk4(t0, self.state, h, n, self.k, self._delta(), driven(orbit), reel)
-            elif self.compiled:  # the checks below and the outputs made in the kernel's call
-                new = self._advance_compiled(t0, h, n, reel, t_start_s, dt_s)
-                self.rhs_evaluations += 4 * n
-                self._commit(new, reel, t_start_s + dt_s)
-                self._row_of = (self.state, self.params, self.lam, self.time_s)
-                return
-            else:
-                new = rk4(t0, self.state, h, n, self.k, self._delta(), reel=reel)
-        except AtmosphereRangeError as exc:  # the embedded atmosphere's own range
-            if exc.altitude_m is None:  # a held density extrapolated below 0: a shorter step
-                raise
-            raise _left_atmosphere(t_start_s, exc.altitude_m, str(exc)) from exc
-        if not all(math.isfinite(c) for c in new):
-            raise _non_finite(t_start_s)
-        # with a density from outside nothing above checked the range: the same floor here
-        u_end = (
-            orbit(omega * (t_start_s + dt_s))[2]
-            if orbit is not None
-            else omega * (t_start_s + dt_s)
-        )
-        h_end = altitude_m(self.k.R0, new[0], self.k.l_u, self.k.sin2_i * math.sin(u_end) ** 2)
-        if not MIN_ALTITUDE_M <= h_end <= MAX_ALTITUDE_M:
-            raise _left_atmosphere(t_start_s, h_end, None)
+        orb = kernel.EQ4_ORBIT if orbit is None else orbit
+        t_end = omega * (t_start_s + dt_s)
+        u_end = t_end if orbit is None else kernel.polynomial_orbit(orbit, t_end)[2]
+        new = self._advance_kernel(t0, h, n, reel, orb, float(u_end), t_start_s)
         self.rhs_evaluations += 4 * n  # a failed step changes nothing, this count included
-        self._commit(new, reel, t_start_s + dt_s)
-
-    def _commit(self, new: tuple, reel: np.ndarray, time_s: float) -> None:
         self.state = new
         self.lam = float(reel[kernel.LAM])
-        self.time_s = time_s
+        self.time_s = t_start_s + dt_s
+        self._row_of = (self.state, self.params, self.lam, self.time_s) if orbit is None else ()
 
-    def _advance_compiled(self, t0: float, h: float, n: int, reel, t_start_s, dt_s) -> tuple:
-        """The same steps by the compiled kernel (tethersat.kernel; equal to rounding), with
-        advance's checks and the outputs at the end (into ``_row``) in the same call."""
+    def _advance_kernel(self, t0: float, h: float, n: int, reel, orb, u_end, t_start_s) -> tuple:
+        """The steps by the kernel (kernel.advance_point), with advance's checks and, with
+        Eq. (4)'s orbiter, the outputs at the end (into ``_row``) in the same call."""
         # the parameters' arrays once per parameter change, the air's once per held density
         # (an Atmosphere FMU's changes at every step)
         if self._forms is None or self._forms[0] is not self.params:
-            self._forms = (self.params, kernel.coefficients(self.k), output_terms(self.params))
+            op = np.array(output_terms(self.params))
+            self._forms = (self.params, kernel.coefficients(self.k), op)
         _, K, op = self._forms
         air_key = (self.held, self.params.aero)
         if self._air is None or self._air[0] != air_key:
-            self._air = (air_key, kernel.atmosphere_form(self._density(), self.params.aero))
+            density = self._density()
+            self._air = (air_key, kernel.atmosphere_form(density, self.params.aero))
+            self.fns = backend.functions(density, self._asked)
         kind, ap, coef = self._air[1]
         s = self._s
         if not (self._row_of and self._row_of[0] is self.state):  # else it holds the state
             s[:] = self.state
         self._row_of = ()  # s changes now; a failed step leaves it unlike self.state
-        status, alt = kernel.advance_point(
-            t0, s, h, n, K, kind, ap, coef, reel, self.params.omega * (t_start_s + dt_s),
-            MIN_ALTITUDE_M, MAX_ALTITUDE_M, op, self._row,
+        status, alt = self.fns.advance_point(
+            t0, s, h, n, K, kind, ap, coef, reel, orb, u_end, MIN_ALTITUDE_M, MAX_ALTITUDE_M,
+            op, self._row,
         )  # fmt: skip
-        if status == kernel.OUT_OF_RANGE:
-            self._density().delta(alt)  # raises the model's own error there
-        elif status == kernel.NON_FINITE:
+        if status == kernel.OUT_OF_RANGE:  # inside the steps: the model's own words
+            try:
+                self._density().delta(alt)
+            except AtmosphereRangeError as exc:
+                if exc.altitude_m is None:  # a held density extrapolated below 0: shorter steps
+                    raise
+                raise _left_atmosphere(t_start_s, exc.altitude_m, str(exc)) from exc
+            raise _left_atmosphere(t_start_s, alt, None)
+        if status == kernel.NON_FINITE:
             raise _non_finite(t_start_s)
-        elif status == kernel.LEFT:
+        if status == kernel.LEFT:  # the end outside the models' range
             raise _left_atmosphere(t_start_s, alt, None)
         return tuple(s.tolist())
 
@@ -451,9 +424,9 @@ class Propagator:
 
 
 def _stepped_rows(prop: Propagator, n_out, output_step_s, duration_s, rec, local, reel=None):
-    """simulate's output steps one Propagator.advance each (the pure path, and NRLMSIS along
-    the orbit, held over each step): (the PhysicalEvent that ended the run or None, an error
-    or None), as ``_compiled_rows``. ``reel``: (the kernel's reel array, the plan's rates
+    """simulate's output steps one Propagator.advance each (NRLMSIS along the orbit, held over
+    each step; a reel table; a controller): (the PhysicalEvent that ended the run or None, an error
+    or None), as ``_kernel_rows``. ``reel``: (the kernel's reel array, the plan's rates
     (n_out, 2)) of a reel profile, or None."""
     for k in range(n_out):
         t0 = k * output_step_s
@@ -488,7 +461,7 @@ def _stepped_rows(prop: Propagator, n_out, output_step_s, duration_s, rec, local
 BLOCK_ROWS = 4096  # output rows the compiled kernel makes per call (progress, memory)
 
 
-def _compiled_rows(
+def _kernel_rows(
     prop: Propagator, n_out: int, output_step_s: float, duration_s: float, rec, reel=None
 ):
     """simulate's output steps by kernel.run_point, a block of rows per call: the same steps,
@@ -497,8 +470,7 @@ def _compiled_rows(
     run. ``reel`` as ``_stepped_rows``."""
     p = prop.params
     K = kernel.coefficients(prop.k)
-    air = kernel.atmosphere_form(prop.atmosphere, p.aero)
-    kind, ap, coef = air
+    kind, ap, coef = kernel.atmosphere_form(prop.atmosphere, p.aero)
     s = np.array(prop.state)
     lengths = prop._rest.copy() if reel is None else reel[0].copy()
     lengths[kernel.LAM] = prop.lam
@@ -508,7 +480,7 @@ def _compiled_rows(
     for k0 in range(0, n_out, BLOCK_ROWS):
         rows = np.empty((min(BLOCK_ROWS, n_out - k0), 8))
         rates = no_rates if reel is None else np.ascontiguousarray(reel[1][k0 : k0 + len(rows)])
-        status, done, alt = kernel.run_point(
+        status, done, alt = prop.fns.run_point(
             s, K, p.omega, float(output_step_s), float(duration_s), prop.internal_step_s, k0,
             rows, kind, ap, coef, MIN_ALTITUDE_M, MAX_ALTITUDE_M, lengths, rates,
         )  # fmt: skip
@@ -588,9 +560,10 @@ def simulate(
     the result keeps what was computed and carries the reason in ``error``. Memory is bounded
     (tethersat.record): ``sink`` receives every row (time [s], the six states [-]) in chunks as
     the run goes; the Run keeps at most ``keep`` rows, evenly decimated, and the last.
-    ``compiled``: RK4 by the compiled kernel (True), by integrate.rk4 (False), or (None) by the
-    one backend rule (tethersat.kernel: compiled wherever numba works, TETHERSAT_KERNEL to
-    choose); the compiled path makes its output rows in blocks (kernel.run_point).
+    ``compiled``: False runs the kernel as Python; None or True by the one backend rule
+    (tethersat.backend: compiled wherever it loads, TETHERSAT_KERNEL to choose). The output
+    rows are made in blocks (kernel.run_point) unless the run is stepped (NRLMSIS along the
+    orbit, a reel table, a controller).
     An atmosphere that varies along the orbit (``tethersat.nrlmsis.NRLMSIS``) is evaluated at
     the subsatellite's altitude under the orbit at the start of each output step and held there
     linear in altitude, as TetherSat holds an Atmosphere FMU's outputs.
@@ -636,8 +609,6 @@ def simulate(
         # the whole run at the step that resolves its shortest length (both paths alike)
         internal_step_s = resolved_step_s(p, user_step_s, min(1.0, float(plan[1].min())))
     steps_per_advance(min(output_step_s, duration_s), internal_step_s)  # bounded work
-    if compiled is None:  # the one backend rule (tethersat.kernel)
-        compiled = kernel.use_compiled(atmosphere if p.aero else None)
     prop = Propagator(p, s0, 0.0, atmosphere, user_step_s, compiled=compiled)
     prop.internal_step_s = internal_step_s
     events = EventDetector(orbit_duration_s(p, 1.0))
@@ -657,9 +628,9 @@ def simulate(
         ended, error = _controlled_rows(
             prop, n_out, output_step_s, duration_s, rec, controller, events
         )
-    elif prop.compiled and local is None and (lengths is None or lengths[2] is None):
+    elif local is None and (lengths is None or lengths[2] is None):
         # the kernel makes the rows, a block per call (a reel table cuts steps: stepped)
-        ended, error = _compiled_rows(prop, n_out, output_step_s, duration_s, rec, lengths)
+        ended, error = _kernel_rows(prop, n_out, output_step_s, duration_s, rec, lengths)
     else:
         ended, error = _stepped_rows(prop, n_out, output_step_s, duration_s, rec, local, lengths)
     rec.flush()

@@ -11,10 +11,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import kernel
-from .dynamics import Coefficients, derivatives
+from . import backend, kernel
 from .errors import SimulationError
 from .frame import altitude_m
+from .kernel import Coefficients
 from .params import ParamBatch, SystemParams
 
 
@@ -85,64 +85,33 @@ def equilibria(ps: list[SystemParams] | ParamBatch, atmosphere) -> Equilibria:
         batch = ParamBatch.of(ps)
         circular = ParamBatch.of([p.with_(eccentricity=0.0) if p.eccentricity else p for p in ps])
     k = Coefficients.of(circular)
-    l_s = np.asarray(batch.stretched_length)  # (the groups are typed as one point's)
+    l_s = np.ascontiguousarray(batch.stretched_length, dtype=float)
     aero = bool(batch.aero.any())
-    lo_h, hi_h = (atmosphere.h_min_m, atmosphere.h_max_m) if aero else (0.0, 0.0)
-
-    def search_delta(h):  # inside the search, probes may leave the table: hold its ends
-        return atmosphere.delta_array(np.clip(h, lo_h, hi_h)) if aero else 0.0 * h
-
-    def lateral(x, delta):
-        # y and z from Eqs. (18)-(19) at rest with Pi_s eps/l = 3: -3y + Y = 0, -4z + Z = 0.
-        zero = np.zeros_like(x)
-        _, _, _, _, dv, dw = derivatives(0.0, x, zero, zero, zero, zero, zero, k, delta)
-        return dv / 3.0, dw / 4.0
-
-    def residual(x):
-        y, z = lateral(x, search_delta)
-        return x * x + y * y + z * z - l_s * l_s
-
-    compiled = kernel.loaded() and (not aero or kernel.supports(atmosphere))
-    if compiled:  # the same bisection compiled (tethersat.kernel)
-        x, good = _compiled_x(k, l_s, atmosphere, aero)
-        bad = ~good
+    # the kernel's bisection (kernel.equilibrium_x), probes outside the model held at its ends
+    kind, ap, coef = kernel.atmosphere_form(atmosphere, aero)
+    if kind != kernel.NO_AIR:
+        kind += kernel.CLIPPED
+    model = atmosphere if aero else None
+    if len(l_s) > backend.PARALLEL_POINTS:
+        search = backend.parallel("equilibrium_x", model)
     else:
-        lo, hi = 0.5 * l_s, l_s.copy()
-        bad = residual(lo) > 0.0
-    if bad.any():
-        p = batch[int(np.flatnonzero(bad)[0])]
+        search = backend.functions(model).equilibrium_x
+    x, y, z = np.zeros(len(l_s)), np.zeros(len(l_s)), np.zeros(len(l_s))
+    good = np.zeros(len(l_s), dtype=np.bool_)
+    search(kernel.coefficients(k), l_s, kind, ap, coef, x, y, z, good)
+    if not good.all():
+        p = batch[int(np.flatnonzero(~good)[0])]
         raise SimulationError(
             f"no stationary equilibrium: drag exceeds the gravity gradient "
             f"for a {p.length_m / 1e3:g} km tether and a {p.mass_kg:g} kg subsatellite"
         )
-    if not compiled:
-        for _ in range(64):  # 2^-64 of the bracket: to the last bit
-            mid = 0.5 * (lo + hi)
-            if np.all((mid == lo) | (mid == hi)):  # every bracket two neighbouring floats
-                break
-            neg = residual(mid) <= 0.0
-            lo = np.where(neg, mid, lo)
-            hi = np.where(neg, hi, mid)
-        x = 0.5 * (lo + hi)
     h = altitude_m(k.R0, x, k.l_u)
     if aero:
         delta = atmosphere.delta_array(h) * (k.Pi_A > 0.0)  # out of range here: an error
         lam = -k.l_u * np.asarray(atmosphere.log_gradient(h)) * (k.Pi_A > 0.0)
     else:
         delta = lam = np.zeros_like(x)
-    y, z = lateral(x, lambda hh: delta)
     return Equilibria(x, y, z, l_s, delta, lam, batch)
-
-
-def _compiled_x(k, l_s, atmosphere, aero):
-    kind, ap, coef = kernel.atmosphere_form(atmosphere, aero)
-    if kind in (kernel.TABLE, kernel.EXPONENTIAL):
-        kind += kernel.CLIPPED
-    x, ok = np.zeros(len(l_s)), np.zeros(len(l_s), dtype=np.bool_)
-    many = len(l_s) > kernel.PARALLEL_POINTS
-    search = kernel.parallel("equilibrium_x") if many else kernel.equilibrium_x
-    search(kernel.coefficients(k), np.ascontiguousarray(l_s), kind, ap, coef, x, ok)
-    return x, ok
 
 
 def equilibrium(p: SystemParams, atmosphere) -> Equilibrium:

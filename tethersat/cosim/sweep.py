@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import kernel
+from .. import backend
 from ..analysis import delta_y_e
 from ..atmosphere import default_us76
 from ..batch import simulate_batch
@@ -630,7 +630,7 @@ def sweep_provenance(
         prov = run_provenance(sweep.scenario, command)
     else:
         prov = provenance(command, scenario=scenario_file(sweep.path))
-        prov["kernel"] = "compiled" if kernel.use_compiled(default_us76()) else "python"
+        prov["kernel"] = "compiled" if backend.functions(default_us76()).compiled else "python"
     prov["mode"] = sweep.mode
     prov["points"] = len(sweep.points())
     if scheduler is not None:

@@ -147,7 +147,7 @@ def _pins(name: str) -> tuple[list[str], list[str]]:
         ]
 
     required = pin(r"(numpy|scipy)\b" + ("|pymsis" if name == "Atmosphere" else ""))
-    # without it every run takes the pure path
+    # without it every run takes the Python backend (tethersat.backend)
     optional = pin(r"numba\b") if name == "TetherSat" else []
     return required, optional
 

@@ -224,9 +224,8 @@ class TetherSatModel(_Model):
         """Start at the initial state of docs/model.md; the equilibrium is always found with the
         embedded US76 (the external density is not known before the first output exists). With
         orbit_from_inputs the start is placed about the orbiter the inputs give. The backend is
-        the one rule of tethersat.kernel (the compiled kernel wherever numba works, unless
-        TETHERSAT_KERNEL says otherwise; orbit_from_inputs runs as Python), loaded here rather
-        than in the first step."""
+        the one rule of tethersat.backend (the compiled kernel wherever it loads, unless
+        TETHERSAT_KERNEL says otherwise), resolved here rather than in the first step."""
         p = self.params()
         if float(self.values["min_length"]) > p.length_m:
             raise ParameterError(
@@ -240,10 +239,7 @@ class TetherSatModel(_Model):
             s0 = self._about_input_orbiter(p, s0)
             self._sample(p, start_time_s)
         h = float(self.values["internal_step"])
-        compiled = (
-            not self.values["orbit_from_inputs"] and kernel.use_compiled() and kernel.warm_up()
-        )
-        self.prop = Propagator(p, s0, start_time_s, default_us76(), h, compiled=compiled)
+        self.prop = Propagator(p, s0, start_time_s, default_us76(), h)
         self.ready = True
         self._publish()
 
@@ -274,36 +270,23 @@ class TetherSatModel(_Model):
             prev = self.samples[-2][3]
             self.samples[-1][3] = prev + math.remainder(row[3] - prev, 2.0 * math.pi)
 
-    def _orbit(self, p: SystemParams):
-        """orbit(t) -> (x_B, y_B, u) [-] through the step: the polynomial through the samples
-        (with one sample, its value and rate: the inputs u_B, v_B and the orbit rate)."""
+    def _orbit(self, p: SystemParams) -> np.ndarray:
+        """The orbiter (x_B, y_B, u) [-] through the step as the kernel's polynomial in time
+        (kernel.polynomial_orbit): through the samples, or with one sample its value and rate
+        (the inputs u_B, v_B and the orbit rate)."""
         v = self.values
         t_last = self.samples[-1][0]
         if len(self.samples) == 1:
             _, x0, y0, a0 = self.samples[0]
             vL = p.length_m * p.omega
             rx, ry = float(v["u_B"]) / vL, float(v["v_B"]) / vL
-
-            def linear(t: float) -> tuple[float, float, float]:
-                d = t - t_last
-                return x0 + rx * d, y0 + ry * d, a0 + d
-
-            return linear
-        tau = [row[0] - t_last for row in self.samples]
-        cols = list(zip(*(row[1:] for row in self.samples)))
-        coef = [_lagrange_coefficients(tau, col) for col in cols]
-
-        def poly(t: float) -> tuple[float, float, float]:
-            d = t - t_last
-            out = []
-            for c in coef:
-                acc = 0.0
-                for a in c:  # Horner, highest power first
-                    acc = acc * d + a
-                out.append(acc)
-            return out[0], out[1], out[2]
-
-        return poly
+            coef = [[rx, x0], [ry, y0], [1.0, a0]]
+        else:
+            tau = [row[0] - t_last for row in self.samples]
+            cols = list(zip(*(row[1:] for row in self.samples)))
+            coef = [_lagrange_coefficients(tau, col) for col in cols]
+        m = len(coef[0])
+        return np.array([kernel.POLYNOMIAL, t_last, m, *coef[0], *coef[1], *coef[2]])
 
     def _input_orbiter(self, p: SystemParams) -> tuple[float, float, float]:
         v, L = self.values, p.length_m
@@ -358,7 +341,10 @@ class TetherSatModel(_Model):
                 v["ended_by"] = float(END_CODE[exc.kind])
             raise
         self._applied = self._applied_rate(reel, prop.lam)
-        self._publish(orbit(prop.params.omega * prop.time_s) if orbit is not None else None)
+        at_end = None
+        if orbit is not None:
+            at_end = kernel.polynomial_orbit(orbit.tolist(), prop.params.omega * prop.time_s)
+        self._publish(at_end)
 
     def _reel(self, prop: Propagator):
         """The kernel's reel array for the next step (tethersat.reel.hold), None at rest: the
@@ -448,7 +434,7 @@ class TetherSatModel(_Model):
                 d["prop"]["time_s"],
                 default_us76(),
                 float(self.values["internal_step"]),
-                compiled=bool(d.get("compiled", False)) and kernel.warm_up(),
+                compiled=None if d.get("compiled") else False,
             )
             self.prop.set_state(d["prop"])
         applied = d.get("reel_applied", [0.0, 0])

@@ -1,0 +1,366 @@
+"""The one backend rule: which code runs the kernel's source (tethersat.kernel), decided once.
+
+``TETHERSAT_KERNEL`` is read once, when this module is imported, and resolved once per
+process, on the first call that needs the kernel (``resolve``), from what this machine has,
+never from what the process did before:
+
+- ``auto`` (the default): the module `tethersat build` compiled ahead of time for these
+  sources and this interpreter (``aot_path``: 0.8 MB, no numba in the process); else numba's
+  just-in-time compile of the same source (cached on disk in the user's cache folder); else,
+  where neither works here, the source run as Python, with the reason (``Backend.reason``).
+- ``compiled``: the same, but an error where neither compiled kind loads.
+- ``jit``: numba's just-in-time compile only, never the ahead-of-time module.
+- ``python``: the kernel's source run as Python.
+
+Every path takes its functions from ``functions``: simulate, the batch, the equilibrium search,
+Floquet and the TetherSat FMU. A density model the compiled kernel has no form for
+(``kernel.supports``: NRLMSIS evaluated point by point, a user's model) runs on the Python
+functions of the same source, with the model's own ``delta``. ``parallel`` gives a function
+compiled for all cores (numba's parallel compile) for many points: the same bits, point by
+point. This module is the only one that knows numba.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import types
+from dataclasses import dataclass
+from importlib.machinery import EXTENSION_SUFFIXES
+from importlib.util import find_spec, module_from_spec, spec_from_file_location
+from pathlib import Path
+
+import numpy as np
+
+from . import kernel
+from .errors import AtmosphereRangeError, ParameterError, SimulationError
+
+CHOICES = ("auto", "compiled", "jit", "python")
+REQUESTED = os.environ.get("TETHERSAT_KERNEL", "auto").strip().lower() or "auto"
+AOT_MODULE = "_tethersat_kernel"
+PARALLEL_POINTS = 1000  # points above which the equilibrium search runs on all cores
+# the sources the compiled code is made of: their hash names its cache (``cache_folder``)
+SOURCES = ("kernel.py", "frame.py", "backend.py")
+
+
+@dataclass(frozen=True)
+class Backend:
+    """The resolved backend of this process.
+
+    Attributes:
+        name: "aot" (the ahead-of-time module), "jit" (numba's compile) or "python".
+        reason: why it is not the first choice of the rule, "" when it is.
+    """
+
+    name: str
+    reason: str = ""
+
+    @property
+    def compiled(self) -> bool:
+        """Whether the kernel runs compiled."""
+        return self.name != "python"
+
+
+def check() -> str:
+    """TETHERSAT_KERNEL as given, checked (the CLI checks it before anything is written).
+
+    Returns:
+        str: one of CHOICES.
+
+    Raises:
+        ParameterError: naming TETHERSAT_KERNEL when it is none of CHOICES.
+    """
+    if REQUESTED not in CHOICES:
+        raise ParameterError(
+            f"TETHERSAT_KERNEL must be one of {', '.join(CHOICES)}, got {REQUESTED!r}",
+            name="TETHERSAT_KERNEL",
+        )
+    return REQUESTED
+
+
+def resolve() -> Backend:
+    """The backend of this process, resolved on the first call by the rule above, the same
+    whatever ran before.
+
+    Returns:
+        Backend: its name and, where the rule fell back, the reason.
+
+    Raises:
+        SimulationError: TETHERSAT_KERNEL=compiled or jit where no compiled kernel loads.
+    """
+    global _resolved
+    if _resolved is None:
+        _resolved = _resolve(check())
+    if isinstance(_resolved, SimulationError):
+        raise _resolved
+    return _resolved
+
+
+def _resolve(choice: str) -> Backend | SimulationError:
+    if choice == "python":
+        return Backend("python", "TETHERSAT_KERNEL=python")
+    why = []
+    if choice != "jit":
+        found = _ahead_of_time()
+        if isinstance(found, dict):
+            _COMPILED_NS.__dict__.update(found)
+            return Backend("aot")
+        why.append(found)
+    ns = _jit()
+    if isinstance(ns, dict):
+        _COMPILED_NS.__dict__.update({name: ns[name] for name in kernel.PUBLIC})
+        return Backend("jit", "; ".join(why))
+    why.append(ns)
+    if choice in ("compiled", "jit"):
+        return SimulationError(
+            f"TETHERSAT_KERNEL={choice}, but the compiled kernel cannot load here "
+            f"({'; '.join(why)}): install numba, or set TETHERSAT_KERNEL=python or auto"
+        )
+    return Backend("python", "; ".join(why))
+
+
+def functions(model=None, compiled: bool | None = None) -> types.SimpleNamespace:
+    """The kernel's public functions (kernel.PUBLIC) for a run in a density model.
+
+    Args:
+        model: the density model the run reads (None: no air, or one held from outside).
+        compiled: False for the Python functions whatever the rule says; None or True for
+            the rule's.
+
+    Returns:
+        types.SimpleNamespace: the functions by name, and ``compiled`` (bool): whether they
+        are compiled ones (not where the model has no compiled form).
+    """
+    if compiled is not False and kernel.supports(model) and resolve().compiled:
+        return _COMPILED_NS
+    return _PYTHON_NS
+
+
+def parallel(name: str, model=None):
+    """A public function on all cores, for many points (a sweep's batch, a map's equilibria):
+    the same bits as ``functions()``'s, point by point.
+
+    Args:
+        name: one of kernel.PARALLEL.
+        model: the density model, as for ``functions``.
+
+    Returns:
+        The function: numba's parallel compile where the kernel runs compiled (numba is then
+        imported, also beside the serial ahead-of-time module), else the rule's one.
+    """
+    if kernel.supports(model) and resolve().compiled:
+        ns = _jit()
+        if isinstance(ns, dict):
+            return ns[f"{name}_parallel"]
+    return getattr(functions(model), name)
+
+
+# --- the Python backend: the kernel's source as it is, run as Python -------------------------
+# It reads its state, coefficients, atmosphere parameters and reels from lists: Python's
+# floats, not numpy's scalars (three times faster, the same bits). Per function: the
+# argument positions passed as lists, and of those the ones written back.
+_AS_LISTS = {
+    "rk4_point": ((1, 4, 6, 8), (1, 8)),
+    "advance_point": ((1, 4, 6, 8, 9, 13, 14), (1, 8, 14)),
+    "run_point": ((0, 1, 9, 13, 14), (0, 13)),
+    "run_batch": ((0, 1, 8, 16), (0, 16)),
+    "equilibrium_x": ((0, 1, 3), ()),
+    "outputs_rows": ((0, 1, 2, 3), ()),
+}
+
+
+def _python_delta(h, kind, ap, coef):
+    """kernel._delta, and a density model of its own (kernel.PYTHON_MODEL) by its delta."""
+    if kind < kernel.PYTHON_MODEL:
+        return kernel._delta(h, kind, ap, coef)
+    if kind == kernel.PYTHON_MODEL + kernel.CLIPPED:
+        h = min(max(h, ap[0]), ap[1])
+    try:
+        return coef.delta(h), True
+    except AtmosphereRangeError:
+        return 0.0, False
+
+
+def _python_namespace() -> dict:
+    """The kernel's functions rebound to a namespace whose density lookup also takes a model
+    of its own (``_python_delta``); everything else as written."""
+    ns = dict(vars(kernel))
+    for name, f in vars(kernel).items():
+        if isinstance(f, types.FunctionType) and f.__module__ == kernel.__name__:
+            ns[name] = types.FunctionType(f.__code__, ns, f.__name__, f.__defaults__)
+    ns["_delta"] = _python_delta
+    return ns
+
+
+def _with_lists(f, lists: tuple, written: tuple):
+    def call(*given):
+        args = list(given)
+        for j in lists:
+            if isinstance(args[j], np.ndarray):
+                args[j] = args[j].tolist()
+        out = f(*args)
+        for j in written:
+            given[j][...] = args[j]
+        return out
+
+    return call
+
+
+def _python_functions() -> types.SimpleNamespace:
+    ns = _python_namespace()
+    fs = {name: _with_lists(ns[name], *_AS_LISTS[name]) for name in kernel.PUBLIC}
+    return types.SimpleNamespace(compiled=False, **fs)
+
+
+# --- the compiled backends -------------------------------------------------------------------
+def aot_path() -> str:
+    """Where `tethersat build` puts the ahead-of-time module of these sources for this
+    interpreter.
+
+    Returns:
+        str: in the kernel's cache folder (``cache_folder``), a subfolder per numpy major
+        version (the module is built against numpy's C API), named with this interpreter's
+        extension suffix (cpython-311-x86_64-linux-gnu), so another Python never finds it.
+    """
+    folder = os.path.join(cache_folder(), f"aot-numpy{np.__version__.partition('.')[0]}")
+    return os.path.join(folder, AOT_MODULE + EXTENSION_SUFFIXES[0])
+
+
+def cache_folder() -> str:
+    """numba's cache for this kernel.
+
+    Returns:
+        str: the user's cache folder (XDG_CACHE_HOME or ~/.cache), a subfolder named by the
+        SHA-256 of the sources the compiled code is made of (SOURCES): every copy of the same
+        sources (the installed package, each extraction of an FMU) shares it, and a changed
+        source gets a new one.
+    """
+    here = Path(__file__).resolve().parent
+    digest = hashlib.sha256()
+    for name in SOURCES:
+        digest.update((here / name).read_bytes())
+    root = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(root, "tethersat", "numba", f"kernel-{digest.hexdigest()[:20]}")
+
+
+def _ahead_of_time() -> dict | str:
+    """PUBLIC from the ahead-of-time module (``aot_path``), or why not: none built for this
+    interpreter, or it does not import (built for another numpy, a damaged file)."""
+    path = aot_path()
+    if not os.path.isfile(path):
+        return "no ahead-of-time kernel built for these sources (`tethersat build` makes it)"
+    try:
+        spec = spec_from_file_location(AOT_MODULE, path)
+        if spec is None or spec.loader is None:
+            return f"the ahead-of-time kernel {path} does not load"
+        mod = module_from_spec(spec)
+        spec.loader.exec_module(mod)
+        return {name: getattr(mod, name) for name in kernel.PUBLIC}
+    except Exception as exc:  # numba's JIT then, or the Python functions
+        return f"the ahead-of-time kernel {path} does not import ({exc})"
+
+
+def _register_locator(folder: str) -> None:
+    """numba's cache for the kernel's functions (and frame's inlined ones) in ``folder`` (a
+    subfolder per package) rather than next to the source: numba looks for a cache through
+    its list of locator classes, and this one goes first (numba.core.caching, stable since
+    numba 0.47; where it cannot be registered, numba caches next to the source as before)."""
+    from numba.core import caching  # deferred: numba's, as above
+
+    here = os.path.dirname(os.path.abspath(__file__))
+    ours = {os.path.join(here, "kernel.py"), os.path.join(here, "frame.py")}
+
+    class _Locator(caching._CacheLocator):
+        def __init__(self, py_func, py_file):
+            self._lineno = py_func.__code__.co_firstlineno
+            self._file = os.path.basename(py_file)
+            # one subfolder per package: the cached code names its module (tethersat, or an
+            # FMU's private copy, the same in each of its extractions)
+            self._path = os.path.join(folder, py_func.__module__.partition(".")[0])
+
+        def get_cache_path(self):
+            return self._path
+
+        def get_source_stamp(self):
+            return os.path.basename(folder)  # the sources' hash names the folder
+
+        def get_disambiguator(self):
+            return f"{self._file}-{self._lineno}"
+
+        @classmethod
+        def from_function(cls, py_func, py_file):
+            return cls(py_func, py_file) if os.path.abspath(py_file) in ours else None
+
+    # first in numba's list; each copy's locator (the installed package's, an FMU's) claims
+    # only its own files, so the others stay
+    impl = caching.CacheImpl
+    impl._locator_classes = [_Locator, *impl._locator_classes]
+
+
+def _jit() -> dict | str:
+    """numba's compile of the kernel, once per process: a namespace of its own (a copy of
+    the kernel's, the functions rebound to it), PUBLIC and ``<name>_parallel``; or why not.
+    Cached on disk; uncached where numba finds no folder for its cache (an FMU's copy whose
+    extraction folder a host removed and loaded again from another)."""
+    global _jitted
+    if _jitted is None and find_spec("numba") is None:
+        _jitted = "numba is not installed"
+    for cache in (True, False):
+        if _jitted is not None:
+            break
+        try:
+            ns = jit_namespace(cache)
+            zeros = np.zeros(len(kernel.Coefficients._fields))
+            ns["rk4_point"](0.0, np.zeros(6), 0.0, 0, zeros, kernel.HELD, np.zeros(4),
+                            kernel._EMPTY, kernel.NO_REEL.copy())  # fmt: skip
+            _jitted = ns
+        except Exception as exc:  # numba unusable here, or its cache: uncached, then none
+            if not cache:
+                _jitted = f"numba failed to compile the kernel ({exc})"
+    return _jitted if _jitted is not None else "numba failed to compile the kernel"
+
+
+def jit_namespace(cache: bool) -> dict:
+    """numba's compile of the kernel's source (tethersat.aot builds the module from it).
+
+    Args:
+        cache: whether numba caches the compiled code on disk (``cache_folder``).
+
+    Returns:
+        dict: the namespace, PUBLIC compiled (numba dispatchers), ``<name>_parallel`` for
+        PARALLEL, and the inlined helpers.
+    """
+    import numba  # deferred: 0.3 s and ~130 MB, and the other backends run without it
+
+    global _located
+    if cache and not _located:
+        try:
+            _register_locator(cache_folder())
+            _located = True
+        except Exception:  # an older numba: its own cache next to the source
+            pass
+
+    # error_model numpy: no zero-division checks; inline: one function per RK4 step for LLVM
+    # (measured 472 -> 325 ns per step, the C limit 280)
+    jit = numba.njit(cache=cache, nogil=True, error_model="numpy")
+    inline = numba.njit(cache=cache, nogil=True, error_model="numpy", inline="always")
+    parallel = numba.njit(cache=cache, nogil=True, parallel=True, error_model="numpy")
+    ns = dict(vars(kernel))
+
+    def own(name):  # the Python function, its globals this namespace
+        f = vars(kernel)[name]
+        return types.FunctionType(f.__code__, ns, f.__name__, f.__defaults__, f.__closure__)
+
+    ns.update({name: inline(vars(kernel)[name]) for name in kernel.FRAME})
+    ns.update(_prange=numba.prange)
+    ns.update({name: inline(own(name)) for name in kernel.INLINED})
+    ns.update({name: jit(own(name)) for name in ("_rk4_steps", *kernel.PUBLIC)})
+    ns.update({f"{name}_parallel": parallel(own(name)) for name in kernel.PARALLEL})
+    return ns
+
+
+_resolved: Backend | SimulationError | None = None
+_jitted: dict | str | None = None
+_located = False  # the kernel's cache locator is registered with numba
+_COMPILED_NS = types.SimpleNamespace(compiled=True)  # filled by ``resolve``
+_PYTHON_NS = _python_functions()
