@@ -12,11 +12,11 @@ import time
 
 import numpy as np
 
-from tethersat.atmosphere import default_us76
-from tethersat.dynamics import Coefficients
-from tethersat.integrate import dop853
-from tethersat.params import SystemParams
-from tethersat.simulation import DEFAULT_INTERNAL_STEP_S, initial_state, simulate
+from tethersat.integrate.reference import dop853
+from tethersat.integrate.simulation import DEFAULT_INTERNAL_STEP_S, initial_state, simulate
+from tethersat.model.atmosphere import default_us76
+from tethersat.model.dynamics import Coefficients
+from tethersat.model.params import SystemParams
 
 
 def best_of(n, f):

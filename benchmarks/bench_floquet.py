@@ -24,12 +24,12 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from tethersat import floquet as F  # noqa: E402
-from tethersat.atmosphere import default_us76  # noqa: E402
-from tethersat.nrlmsis import NRLMSIS  # noqa: E402
-from tethersat.params import SystemParams  # noqa: E402
-from tethersat.schema import DEFAULT_INTERNAL_STEP_S  # noqa: E402
-from tethersat.verdict import verdict  # noqa: E402
+from tethersat.analysis import floquet as F  # noqa: E402
+from tethersat.analysis.verdict import verdict  # noqa: E402
+from tethersat.model.atmosphere import default_us76  # noqa: E402
+from tethersat.model.nrlmsis import NRLMSIS  # noqa: E402
+from tethersat.model.params import SystemParams  # noqa: E402
+from tethersat.model.schema import DEFAULT_INTERNAL_STEP_S  # noqa: E402
 
 CASES = {
     "circular equatorial 100 km": dict(),
@@ -43,8 +43,8 @@ COLD = """
 import math, sys, time
 sys.path.insert(0, {root!r})
 t0 = time.perf_counter()
-from tethersat.floquet import floquet
-from tethersat.params import SystemParams
+from tethersat.analysis.floquet import floquet
+from tethersat.model.params import SystemParams
 floquet(SystemParams(inclination_rad=math.pi / 2))
 print(time.perf_counter() - t0)
 """

@@ -5,7 +5,7 @@
 Builds the FMUs into a temporary folder, then times (best of 5, after one warm-up run so that
 one-off imports and the FMU's extraction, once per process, are not counted) an 11-orbit run
 of the 100 km, e = 1.5e-4 case at a 10 s communication step, for several internal RK4 steps:
-  * in-process: tethersat.simulation.simulate, output every 10 s;
+  * in-process: tethersat.integrate.simulation.simulate, output every 10 s;
   * TetherSat alone through fmpy (our master on FMU2Slave, recording pitch and tension);
   * Orbit + TetherSat (external atmosphere) + Atmosphere coupled (Gauss-Seidel).
 """
@@ -17,8 +17,8 @@ from pathlib import Path
 
 from tethersat.cosim.master import Component, Connection, Master, System
 from tethersat.fmu.build import build_fmus
-from tethersat.params import SystemParams
-from tethersat.simulation import simulate
+from tethersat.integrate.simulation import simulate
+from tethersat.model.params import SystemParams
 
 W = math.sqrt(3.986004418e14 / 6.5779e6**3)
 STOP = 2 * math.pi * 11 / W
@@ -80,7 +80,7 @@ def main():
             p = SystemParams(length_m=100e3, eccentricity=1.5e-4)
             t_in = best(
                 3,
-                # the FMU takes the same backend as simulate (tethersat.kernel's one rule)
+                # the FMU takes the same backend as simulate (tethersat.model.kernel's one rule)
                 lambda p=p, h=h: simulate(p, orbits=11, output_step_s=10.0, internal_step_s=h),
             )
             alone = System(

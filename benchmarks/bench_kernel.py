@@ -31,13 +31,14 @@ from pathlib import Path
 
 import numpy as np
 
-from tethersat import backend, kernel
-from tethersat.atmosphere import default_us76
-from tethersat.batch import simulate_batch
 from tethersat.cosim import sweep as sw
-from tethersat.dynamics import Coefficients
-from tethersat.params import SystemParams
-from tethersat.simulation import initial_state, simulate
+from tethersat.integrate import backend
+from tethersat.integrate.batch import simulate_batch
+from tethersat.integrate.simulation import initial_state, simulate
+from tethersat.model import kernel
+from tethersat.model.atmosphere import default_us76
+from tethersat.model.dynamics import Coefficients
+from tethersat.model.params import SystemParams
 
 HERE = Path(__file__).resolve().parent
 
@@ -79,8 +80,8 @@ def c_limit(p, s0, h, n):
 _FIRST = """
 import math, sys, time
 t0 = time.perf_counter()
-from tethersat.params import SystemParams
-from tethersat.simulation import simulate
+from tethersat.model.params import SystemParams
+from tethersat.integrate.simulation import simulate
 t1 = time.perf_counter()
 simulate(SystemParams(length_m=100e3, eccentricity=1.5e-4, inclination_rad=math.pi / 2))
 form = "jit" if "numba" in sys.modules else "aot"
@@ -214,8 +215,8 @@ def dask_batched(ps, T):
 
 _SCALE = """
 import math, resource, time
-from tethersat.batch import simulate_batch
-from tethersat.params import SystemParams
+from tethersat.integrate.batch import simulate_batch
+from tethersat.model.params import SystemParams
 import numpy as np
 n = {n}
 ps = [SystemParams(length_m=L, mass_kg=750.0, inclination_rad=1.0)

@@ -3,7 +3,8 @@
     python benchmarks/bench_nrlmsis.py
 
 The default case (100 km, 500 kg, polar, 11 orbits at 10 s steps):
-  * in-process (`tethersat.simulation.simulate`): US76 evaluated inside every RK4 stage, against
+  * in-process (`tethersat.integrate.simulation.simulate`): US76 evaluated inside every RK4
+    stage, against
     NRLMSIS evaluated once per 10 s output step under the orbit and held linear in altitude
     (as TetherSat holds an Atmosphere FMU's outputs), and the cost of one pymsis evaluation;
   * through the three FMUs (`scenarios/default.toml` against `default_solar_max.toml`);
@@ -25,9 +26,9 @@ sys.path.insert(0, str(ROOT))
 
 from tethersat.cosim.run import simulate_scenario  # noqa: E402
 from tethersat.cosim.scenario import load  # noqa: E402
-from tethersat.nrlmsis import NRLMSIS  # noqa: E402
-from tethersat.params import SystemParams  # noqa: E402
-from tethersat.simulation import simulate  # noqa: E402
+from tethersat.integrate.simulation import simulate  # noqa: E402
+from tethersat.model.nrlmsis import NRLMSIS  # noqa: E402
+from tethersat.model.params import SystemParams  # noqa: E402
 
 P = SystemParams(length_m=100e3, mass_kg=500.0, inclination_rad=math.pi / 2)
 MAX = dict(f107=250.0, f107a=250.0, ap=50.0)

@@ -41,8 +41,8 @@ from pathlib import Path
 from tethersat.cosim import plots
 from tethersat.cosim.run import run_provenance, scenario_atmosphere, simulate_scenario, tether_run
 from tethersat.cosim.scenario import load
-from tethersat.provenance import header_lines
-from tethersat.verdict import verdict
+from tethersat.files.provenance import header_lines
+from tethersat.analysis.verdict import verdict
 
 sc = load(sys.argv[1] + "/../scenarios/default.toml", sys.argv[2])
 for label in ("fresh", "warm"):

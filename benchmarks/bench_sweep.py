@@ -18,10 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
-from tethersat.batch import simulate_batch
 from tethersat.cosim.sweep import load_sweep, run_batched, run_fmu
-from tethersat.params import SystemParams
-from tethersat.simulation import simulate
+from tethersat.integrate.batch import simulate_batch
+from tethersat.integrate.simulation import simulate
+from tethersat.model.params import SystemParams
 
 ROOT = Path(__file__).resolve().parents[1]
 

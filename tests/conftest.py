@@ -4,9 +4,9 @@ from pathlib import Path
 
 import pytest
 
-from tethersat import aot, backend
-from tethersat.atmosphere import default_us76
-from tethersat.reproduce import case  # noqa: F401  (one copy: the paper's cases)
+from tethersat.analysis.reproduce import case  # noqa: F401  (one copy: the paper's cases)
+from tethersat.integrate import aot, backend
+from tethersat.model.atmosphere import default_us76
 
 
 def pytest_sessionstart(session):

@@ -310,16 +310,16 @@ def case_clean_good_run(f):
 
 
 def case_host_imported_a_broken_tethersat(f):
-    import tethersat.backend
-    import tethersat.kernel
-    import tethersat.simulation
+    import tethersat.integrate.backend
+    import tethersat.integrate.simulation
+    import tethersat.model.kernel
 
     def broken(*args, **kwargs):
         raise RuntimeError("the host's tethersat, not the FMU's")
 
-    tethersat.kernel._rhs = broken
-    tethersat.backend.functions = broken
-    tethersat.simulation.Propagator.advance = broken
+    tethersat.model.kernel._rhs = broken
+    tethersat.integrate.backend.functions = broken
+    tethersat.integrate.simulation.Propagator.advance = broken
     OUT["values"]["good"] = good_run(f)
 
 

@@ -1,11 +1,11 @@
 """Eqs. (1)-(8) of Sec. II, transcribed from the paper on their own: the in-plane model on
 xi = (x, y, u, v), a reference for the linear analysis (tests/test_stability.py) and for the
 kernel's 3-D right-hand side at i = 0 (tests/test_dynamics.py). It shares no arithmetic with
-tethersat.kernel; only the orbiter's Eq. (4) and the density come from the package."""
+tethersat.model.kernel; only the orbiter's Eq. (4) and the density come from the package."""
 
 import numpy as np
 
-from tethersat.frame import orbiter_offset
+from tethersat.model.frame import orbiter_offset
 
 
 def rhs_inplane(t: float, xi, p, atmosphere, *, x_B=None, y_B=None):

@@ -5,9 +5,9 @@ import math
 
 import pytest
 
-from tethersat import analysis
-from tethersat.reproduce import case, delta_y_ratio, delta_z, run_t
-from tethersat.stability import critical_length_m, linear_analysis
+from tethersat.analysis import figures as analysis
+from tethersat.analysis.reproduce import case, delta_y_ratio, delta_z, run_t
+from tethersat.analysis.stability import critical_length_m, linear_analysis
 
 
 def test_eigenvalues_at_60_km(us76):
@@ -84,7 +84,7 @@ def test_fig9_delta_z_grows_with_length_and_falls_with_mass():
 
 def test_fig6_and_fig7_spectral_peaks():
     # Sec. III: z spectrum peaks at 1, 2, 3 (Fig. 6); y spectrum at sqrt(3) and 2 (Fig. 7)
-    from tethersat.reproduce import z_only_run
+    from tethersat.analysis.reproduce import z_only_run
 
     p = case(60, i_rad=math.pi / 2)
     t, z = z_only_run(p, 70.0, 0.0025)

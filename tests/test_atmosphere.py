@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tethersat.atmosphere import US76_PUBLISHED_KG_M3, Exponential, default_us76
 from tethersat.errors import AtmosphereRangeError
+from tethersat.model.atmosphere import US76_PUBLISHED_KG_M3, Exponential, default_us76
 
 # U.S. Standard Atmosphere 1976, Table I [km -> kg/m^3]: the authority the table is made from
 PUBLISHED = US76_PUBLISHED_KG_M3
@@ -61,8 +61,8 @@ def test_the_stability_boundary_bends_one_way(us76):
     """R = 0 against the mass, 700-1500 kg (equilibria at 150-170 km, where the old table's
     lambda bent the stability map's boundary at 35-48 km): convex, its second differences of
     one sign (measured 10-29 m per 25 kg; the old table's ran from -390 to +450 m)."""
-    from tethersat.params import SystemParams
-    from tethersat.stability import critical_length_m
+    from tethersat.analysis.stability import critical_length_m
+    from tethersat.model.params import SystemParams
 
     ms = np.arange(700.0, 1501.0, 25.0)
     L = np.array([critical_length_m(SystemParams(length_m=60e3, mass_kg=m), us76) for m in ms])
@@ -107,7 +107,7 @@ def test_committed_table_regenerates_from_its_script(tmp_path):
     spec.loader.exec_module(mk)
     fresh = mk.table()
     committed = np.loadtxt(
-        root / "tethersat" / "data" / "us76_density.csv", delimiter=",", skiprows=2
+        root / "tethersat" / "model" / "data" / "us76_density.csv", delimiter=",", skiprows=2
     )
     np.testing.assert_allclose(committed, fresh, rtol=1e-12, atol=0)
 
@@ -118,7 +118,7 @@ def test_the_shipped_spline_is_scipys_cubic_spline_of_the_shipped_table():
     density and lambda US76 gives must be the spline's."""
     from scipy.interpolate import CubicSpline
 
-    data = Path(__file__).resolve().parents[1] / "tethersat" / "data"
+    data = Path(__file__).resolve().parents[1] / "tethersat" / "model" / "data"
     tab = np.loadtxt(data / "us76_density.csv", delimiter=",", skiprows=2)
     shipped = np.loadtxt(data / "us76_spline.csv", delimiter=",", skiprows=2)
     spline = CubicSpline(tab[:, 0], tab[:, 1])

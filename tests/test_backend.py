@@ -1,5 +1,6 @@
-"""The one backend rule (tethersat/backend.py): resolved from the machine and TETHERSAT_KERNEL
-alone, never from what the process did before. Each backend runs the kernel's one source."""
+"""The one backend rule (tethersat/integrate/backend.py): resolved from the machine and
+TETHERSAT_KERNEL alone, never from what the process did before. Each backend runs the kernel's
+one source."""
 
 import json
 import os
@@ -8,21 +9,22 @@ import sys
 
 import pytest
 
-from tethersat import backend, kernel
+from tethersat.integrate import backend
+from tethersat.model import kernel
 
 # five first calls, each of which resolves the backend if nothing did before it; every
 # result printed as the hex of its bits
 _CALLS = r"""
 import json, math, sys
 import numpy as np
-from tethersat import backend
-from tethersat.atmosphere import default_us76
-from tethersat.batch import simulate_batch
-from tethersat.floquet import floquet
+from tethersat.integrate import backend
+from tethersat.model.atmosphere import default_us76
+from tethersat.integrate.batch import simulate_batch
+from tethersat.analysis.floquet import floquet
 from tethersat.fmu.models import TetherSatModel
-from tethersat.params import SystemParams
-from tethersat.simulation import simulate
-from tethersat.stability import equilibria
+from tethersat.model.params import SystemParams
+from tethersat.integrate.simulation import simulate
+from tethersat.analysis.stability import equilibria
 
 polar = SystemParams(length_m=100e3, eccentricity=1.5e-4, inclination_rad=math.pi / 2)
 
@@ -110,7 +112,7 @@ def test_a_model_without_a_compiled_form_runs_as_python_with_the_reason_kept():
 
 def test_an_unknown_backend_is_refused_by_name():
     r = subprocess.run(
-        [sys.executable, "-c", "from tethersat import backend; backend.resolve()"],
+        [sys.executable, "-c", "from tethersat.integrate import backend; backend.resolve()"],
         capture_output=True,
         text=True,
         env={**os.environ, "TETHERSAT_KERNEL": "fast"},

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from tethersat import __version__
-from tethersat.record import read_results
+from tethersat.files.record import read_results
 
 
 def tethersat(*args, cwd=None):

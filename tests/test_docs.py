@@ -89,10 +89,10 @@ def test_the_api_reference_lists_public_documented_names_that_exist():
             seen.add(f"{path}.{name}")
     # the entry points a newcomer reaches for are all in it
     for must in (
-        "tethersat.simulation.simulate",
-        "tethersat.stability.linear_analysis",
-        "tethersat.floquet.floquet",
-        "tethersat.verdict.verdict",
+        "tethersat.integrate.simulation.simulate",
+        "tethersat.analysis.stability.linear_analysis",
+        "tethersat.analysis.floquet.floquet",
+        "tethersat.analysis.verdict.verdict",
         "tethersat.cosim.run.run_scenario",
         "tethersat.cosim.sweep.run_batched",
         "tethersat.fmu.build.build_fmus",
@@ -101,7 +101,7 @@ def test_the_api_reference_lists_public_documented_names_that_exist():
 
 
 def test_the_parameter_table_of_the_reference_is_the_schema():
-    from tethersat.schema import PARAMS
+    from tethersat.model.schema import PARAMS
 
     page = docs_page("api/params.md")
     for p in PARAMS:

@@ -7,12 +7,13 @@ import pytest
 from conftest import case
 from paper_inplane import rhs_inplane
 
-from tethersat import backend, kernel
-from tethersat.analysis import spectrum_peaks
-from tethersat.dynamics import Coefficients, derivatives, jacobi_integral, no_air, rhs
-from tethersat.integrate import dop853
-from tethersat.simulation import DEFAULT_INTERNAL_STEP_S, initial_state, simulate
-from tethersat.stability import equilibrium, linear_analysis
+from tethersat.analysis.figures import spectrum_peaks
+from tethersat.analysis.stability import equilibrium, linear_analysis
+from tethersat.integrate import backend
+from tethersat.integrate.reference import dop853
+from tethersat.integrate.simulation import DEFAULT_INTERNAL_STEP_S, initial_state, simulate
+from tethersat.model import kernel
+from tethersat.model.dynamics import Coefficients, derivatives, jacobi_integral, no_air, rhs
 
 
 def test_jacobi_integral_is_conserved_without_drag_at_e_zero():

@@ -13,8 +13,8 @@ from conftest import case
 from fmpy.fmi1 import FMICallException
 from test_fmu import Slave
 
-from tethersat.events import EventDetector
-from tethersat.simulation import simulate
+from tethersat.integrate.events import EventDetector
+from tethersat.integrate.simulation import simulate
 
 POLAR = math.pi / 2
 FMI2_TERMINATED, FMI2_LAST_SUCCESSFUL_TIME = 3, 2

@@ -1,6 +1,6 @@
 """Eqs. (17)-(24) against first principles, and the linear analysis against the kernel.
 
-The reference here shares no code with ``tethersat.dynamics``: the subsatellite's acceleration is
+The reference here shares no code with ``tethersat.model``: the subsatellite's acceleration is
 built with vector algebra in an Earth-centred inertial frame (node on the X axis, Earth rotation
 along Z) and then projected on the paper's rotating frame (x = -e_r toward the Earth, y = -e_t
 opposite to the orbital velocity, z = e_n along the orbit normal):
@@ -25,10 +25,10 @@ import math
 import numpy as np
 import pytest
 
-from tethersat.dynamics import Coefficients, derivatives, no_air
+from tethersat.analysis.stability import equilibrium, state_matrix
 from tethersat.errors import ParameterError
-from tethersat.params import SystemParams
-from tethersat.stability import equilibrium, state_matrix
+from tethersat.model.dynamics import Coefficients, derivatives, no_air
+from tethersat.model.params import SystemParams
 
 MU = 3.986004418e14
 A_WGS84, B_WGS84 = 6378137.0, 6356752.3

@@ -1,5 +1,5 @@
 """Floquet stability of the orbit flown: against the eigenvalue analysis where it is exact, and
-against long nonlinear runs where it is not (tethersat.floquet)."""
+against long nonlinear runs where it is not (tethersat.analysis.floquet)."""
 
 import math
 
@@ -7,17 +7,17 @@ import numpy as np
 import pytest
 from conftest import case
 
-from tethersat.atmosphere import default_us76
-from tethersat.floquet import (
+from tethersat.analysis.floquet import (
     NoPeriodicSolution,
     WorkBound,
     critical_length_flown_m,
     deviation_growth,
     floquet,
 )
-from tethersat.params import SystemParams
-from tethersat.simulation import simulate
-from tethersat.stability import critical_length_m, linear_analysis
+from tethersat.analysis.stability import critical_length_m, linear_analysis
+from tethersat.integrate.simulation import simulate
+from tethersat.model.atmosphere import default_us76
+from tethersat.model.params import SystemParams
 
 POLAR = math.pi / 2
 
@@ -232,7 +232,7 @@ def test_a_floquet_analysis_past_its_work_bound_stops_and_says_what_it_needs(mon
     minutes of shooting; the analysis stops at its bound (here lowered, to stop at once; the
     bound itself is timed in benchmarks/bench_floquet.py) and names --ea-n and the mode. The
     polar default stays far inside it, and one bound covers the critical-length search."""
-    import tethersat.floquet as fq
+    import tethersat.analysis.floquet as fq
 
     monkeypatch.setattr(fq, "MAX_WORK_STEPS", 2_000_000)
     p = SystemParams(mass_kg=500.0, length_m=100e3, ea_N=1e12, inclination_rad=math.pi / 2)
@@ -273,7 +273,7 @@ def test_the_critical_stiffness_divides_a_growing_from_a_damped_libration(inclin
     tether: the critical EA the verdict gives (77 kN on the equator, 79 kN on the polar
     orbit; measured independently between 7e4 and 1e5 N) has `linear --ea-n` unstable 5 %
     below it and stable 5 % above it."""
-    from tethersat.floquet import critical_ea_N
+    from tethersat.analysis.floquet import critical_ea_N
 
     p = case(100, i_rad=math.radians(inclination_deg))
     ea, text = critical_ea_N(p)

@@ -16,9 +16,9 @@ from fmpy.validation import validate_fmu
 from lxml import etree
 
 from tethersat.cosim.master import Component, Connection, Master, System
+from tethersat.files.record import read_results
 from tethersat.fmu.build import private_package
 from tethersat.fmu.tables import DEFAULT_EXPERIMENTS, FMU_NAMES, SPECS
-from tethersat.record import read_results
 
 W = math.sqrt(3.986004418e14 / 6.5779e6**3)
 ELEVEN_ORBITS_S = 2 * math.pi * 11 / W
@@ -71,8 +71,8 @@ def test_fmu_validates_with_no_problem_and_is_self_describing(fmus, name):
         icon = z.read("model.png")
     pkg = private_package(name, md.guid)
     assert (
-        f"resources/{pkg}/kernel.py" in names
-        and f"resources/{pkg}/backend.py" in names
+        f"resources/{pkg}/model/kernel.py" in names
+        and f"resources/{pkg}/integrate/backend.py" in names
         and f"resources/{pkg}/fmu/models.py" in names
     )
     # only what it runs: no command line, master, report or sweeps, no stray copy of tethersat
@@ -577,11 +577,12 @@ def test_a_set_that_changes_nothing_does_not_reach_the_slave(fmus):
 
 def test_the_fmu_takes_the_backend_rule_and_equals_simulate_to_the_bit(fmus):
     """TetherSat steps on the compiled kernel wherever numba works, whatever the stop time (the
-    one rule of tethersat.backend): its run equals the core's compiled run to the bit, and so
+    one rule of tethersat.integrate.backend): its run equals the core's compiled run to the bit,
+    and so
     not the Python backend's (they part by ~1e-13 over a long run). orbit_from_inputs too."""
-    from tethersat import backend
-    from tethersat.params import SystemParams
-    from tethersat.simulation import simulate
+    from tethersat.integrate import backend
+    from tethersat.integrate.simulation import simulate
+    from tethersat.model.params import SystemParams
 
     if not backend.resolve().compiled:
         pytest.skip("no compiled kernel here (numba missing, or TETHERSAT_KERNEL=python)")
@@ -684,8 +685,8 @@ def test_the_reel_fmu_follows_its_law_refuses_bad_values_and_replays_a_state(fmu
     """The Reel FMU alone: its output is TensionLaw's for the inputs given (direct
     feedthrough), an input beyond its range is refused by name, and a restored state replays
     the phases and the commanded length bit for bit."""
-    from tethersat.params import SystemParams
-    from tethersat.reel import TensionLaw
+    from tethersat.model.params import SystemParams
+    from tethersat.model.reel import TensionLaw
 
     sl = Slave(fmus["Reel"])
     sl.init(target_length=2e3, phase_rate=-1e-4, unstretched_length=20e3, tension=40.0)

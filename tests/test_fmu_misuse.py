@@ -252,7 +252,7 @@ def test_a_changed_equation_gives_a_new_guid(tmp_path, monkeypatch):
     pkg = tmp_path / "tree" / "tethersat"
     shutil.copytree(src, pkg, ignore=shutil.ignore_patterns("__pycache__"))
     shutil.copytree(build.sources_dir(), tmp_path / "tree" / "fmu_src")
-    dyn = pkg / "kernel.py"
+    dyn = pkg / "model" / "kernel.py"
     text = dyn.read_text()
     assert "2.0 * v" in text or "2 * v" in text
     dyn.write_text(text.replace("2.0 * v", "2.01 * v", 1).replace("2 * v", "2.01 * v", 1))

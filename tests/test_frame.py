@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from tethersat.frame import altitude_m, earth_radius_m, orbit_rate_rad_s, orbiter_offset
+from tethersat.model.frame import altitude_m, earth_radius_m, orbit_rate_rad_s, orbiter_offset
 
 A, B = 6378137.0, 6356752.3
 

@@ -15,9 +15,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from tethersat.cosim.archive import archive_problem
+from tethersat.files.record import Recorder
 from tethersat.limits import MAX_ARCHIVE_BYTES, MAX_ARCHIVE_ENTRIES, MAX_GRID_POINTS
-from tethersat.record import Recorder
-from tethersat.schema import PARAMS
+from tethersat.model.schema import PARAMS
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = ROOT / "scenarios" / "default.toml"
@@ -365,7 +365,11 @@ def test_a_killed_runs_scratch_folder_is_removed_by_the_next(tmp_path):
     mine = tmp / f"tethersat_cosim_{os.getpid()}_abc"  # a live process's: kept
     mine.mkdir()
     r = subprocess.run(
-        [sys.executable, "-c", "from tethersat.scratch import scratch\nwith scratch('x'): pass"],
+        [
+            sys.executable,
+            "-c",
+            "from tethersat.files.scratch import scratch\nwith scratch('x'): pass",
+        ],
         env={**os.environ, "TMPDIR": str(tmp)},
     )
     assert r.returncode == 0
@@ -453,7 +457,7 @@ def test_a_sweep_workers_failure_keeps_the_fmus_own_reason_and_its_scratch_is_go
         'stop_orbits = 1\nstep_s = 10\n[components.o]\nfmu = "Orbit"\n[components.t]\n'
         'fmu = "TetherSat"\n'
     )
-    from tethersat.scratch import process_scratch
+    from tethersat.files.scratch import process_scratch
 
     sw = load_sweep(f, build_dir)
     blobs = {p.name: p.read_bytes() for p in build_dir.glob("*.fmu")}

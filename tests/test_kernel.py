@@ -1,4 +1,5 @@
-"""The compiled kernel (tethersat/kernel.py compiled by tethersat/backend.py) against the same
+"""The compiled kernel (tethersat/model/kernel.py compiled by tethersat/integrate/backend.py)
+against the same
 source run as Python, in this process and in a process of the python backend; batched against
 single and Dask chunks against in-process."""
 
@@ -14,14 +15,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tethersat import backend, kernel
-from tethersat.atmosphere import Exponential, HeldDensity, default_us76
-from tethersat.batch import simulate_batch
 from tethersat.errors import SimulationError
-from tethersat.frame import altitude_m
-from tethersat.kernel import Coefficients
-from tethersat.params import SystemParams
-from tethersat.simulation import initial_state, simulate
+from tethersat.integrate import backend
+from tethersat.integrate.batch import simulate_batch
+from tethersat.integrate.simulation import initial_state, simulate
+from tethersat.model import kernel
+from tethersat.model.atmosphere import Exponential, HeldDensity, default_us76
+from tethersat.model.frame import altitude_m
+from tethersat.model.kernel import Coefficients
+from tethersat.model.params import SystemParams
 
 pytestmark = pytest.mark.skipif(
     not backend.resolve().compiled,
@@ -90,8 +92,8 @@ def test_batched_equals_single_and_the_numpy_batch():
         assert np.abs(b.states[:, j] - one.states).max() <= 1e-12 * np.abs(one.states).max()
     # the numpy batched pass (the python backend) in a process without the compiled kernel
     code = (
-        "import json, math\nfrom tethersat.batch import simulate_batch\n"
-        "from tethersat.params import SystemParams\n"
+        "import json, math\nfrom tethersat.integrate.batch import simulate_batch\n"
+        "from tethersat.model.params import SystemParams\n"
         f"ps = [SystemParams(**d) for d in {[dataclasses.asdict(p) for p in ps]!r}]\n"
         f"b = simulate_batch(ps, duration_s={kw['duration_s']!r}, output_step_s=10.0, "
         "perturbation_m=0.0)\nprint(json.dumps([b.delta_z.tolist(), b.delta_y_e.tolist()]))"
@@ -127,7 +129,7 @@ def test_dask_chunks_equal_the_in_process_batch():
 
 def test_a_propagator_on_the_compiled_kernel_follows_the_pure_one_step_by_step():
     # the FMU's sequence: held external density changing every communication step
-    from tethersat.simulation import Propagator
+    from tethersat.integrate.simulation import Propagator
 
     p = POLAR
     s0, _ = initial_state(p, default_us76(), 0.0)
@@ -165,8 +167,8 @@ def test_the_same_call_gives_the_same_bits_in_a_fresh_process_as_after_a_batch()
 
 _SIM_FRESH = """
 import json, math
-from tethersat.params import SystemParams
-from tethersat.simulation import simulate
+from tethersat.model.params import SystemParams
+from tethersat.integrate.simulation import simulate
 p = SystemParams(length_m=100e3, eccentricity=1.5e-4, inclination_rad=math.pi / 2)
 print(json.dumps(simulate(p, orbits=3).states[-1].tolist()))
 """
@@ -175,7 +177,7 @@ print(json.dumps(simulate(p, orbits=3).states[-1].tolist()))
 def test_the_compiled_rows_are_the_output_steps_one_at_a_time_to_the_bit():
     """simulate's compiled path makes its rows in blocks (kernel.run_point): the same as the
     Propagator stepping one output step at a time, the shortened last step included."""
-    from tethersat.simulation import Propagator, initial_state
+    from tethersat.integrate.simulation import Propagator, initial_state
 
     run = simulate(POLAR, duration_s=12_345.0, output_step_s=10.0)
     s0, _ = initial_state(POLAR, default_us76(), 0.0)
@@ -200,9 +202,9 @@ def test_an_unknown_backend_is_refused_by_name(tmp_path):
 
 _SIM_PURE = """
 import json, math
-from tethersat import backend
-from tethersat.params import SystemParams
-from tethersat.simulation import simulate
+from tethersat.integrate import backend
+from tethersat.model.params import SystemParams
+from tethersat.integrate.simulation import simulate
 assert not backend.resolve().compiled
 p = SystemParams(length_m=100e3, eccentricity=1.5e-4, inclination_rad=math.pi / 2)
 print(json.dumps(simulate(p, orbits=11).states[-1].tolist()))
@@ -245,7 +247,7 @@ def test_the_kernels_outputs_are_simulations_outputs_to_the_bit():
     one reference, on random states: slack and taut tethers, a reeled length, a roll clipped
     at +-90 deg, every orbit; as Python to the bit, compiled (advance_point without a step,
     and a Propagator's steps) to the bit but the Earth radius's last one (``_same``)."""
-    from tethersat.simulation import ROW_KEYS, Propagator, output_terms, outputs
+    from tethersat.integrate.simulation import ROW_KEYS, Propagator, output_terms, outputs
 
     rng = np.random.default_rng(7)
     for p in (POLAR, SystemParams(length_m=60e3, mass_kg=1e3, eccentricity=0.008)):
@@ -283,7 +285,7 @@ def _same(made: list, want: list) -> bool:
     it, a correctly rounded square root compiled (and in numpy): the radius (6.4e6 m) differs
     by one ulp (9.3e-10 m) for some states, and so does the altitude, R0 - radius - x l_u."""
     from tethersat.constants import WGS84_A_M
-    from tethersat.simulation import ROW_KEYS
+    from tethersat.integrate.simulation import ROW_KEYS
 
     j = ROW_KEYS.index("altitude_m")
     rest = made[:j] + made[j + 1 :] == want[:j] + want[j + 1 :]
@@ -296,7 +298,7 @@ def test_a_compiled_step_that_fails_says_what_the_pure_step_says():
     below zero, a non-finite state; the end of a step outside the range is LEFT, at the
     altitude the Python backend computes there."""
     from tethersat.errors import AtmosphereRangeError, PhysicalEvent
-    from tethersat.simulation import Propagator, output_terms
+    from tethersat.integrate.simulation import Propagator, output_terms
 
     def fail(compiled, p, dy, held):
         s0, _ = initial_state(p, default_us76(), dy)
@@ -341,20 +343,21 @@ def _non_finite_at_zero() -> str:
     return "state became non-finite in the step from t=0.0 s"
 
 
-# --- the ahead-of-time module (tethersat.aot) against numba's just-in-time compile ---------
+# --- the ahead-of-time module (tethersat.integrate.aot) against numba's just-in-time compile
 
 _EVERY_PATH = """
 import json, math, sys
 import numpy as np
-from tethersat import backend, kernel
-from tethersat.atmosphere import Exponential, HeldDensity, default_us76
-from tethersat.batch import simulate_batch
-from tethersat.dynamics import Coefficients
-from tethersat.floquet import floquet
-from tethersat.params import SystemParams
-from tethersat.reel import ReelProfile
-from tethersat.simulation import simulate
-from tethersat.stability import equilibria
+from tethersat.integrate import backend
+from tethersat.model import kernel
+from tethersat.model.atmosphere import Exponential, HeldDensity, default_us76
+from tethersat.integrate.batch import simulate_batch
+from tethersat.model.dynamics import Coefficients
+from tethersat.analysis.floquet import floquet
+from tethersat.model.params import SystemParams
+from tethersat.model.reel import ReelProfile
+from tethersat.integrate.simulation import simulate
+from tethersat.analysis.stability import equilibria
 polar = SystemParams(length_m=100e3, eccentricity=1.5e-4, inclination_rad=math.pi / 2)
 out = {"numba": "numba" in sys.modules}
 out["polar"] = simulate(polar, orbits=3).states[-1].tolist()  # run_point, US76
@@ -369,7 +372,7 @@ held = kernel.atmosphere_form(HeldDensity(2.5e-10, -2.5e-10 / 40e3, 150e3))
 K = kernel.coefficients(Coefficients.of(polar))
 st, alt = backend.functions().rk4_point(0.0, s, 0.01, 50, K, *held, kernel.NO_REEL.copy())
 out["held"] = [int(st), s.tolist()]
-from tethersat.simulation import Propagator, initial_state
+from tethersat.integrate.simulation import Propagator, initial_state
 prop = Propagator(polar, initial_state(polar, default_us76(), 50.0)[0], 0.0, default_us76(), 5.0,
                   compiled=True)  # the FMU's step: advance_point
 for k in range(500):
@@ -401,7 +404,7 @@ def _every_path(choice: str, **env) -> dict:
 
 @pytest.fixture(scope="module")
 def ahead_of_time():
-    from tethersat import aot
+    from tethersat.integrate import aot
 
     path = aot.build()
     if path is None:
@@ -421,7 +424,7 @@ def test_the_ahead_of_time_kernel_gives_the_jit_kernels_bits_without_numba(ahead
 def test_a_damaged_ahead_of_time_module_falls_back_to_numbas_compile(tmp_path, ahead_of_time):
     env = {"XDG_CACHE_HOME": str(tmp_path)}
     code = (
-        "import sys\nfrom tethersat import backend\nprint(backend.aot_path())\n"
+        "import sys\nfrom tethersat.integrate import backend\nprint(backend.aot_path())\n"
         "assert backend.resolve().compiled\n"
         "print(type(backend.functions().rk4_point).__name__, 'numba' in sys.modules)"
     )
@@ -444,7 +447,7 @@ def test_the_ahead_of_time_compile_refuses_a_target_of_other_sources(tmp_path):
     kernel would not be found there (another tethersat first on the path) writes nothing."""
     other = tmp_path / "kernel-0000" / "aot-numpy2" / f"{backend.AOT_MODULE}.so"
     r = subprocess.run(
-        [sys.executable, "-m", "tethersat.aot", str(tmp_path), str(other)],
+        [sys.executable, "-m", "tethersat.integrate.aot", str(tmp_path), str(other)],
         capture_output=True,
         text=True,
     )
@@ -456,7 +459,7 @@ def test_asking_for_the_ahead_of_time_build_never_imports_numba():
     """The process that asks for the build (a first `tethersat run`) runs on the module
     afterwards: numba, 63 MB, must not have entered it to see whether pycc is there."""
     code = (
-        "import sys\nfrom tethersat import aot, backend\n"
+        "import sys\nfrom tethersat.integrate import aot, backend\n"
         "assert aot._pycc_available() and aot.ensure() is not None\n"
         "assert backend.resolve().name == 'aot'\nprint('numba' in sys.modules)"
     )

@@ -25,11 +25,12 @@ def test_core_imports_and_runs_with_fmpy_and_pythonfmu_blocked():
     code = (
         BLOCK
         + """
-import tethersat, tethersat.params, tethersat.atmosphere, tethersat.frame, tethersat.dynamics
-import tethersat.stability, tethersat.perturbation, tethersat.integrate, tethersat.simulation
-import tethersat.analysis, tethersat.reproduce, tethersat.cli, tethersat.fmu.models
-from tethersat.simulation import simulate
-from tethersat.params import SystemParams
+import tethersat, tethersat.model.params, tethersat.model.atmosphere, tethersat.model.frame
+import tethersat.model.dynamics, tethersat.analysis.stability, tethersat.analysis.perturbation
+import tethersat.integrate.reference, tethersat.integrate.simulation
+import tethersat.analysis.figures, tethersat.analysis.reproduce, tethersat.cli, tethersat.fmu.models
+from tethersat.integrate.simulation import simulate
+from tethersat.model.params import SystemParams
 r = simulate(SystemParams(length_m=60e3), orbits=0.1)
 print(len(r.time_s))
 """

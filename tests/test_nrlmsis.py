@@ -15,14 +15,14 @@ import pytest
 from conftest import check_edited
 from fmpy import simulate_fmu
 
+from tethersat.analysis.stability import linear_analysis
 from tethersat.constants import EARTH_ROTATION_RAD_S, WGS84_A_M, WGS84_B_M
-from tethersat.epoch import gmst_rad, parse_epoch
 from tethersat.errors import AtmosphereRangeError, ParameterError
 from tethersat.fmu.models import orbit_outputs
-from tethersat.frame import geodetic_from_ecef
-from tethersat.nrlmsis import NRLMSIS
-from tethersat.params import SystemParams
-from tethersat.stability import linear_analysis
+from tethersat.model.epoch import gmst_rad, parse_epoch
+from tethersat.model.frame import geodetic_from_ecef
+from tethersat.model.nrlmsis import NRLMSIS
+from tethersat.model.params import SystemParams
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = [  # (epoch, t [s], latitude [deg], longitude [deg], altitude [km], f107, f107a, ap)
@@ -186,10 +186,10 @@ def test_the_orbit_drives_the_tether_and_nrlmsis_through_the_fmus_as_the_core(bu
     atmosphere's place, TetherSat -> Atmosphere the altitude, through the master (the tether
     stepped first), against tethersat.simulate with NRLMSIS along the orbit, from the same
     initial state: the same numbers to rounding (the orbiter's extrapolation inside a step)."""
-    from tethersat.atmosphere import default_us76
     from tethersat.cosim.run import simulate_scenario
     from tethersat.cosim.scenario import load, tether_params
-    from tethersat.simulation import initial_state, simulate
+    from tethersat.integrate.simulation import initial_state, simulate
+    from tethersat.model.atmosphere import default_us76
 
     sc = load(ROOT / "scenarios" / "default_solar_max.toml", build_dir)
     sc.stop_s = 3000.0

@@ -1,5 +1,5 @@
 """Output folders under random contents: a user's files, symlinks, earlier runs' manifests good
-and forged (tethersat.outdir; the CLI's refusals and signals: tests/test_hostile.py)."""
+and forged (tethersat.files.outdir; the CLI's refusals and signals: tests/test_hostile.py)."""
 
 import json
 import os
@@ -8,7 +8,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from tethersat.outdir import LOCK, MANIFEST, OutputFolderError, claim
+from tethersat.files.outdir import LOCK, MANIFEST, OutputFolderError, claim
 
 NAMES = st.text(alphabet="abcdefg_", min_size=1, max_size=6)
 # entries no manifest may list: each must make the earlier run's removal refused whole

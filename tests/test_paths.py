@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-from tethersat.batch import simulate_batch
-from tethersat.dynamics import jacobi_integral
-from tethersat.frame import state_scales_si
-from tethersat.params import SystemParams
-from tethersat.schema import SYSTEM_FIELDS, fmu_name
-from tethersat.simulation import orbit_duration_s, simulate
-from tethersat.stability import equilibrium
+from tethersat.analysis.stability import equilibrium
+from tethersat.integrate.batch import simulate_batch
+from tethersat.integrate.simulation import orbit_duration_s, simulate
+from tethersat.model.dynamics import jacobi_integral
+from tethersat.model.frame import state_scales_si
+from tethersat.model.params import SystemParams
+from tethersat.model.schema import SYSTEM_FIELDS, fmu_name
 
 STEP_S = 10.0
 

@@ -3,9 +3,9 @@
 import numpy as np
 from conftest import case
 
-from tethersat.perturbation import first_order_solution, zero_order
-from tethersat.simulation import simulate
-from tethersat.stability import equilibrium
+from tethersat.analysis.perturbation import first_order_solution, zero_order
+from tethersat.analysis.stability import equilibrium
+from tethersat.integrate.simulation import simulate
 
 
 def nonlinear_on_grid(p, h):

@@ -7,9 +7,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tethersat.dynamics import Coefficients, derivatives, no_air
 from tethersat.errors import ParameterError
-from tethersat.params import SystemParams
+from tethersat.model.dynamics import Coefficients, derivatives, no_air
+from tethersat.model.params import SystemParams
 
 finite = st.floats(allow_nan=False, allow_infinity=False)
 

@@ -19,11 +19,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from tethersat.batch import simulate_batch
 from tethersat.errors import ParameterError
-from tethersat.params import SystemParams
-from tethersat.reel import MIN_LENGTH, SATURATED, ReelProfile, TensionLaw
-from tethersat.simulation import simulate
+from tethersat.integrate.batch import simulate_batch
+from tethersat.integrate.simulation import simulate
+from tethersat.model.params import SystemParams
+from tethersat.model.reel import MIN_LENGTH, SATURATED, ReelProfile, TensionLaw
 
 P = SystemParams(mass_kg=500.0, length_m=2e3, aero=False)  # circular, equatorial, no drag
 W = P.omega

@@ -11,7 +11,10 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 
-from tethersat.analysis import pitch_growth
+from tethersat.analysis.figures import pitch_growth
+from tethersat.analysis.floquet import critical_length_flown_m
+from tethersat.analysis.stability import critical_length_m, linear_analysis
+from tethersat.analysis.verdict import verdict
 from tethersat.constants import WGS84_A_M, WGS84_B_M
 from tethersat.cosim.master import Result
 from tethersat.cosim.plots import (
@@ -23,13 +26,10 @@ from tethersat.cosim.plots import (
 from tethersat.cosim.run import run_scenario
 from tethersat.cosim.scenario import load
 from tethersat.cosim.sweep import load_sweep, run_batched
-from tethersat.floquet import critical_length_flown_m
-from tethersat.params import SystemParams
-from tethersat.provenance import header_lines
-from tethersat.record import read_results, split_key
-from tethersat.simulation import simulate
-from tethersat.stability import critical_length_m, linear_analysis
-from tethersat.verdict import verdict
+from tethersat.files.provenance import header_lines
+from tethersat.files.record import read_results, split_key
+from tethersat.integrate.simulation import simulate
+from tethersat.model.params import SystemParams
 
 ROOT = Path(__file__).resolve().parents[1]
 TSS2 = SystemParams(length_m=100e3, mass_kg=500.0)

@@ -15,8 +15,8 @@ from tethersat.cosim.run import run_scenario, simulate_scenario
 from tethersat.cosim.scenario import load, reel_law, tether_params
 from tethersat.cosim.ssp import export_ssp, load_ssp, validate_ssp
 from tethersat.errors import ScenarioError
-from tethersat.record import read_results
-from tethersat.simulation import simulate
+from tethersat.files.record import read_results
+from tethersat.integrate.simulation import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.toml"))
@@ -49,9 +49,9 @@ def test_every_scenario_checks_and_runs(path, build_dir, tmp_path):
     kw: dict = {}
     air = next((c for c in sc.system.components if sc.fmu_names[c.name] == "Atmosphere"), None)
     if air is not None and air.parameters.get("model") == 3:  # NRLMSIS along the orbit,
-        from tethersat.atmosphere import default_us76  # from TetherSat's US76 start
-        from tethersat.nrlmsis import NRLMSIS
-        from tethersat.simulation import initial_state
+        from tethersat.integrate.simulation import initial_state
+        from tethersat.model.atmosphere import default_us76  # from TetherSat's US76 start
+        from tethersat.model.nrlmsis import NRLMSIS
 
         v = air.parameters
         kw["atmosphere"] = NRLMSIS(v["epoch"], v["f107"], v["f107a"], v["ap"])
@@ -364,8 +364,8 @@ def test_the_default_coupling_error_is_second_order_and_under_a_tenth_of_a_perce
     pitch amplitude after 11 orbits within 0.1 % of the converged value (measured 0.023 %), and
     the error falls as the square of the step (RK4 at 0.5 s in every run: only the coupling
     changes)."""
-    from tethersat.atmosphere import default_us76
-    from tethersat.stability import equilibrium
+    from tethersat.analysis.stability import equilibrium
+    from tethersat.model.atmosphere import default_us76
 
     sc = load(ROOT / "scenarios" / "default.toml", build_dir)
     sc.component("tether").parameters["internal_step"] = 0.5

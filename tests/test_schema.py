@@ -14,8 +14,8 @@ import pytest
 from tethersat.errors import ParameterError
 from tethersat.fmu.models import params_from_values
 from tethersat.fmu.tables import SPECS
-from tethersat.params import SystemParams
-from tethersat.schema import BY_NAME, PARAMS, SYSTEM_FIELDS
+from tethersat.model.params import SystemParams
+from tethersat.model.schema import BY_NAME, PARAMS, SYSTEM_FIELDS
 
 
 def test_system_params_fields_and_defaults_are_the_schemas():
@@ -103,8 +103,8 @@ def test_degrees_on_the_command_line_are_radians_inside():
 
 def test_the_core_computes_each_output_the_schema_names_and_the_fmu_publishes_them():
     from tethersat.fmu.tables import TETHERSAT_VARS
-    from tethersat.schema import TETHER_OUTPUTS
-    from tethersat.simulation import initial_state, outputs
+    from tethersat.integrate.simulation import initial_state, outputs
+    from tethersat.model.schema import TETHER_OUTPUTS
 
     p = SystemParams()
     keys = set(outputs(p, 0.0, list(initial_state(p)[0])))
@@ -138,8 +138,8 @@ from tethersat.errors import ParameterError
 from tethersat.fmu.build import build_fmu
 from tethersat.fmu.models import params_from_values
 from tethersat.fmu.tables import SPECS
-from tethersat.params import ParamBatch, SystemParams
-from tethersat.simulation import simulate
+from tethersat.model.params import ParamBatch, SystemParams
+from tethersat.integrate.simulation import simulate
 
 names = [f.name for f in dataclasses.fields(SystemParams)]
 assert names[-2:] == ["aero", "spin_rate_rad_s"], names
@@ -176,7 +176,7 @@ def test_a_new_parameter_is_one_schema_entry(tmp_path):
     ignore = shutil.ignore_patterns("__pycache__")
     shutil.copytree(root / "tethersat", copy / "tethersat", ignore=ignore)
     shutil.copytree(root / "fmu_src", copy / "tethersat" / "fmu_src", ignore=ignore)
-    schema = copy / "tethersat" / "schema.py"
+    schema = copy / "tethersat" / "model" / "schema.py"
     text = schema.read_text()
     anchor = "    # --- a run ---"
     assert text.count(anchor) == 1

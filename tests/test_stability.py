@@ -5,8 +5,8 @@ import pytest
 from conftest import case
 from paper_inplane import rhs_inplane
 
-from tethersat.perturbation import jacobians
-from tethersat.stability import (
+from tethersat.analysis.perturbation import jacobians
+from tethersat.analysis.stability import (
     characteristic_matrix,
     critical_length_m,
     equilibrium,
@@ -93,7 +93,7 @@ def test_scaling_the_density_leaves_the_critical_length_where_it_is(us76):
     """Every drag term of Eq. (13) is proportional to delta, so R's sign follows lambda alone:
     1.3 times the air moves R = 0 by nothing (docs/reproduction.md), while the damping grows
     by the factor."""
-    from tethersat.reproduce import _Scaled, _Shifted
+    from tethersat.analysis.reproduce import _Scaled, _Shifted
 
     p = case(60.0)
     base, dense = us76, _Scaled(us76, 1.3)
@@ -107,7 +107,7 @@ def test_scaling_the_density_leaves_the_critical_length_where_it_is(us76):
 def _grid_batch():
     """A 6 x 5 grid of lengths and masses with the paper's other parameters, two orbits and
     drag on and off: as a ParamBatch and as the SystemParams it stands for."""
-    from tethersat.params import ParamBatch, SystemParams
+    from tethersat.model.params import ParamBatch, SystemParams
 
     L, m = np.meshgrid(np.linspace(20e3, 105e3, 6), np.linspace(100.0, 1500.0, 5))
     e = np.where(np.arange(L.size) % 3 == 0, 1.5e-4, 0.0)
@@ -130,7 +130,7 @@ def _grid_batch():
 
 
 def test_a_param_batch_has_its_points_groups_to_the_bit():
-    from tethersat.dynamics import Coefficients
+    from tethersat.model.dynamics import Coefficients
 
     batch, points = _grid_batch()
     assert list(batch) == points  # batch[j] is point j, validated
@@ -145,7 +145,7 @@ def test_a_param_batch_has_its_points_groups_to_the_bit():
 
 
 def test_linear_analyses_of_a_batch_equal_those_of_its_points(us76):
-    from tethersat.stability import linear_analyses
+    from tethersat.analysis.stability import linear_analyses
 
     batch, points = _grid_batch()
     a, b = linear_analyses(batch, us76), linear_analyses(points, us76)
@@ -157,7 +157,7 @@ def test_linear_analyses_of_a_batch_equal_those_of_its_points(us76):
 
 def test_a_param_batch_refuses_a_point_as_system_params_would_naming_its_index():
     from tethersat.errors import ParameterError
-    from tethersat.params import ParamBatch, SystemParams
+    from tethersat.model.params import ParamBatch, SystemParams
 
     L = np.full(12, 100e3)
     L[7] = 150e3  # the subsatellite would sit below 80 km

@@ -9,9 +9,14 @@ import pytest
 from conftest import case
 from test_fmu import Slave
 
-from tethersat.batch import simulate_batch
+from tethersat.integrate.batch import simulate_batch
+from tethersat.integrate.simulation import (
+    Propagator,
+    default_perturbation_m,
+    resolved_step_s,
+    simulate,
+)
 from tethersat.limits import MAX_ELASTIC_PHASE_PER_STEP
-from tethersat.simulation import Propagator, default_perturbation_m, resolved_step_s, simulate
 
 
 def test_the_bound_follows_the_elastic_mode_and_leaves_the_papers_tethers_at_5_s():

@@ -9,15 +9,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tethersat import analysis, backend
-from tethersat.batch import simulate_batch
+from tethersat.analysis import figures as analysis
+from tethersat.analysis.stability import linear_analyses, linear_analysis
 from tethersat.cosim.sweep import load_sweep, run_batched, run_fmu
 from tethersat.errors import ScenarioError
-from tethersat.params import SystemParams
-from tethersat.provenance import file_sha256
-from tethersat.record import read_results
-from tethersat.simulation import simulate
-from tethersat.stability import linear_analyses, linear_analysis
+from tethersat.files.provenance import file_sha256
+from tethersat.files.record import read_results
+from tethersat.integrate import backend
+from tethersat.integrate.batch import simulate_batch
+from tethersat.integrate.simulation import simulate
+from tethersat.model.params import SystemParams
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -271,7 +272,7 @@ def test_a_deployment_sweep_over_rupps_gains_reports_what_each_run_did(build_dir
 def test_a_batched_sweep_carries_each_points_reel_rate(build_dir, tmp_path):
     """tether.reel_rate on a batched grid: each point's reel held over the run, its delta_z
     that of simulate with the same ReelProfile."""
-    from tethersat.reel import ReelProfile
+    from tethersat.model.reel import ReelProfile
 
     text = SMALL_SWEEP.replace('mode = "fmu"', 'mode = "batched"').replace(
         '"tether.m" = [500.0, 1000.0]', '"tether.reel_rate" = [-1.0, 0.0, 2.0]'

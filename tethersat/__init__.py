@@ -5,7 +5,7 @@
 __version__ = "0.1.0"  # the one place of the version (pyproject.toml reads it)
 
 from .errors import ParameterError, SimulationError, TetherSatError
-from .params import SystemParams
+from .model.params import SystemParams
 
 __author__ = "the tethersat developers"
 __license__ = "MIT"

@@ -14,27 +14,28 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, aot, errors
-from .analysis import summary
-from .atmosphere import Exponential, default_us76
-from .backend import check as check_backend
+from . import __version__, errors
+from .analysis.figures import summary
+from .analysis.floquet import NoPeriodicSolution, WorkBound, floquet
+from .analysis.reproduce import atmosphere_study, claims, fmt, markdown, ratio
+from .analysis.stability import linear_analysis
 from .cosim.archive import file_problem
 from .errors import ParameterError, ScenarioError, TetherSatError, interval_text, number_text
-from .floquet import NoPeriodicSolution, WorkBound, floquet
+from .files.outdir import claim, fresh
+from .files.provenance import header_lines, provenance
+from .files.record import CSVSink, key_header
+from .files.scratch import scratch
 from .fmu.build import BuildError, build_fmus
 from .fmu.tables import FMU_NAMES
+from .integrate import aot
+from .integrate.backend import check as check_backend
+from .integrate.simulation import initial_state, orbit_duration_s, outputs, simulate
 from .limits import MAX_ORBITS, MAX_POINTS_PER_RUN, MAX_SCENARIO_BYTES, MAX_WORKERS
-from .nrlmsis import NRLMSIS
-from .outdir import claim, fresh
-from .params import SystemParams
-from .provenance import header_lines, provenance
-from .record import CSVSink, key_header
-from .reel import ReelProfile
-from .reproduce import atmosphere_study, claims, fmt, markdown, ratio
-from .schema import BY_NAME, DISPLAY_UNITS, SYSTEM_FIELDS, check_range
-from .scratch import scratch
-from .simulation import initial_state, orbit_duration_s, outputs, simulate
-from .stability import linear_analysis
+from .model.atmosphere import Exponential, default_us76
+from .model.nrlmsis import NRLMSIS
+from .model.params import SystemParams
+from .model.reel import ReelProfile
+from .model.schema import BY_NAME, DISPLAY_UNITS, SYSTEM_FIELDS, check_range
 
 
 def _range(name: str, value: float, low: float, high: float, unit: str = "", *, low_open=False):
@@ -43,7 +44,7 @@ def _range(name: str, value: float, low: float, high: float, unit: str = "", *, 
     check_range(name, value, low, high, low_open=low_open, unit=unit)
 
 
-# the system's options (tethersat/schema.py); --length-km and --mass-kg have no default
+# the system's options (tethersat/model/schema.py); --length-km and --mass-kg have no default
 _REQUIRED = ("length_m", "mass_kg")
 _ORBIT = ("eccentricity", "inclination_rad")
 
@@ -81,7 +82,7 @@ def _dest(p) -> str:
 
 
 ATMOSPHERES = ("us76", "exponential", "nrlmsis")
-# NRLMSIS's options (tethersat/schema.py): the indices and the epoch; linear also the place
+# NRLMSIS's options (tethersat/model/schema.py): the indices and the epoch; linear also the place
 _MSIS = ("f107", "f107a", "ap", "epoch")
 _PLACE = ("latitude_rad", "longitude_rad")
 
@@ -288,7 +289,7 @@ def _results_writer(csv, p):
 
 
 def _claim(a, default: Path):
-    """The run's output folder (tethersat.outdir): --out as given (refused if it holds another
+    """The run's output folder (tethersat.files.outdir): --out as given (refused if it holds another
     run's results, unless --force), or the first free one of default, default-2, ..."""
 
     if a.out is not None:

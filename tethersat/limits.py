@@ -26,4 +26,6 @@ MAX_ARCHIVE_BYTES = 100_000_000  # sum of the entries' uncompressed sizes
 MAX_ARCHIVE_ENTRIES = 10_000
 MAX_WORKERS = 64  # LocalCluster worker processes of one sweep (each ~100 MB): `--workers`
 MAX_SCENARIO_BYTES = 1_000_000  # a scenario or sweep file (ours are ~2 kB); an SSP: an archive
-KEEP_SAMPLES = 100_000  # rows a run keeps in memory for plots and summaries (tethersat.record)
+KEEP_SAMPLES = (
+    100_000  # rows a run keeps in memory for plots and summaries (tethersat.files.record)
+)

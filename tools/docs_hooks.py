@@ -20,7 +20,7 @@ from mkdocs.structure.files import File
 from tethersat.errors import interval_text, number_text
 from tethersat.fmu.build import min_python
 from tethersat.fmu.docs import host_rules_markdown, receiving_markdown, variables_markdown
-from tethersat.schema import PARAMS
+from tethersat.model.schema import PARAMS
 
 ROOT = Path(__file__).resolve().parents[1]
 MARK = re.compile(r"<!-- tethersat:([\w-]+)(?: (\w+))? -->")

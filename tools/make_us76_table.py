@@ -1,4 +1,5 @@
-"""Regenerate tethersat/data/us76_density.csv, the US76 density table behind tethersat.atmosphere.
+"""Regenerate tethersat/model/data/us76_density.csv, the US76 density table behind
+tethersat.model.atmosphere.
 
 Why not ussa1976 alone: ussa1976 0.3.4 integrates the standard's diffusion equations above 86 km
 but drifts from the standard's own published table, by up to 6.7 % at 500 km (0.15 % at 100 km,
@@ -28,7 +29,7 @@ import sys
 import numpy as np
 from scipy.interpolate import CubicSpline, make_lsq_spline
 
-from tethersat.atmosphere import US76_PUBLISHED_KG_M3 as PUBLISHED_KG_M3
+from tethersat.model.atmosphere import US76_PUBLISHED_KG_M3 as PUBLISHED_KG_M3
 
 GRID_KM = np.arange(80, 1001, 1.0)
 # the smoothing spline's interior knots [km]: 2 km below 120 km, where the standard's own
@@ -40,7 +41,7 @@ KNOTS_KM = np.r_[
     np.arange(200, 400, 25.0),
     np.arange(400, 1000, 100.0),
 ]
-DATA = pathlib.Path(__file__).resolve().parents[1] / "tethersat" / "data"
+DATA = pathlib.Path(__file__).resolve().parents[1] / "tethersat" / "model" / "data"
 OUT = DATA / "us76_density.csv"
 SPLINE = DATA / "us76_spline.csv"
 

@@ -37,156 +37,156 @@ TESTS = [
 
 # (name, file, the text as it is, the mutated text)
 MUTANTS = [
-    # the Floquet analysis of the orbit flown (tethersat/floquet.py)
+    # the Floquet analysis of the orbit flown (tethersat/analysis/floquet.py)
     (
         "floquet: half the period",
-        "tethersat/floquet.py",
+        "tethersat/analysis/floquet.py",
         "self.T = 2.0 * math.pi / p.omega",
         "self.T = math.pi / p.omega",
     ),
     (
         "floquet: the inclination dropped from the continuation",
-        "tethersat/floquet.py",
+        "tethersat/analysis/floquet.py",
         "q = p.with_(inclination_rad=lam * i, eccentricity=lam * e)",
         "q = p.with_(inclination_rad=0.0 * i, eccentricity=lam * e)",
     ),
     (
         "floquet: one-sided monodromy column",
-        "tethersat/floquet.py",
+        "tethersat/analysis/floquet.py",
         "M[:, j] = (end[1 + 2 * j] - end[2 + 2 * j]) / (2.0 * steps[j])",
         "M[:, j] = (end[1 + 2 * j] - end[0]) / (2.0 * steps[j])",
     ),
     (
         "floquet: the growth rate per period of the wrong length",
-        "tethersat/floquet.py",
+        "tethersat/analysis/floquet.py",
         "return math.log(self.multiplier_abs) / self.period_s",
         "return math.log(self.multiplier_abs) / (2.0 * math.pi)",
     ),
     (
         "floquet: RK4's damping of the elastic pair left in",
-        "tethersat/floquet.py",
+        "tethersat/analysis/floquet.py",
         'rate, source = _rk4_exponent(w).real / h, "floquet',
         'rate, source = cmath.log(w).real / h, "floquet',
     ),
     (
         "floquet: a stiff tether probed as a soft one",
-        "tethersat/floquet.py",
+        "tethersat/analysis/floquet.py",
         "    if strain < fd_step:\n",
         "    if strain < 0.0:\n",
     ),
-    # the reel (tethersat/reel.py)
+    # the reel (tethersat/model/reel.py)
     (
         "reel: a table's rate sampled at output steps only",
-        "tethersat/reel.py",
+        "tethersat/model/reel.py",
         "edges = [t0_s, *self._times[lo:hi], t1_s]",
         "edges = [t0_s, t1_s]",
     ),
-    # the one transcription of the equations (tethersat/kernel.py; Eq. 4 in tethersat/frame.py)
+    # the one transcription of the equations (model/kernel.py; Eq. 4 in model/frame.py)
     (
         "drag x sign (Eq. 5)",
-        "tethersat/kernel.py",
+        "tethersat/model/kernel.py",
         "- t_l * dx - drag * u",
         "- t_l * dx + drag * u",
     ),
     (
         "drag y sign (Eq. 21)",
-        "tethersat/kernel.py",
+        "tethersat/model/kernel.py",
         "- t_l * dy - drag * wy",
         "- t_l * dy + drag * wy",
     ),
     (
         "drag z sign (Eq. 22)",
-        "tethersat/kernel.py",
+        "tethersat/model/kernel.py",
         "- t_l * z - drag * wz",
         "- t_l * z + drag * wz",
     ),
     (
         "wind y sign (Eq. 21)",
-        "tethersat/kernel.py",
+        "tethersat/model/kernel.py",
         "wy = v - r * k[WIND_Y]",
         "wy = v + r * k[WIND_Y]",
     ),
     (
         "cross-wind sign (Eq. 22)",
-        "tethersat/kernel.py",
+        "tethersat/model/kernel.py",
         "wz = w + r * k[WIND_Z] * cos_u",
         "wz = w - r * k[WIND_Z] * cos_u",
     ),
     (
         "sin for cos in the cross-wind (Eq. 22)",
-        "tethersat/kernel.py",
+        "tethersat/model/kernel.py",
         "wz = w + r * k[WIND_Z] * cos_u",
         "wz = w + r * k[WIND_Z] * sin_u",
     ),
     (
         "Earth rotation sign in the along-track wind (Eq. 21)",
-        "tethersat/kernel.py",
+        "tethersat/model/kernel.py",
         "1.0 - p.Pi_Omega * ci",
         "1.0 + p.Pi_Omega * ci",
     ),
     (
         "oblate Earth dropped (Eq. 24)",
-        "tethersat/kernel.py",
+        "tethersat/model/kernel.py",
         "k[SIN2_I] * (sin_u * sin_u))  # Eq. (24)",
         "0.0 * k[SIN2_I])  # Eq. (24)",
     ),
     (
         "Coriolis sign in x (Eq. 17)",
-        "tethersat/kernel.py",
+        "tethersat/model/kernel.py",
         "du = 2.0 * v + 3.0 * x - t_l",
         "du = -2.0 * v + 3.0 * x - t_l",
     ),
     (
         "gravity gradient 3x -> 2x (Eq. 17)",
-        "tethersat/kernel.py",
+        "tethersat/model/kernel.py",
         "du = 2.0 * v + 3.0 * x - t_l",
         "du = 2.0 * v + 2.0 * x - t_l",
     ),
     (
         "Coriolis sign in y (Eq. 18)",
-        "tethersat/kernel.py",
+        "tethersat/model/kernel.py",
         "dv = -2.0 * u - t_l * dy",
         "dv = 2.0 * u - t_l * dy",
     ),
     (
         "out-of-plane restoring sign (Eq. 19)",
-        "tethersat/kernel.py",
+        "tethersat/model/kernel.py",
         "dw = -z - t_l * z",
         "dw = z - t_l * z",
     ),
     (
         "the reel's length ignored by the tension",
-        "tethersat/kernel.py",
+        "tethersat/model/kernel.py",
         "stretch = l / lam - 1.0  # the strain",
         "stretch = l - 1.0  # the strain",
     ),
     (
         "stage angle-sum sign (RK4)",
-        "tethersat/kernel.py",
+        "tethersat/model/kernel.py",
         "cm, sm = ct * ch - st * sh, st * ch + ct * sh",
         "cm, sm = ct * ch + st * sh, st * ch + ct * sh",
     ),
     (
         "orbiter offset in the batch's Delta y_e (Eq. 4)",
-        "tethersat/kernel.py",
+        "tethersat/model/kernel.py",
         "abs(s[1] - y0 - y_B)",
         "abs(s[1] - y0 + y_B)",
     ),
     (
         "length rate's sign in the outputs",
-        "tethersat/kernel.py",
+        "tethersat/model/kernel.py",
         "row[12] = (dx * du + dy * dv + z * w)",
         "row[12] = (dx * du - dy * dv + z * w)",
     ),
     (
         "orbiter offset sign (Eq. 4)",
-        "tethersat/frame.py",
+        "tethersat/model/frame.py",
         "return e_Pi_l * cos_t, -(e_Pi_l",
         "return -e_Pi_l * cos_t, -(e_Pi_l",
     ),
     (
         "density gradient term sign (Eq. 13c)",
-        "tethersat/stability.py",
+        "tethersat/analysis/stability.py",
         "(-2.0 + eq.lambda_l * (Pi_l - x))",
         "(-2.0 - eq.lambda_l * (Pi_l - x))",
     ),
@@ -203,11 +203,11 @@ def copy_tree(dest: Path) -> None:
 # the test module that speaks for each mutated file: run first, so that a mutant is killed
 # (pytest -x) before the other modules run; the others follow
 OWN_TESTS = {
-    "tethersat/floquet.py": "tests/test_floquet.py",
-    "tethersat/reel.py": "tests/test_reel.py",
-    "tethersat/kernel.py": "tests/test_first_principles.py",
-    "tethersat/frame.py": "tests/test_dynamics.py",
-    "tethersat/stability.py": "tests/test_stability.py",
+    "tethersat/analysis/floquet.py": "tests/test_floquet.py",
+    "tethersat/model/reel.py": "tests/test_reel.py",
+    "tethersat/model/kernel.py": "tests/test_first_principles.py",
+    "tethersat/model/frame.py": "tests/test_dynamics.py",
+    "tethersat/analysis/stability.py": "tests/test_stability.py",
 }
 
 
@@ -251,7 +251,7 @@ def main() -> int:
         dest = Path(d)
         copy_tree(dest)
         ok, secs, _ = run_mutant(
-            "none", "tethersat/dynamics.py", "def derivatives(", "def derivatives(", dest
+            "none", "tethersat/model/dynamics.py", "def derivatives(", "def derivatives(", dest
         )
         if ok:
             raise SystemExit("the unmutated tests fail: fix them first")

@@ -39,11 +39,11 @@ from fmpy.logging import addLoggerProxy
 
 from .. import errors
 from ..errors import FMUError, ScenarioError, number_text
+from ..files.record import Recorder
+from ..files.scratch import process_scratch
 from ..fmu.tables import SPECS
 from ..limits import KEEP_SAMPLES
-from ..record import Recorder
-from ..schema import for_fmu
-from ..scratch import process_scratch
+from ..model.schema import for_fmu
 from .archive import archive_problem
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
@@ -543,7 +543,7 @@ class Master:
     ) -> Result:
         """Simulate from start_s to stop_s [s]; ``progress(k, n)`` is called after each step.
         On an FMU failure the result holds what was computed and ``error`` says why. Memory is
-        bounded (tethersat.record): ``sink`` gets every recorded row (time, then
+        bounded (tethersat.files.record): ``sink`` gets every recorded row (time, then
         ``columns``) in chunks as the run goes; the Result keeps at most ``keep`` rows."""
         log: list = []
         order_rec = self.columns()

@@ -26,10 +26,10 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis import peaks_of, spectrum
-from ..record import split_key
-from ..schema import DISPLAY_UNITS
-from ..simulation import Run, pitch_rate
+from ..analysis.figures import peaks_of, spectrum
+from ..files.record import split_key
+from ..integrate.simulation import Run, pitch_rate
+from ..model.schema import DISPLAY_UNITS
 from .master import variables
 from .scenario import MAX_FREQUENCY_OMEGA
 

@@ -1,6 +1,7 @@
 """The HTML report of a scenario run: is the configuration safe, and why.
 
-It opens with the verdict for the scenario's own orbit (tethersat.verdict: eigenvalues on the
+It opens with the verdict for the scenario's own orbit (tethersat.analysis.verdict: eigenvalues
+on the
 circular equatorial orbit, Floquet on any other): stable, unstable or neutral, the growing
 mode, the mechanism (the density gradient at the subsatellite against the drag's damping), the
 e-folding time, the critical length on this orbit and the paper's, the run's deviation from
@@ -14,9 +15,9 @@ import html
 import math
 from pathlib import Path
 
-from ..provenance import header_lines
-from ..record import key_header, split_key
-from ..schema import DISPLAY_UNITS
+from ..files.provenance import header_lines
+from ..files.record import key_header, split_key
+from ..model.schema import DISPLAY_UNITS
 from .master import variables
 
 CSS = """

@@ -12,19 +12,22 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from ..analysis import pitch_growth
-from ..analysis import summary as run_summary
-from ..atmosphere import default_us76
+from ..analysis.figures import pitch_growth
+from ..analysis.figures import summary as run_summary
+from ..analysis.floquet import deviation_growth
+from ..analysis.stability import equilibrium
+from ..analysis.verdict import verdict
 from ..errors import PhysicalEvent, number_text
-from ..events import ENDED_BY, EventDetector
-from ..floquet import deviation_growth
+from ..files.provenance import file_sha256, header_lines, provenance, scenario_file
+from ..files.record import CSVSink, column_header
 from ..fmu.models import default_values, density_model
 from ..fmu.tables import SPECS
-from ..frame import state_scales_si
-from ..nrlmsis import NRLMSIS
-from ..provenance import file_sha256, header_lines, provenance, scenario_file
-from ..record import CSVSink, column_header
-from ..reel import (
+from ..integrate.events import ENDED_BY, EventDetector
+from ..integrate.simulation import Run
+from ..model.atmosphere import default_us76
+from ..model.frame import state_scales_si
+from ..model.nrlmsis import NRLMSIS
+from ..model.reel import (
     MIN_LENGTH,
     REEL_PHASE,
     REEL_STATUS,
@@ -34,10 +37,7 @@ from ..reel import (
     phase_text,
     saturated_text,
 )
-from ..schema import BY_NAME, MAX_TETHER_M, TETHER_OUTPUTS
-from ..simulation import Run
-from ..stability import equilibrium
-from ..verdict import verdict
+from ..model.schema import BY_NAME, MAX_TETHER_M, TETHER_OUTPUTS
 from .master import Master, describe, variables
 from .plots import scenario_plots
 from .report import write_report
@@ -94,7 +94,7 @@ def record_list(sc: Scenario) -> list[str]:
 
 
 def run_provenance(sc: Scenario, command: str | None = None) -> dict:
-    """The provenance of a run of ``sc`` (tethersat.provenance): the scenario file's hash, and
+    """The provenance of a run of ``sc`` (tethersat.files.provenance): the scenario file's hash, and
     each component's FMU file, GUID and hash."""
     fmus = {}
     for c in sc.system.components:
@@ -218,7 +218,7 @@ def tether_run(sc: Scenario, res, held: Held | None = None, start: int = 0) -> R
 
 
 def tether_events(sc: Scenario, res, run: Run) -> None:
-    """The run's events (tethersat.events) from the recorded outputs: rotation and slack
+    """The run's events (tethersat.integrate.events) from the recorded outputs: rotation and slack
     from the tether's pitch and tension; the reel's saturation and length bounds from
     TetherSat's reel_status, each spell once; a Reel's phases from its phase output; and the
     physical event that ended the run from the ending FMU's ended_by output: into ``run``."""

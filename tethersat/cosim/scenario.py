@@ -27,18 +27,18 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .. import aot
 from ..constants import PAPER_R0_M
-from ..epoch import parse_epoch
 from ..errors import FMUError, ParameterError, ScenarioError, TetherSatError, number_text
 from ..fmu.build import build_fmu, source_files
 from ..fmu.models import check_values, default_values, params_from_values
 from ..fmu.models import reel_law as law_of
 from ..fmu.tables import FMU_NAMES, SPECS
-from ..frame import orbit_rate_rad_s
+from ..integrate import aot
+from ..integrate.simulation import steps_per_advance
 from ..limits import MAX_ORBITS, MAX_POINTS_PER_RUN, MAX_SCENARIO_BYTES
-from ..schema import BY_NAME, DISPLAY_UNITS, PARAMS, check_range, for_fmu
-from ..simulation import steps_per_advance
+from ..model.epoch import parse_epoch
+from ..model.frame import orbit_rate_rad_s
+from ..model.schema import BY_NAME, DISPLAY_UNITS, PARAMS, check_range, for_fmu
 from .archive import archive_problem, file_problem
 from .master import ALGORITHMS, Component, Connection, System, check_system, variables
 
@@ -535,7 +535,7 @@ def check_step_bounds(f, system, fmu_names, step_s: float) -> list[str]:
 
 
 def reel_law(sc: Scenario):
-    """The Reel component's law as tethersat.reel.TensionLaw, with the tether's reel limits
+    """The Reel component's law as tethersat.model.reel.TensionLaw, with the tether's reel limits
     (None without a Reel): the in-process twin of the coupled Reel and TetherSat FMUs."""
 
     if sc.reel is None:

@@ -36,20 +36,20 @@ from typing import Any
 
 import numpy as np
 
-from .. import backend
-from ..analysis import delta_y_e
-from ..atmosphere import default_us76
-from ..batch import simulate_batch
+from ..analysis.figures import delta_y_e
+from ..analysis.stability import critical_length_m, linear_analyses
 from ..errors import ParameterError, ScenarioError, SimulationError, TetherSatError
+from ..files.provenance import header_lines, provenance, scenario_file
+from ..files.record import column_header, split_key, unit_key
+from ..files.scratch import scratch
 from ..fmu.tables import check_declared
+from ..integrate import backend
+from ..integrate.batch import simulate_batch
 from ..limits import MAX_FMU_GRID_POINTS, MAX_GRID_POINTS
-from ..params import ParamBatch
-from ..provenance import header_lines, provenance, scenario_file
-from ..record import column_header, split_key, unit_key
-from ..reel import ReelProfile
-from ..schema import BY_NAME, SYSTEM_FIELDS, for_fmu
-from ..scratch import scratch
-from ..stability import critical_length_m, linear_analyses
+from ..model.atmosphere import default_us76
+from ..model.params import ParamBatch
+from ..model.reel import ReelProfile
+from ..model.schema import BY_NAME, SYSTEM_FIELDS, for_fmu
 from .master import System, check_system, variables
 from .plots import sweep_plots
 from .report import write_sweep_report
@@ -328,7 +328,7 @@ def batch_chunk(ps, kw) -> tuple:
 def _batched_runs(ps, kw, progress, scheduler, workers, client, reels=None):
     """(delta_z_m, delta_y_e, trajectory steps) of every point: one in-process pass on all
     cores, or chunks of DASK_CHUNK_POINTS on a Dask cluster when one is asked for. ``reels``:
-    each point's tethersat.reel.ReelProfile (or None)."""
+    each point's tethersat.model.reel.ReelProfile (or None)."""
 
     if scheduler is None and workers is None and client is None:
         run = simulate_batch(ps, progress=progress, reels=reels, **kw)
@@ -622,7 +622,7 @@ def run_fmu(
 def sweep_provenance(
     sweep: Sweep, command: str | None = None, workers=None, scheduler=None
 ) -> dict:
-    """Where a sweep came from, as a run's provenance (tethersat.provenance): the version,
+    """Where a sweep came from, as a run's provenance (tethersat.files.provenance): the version,
     date, command and Python, the sweep file and its hash, the mode and the grid's size, then
     what computed it: the kernel backend (batched) or each component's FMU with its GUID and
     hash (fmu mode), and the Dask cluster when there was one."""

@@ -41,7 +41,7 @@ from lxml import etree
 
 from .. import __author__, __copyright__, __license__, __version__
 from ..errors import BuildError
-from ..scratch import scratch
+from ..files.scratch import scratch
 from . import docs
 from .tables import DEFAULT_EXPERIMENTS, DESCRIPTIONS, DISPLAY_UNITS, FMU_NAMES, SPECS, UNITS
 
@@ -147,7 +147,7 @@ def _pins(name: str) -> tuple[list[str], list[str]]:
         ]
 
     required = pin(r"(numpy|scipy)\b" + ("|pymsis" if name == "Atmosphere" else ""))
-    # without it every run takes the Python backend (tethersat.backend)
+    # without it every run takes the Python backend (tethersat.integrate.backend)
     optional = pin(r"numba\b") if name == "TetherSat" else []
     return required, optional
 
@@ -186,8 +186,8 @@ def _stage(tmp: Path, name: str) -> Path:
         dest.parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(f, dest)
     shutil.copytree(
-        package_dir() / "data",
-        stage / "tethersat" / "data",
+        package_dir() / "model" / "data",
+        stage / "tethersat" / "model" / "data",
         ignore=shutil.ignore_patterns("__pycache__"),
     )
     (stage / "requirements.txt").write_text(requirements(name))

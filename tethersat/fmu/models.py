@@ -19,13 +19,14 @@ from typing import Protocol
 
 import numpy as np
 
-from .. import kernel
-from ..atmosphere import DensityModel, Exponential, default_us76
 from ..constants import PAPER_EARTH_RATE_RAD_S
-from ..epoch import gmst_rad, parse_epoch
 from ..errors import ParameterError, PhysicalEvent, TetherSatError
-from ..events import ENDED_BY
-from ..frame import (
+from ..integrate.events import ENDED_BY
+from ..integrate.simulation import ROW_KEYS, Propagator, initial_state
+from ..model import kernel
+from ..model.atmosphere import DensityModel, Exponential, default_us76
+from ..model.epoch import gmst_rad, parse_epoch
+from ..model.frame import (
     altitude_m,
     ground_point_at,
     orbit_rate_rad_s,
@@ -36,9 +37,9 @@ from ..frame import (
 # imported here, not where model 3 is built: a host that frees the FMU (and removes its unzip
 # folder) and loads it again from another folder would find no late submodule of the private
 # package (its __path__ names the first folder). pymsis itself loads when model 3 is built.
-from ..nrlmsis import NRLMSIS
-from ..params import SystemParams
-from ..reel import (
+from ..model.nrlmsis import NRLMSIS
+from ..model.params import SystemParams
+from ..model.reel import (
     MAX_LENGTH,
     MIN_LENGTH,
     PHASE_NAMES,
@@ -50,8 +51,7 @@ from ..reel import (
     hold,
     saturated,
 )
-from ..schema import SYSTEM_FIELDS, TETHER_OUTPUTS, fmu_name, for_fmu
-from ..simulation import ROW_KEYS, Propagator, initial_state
+from ..model.schema import SYSTEM_FIELDS, TETHER_OUTPUTS, fmu_name, for_fmu
 from .tables import ATMOSPHERE_VARS, ORBIT_VARS, REEL_VARS, TETHERSAT_VARS, Var, check_declared
 
 
@@ -224,7 +224,7 @@ class TetherSatModel(_Model):
         """Start at the initial state of docs/model.md; the equilibrium is always found with the
         embedded US76 (the external density is not known before the first output exists). With
         orbit_from_inputs the start is placed about the orbiter the inputs give. The backend is
-        the one rule of tethersat.backend (the compiled kernel wherever it loads, unless
+        the one rule of tethersat.integrate.backend (the compiled kernel wherever it loads, unless
         TETHERSAT_KERNEL says otherwise), resolved here rather than in the first step."""
         p = self.params()
         if float(self.values["min_length"]) > p.length_m:
@@ -347,7 +347,7 @@ class TetherSatModel(_Model):
         self._publish(at_end)
 
     def _reel(self, prop: Propagator):
-        """The kernel's reel array for the next step (tethersat.reel.hold), None at rest: the
+        """The kernel's reel array for the next step (tethersat.model.reel.hold), None at rest: the
         input reel_rate held over the step, saturated at max_reel_rate."""
         v = self.values
         rate = float(v["reel_rate"])
@@ -360,7 +360,7 @@ class TetherSatModel(_Model):
 
     def _applied_rate(self, reel, lam: float) -> tuple[float, int]:
         """The rate [m/s] the reel ran at (the saturated command, 0 at a length bound) and its
-        reel_status code (tethersat.reel.REEL_STATUS)."""
+        reel_status code (tethersat.model.reel.REEL_STATUS)."""
         if reel is None:
             return 0.0, 0
         if lam <= reel[kernel.LAM_MIN] and reel[kernel.RATE] < 0.0:
@@ -542,7 +542,7 @@ class AtmosphereModel(_Model):
     def __init__(self):
         super().__init__()
         self.atm: DensityModel | None = None
-        self.msis = None  # model 3: a tethersat.nrlmsis.NRLMSIS
+        self.msis = None  # model 3: a tethersat.model.nrlmsis.NRLMSIS
         self.error: str | None = None
         self.time_s = 0.0  # the time the outputs belong to [s after the epoch]
         self._at: tuple[float, ...] | None = None  # (altitude, latitude, longitude, time)
@@ -631,7 +631,7 @@ def reel_law(values: dict, tether: dict | None = None) -> TensionLaw:
 
 
 class ReelModel(_Model):
-    """The Reel FMU: tethersat.reel.TensionLaw over TetherSat's outputs. The rate follows the
+    """The Reel FMU: tethersat.model.reel.TensionLaw over TetherSat's outputs. The rate follows the
     inputs at once (direct feedthrough); the commanded length and the phase advance with each
     step, from the pitch at the step's end (the master steps TetherSat first)."""
 

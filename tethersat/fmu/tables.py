@@ -14,8 +14,8 @@ import math
 from dataclasses import dataclass
 
 from ..constants import PAPER_R0_M
-from ..frame import orbit_rate_rad_s
-from ..schema import (
+from ..model.frame import orbit_rate_rad_s
+from ..model.schema import (
     DISPLAY_UNITS,
     MAX_ALTITUDE_M,
     MAX_TETHER_M,
@@ -57,7 +57,7 @@ def check_declared(v, value, name: str) -> None:
 
 
 def _from_schema(fmu: str) -> tuple[Var, ...]:
-    """The FMU's parameters and inputs that the parameter schema holds (tethersat/schema.py)."""
+    """The FMU's parameters and inputs that the parameter schema holds (model/schema.py)."""
     return tuple(
         Var(
             name,
@@ -147,7 +147,7 @@ TETHERSAT_VARS = (
         1e7,
         display="deg",
     ),
-    # the tether model's outputs: the schema's (tethersat/schema.py TETHER_OUTPUTS)
+    # the tether model's outputs: the schema's (tethersat/model/schema.py TETHER_OUTPUTS)
     *(_output(o.name, o.unit, o.description, o.depends, o.display_unit) for o in TETHER_OUTPUTS),
 )
 

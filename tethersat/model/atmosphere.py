@@ -20,8 +20,8 @@ from typing import Protocol
 
 import numpy as np
 
-from .constants import RHO_SEA_LEVEL_KG_M3
-from .errors import AtmosphereRangeError, ParameterError, number_text
+from ..constants import RHO_SEA_LEVEL_KG_M3
+from ..errors import AtmosphereRangeError, ParameterError, number_text
 from .schema import BY_NAME, MAX_ALTITUDE_M, MIN_ALTITUDE_M
 
 # U.S. Standard Atmosphere 1976 (NOAA-S/T 76-1562), Table I, geometric altitude [km] -> [kg/m^3].
@@ -116,7 +116,7 @@ class _RangeChecked:
 class SplineTable(_RangeChecked):
     """A density model of altitude alone: a cubic spline of ln rho on a uniform grid from
     h_min_m [m] in steps of dh_m [m], ``coef`` (n, 4) its polynomials in s = h - h_k (cubic
-    first) per interval. The compiled kernel runs it (tethersat.kernel)."""
+    first) per interval. The compiled kernel runs it (tethersat.model.kernel)."""
 
     def __init__(self, name: str, h_min_m: float, dh_m: float, coef: np.ndarray):
         self.name = name

@@ -11,11 +11,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import backend, kernel
-from .errors import SimulationError
-from .frame import altitude_m
-from .kernel import Coefficients
-from .params import ParamBatch, SystemParams
+from ..errors import SimulationError
+from ..integrate import backend
+from ..model import kernel
+from ..model.frame import altitude_m
+from ..model.kernel import Coefficients
+from ..model.params import ParamBatch, SystemParams
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ Frame (docs/model.md): rotating on the circular reference orbit of radius R0; x 
 centre, y opposite to the orbital velocity, z = x cross y. The orbiter moves on its relative
 ellipse (x_B, y_B) of Eq. (4), z_B = 0.
 
-``derivatives`` evaluates the kernel's one right-hand side (tethersat.kernel, Eqs. 17-24) at
+``derivatives`` evaluates the kernel's one right-hand side (tethersat.model.kernel, Eqs. 17-24) at
 a time t on floats, with any density function: with e = 0 it is the paper's Sec. III model,
 with i = 0 its Sec. II model (Eqs. 1-8; z and w then stay zero). Both at once (e > 0, i > 0) is
 our extension of the paper. The equations are written there once; the independent oracle,

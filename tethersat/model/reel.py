@@ -7,7 +7,7 @@ lam = l_u / L (1 at the start) beside the six states. The reel commands l_u' (po
 out); the command is saturated at +-max_rate_m_s and the length held within [min_length_m, the
 longest l_u the model takes]. Over a segment (an output step, a communication step) with a
 rate r held, or the exponential law l_u' = c l_u, the length is the closed form
-lam(tau) = lam0 exp(c tau) + r tau (tethersat.kernel.reel_length): exact, not integrated.
+lam(tau) = lam0 exp(c tau) + r tau (tethersat.model.kernel.reel_length): exact, not integrated.
 
 ``ReelProfile`` is an open-loop profile for ``simulate`` and the batch: a constant rate,
 an exponential law, or a table of (time, rate) held from each time on. A closed loop (a
@@ -24,8 +24,8 @@ from functools import cached_property
 
 import numpy as np
 
+from ..errors import ParameterError, number_text
 from . import kernel
-from .errors import ParameterError, number_text
 from .kernel import reel_length
 from .params import SystemParams
 from .schema import BY_NAME, MAX_TETHER_M

@@ -12,19 +12,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import backend, kernel
-from .atmosphere import HeldDensity, default_us76
-from .errors import (
+from ..analysis.stability import Equilibrium, equilibria
+from ..errors import (
     AtmosphereRangeError,
     ParameterError,
     PhysicalEvent,
     SimulationError,
     number_text,
 )
-from .events import CEILING, FLOOR, Event, EventDetector
-from .frame import orbiter_offset, orbiter_velocity, state_scales_si
-from .kernel import Coefficients
-from .limits import (
+from ..files.record import Recorder
+from ..limits import (
     KEEP_SAMPLES,
     MAX_INTERNAL_STEP_S,
     MAX_ORBITS,
@@ -32,9 +29,12 @@ from .limits import (
     MAX_STEPS_PER_ADVANCE,
     MIN_INTERNAL_STEP_S,
 )
-from .params import SystemParams
-from .record import Recorder
-from .reel import (
+from ..model import kernel
+from ..model.atmosphere import HeldDensity, default_us76
+from ..model.frame import orbiter_offset, orbiter_velocity, state_scales_si
+from ..model.kernel import Coefficients
+from ..model.params import SystemParams
+from ..model.reel import (
     MIN_LENGTH,
     REEL_PHASE,
     SATURATED,
@@ -46,14 +46,15 @@ from .reel import (
     phase_text,
     saturated_text,
 )
-from .schema import (
+from ..model.schema import (
     DEFAULT_INTERNAL_STEP_S,
     MAX_ALTITUDE_M,
     MIN_ALTITUDE_M,
     PAPER_PERTURBATION_M,
     check_range,
 )
-from .stability import Equilibrium, equilibria
+from . import backend
+from .events import CEILING, FLOOR, Event, EventDetector
 
 DEFAULT_OUTPUT_STEP_S = 10.0  # result sampling [s]
 
@@ -265,7 +266,7 @@ class Propagator:
         self._rest = kernel.NO_REEL.copy()
         self.time_s = float(time_s)
         self.atmosphere = atmosphere or default_us76()
-        # the kernel's functions for this atmosphere (tethersat.backend; False: as Python)
+        # the kernel's functions for this atmosphere (tethersat.integrate.backend; False: as Python)
         self._asked = compiled
         self.fns = backend.functions(self.atmosphere, compiled)
         # (rho, drho_dh, h_ref) when the density comes from outside
@@ -320,7 +321,7 @@ class Propagator:
             dt_s: the step [s].
             orbit: the orbiter from outside as the kernel's polynomial (an array: POLYNOMIAL,
                 t_ref, m, the coefficients; kernel.polynomial_orbit) instead of Eq. (4).
-            reel: the kernel's reel array for this step (tethersat.reel.hold; its LAM is
+            reel: the kernel's reel array for this step (tethersat.model.reel.hold; its LAM is
                 taken from the propagator), None for a length at rest.
             step_s: the RK4 step to cut by (a run's own, resolved for its shortest length),
                 instead of the one that resolves this step's lengths.
@@ -521,7 +522,7 @@ class Run:
     events: list[Event] = field(default_factory=list)  # rotation, slack, floor (events.py)
     ended_by: Event | None = None  # the physical event that ended the run early, if any
     event_counts: dict = field(default_factory=dict)  # every event of each kind
-    lam: np.ndarray | float = 1.0  # the unstretched length [-] per row (tethersat.reel)
+    lam: np.ndarray | float = 1.0  # the unstretched length [-] per row (tethersat.model.reel)
 
     def __post_init__(self):
         self.out = outputs(self.params, self.t, self.states, lam=self.lam)
@@ -558,20 +559,22 @@ def simulate(
     The output grid is t_k = k output_step_s; the last step is shortened to end at the duration.
     A failure mid-run (e.g. the subsatellite leaving the atmosphere table) ends the run early:
     the result keeps what was computed and carries the reason in ``error``. Memory is bounded
-    (tethersat.record): ``sink`` receives every row (time [s], the six states [-]) in chunks as
+    (tethersat.files.record): ``sink`` receives every row (time [s], the six states [-]) in chunks
+    as
     the run goes; the Run keeps at most ``keep`` rows, evenly decimated, and the last.
     ``compiled``: False runs the kernel as Python; None or True by the one backend rule
-    (tethersat.backend: compiled wherever it loads, TETHERSAT_KERNEL to choose). The output
+    (tethersat.integrate.backend: compiled wherever it loads, TETHERSAT_KERNEL to choose). The
+    output
     rows are made in blocks (kernel.run_point) unless the run is stepped (NRLMSIS along the
     orbit, a reel table, a controller).
-    An atmosphere that varies along the orbit (``tethersat.nrlmsis.NRLMSIS``) is evaluated at
+    An atmosphere that varies along the orbit (``tethersat.model.nrlmsis.NRLMSIS``) is evaluated at
     the subsatellite's altitude under the orbit at the start of each output step and held there
     linear in altitude, as TetherSat holds an Atmosphere FMU's outputs.
-    ``reel``: the unstretched length follows an open-loop profile (tethersat.reel) from
+    ``reel``: the unstretched length follows an open-loop profile (tethersat.model.reel) from
     p.length_m, the reference length of the scaling; rows then carry it (the 8th column, [-]),
     the RK4 step resolves the tether at the shortest length the profile reaches, and the
     saturations and the length's bounds are events. ``controller``: a closed-loop reel law
-    (tethersat.reel.TensionLaw) instead, stepped as the Reel FMU coupled to TetherSat by the
+    (tethersat.model.reel.TensionLaw) instead, stepped as the Reel FMU coupled to TetherSat by the
     master (Gauss-Seidel, the tether first): the rate of each output step from the state
     and the tether's outputs at its start, held over it, each step resolved at its shortest
     length; the controller's phases are events.
@@ -683,7 +686,7 @@ def _controlled_rows(prop, n_out, output_step_s, duration_s, rec, law: TensionLa
 
 def _reel_events(events: EventDetector, reel: ReelProfile, p, plan, output_step_s, done):
     """The reel's events of the output steps done: each spell of a saturated command, and the
-    length reaching its bounds while the reel pushes on (tethersat.reel)."""
+    length reaching its bounds while the reel pushes on (tethersat.model.reel)."""
     _, lam_end, saturated, _ = plan
     rates = plan[0][:done]
     sat = saturated[:done]

@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from .constants import EARTH_ROTATION_RAD_S, MU_EARTH_M3_S2, WGS84_A_M, WGS84_B_M
+from ..constants import EARTH_ROTATION_RAD_S, MU_EARTH_M3_S2, WGS84_A_M, WGS84_B_M
 
 _B2 = WGS84_B_M**2
 _A2_MINUS_B2 = WGS84_A_M**2 - WGS84_B_M**2

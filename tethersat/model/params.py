@@ -15,10 +15,10 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 
-from .constants import RHO_SEA_LEVEL_KG_M3, WGS84_A_M, WGS84_B_M
-from .errors import ParameterError, interval_text, number_text
+from ..constants import RHO_SEA_LEVEL_KG_M3, WGS84_A_M, WGS84_B_M
+from ..errors import ParameterError, interval_text, number_text
+from ..limits import MAX_ELASTIC_PHASE_PER_STEP
 from .frame import orbit_rate_rad_s
-from .limits import MAX_ELASTIC_PHASE_PER_STEP
 from .schema import BY_NAME, MAX_ALTITUDE_M, MIN_ALTITUDE_M, SYSTEM_FIELDS, SYSTEM_REALS
 
 _C = TypeVar("_C", bound=type)
@@ -44,7 +44,7 @@ def _schema_fields(batch: bool) -> Callable[[_C], _C]:
     """Put the schema's system entries on a class about to become a dataclass: each a field
     (in the schema's order, before the class's own) with the schema's default, typed by the
     entry's type (a point's float or bool; a batch's anything array-like). A new entry in
-    tethersat/schema.py is a new field here."""
+    tethersat/model/schema.py is a new field here."""
 
     def put(cls: _C) -> _C:
         own = dict(cls.__dict__.get("__annotations__", {}))
@@ -158,7 +158,7 @@ class SystemParams(_Groups):
     """The tethered system and its orbit [SI]; defaults are the paper's (Sec. II).
 
     The fields, their order, types, defaults and bounds are the system entries of the
-    parameter schema (``tethersat.schema.PARAMS`` with ``system=True``), listed below from it.
+    parameter schema (``tethersat.model.schema.PARAMS`` with ``system=True``), listed below from it.
     A value out of range raises ``ParameterError`` naming the field,
     its value and its range; so does a combination no equilibrium or atmosphere model holds
     (``Pi_s > 3``; the subsatellite within 80-1000 km).

@@ -14,9 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .constants import RHO_SEA_LEVEL_KG_M3
-from .frame import altitude_m
-from .params import SystemParams
+from ..constants import RHO_SEA_LEVEL_KG_M3
+from ..model.frame import altitude_m
+from ..model.params import SystemParams
 from .stability import equilibrium, state_matrix
 
 

@@ -1,15 +1,16 @@
 """The accurate reference integrator: scipy's DOP853 on the kernel's right-hand side.
 
 The product's integrator is the kernel's fixed-step RK4 (the paper's method,
-tethersat.kernel, run by tethersat.backend); this one checks it (tests/test_dynamics.py).
+tethersat.model.kernel, run by tethersat.integrate.backend); this one checks it
+(tests/test_dynamics.py).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .dynamics import rhs
-from .errors import SimulationError
+from ..errors import SimulationError
+from ..model.dynamics import rhs
 
 
 def dop853(t_span, state0, k, delta, t_eval=None, rtol=1e-10, atol=1e-13):
@@ -18,7 +19,7 @@ def dop853(t_span, state0, k, delta, t_eval=None, rtol=1e-10, atol=1e-13):
     Args:
         t_span: (t0, t1) [-].
         state0: six floats [-].
-        k: the coefficients of one point (tethersat.kernel.Coefficients).
+        k: the coefficients of one point (tethersat.model.kernel.Coefficients).
         delta: rho/rho_L [-] of the altitude [m].
         t_eval: the times [-] of the solution's samples (None: the integrator's own).
         rtol: the relative tolerance.

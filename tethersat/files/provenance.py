@@ -9,7 +9,7 @@ import datetime
 import hashlib
 import platform
 
-from . import __version__
+from .. import __version__
 
 
 def file_sha256(path) -> str:

@@ -2,7 +2,7 @@
 
 On the circular equatorial orbit the motion has a rest point and the paper's eigenvalue analysis
 (Eqs. 10-13) is exact. On an inclined or eccentric orbit the equations are periodic in time and
-the answer is Floquet's (``tethersat.floquet``): the growth rate of a deviation from the
+the answer is Floquet's (``tethersat.analysis.floquet``): the growth rate of a deviation from the
 periodic motion, its mode, and the critical length at which the libration turns unstable on that
 orbit. The equatorial R = 0 length stays beside it, named as the paper's quantity.
 """
@@ -12,7 +12,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .errors import SimulationError
+from ..errors import SimulationError
+from ..model.frame import altitude_m
+from ..model.params import SystemParams
 from .floquet import (
     NEUTRAL_LOG_MULTIPLIER,
     Floquet,
@@ -22,8 +24,6 @@ from .floquet import (
     critical_length_flown_m,
     floquet,
 )
-from .frame import altitude_m
-from .params import SystemParams
 from .stability import LinearAnalysis, critical_length_m, linear_analysis
 
 STABLE, UNSTABLE, NEUTRAL, UNRESOLVED = "stable", "unstable", "neutral", "no periodic motion"

@@ -24,8 +24,8 @@ import math
 
 import numpy as np
 
+from ..constants import RHO_SEA_LEVEL_KG_M3
 from .atmosphere import SplineTable, _RangeChecked
-from .constants import RHO_SEA_LEVEL_KG_M3
 from .epoch import DEFAULT_EPOCH, gmst_rad, parse_epoch, seconds_in_range
 from .frame import ground_point_at
 from .schema import BY_NAME, MAX_ALTITUDE_M, MIN_ALTITUDE_M
@@ -172,7 +172,7 @@ class NRLMSIS(_RangeChecked):
 
 
 class Column(_RangeChecked):
-    """NRLMSIS at one place and time: the interface of ``tethersat.atmosphere``."""
+    """NRLMSIS at one place and time: the interface of ``tethersat.model.atmosphere``."""
 
     def __init__(self, msis: NRLMSIS, lat_rad: float, lon_rad: float, t_s: float):
         BY_NAME["latitude_rad"].check(lat_rad)
@@ -200,7 +200,8 @@ class Column(_RangeChecked):
     def tabulated(self, dh_m: float = 1e3) -> SplineTable:
         """This column as the cubic spline of ln rho on a dh_m [m] grid over the model's range
         (one NRLMSIS call): what the compiled kernel runs, for analyses that integrate many
-        orbits (tethersat.floquet). It follows NRLMSIS to 1e-4 in rho and 2e-3 in lambda."""
+        orbits (tethersat.analysis.floquet). It follows NRLMSIS to 1e-4 in rho and 2e-3 in
+        lambda."""
         h = np.arange(self.h_min_m, self.h_max_m + 0.5 * dh_m, dh_m)
         ln_rho = np.log(self.msis.density_at(h, self.lat, self.lon, self.t))
         return SplineTable.of_profile(f"{self.name} ({dh_m / 1e3:g}-km spline)", h, ln_rho)

@@ -10,14 +10,14 @@ import math
 
 import numpy as np
 
-from . import analysis
-from .atmosphere import default_us76
-from .constants import ORBITS_11, PAPER_ECCENTRICITY, SIX_ORBITS
-from .dynamics import Coefficients, derivatives
+from ..constants import ORBITS_11, PAPER_ECCENTRICITY, SIX_ORBITS
+from ..integrate.simulation import simulate
+from ..model.atmosphere import default_us76
+from ..model.dynamics import Coefficients, derivatives
+from ..model.nrlmsis import NRLMSIS
+from ..model.params import SystemParams
+from . import figures as analysis
 from .floquet import floquet
-from .nrlmsis import NRLMSIS
-from .params import SystemParams
-from .simulation import simulate
 from .stability import critical_length_m, equilibrium, linear_analysis
 
 OUTPUT_STEP_S = 10.0
@@ -470,7 +470,8 @@ def _fig8_markdown(cs: list[dict]) -> list[str]:
         "",
         "The paper says pitch and roll diverge for the 90 km tether on the polar orbit. The "
         "equations of an inclined orbit are periodic with the orbit, so the question is "
-        "Floquet's (`tethersat.floquet`): the periodic motion's multipliers. Both modes are "
+        "Floquet's (`tethersat.analysis.floquet`): the periodic motion's multipliers. Both modes "
+        "are "
         f"unstable, as the paper says: the pitch pair has |mu| = {pitch:.5f} per orbit "
         f"(e-folding {e_p:.0f} orbits), the roll {roll:.5f} ({e_r:.0f} orbits), within a few "
         "percent of each other. The roll's is a parametric resonance: its multipliers are two "

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from .errors import ParameterError
+from ..errors import ParameterError
 
 # 1996-02-25T00:00:00Z: the day of the TSS-1R deployment from STS-75
 DEFAULT_EPOCH = "1996-02-25T00:00:00Z"

@@ -1,10 +1,11 @@
 """The one transcription of the model: the right-hand side of Eqs. (17)-(24) with the orbiter
 of Eq. (4) and the reel's length, the RK4 step and the outputs, written once.
 
-The functions below are plain Python on floats and small arrays. ``tethersat.backend`` runs
-them compiled (ahead of time, or numba's just-in-time compile of this very source) or as
-Python, by one rule; every path of the product takes its functions from there: simulate,
-the batch, the equilibrium search, Floquet and the TetherSat FMU. No function here knows
+The functions below are plain Python on floats and small arrays.
+``tethersat.integrate.backend`` runs them compiled (ahead of time, or numba's just-in-time
+compile of this very source) or as Python, by one rule; every path of the product takes its
+functions from there: simulate, the batch, the equilibrium search, Floquet and the TetherSat
+FMU. No function here knows
 which backend runs it, and nothing here imports numba.
 
 Arguments: ``k`` the coefficients (``Coefficients``, or its array ``coefficients(k)``),
@@ -23,8 +24,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..constants import RHO_SEA_LEVEL_KG_M3
 from .atmosphere import Exponential, HeldDensity, SplineTable
-from .constants import RHO_SEA_LEVEL_KG_M3
 from .frame import altitude_m, eq4_offset, eq4_velocity, per_distinct
 from .params import ParamBatch, SystemParams
 
@@ -111,13 +112,14 @@ OK, OUT_OF_RANGE, NON_FINITE = np.int64(0), np.int64(1), np.int64(2)
 LEFT = np.int64(3)  # advance_point: the end of the step outside the altitude range
 _EMPTY = np.zeros((0, 4))
 
-LAM, RATE, GROWTH, LAM_MIN, LAM_MAX = 0, 1, 2, 3, 4  # a reel's array (tethersat.reel)
+LAM, RATE, GROWTH, LAM_MIN, LAM_MAX = 0, 1, 2, 3, 4  # a reel's array (tethersat.model.reel)
 NO_REEL = np.array([1.0, 0.0, 0.0, 0.0, np.inf])
 
 EQ4, POLYNOMIAL = 0.0, 1.0  # an orbiter's form: orb[0]
 EQ4_ORBIT = np.zeros(1)  # the orbiter of Eq. (4)
 
-# inlined by numba into their callers (tethersat.backend): one function per RK4 step for LLVM
+# inlined by numba into their callers (tethersat.integrate.backend): one function per RK4 step
+# for LLVM
 _altitude = altitude_m
 _eq4_offset = eq4_offset
 _eq4_velocity = eq4_velocity
@@ -140,7 +142,7 @@ def supports(model) -> bool:
     """Whether the compiled kernel has a form for a density model.
 
     Args:
-        model: a density model (tethersat.atmosphere), or None for no air.
+        model: a density model (tethersat.model.atmosphere), or None for no air.
 
     Returns:
         bool: True for None, a spline table, the exponential model and a held density.
@@ -152,7 +154,7 @@ def atmosphere_form(model, aero: bool = True):
     """The atmosphere as the kernel takes it.
 
     Args:
-        model: a density model (tethersat.atmosphere, tethersat.nrlmsis, or any with the
+        model: a density model (tethersat.model.atmosphere, tethersat.model.nrlmsis, or any with the
             DensityModel protocol).
         aero: False for no air at all.
 
@@ -398,7 +400,7 @@ def run_point(
     """Output steps k0, k0 + 1, ... of one run, one row each of ``rows`` (m, 8): the time [s],
     the state after the step and the unstretched length [-]; s (six floats) and reel[LAM]
     advanced in place. ``rates`` (m, 2), or empty, is each row's (RATE, GROWTH) of the reel
-    (an open-loop profile, tethersat.reel). Each output step is cut into RK4 steps as
+    (an open-loop profile, tethersat.model.reel). Each output step is cut into RK4 steps as
     Propagator.advance cuts it (step_s: the step that resolves the tether at the shortest
     length of the run), so the run equals stepping it one output step at a time, to the bit;
     the end of each step must lie within [lo, hi] m of altitude, as there. Returns (status,
@@ -463,7 +465,7 @@ def run_batch(
     on failure its status, the output step it failed in and the altitude. ``kept``
     (n_out + 1, N, 6), or empty, receives the states on the output grid. ``reels`` (N, 5) is
     each point's reel held over the run (a constant rate or an exponential law,
-    tethersat.reel; NO_REEL rows for fixed lengths), its LAM advanced in place. The cut of
+    tethersat.model.reel; NO_REEL rows for fixed lengths), its LAM advanced in place. The cut of
     each output step into RK4 steps is Propagator.advance's, so each point equals its own
     one-at-a-time run."""
     N = len(states)
@@ -534,10 +536,10 @@ def equilibrium_x(K, l_s, kind, ap, coef, x_out, y_out, z_out, ok):
         x_out[p], y_out[p], z_out[p] = x, dv / 3.0, dw / 4.0
 
 
-# the functions callers take from tethersat.backend (the rest are the ones these call),
+# the functions callers take from tethersat.integrate.backend (the rest are the ones these call),
 # those it inlines into their callers for LLVM, and those it also compiles for all cores
 PUBLIC = ("rk4_point", "advance_point", "run_point", "run_batch", "equilibrium_x", "outputs_rows")
 INLINED = ("_delta", "_rhs", "_deriv", "polynomial_orbit", "reel_length", "outputs_of",
            "outputs_row")  # fmt: skip
 PARALLEL = ("run_batch", "equilibrium_x")
-FRAME = ("_altitude", "_eq4_offset", "_eq4_velocity")  # tethersat.frame's, inlined too
+FRAME = ("_altitude", "_eq4_offset", "_eq4_velocity")  # tethersat.model.frame's, inlined too

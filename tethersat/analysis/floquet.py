@@ -36,13 +36,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import backend, kernel
-from .atmosphere import default_us76
-from .errors import ParameterError, SimulationError, number_text
-from .kernel import Coefficients
-from .params import SystemParams
-from .schema import BY_NAME, DEFAULT_INTERNAL_STEP_S
-from .simulation import initial_state, outputs, resolved_step_s
+from ..errors import ParameterError, SimulationError, number_text
+from ..integrate import backend
+from ..integrate.simulation import initial_state, outputs, resolved_step_s
+from ..model import kernel
+from ..model.atmosphere import default_us76
+from ..model.kernel import Coefficients
+from ..model.params import SystemParams
+from ..model.schema import BY_NAME, DEFAULT_INTERNAL_STEP_S
 from .stability import linear_analysis
 
 # central-difference step of the monodromy [-] (lengths in l_u, rates in l_u omega): 1e-5 is

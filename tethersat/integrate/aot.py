@@ -1,11 +1,11 @@
-"""The kernel compiled ahead of time: `tethersat build` makes it, ``tethersat.backend`` loads it.
+"""The kernel compiled ahead of time: `tethersat build` makes it, ``backend`` loads it.
 
 numba's just-in-time kernel costs a process ~130 MB and ~0.5 s before its first step
 (numba's import and its compiler's runtime), even when the compiled code comes from numba's
 cache. The same functions compiled ahead of time by ``numba.pycc`` are an extension module
 of ~0.8 MB that imports only numpy: the compiled code of one numba compile, with the same
 bits. It is built for this interpreter and numpy into the kernel's cache folder
-(``tethersat.backend.aot_path``), for a generic x86-64 CPU (an FMU travels), in a separate
+(``tethersat.integrate.backend.aot_path``), for a generic x86-64 CPU (an FMU travels), in a separate
 process (numba's compiler then never enters the caller's), once per kernel source.
 
 numba marks pycc as pending deprecation without a replacement yet: where it is missing or
@@ -23,10 +23,11 @@ import warnings
 from importlib.util import find_spec
 from pathlib import Path
 
-from . import backend, kernel
-from .errors import BuildError
+from ..errors import BuildError
+from ..model import kernel
+from . import backend
 
-# numba types of the public functions' arguments (tethersat.kernel's docstrings): any layout
+# numba types of the public functions' arguments (tethersat.model.kernel's docstrings): any layout
 # (a batch passes slices), float64 unless named
 _V, _M, _M3 = "f8[:]", "f8[:, :]", "f8[:, :, :]"
 SIGNATURES = {
@@ -72,10 +73,10 @@ def _compile(target: Path) -> None:
         raise BuildError(f"the kernel's cache folder {target.parent}: {exc}") from exc
     # the child compiles these very sources (their hash names the target): this package
     # first on its path, whatever else is installed
-    here = str(Path(kernel.__file__).resolve().parents[1])
+    here = str(Path(kernel.__file__).resolve().parents[2])  # the folder holding tethersat/
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([here, os.environ.get("PYTHONPATH", "")]))
     try:
-        cmd = [sys.executable, "-m", "tethersat.aot", str(work), str(target)]
+        cmd = [sys.executable, "-m", "tethersat.integrate.aot", str(work), str(target)]
         try:
             r = subprocess.run(cmd, capture_output=True, text=True, timeout=TIMEOUT_S, env=env)
         except subprocess.TimeoutExpired as exc:

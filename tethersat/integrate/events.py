@@ -25,7 +25,7 @@ MAX_LISTED = 20
 
 @dataclass(frozen=True)
 class Event:
-    kind: str  # rotation | rotation_end | slack | floor | ceiling | reel_* (tethersat.reel)
+    kind: str  # rotation | rotation_end | slack | floor | ceiling | reel_* (tethersat.model.reel)
     time_s: float
     orbit: float  # time in orbits of the reference circle [-]
     detail: str  # a sentence a reader understands
@@ -59,7 +59,7 @@ class EventDetector:
             self.events.append(Event(kind, float(t), self._orbit(t), detail))
 
     def add(self, kind: str, t: float, detail: str) -> None:
-        """An event found by someone else (the reel's saturations, tethersat.simulation)."""
+        """An event found by someone else (the reel's saturations, integrate.simulation)."""
         self._add(kind, t, detail)
 
     def feed(self, time_s, pitch_rad, tension_N) -> None:

@@ -17,16 +17,10 @@ from typing import Any
 
 import numpy as np
 
-from .constants import (
-    PAPER_CDS_M2,
-    PAPER_EA_N,
-    PAPER_EARTH_RATE_RAD_S,
-    PAPER_R0_M,
-    WGS84_A_M,
-)
+from ..constants import PAPER_CDS_M2, PAPER_EA_N, PAPER_EARTH_RATE_RAD_S, PAPER_R0_M, WGS84_A_M
+from ..errors import ParameterError
+from ..limits import MAX_INTERNAL_STEP_S, MIN_INTERNAL_STEP_S
 from .epoch import DEFAULT_EPOCH, parse_epoch
-from .errors import ParameterError
-from .limits import MAX_INTERNAL_STEP_S, MIN_INTERNAL_STEP_S
 
 MIN_ALTITUDE_M = 80e3  # lower end of the atmosphere models (the US76 table starts here)
 MAX_ALTITUDE_M = 1000e3  # upper end of the atmosphere models
@@ -266,7 +260,7 @@ PARAMS = (
         type="Boolean",
         fmu={_T: ("orbit_from_inputs", _PAR)},
     ),
-    # --- the reel (tethersat.reel; docs/model.md, Deployment and retrieval) -----------------
+    # --- the reel (tethersat.model.reel; docs/model.md, Deployment and retrieval) -----------------
     Param(
         "reel_rate_m_s",
         "m/s",
@@ -312,7 +306,7 @@ PARAMS = (
         cli="--min-length-km",
         cli_unit="km",
     ),
-    # --- the Reel FMU's controller (tethersat.reel.TensionLaw) ------------------------------
+    # --- the Reel FMU's controller (tethersat.model.reel.TensionLaw) ------------------------------
     Param(
         "target_length_m",
         "m",
@@ -558,7 +552,8 @@ class Output:
         return self.name + SUFFIX_OF_UNIT.get(self.unit, "")
 
 
-# the tether model's outputs, in the FMU's order: tethersat.simulation.outputs computes each
+# the tether model's outputs, in the FMU's order: tethersat.integrate.simulation.outputs
+# computes each
 # key, the TetherSat FMU publishes each name
 TETHER_OUTPUTS = (
     Output(

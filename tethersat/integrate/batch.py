@@ -1,6 +1,6 @@
 """Many parameter points integrated together (the kernel's run_batch, on every core).
 
-``simulate_batch`` mirrors ``tethersat.simulation.simulate`` step for step (the same
+``simulate_batch`` mirrors ``tethersat.integrate.simulation.simulate`` step for step (the same
 output grid, the same cut of each output step into internal RK4 steps, the same initial state):
 each point's result equals its own one-at-a-time run to rounding.
 """
@@ -12,18 +12,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import backend, kernel
-from .atmosphere import default_us76
-from .errors import AtmosphereRangeError, ParameterError, SimulationError, number_text
-from .kernel import Coefficients
-from .reel import saturated
-from .schema import BY_NAME, DEFAULT_INTERNAL_STEP_S
-from .simulation import (
-    DEFAULT_OUTPUT_STEP_S,
-    initial_states,
-    resolved_step_s,
-    steps_per_advance,
-)
+from ..errors import AtmosphereRangeError, ParameterError, SimulationError, number_text
+from ..model import kernel
+from ..model.atmosphere import default_us76
+from ..model.kernel import Coefficients
+from ..model.reel import saturated
+from ..model.schema import BY_NAME, DEFAULT_INTERNAL_STEP_S
+from . import backend
+from .simulation import DEFAULT_OUTPUT_STEP_S, initial_states, resolved_step_s, steps_per_advance
 
 
 @dataclass
@@ -53,7 +49,7 @@ def simulate_batch(
     reels=None,
 ) -> BatchRun:
     """Integrate all points of ``ps`` (one orbit radius) together; see the module docstring.
-    ``reels``: one tethersat.reel.ReelProfile (or None) per point, held over the whole run as
+    ``reels``: one tethersat.model.reel.ReelProfile (or None) per point, held over the whole run as
     one closed form: a constant rate (saturated at its max_rate) or an exponential law that
     stays within its max_rate (a table, or a law that saturates, is simulate's)."""
     ps = list(ps)
@@ -142,7 +138,7 @@ def _kernel_batch(
     ps, k, omega, s0, duration_s, output_step_s, steps_s, atmosphere, keep_states, progress, reel
 ) -> BatchRun:
     """simulate_batch by kernel.run_batch: the points in parallel on every core where the
-    kernel runs compiled (tethersat.backend.parallel)."""
+    kernel runs compiled (tethersat.integrate.backend.parallel)."""
     N = len(ps)
     n_out = math.ceil(duration_s / output_step_s - 1e-9)
     K = kernel.coefficients(k)

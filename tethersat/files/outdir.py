@@ -32,7 +32,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from .errors import TetherSatError
+from ..errors import TetherSatError
 
 LOCK = ".tethersat.lock"
 MANIFEST = ".tethersat-run.json"

@@ -1,4 +1,4 @@
-"""The one backend rule: which code runs the kernel's source (tethersat.kernel), decided once.
+"""The one backend rule: which code runs the kernel's source (tethersat.model.kernel), decided once.
 
 ``TETHERSAT_KERNEL`` is read once, when this module is imported, and resolved once per
 process, on the first call that needs the kernel (``resolve``), from what this machine has,
@@ -32,15 +32,15 @@ from pathlib import Path
 
 import numpy as np
 
-from . import kernel
-from .errors import AtmosphereRangeError, ParameterError, SimulationError
+from ..errors import AtmosphereRangeError, ParameterError, SimulationError
+from ..model import frame, kernel
 
 CHOICES = ("auto", "compiled", "jit", "python")
 REQUESTED = os.environ.get("TETHERSAT_KERNEL", "auto").strip().lower() or "auto"
 AOT_MODULE = "_tethersat_kernel"
 PARALLEL_POINTS = 1000  # points above which the equilibrium search runs on all cores
 # the sources the compiled code is made of: their hash names its cache (``cache_folder``)
-SOURCES = ("kernel.py", "frame.py", "backend.py")
+SOURCES = (kernel.__file__, frame.__file__, __file__)
 
 
 @dataclass(frozen=True)
@@ -235,10 +235,9 @@ def cache_folder() -> str:
         sources (the installed package, each extraction of an FMU) shares it, and a changed
         source gets a new one.
     """
-    here = Path(__file__).resolve().parent
     digest = hashlib.sha256()
-    for name in SOURCES:
-        digest.update((here / name).read_bytes())
+    for path in SOURCES:
+        digest.update(Path(path).read_bytes())
     root = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     return os.path.join(root, "tethersat", "numba", f"kernel-{digest.hexdigest()[:20]}")
 
@@ -267,8 +266,7 @@ def _register_locator(folder: str) -> None:
     numba 0.47; where it cannot be registered, numba caches next to the source as before)."""
     from numba.core import caching  # deferred: numba's, as above
 
-    here = os.path.dirname(os.path.abspath(__file__))
-    ours = {os.path.join(here, "kernel.py"), os.path.join(here, "frame.py")}
+    ours = {os.path.abspath(kernel.__file__), os.path.abspath(frame.__file__)}
 
     class _Locator(caching._CacheLocator):
         def __init__(self, py_func, py_file):
@@ -321,7 +319,7 @@ def _jit() -> dict | str:
 
 
 def jit_namespace(cache: bool) -> dict:
-    """numba's compile of the kernel's source (tethersat.aot builds the module from it).
+    """numba's compile of the kernel's source (tethersat.integrate.aot builds the module from it).
 
     Args:
         cache: whether numba caches the compiled code on disk (``cache_folder``).

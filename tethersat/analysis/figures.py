@@ -6,9 +6,9 @@ import math
 
 import numpy as np
 
-from .errors import ParameterError
-from .frame import orbiter_offset
-from .simulation import Run, pitch_rate
+from ..errors import ParameterError
+from ..integrate.simulation import Run, pitch_rate
+from ..model.frame import orbiter_offset
 
 
 def half_range(a) -> float:

@@ -14,9 +14,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .limits import KEEP_SAMPLES
+from ..limits import KEEP_SAMPLES
+from ..model.schema import SUFFIX_OF_UNIT, UNIT_SUFFIXES
 from .provenance import read_header
-from .schema import SUFFIX_OF_UNIT, UNIT_SUFFIXES
 
 CHUNK_ROWS = 4096
 

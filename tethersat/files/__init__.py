@@ -1,0 +1,1 @@
+"""What a run writes and reads: results files, provenance, output and scratch folders."""
