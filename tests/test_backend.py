@@ -9,6 +9,7 @@ import sys
 
 import pytest
 
+from tethersat.errors import AtmosphereRangeError
 from tethersat.integrate import backend
 from tethersat.model import kernel
 
@@ -82,30 +83,33 @@ def test_every_order_of_first_calls_gives_the_same_bits(choice):
 
 
 def test_the_python_backend_runs_the_kernels_own_functions():
-    """Not a second transcription: the Python backend's functions are the kernel module's
-    code objects, bound to a namespace whose density lookup also takes a model of its own."""
-    ns = backend._python_namespace()
-    for name in (*kernel.PUBLIC, *kernel.INLINED, "_rk4_steps"):
-        if name == "_delta":
-            continue
-        assert ns[name].__code__ is getattr(kernel, name).__code__, name
-    assert ns["_delta"] is backend._python_delta
+    """Not a second transcription: the Python backend calls the kernel module's functions
+    themselves (on lists of floats); the compiled one is numba's compile of their code."""
+    python = backend.functions(compiled=False)
+    for name in kernel.PUBLIC:
+        assert getattr(python, name).__closure__[0].cell_contents is getattr(kernel, name), name
+    if backend.resolve().name == "jit":
+        jitted = backend._jit()
+        assert jitted["rk4_point"].py_func.__code__ is kernel.rk4_point.__code__
 
 
-def test_a_model_without_a_compiled_form_runs_as_python_with_the_reason_kept():
+def test_a_model_without_a_compiled_form_runs_as_python_by_its_own_delta():
     class Scaled:  # a density model of the user's own
         name = "scaled"
         h_min_m, h_max_m = 80e3, 1000e3
 
         def delta(self, h):
+            if not self.h_min_m <= h <= self.h_max_m:
+                raise AtmosphereRangeError(f"altitude {h} m")
             return 2.0
 
     assert backend.functions(Scaled()).compiled is False
     kind, ap, coef = kernel.atmosphere_form(Scaled())
     assert kind == kernel.PYTHON_MODEL and coef.__class__ is Scaled
-    assert backend._python_delta(100e3, kind, ap, coef) == (2.0, True)
+    assert kernel._delta(100e3, kind, ap, coef) == (2.0, True)
+    assert kernel._delta(50e3, kind, ap, coef) == (0.0, False)  # outside: the step stops
     # clipped into its range for the equilibrium search, as the kernel's own kinds
-    assert backend._python_delta(50e3, kind + kernel.CLIPPED, ap, coef) == (2.0, True)
+    assert kernel._delta(50e3, kind + kernel.CLIPPED, ap, coef) == (2.0, True)
     resolved = backend.resolve()
     assert resolved.compiled == (resolved.name != "python") and isinstance(resolved.reason, str)
 

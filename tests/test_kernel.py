@@ -103,6 +103,24 @@ def test_batched_equals_single_and_the_numpy_batch():
     assert np.allclose(b.delta_y_e, dye, rtol=1e-9, atol=1e-15)
 
 
+def test_the_batchs_figures_are_those_of_its_kept_states():
+    """Delta z and Delta y_e (Figs. 9 and 5), which run_batch keeps as it goes, against the
+    same maxima taken afterwards from the states on the output grid, with Eq. (4)'s y_B from
+    tethersat.model.frame: an eccentric orbit, so that the orbiter's offset counts."""
+    from tethersat.model.frame import orbiter_offset
+
+    ps = [p.with_(eccentricity=1e-3) for p in _grid()[:6]]
+    kw = dict(duration_s=2 * 2 * math.pi / ps[0].omega, output_step_s=10.0, perturbation_m=100.0)
+    b = simulate_batch(ps, keep_states=True, **kw)
+    for j, p in enumerate(ps):
+        s = b.states[:, j]
+        _, y_B = orbiter_offset(p.eccentricity, p.Pi_l, p.omega * b.time_s)
+        dye = np.abs(s[1:, 1] - s[0, 1] - y_B[1:]).max()
+        assert b.delta_y_e[j] == pytest.approx(dye, rel=1e-12)
+        assert b.delta_z[j] == pytest.approx(np.abs(s[:, 2] - s[0, 2]).max(), rel=1e-12)
+        assert np.abs(y_B).max() > 10 * dye  # the offset dominates: a sign off would show
+
+
 def test_a_failing_point_of_a_batch_is_named_by_its_index():
     ps = [SystemParams(length_m=60e3), SystemParams(length_m=110e3)]  # the 110 km one leaves
     with pytest.raises(SimulationError) as exc:

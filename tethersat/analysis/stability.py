@@ -90,7 +90,7 @@ def equilibria(ps: list[SystemParams] | ParamBatch, atmosphere) -> Equilibria:
     aero = bool(batch.aero.any())
     # the kernel's bisection (kernel.equilibrium_x), probes outside the model held at its ends
     kind, ap, coef = kernel.atmosphere_form(atmosphere, aero)
-    if kind != kernel.NO_AIR:
+    if kind in (kernel.TABLE, kernel.EXPONENTIAL, kernel.PYTHON_MODEL):
         kind += kernel.CLIPPED
     model = atmosphere if aero else None
     if len(l_s) > backend.PARALLEL_POINTS:

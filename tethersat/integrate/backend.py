@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import AtmosphereRangeError, ParameterError, SimulationError
+from ..errors import ParameterError, SimulationError
 from ..model import frame, kernel
 
 CHOICES = ("auto", "compiled", "jit", "python")
@@ -155,7 +155,7 @@ def parallel(name: str, model=None):
     return getattr(functions(model), name)
 
 
-# --- the Python backend: the kernel's source as it is, run as Python -------------------------
+# --- the Python backend: the kernel's own functions, run as Python ----------------------------
 # It reads its state, coefficients, atmosphere parameters and reels from lists: Python's
 # floats, not numpy's scalars (three times faster, the same bits). Per function: the
 # argument positions passed as lists, and of those the ones written back.
@@ -167,29 +167,6 @@ _AS_LISTS = {
     "equilibrium_x": ((0, 1, 3), ()),
     "outputs_rows": ((0, 1, 2, 3), ()),
 }
-
-
-def _python_delta(h, kind, ap, coef):
-    """kernel._delta, and a density model of its own (kernel.PYTHON_MODEL) by its delta."""
-    if kind < kernel.PYTHON_MODEL:
-        return kernel._delta(h, kind, ap, coef)
-    if kind == kernel.PYTHON_MODEL + kernel.CLIPPED:
-        h = min(max(h, ap[0]), ap[1])
-    try:
-        return coef.delta(h), True
-    except AtmosphereRangeError:
-        return 0.0, False
-
-
-def _python_namespace() -> dict:
-    """The kernel's functions rebound to a namespace whose density lookup also takes a model
-    of its own (``_python_delta``); everything else as written."""
-    ns = dict(vars(kernel))
-    for name, f in vars(kernel).items():
-        if isinstance(f, types.FunctionType) and f.__module__ == kernel.__name__:
-            ns[name] = types.FunctionType(f.__code__, ns, f.__name__, f.__defaults__)
-    ns["_delta"] = _python_delta
-    return ns
 
 
 def _with_lists(f, lists: tuple, written: tuple):
@@ -207,8 +184,7 @@ def _with_lists(f, lists: tuple, written: tuple):
 
 
 def _python_functions() -> types.SimpleNamespace:
-    ns = _python_namespace()
-    fs = {name: _with_lists(ns[name], *_AS_LISTS[name]) for name in kernel.PUBLIC}
+    fs = {name: _with_lists(getattr(kernel, name), *_AS_LISTS[name]) for name in kernel.PUBLIC}
     return types.SimpleNamespace(compiled=False, **fs)
 
 
@@ -318,6 +294,11 @@ def _jit() -> dict | str:
     return _jitted if _jitted is not None else "numba failed to compile the kernel"
 
 
+def _no_model(h, model):
+    """kernel._model_delta in the compiled kernel, which never runs a model of its own."""
+    return 0.0, False
+
+
 def jit_namespace(cache: bool) -> dict:
     """numba's compile of the kernel's source (tethersat.integrate.aot builds the module from it).
 
@@ -350,7 +331,8 @@ def jit_namespace(cache: bool) -> dict:
         return types.FunctionType(f.__code__, ns, f.__name__, f.__defaults__, f.__closure__)
 
     ns.update({name: inline(vars(kernel)[name]) for name in kernel.FRAME})
-    ns.update(_prange=numba.prange)
+    # a density model of its own never reaches the compiled kernel (``functions``): a stub
+    ns.update(_prange=numba.prange, _model_delta=inline(_no_model))
     ns.update({name: inline(own(name)) for name in kernel.INLINED})
     ns.update({name: jit(own(name)) for name in ("_rk4_steps", *kernel.PUBLIC)})
     ns.update({f"{name}_parallel": parallel(own(name)) for name in kernel.PARALLEL})

@@ -20,7 +20,7 @@ from collections.abc import Callable
 import numpy as np
 
 from . import kernel
-from .frame import altitude_m, eq4_offset, orbiter_offset, orbiter_velocity
+from .frame import orbiter_offset, orbiter_velocity
 from .kernel import Coefficients
 
 __all__ = [
@@ -64,11 +64,24 @@ def derivatives(
     Returns:
         tuple: (u, v, w, du, dv, dw) [-].
     """
-    cos_t, sin_t = math.cos(t), math.sin(t)
-    x_B, y_B = eq4_offset(k.e_Pi_l, cos_t, sin_t)  # Eq. (4)
-    d = delta(altitude_m(k.R0, x, k.l_u, k.sin2_i * (sin_t * sin_t)))  # Eq. (24)
-    du, dv, dw = kernel._rhs(cos_t, sin_t, x - x_B, y - y_B, x, z, u, v, w, k, d, lam)
-    return u, v, w, du, dv, dw
+    model = _Function(delta)
+    *d, ok, h = kernel._deriv(
+        t, math.cos(t), math.sin(t), x, y, z, u, v, w, k, kernel.PYTHON_MODEL, _ANYWHERE,
+        model, lam, kernel.EQ4_ORBIT,
+    )  # fmt: skip
+    if not ok:
+        delta(h)  # outside the density's range: its own error
+    return tuple(d)
+
+
+_ANYWHERE = (-math.inf, math.inf)  # no clipping of the altitude (kernel._delta)
+
+
+class _Function:
+    """A density function as a density model of the kernel's (kernel.PYTHON_MODEL)."""
+
+    def __init__(self, delta: Callable):
+        self.delta = delta
 
 
 def rhs(t: float, state, k: Coefficients, delta: Callable) -> np.ndarray:

@@ -25,6 +25,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..constants import RHO_SEA_LEVEL_KG_M3
+from ..errors import AtmosphereRangeError
 from .atmosphere import Exponential, HeldDensity, SplineTable
 from .frame import altitude_m, eq4_offset, eq4_velocity, per_distinct
 from .params import ParamBatch, SystemParams
@@ -176,13 +177,24 @@ def atmosphere_form(model, aero: bool = True):
     return PYTHON_MODEL, np.array([model.h_min_m, model.h_max_m]), model
 
 
+def _model_delta(h, model):
+    """A density model's own delta at h [m] and whether h is inside it (kernel.PYTHON_MODEL):
+    on the Python backend; the compiled kernel has this as a stub it never reaches."""
+    try:
+        return model.delta(h), True
+    except AtmosphereRangeError:
+        return 0.0, False
+
+
 def _delta(h, kind, ap, coef):
     """rho/rho_L at altitude h [m], and whether h is inside the model (as atmosphere.py). The
     CLIPPED kinds hold the model's end values outside its range (the equilibrium search)."""
-    if kind >= CLIPPED:
+    if kind >= CLIPPED and kind != PYTHON_MODEL:
         kind -= CLIPPED
-        lo, hi = (ap[0], ap[1]) if kind == TABLE else (ap[3], ap[4])
+        lo, hi = (ap[3], ap[4]) if kind == EXPONENTIAL else (ap[0], ap[1])
         h = min(max(h, lo), hi)
+    if kind == PYTHON_MODEL:
+        return _model_delta(h, coef)
     if kind == NO_AIR:
         return 0.0 * h, True
     if kind == TABLE:
