@@ -4,7 +4,7 @@ Variables are registered from the tables in ``tethersat.fmu.tables``; every FMI 
 to the model object (``tethersat.fmu.models``). No Python exception ever leaves this class: in
 pythonfmu 0.7.0 an exception becomes fmi2Fatal and frees the instance's Python objects while
 keeping pointers to them (a later call crashes the host, docs/fmi-notes.md). A failure is instead
-reported to the FMU's C front (``tethersat/fmu/front.c``) through ``report``, and the call
+reported to the FMU's C front (``tethersat/fmu/front/``) through ``report``, and the call
 returns normally; the front logs the message and returns fmi2Error or fmi2Discard. The front also
 refuses, before they reach Python, the calls and values that the FMI state machine and the
 variable tables forbid.

@@ -5,9 +5,10 @@ What pythonfmu 0.7.0 leaves to us (docs/fmi-notes.md), done here after its build
 * ``modelDescription.xml`` rewritten from the variable tables (``tethersat.fmu.tables``, lxml):
   units and display units, bounds, descriptions, output dependencies, InitialUnknowns, author,
   copyright, license, DefaultExperiment, and a GUID derived from the content;
-* the FMU's binary is our C front (``front.c``), with the tables and the GUID written into it and
-  no libpython linked (it finds the interpreter at run time); pythonfmu's library sits beside it as
-  ``<id>_pythonfmu.so`` and gets only the calls the front lets through;
+* the FMU's binary is our C front (``front/``, standard C in four parts), with the tables and
+  the GUID written into it and no libpython linked (it finds the interpreter at run time);
+  pythonfmu's library sits beside it as ``<id>_pythonfmu.so`` and gets only the calls the
+  front lets through;
 * the frozen Python model is renamed to a private package ``_tethersat_<FMU>_<guid>``, so that a
   Python host that imported any other ``tethersat`` still runs the FMU's own model; it holds only
   the modules the FMU imports (not the command line, master, report or sweeps);
@@ -319,22 +320,31 @@ def front_header(name: str, guid: str, md_xml: bytes) -> str:
         f"#define TS_INNER {_c_str(name + '_pythonfmu.so')}\n"
         f"#define TS_SLAVE_MODULE {_c_str(name)}\n"
         f"#define TS_PY_MIN_MINOR {min_python()[1]}\n"
-        "static const char *const TS_REQUIRES[] = {"
+        f"#define TS_NVARS {len(rows)}\n"
+        "#ifdef TS_DEFINE_TABLES  /* in one part of the front (instances.c) */\n"
+        "const char *const TS_REQUIRES[] = {"
         + "".join(_c_str(m) + ", " for m in required_modules(name))
-        + "NULL};\n"
-        f"#define TS_NVARS {len(rows)}\nstatic const TsVar TS_VARS[] = {{\n"
+        + "NULL};\nconst TsVar TS_VARS[] = {\n"
         + "\n".join(rows)
-        + "\n};\n"
+        + "\n};\n#else\nextern const char *const TS_REQUIRES[];\nextern const TsVar TS_VARS[];\n"
+        "#endif\n"
     )
 
 
-def _front_source() -> bytes:
-    return resources.files("tethersat.fmu").joinpath("front.c").read_bytes()
+FRONT_PARTS = ("front.h", "python.c", "pythonfmu.c", "instances.c", "fmi2.c")
+# standard C, every warning an error: the front builds with any C11 compiler
+C_FLAGS = ("-std=c11", "-Wall", "-Wextra", "-pedantic", "-Werror")
+
+
+def _front_sources() -> dict[str, bytes]:
+    """The C front's parts (tethersat/fmu/front/) by name."""
+    folder = resources.files("tethersat.fmu").joinpath("front")
+    return {name: folder.joinpath(name).read_bytes() for name in FRONT_PARTS}
 
 
 def compile_front(tmp: Path, name: str, guid: str, md_xml: bytes) -> bytes:
-    """The FMU's binary: front.c with front_model.h. It links no libpython: it finds the
-    interpreter at run time (front.c), so one binary serves every CPython 3.10+."""
+    """The FMU's binary: the front's parts with front_model.h. It links no libpython: it finds
+    the interpreter at run time (front/python.c), so one binary serves every CPython 3.10+."""
     cc = shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
     if cc is None:
         raise BuildError("no C compiler (gcc or $CC) to build the FMU's C front")
@@ -344,7 +354,8 @@ def compile_front(tmp: Path, name: str, guid: str, md_xml: bytes) -> bytes:
     headers = Path(list(spec.submodule_search_locations)[0]) / "c-code"
     work = tmp / "front"
     work.mkdir()
-    (work / "front.c").write_bytes(_front_source())
+    for part, text in _front_sources().items():
+        (work / part).write_bytes(text)
     (work / "front_model.h").write_text(front_header(name, guid, md_xml))
     # relative source names and no debug information: the same inputs give the same bytes
     cmd = [
@@ -352,13 +363,11 @@ def compile_front(tmp: Path, name: str, guid: str, md_xml: bytes) -> bytes:
         "-shared",
         "-fPIC",
         "-O2",
-        "-std=gnu11",
-        "-Wall",
-        "-Werror",
+        *C_FLAGS,
         "-fvisibility=hidden",
         "-I.",
         f"-I{headers}",
-        "front.c",
+        *(part for part in FRONT_PARTS if part.endswith(".c")),
         "-o",
         f"{name}.so",
         "-ldl",
@@ -422,7 +431,7 @@ def assemble(built: Path, name: str, tmp: Path) -> dict[str, bytes]:
         name,
         {
             "modelDescription.xml": md,
-            "front.c": _front_source(),
+            **{f"front/{part}": text for part, text in _front_sources().items()},
             "build.py": Path(__file__).read_bytes(),
             "binaries/inner": inner,
             **res,

@@ -1,0 +1,204 @@
+/* python.c: the CPython the front runs in, found at run time and started through PyConfig.
+ * Every function is looked up in that interpreter (PY_API in front.h), all of them in CPython's
+ * stable ABI or its public initialization API, so one binary serves every CPython 3.10+. */
+#include "front.h"
+/* Whether o is a tuple of n items (no error left set either way). */
+int is_tuple(PyObject *o, Py_ssize_t n) {
+    Py_ssize_t k = o ? py.PyTuple_Size(o) : -1;
+    if (k < 0) PyErr_Clear();
+    return k == n;
+}
+
+/* (a, b), or (a, None) when b is NULL: a new reference, NULL when it could not be made */
+PyObject *pair(double a, const double *b) {
+    PyObject *t = py.PyTuple_New(2), *x = py.PyFloat_FromDouble(a);
+    PyObject *y = b ? py.PyFloat_FromDouble(*b) : Py_NewRef(py.None);
+    if (!t || !x || !y) {
+        Py_XDECREF(t);
+        Py_XDECREF(x);
+        Py_XDECREF(y);
+        return NULL;
+    }
+    py.PyTuple_SetItem(t, 0, x);
+    py.PyTuple_SetItem(t, 1, y);
+    return t;
+}
+
+PythonApi py;
+PythonFound python;
+
+/* What an interpreter is: its version, sys.executable and its libpython, one per line. -I:
+ * neither the user's site nor PYTHON* variables change the answer. */
+static const char PROBE[] =
+    "import os, sys, sysconfig\n"
+    "g = sysconfig.get_config_var\n"
+    "v = sys.version_info\n"
+    "name = g('INSTSONAME') or 'libpython%d.%d.so.1.0' % v[:2]\n"
+    "dirs = [g('LIBDIR') or '', os.path.join(g('LIBDIR') or '', g('MULTIARCH') or ''),\n"
+    "        os.path.join(sys.base_prefix, 'lib')]\n"
+    "libs = [os.path.join(d, name) for d in dirs if os.path.isfile(os.path.join(d, name))]\n"
+    "print('%d.%d.%d' % v[:3]); print(sys.executable); print(libs[0] if libs else name)\n";
+
+/* Run PROBE in exe (python3 on PATH when NULL): 1 and its output, or 0 and the reason. */
+static int probe(const char *exe, char *out, size_t n, char *why, size_t nwhy) {
+    int fd[2];
+    if (pipe(fd)) {
+        snprintf(why, nwhy, "cannot make a pipe to ask %s what it is", exe ? exe : "python3");
+        return 0;
+    }
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_adddup2(&fa, fd[1], 1);
+    posix_spawn_file_actions_addclose(&fa, fd[0]);
+    posix_spawn_file_actions_addclose(&fa, fd[1]);
+    posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
+    char *argv[] = {(char *)(exe ? exe : "python3"), "-I", "-c", (char *)PROBE, NULL};
+    extern char **environ;
+    pid_t pid;
+    int rc = exe ? posix_spawn(&pid, exe, &fa, NULL, argv, environ)
+                 : posix_spawnp(&pid, "python3", &fa, NULL, argv, environ);
+    posix_spawn_file_actions_destroy(&fa);
+    close(fd[1]);
+    size_t got = 0;
+    ssize_t r;
+    while (rc == 0 && got + 1 < n && (r = read(fd[0], out + got, n - 1 - got)) > 0)
+        got += (size_t)r;
+    close(fd[0]);
+    out[got] = 0;
+    int status = 0;
+    if (rc == 0) waitpid(pid, &status, 0);
+    if (rc == 0 && WIFEXITED(status) && WEXITSTATUS(status) == 0 && got) return 1;
+    if (exe) snprintf(why, nwhy, "TETHERSAT_PYTHON=%s is not a Python that runs", exe);
+    else snprintf(why, nwhy, "no Python in this process and no python3 on PATH (%.1000s)",
+                  getenv("PATH") ? getenv("PATH") : "PATH is not set");
+    return 0;
+}
+
+static int too_old(const char *version, char *why, size_t nwhy, const char *who) {
+    int major = 0, minor = 0;
+    if (sscanf(version, "%d.%d", &major, &minor) == 2 && major == 3 && minor >= TS_PY_MIN_MINOR)
+        return 0;
+    snprintf(why, nwhy, "%s is Python %.20s; this FMU needs CPython 3.%d or newer", who, version,
+             TS_PY_MIN_MINOR);
+    return 1;
+}
+
+/* PyConfig's first fields, the same in every CPython from 3.8 to 3.14 (Include/cpython/
+ * initconfig.h): _config_init, isolated, use_environment, dev_mode, install_signal_handlers.
+ * The rest of the struct is not read or written here; PYCONFIG_SIZE is room for any
+ * version's (3.13's is under 600 bytes). */
+enum { PYCONFIG_SIZE = 8192, PYCONFIG_INIT_PYTHON = 2 };
+typedef struct {
+    int config_init, isolated, use_environment, dev_mode, install_signal_handlers;
+} PyConfigHead;
+
+/* Start the interpreter by PyConfig (Py_InitializeFromConfig): the Python configuration, with
+ * the environment read as python3 reads it, no signal handlers (the host keeps its own), and
+ * argv[0] = the executable found, from which CPython derives the program name, sys.prefix and
+ * a venv's pyvenv.cfg. 1, else 0 and the reason. */
+static int start_python(const char *exe, char *why, size_t nwhy) {
+    static _Alignas(max_align_t) unsigned char config[PYCONFIG_SIZE];
+    PyConfigHead head;
+    py.PyConfig_InitPythonConfig(config);
+    memcpy(&head, config, sizeof head);
+    if (head.config_init != PYCONFIG_INIT_PYTHON || head.isolated != 0
+        || head.install_signal_handlers != 1) {   /* not the layout above: do not write to it */
+        py.PyConfig_Clear(config);
+        snprintf(why, nwhy, "the Python loaded (%s) has a PyConfig this FMU does not know",
+                 py.Py_GetVersion());
+        return 0;
+    }
+    head.install_signal_handlers = 0;
+    memcpy(config, &head, sizeof head);
+    char *argv[] = {(char *)(*exe ? exe : "python3"), NULL};
+    PyStatus st = py.PyConfig_SetBytesArgv(config, 1, argv);
+    if (!py.PyStatus_Exception(st)) st = py.Py_InitializeFromConfig(config);
+    py.PyConfig_Clear(config);
+    if (py.PyStatus_Exception(st)) {
+        snprintf(why, nwhy, "%s could not start: %.200s%s%.1000s", *exe ? exe : "Python",
+                 st.func ? st.func : "", st.func ? ": " : "",
+                 st.err_msg ? st.err_msg : "no reason given");
+        return 0;
+    }
+    return 1;
+}
+
+/* The text of the exception set now, cleared (the GIL held): 1 and the text in buf, or 0. By
+ * PyErr_GetRaisedException where the Python has it (3.12+), else PyErr_Fetch (3.10, 3.11,
+ * where it is the one way and not deprecated). */
+int exception_text(char *buf, size_t n) {
+    PyObject *type = NULL, *value = NULL, *tb = NULL;
+    if (py.PyErr_GetRaisedException) value = py.PyErr_GetRaisedException();
+    else py.PyErr_Fetch(&type, &value, &tb);
+    PyObject *text = value ? py.PyObject_Str(value) : NULL;
+    const char *t = text ? py.PyUnicode_AsUTF8AndSize(text, NULL) : NULL;
+    if (t) snprintf(buf, n, "%s", t);
+    Py_XDECREF(text);
+    Py_XDECREF(type);
+    Py_XDECREF(value);
+    Py_XDECREF(tb);
+    PyErr_Clear();
+    return t != NULL;
+}
+
+/* The interpreter in this process, or one found, loaded and started: 1, else 0 and the reason
+ * in python.why. Called once, under the lock. */
+int find_python(void) {
+    char *why = python.why;
+    size_t nwhy = sizeof python.why;
+    void *h = RTLD_DEFAULT;
+    char lib[4096] = "", exe[4096] = "", version[32] = "";
+    if (!dlsym(RTLD_DEFAULT, "Py_IsInitialized")) {   /* no Python in this process */
+        const char *want = getenv("TETHERSAT_PYTHON");
+        if (want && !*want) want = NULL;
+        char out[9000];
+        if (!probe(want, out, sizeof out, why, nwhy)) return 0;
+        if (sscanf(out, "%31[^\n]\n%4095[^\n]\n%4095[^\n]", version, exe, lib) != 3) {
+            snprintf(why, nwhy, "%s did not say what it is (\"%.200s\")",
+                     want ? want : "python3", out);
+            return 0;
+        }
+        if (too_old(version, why, nwhy, exe)) return 0;
+        if (!(h = dlopen(lib, RTLD_NOW | RTLD_GLOBAL))) {
+            snprintf(why, nwhy, "%s (Python %s) has no shared libpython to load (%s): install "
+                     "it (Debian: the libpython3.x package) or use a Python built with "
+                     "--enable-shared", exe, version, dlerror());
+            return 0;
+        }
+    }
+#define PY_LOOKUP(ret, name, args) \
+    if (!(*(void **)&py.name = dlsym(h, #name))) { \
+        snprintf(why, nwhy, "the Python loaded has no %s: not a CPython 3.%d+", #name, \
+                 TS_PY_MIN_MINOR); \
+        return 0; \
+    }
+    PY_API(PY_LOOKUP)
+#undef PY_LOOKUP
+    if (!(py.None = dlsym(h, "_Py_NoneStruct"))) {
+        snprintf(why, nwhy, "the Python loaded has no _Py_NoneStruct: not a CPython");
+        return 0;
+    }
+    if (too_old(py.Py_GetVersion(), why, nwhy, *exe ? exe : "the Python in this process"))
+        return 0;
+    *(void **)&py.PyErr_GetRaisedException = dlsym(h, "PyErr_GetRaisedException");
+    *(void **)&py.PyErr_Fetch = dlsym(h, "PyErr_Fetch");
+    if (!py.PyErr_GetRaisedException && !py.PyErr_Fetch) {
+        snprintf(why, nwhy, "the Python loaded has neither PyErr_GetRaisedException nor "
+                 "PyErr_Fetch: not a CPython");
+        return 0;
+    }
+    if (!py.Py_IsInitialized()) {
+        if (!start_python(exe, why, nwhy)) return 0;
+        (void)py.PyEval_SaveThread();
+    }
+    PyGILState_STATE g = PyGILState_Ensure();
+    PyObject *e = py.PySys_GetObject("executable");   /* borrowed */
+    const char *s = e ? py.PyUnicode_AsUTF8AndSize(e, NULL) : NULL;
+    snprintf(python.exe, sizeof python.exe, "%s", s && *s ? s : (*exe ? exe : "python3"));
+    snprintf(python.version, sizeof python.version, "%.31s", py.Py_GetVersion());
+    char *sp = strchr(python.version, ' ');
+    if (sp) *sp = 0;
+    PyErr_Clear();
+    PyGILState_Release(g);
+    return 1;
+}
