@@ -147,7 +147,7 @@ def test_dask_chunks_equal_the_in_process_batch():
 
 def test_a_propagator_on_the_compiled_kernel_follows_the_pure_one_step_by_step():
     # the FMU's sequence: held external density changing every communication step
-    from tethersat.integrate.simulation import Propagator
+    from tethersat.integrate.propagator import Propagator
 
     p = POLAR
     s0, _ = initial_state(p, default_us76(), 0.0)
@@ -195,7 +195,8 @@ print(json.dumps(simulate(p, orbits=3).states[-1].tolist()))
 def test_the_compiled_rows_are_the_output_steps_one_at_a_time_to_the_bit():
     """simulate's compiled path makes its rows in blocks (kernel.run_point): the same as the
     Propagator stepping one output step at a time, the shortened last step included."""
-    from tethersat.integrate.simulation import Propagator, initial_state
+    from tethersat.integrate.propagator import Propagator
+    from tethersat.integrate.simulation import initial_state
 
     run = simulate(POLAR, duration_s=12_345.0, output_step_s=10.0)
     s0, _ = initial_state(POLAR, default_us76(), 0.0)
@@ -265,7 +266,8 @@ def test_the_kernels_outputs_are_simulations_outputs_to_the_bit():
     one reference, on random states: slack and taut tethers, a reeled length, a roll clipped
     at +-90 deg, every orbit; as Python to the bit, compiled (advance_point without a step,
     and a Propagator's steps) to the bit but the Earth radius's last one (``_same``)."""
-    from tethersat.integrate.simulation import ROW_KEYS, Propagator, output_terms, outputs
+    from tethersat.integrate.outputs import ROW_KEYS, output_terms, outputs
+    from tethersat.integrate.propagator import Propagator
 
     rng = np.random.default_rng(7)
     for p in (POLAR, SystemParams(length_m=60e3, mass_kg=1e3, eccentricity=0.008)):
@@ -303,7 +305,7 @@ def _same(made: list, want: list) -> bool:
     it, a correctly rounded square root compiled (and in numpy): the radius (6.4e6 m) differs
     by one ulp (9.3e-10 m) for some states, and so does the altitude, R0 - radius - x l_u."""
     from tethersat.constants import WGS84_A_M
-    from tethersat.integrate.simulation import ROW_KEYS
+    from tethersat.integrate.outputs import ROW_KEYS
 
     j = ROW_KEYS.index("altitude_m")
     rest = made[:j] + made[j + 1 :] == want[:j] + want[j + 1 :]
@@ -316,7 +318,8 @@ def test_a_compiled_step_that_fails_says_what_the_pure_step_says():
     below zero, a non-finite state; the end of a step outside the range is LEFT, at the
     altitude the Python backend computes there."""
     from tethersat.errors import AtmosphereRangeError, PhysicalEvent
-    from tethersat.integrate.simulation import Propagator, output_terms
+    from tethersat.integrate.outputs import output_terms
+    from tethersat.integrate.propagator import Propagator
 
     def fail(compiled, p, dy, held):
         s0, _ = initial_state(p, default_us76(), dy)
@@ -390,7 +393,8 @@ held = kernel.atmosphere_form(HeldDensity(2.5e-10, -2.5e-10 / 40e3, 150e3))
 K = kernel.coefficients(Coefficients.of(polar))
 st, alt = backend.functions().rk4_point(0.0, s, 0.01, 50, K, *held, kernel.NO_REEL.copy())
 out["held"] = [int(st), s.tolist()]
-from tethersat.integrate.simulation import Propagator, initial_state
+from tethersat.integrate.simulation import initial_state
+from tethersat.integrate.propagator import Propagator
 prop = Propagator(polar, initial_state(polar, default_us76(), 50.0)[0], 0.0, default_us76(), 5.0,
                   compiled=True)  # the FMU's step: advance_point
 for k in range(500):

@@ -103,7 +103,8 @@ def test_degrees_on_the_command_line_are_radians_inside():
 
 def test_the_core_computes_each_output_the_schema_names_and_the_fmu_publishes_them():
     from tethersat.fmu.tables import TETHERSAT_VARS
-    from tethersat.integrate.simulation import initial_state, outputs
+    from tethersat.integrate.outputs import outputs
+    from tethersat.integrate.simulation import initial_state
     from tethersat.model.schema import TETHER_OUTPUTS
 
     p = SystemParams()

@@ -10,12 +10,8 @@ from conftest import case
 from test_fmu import Slave
 
 from tethersat.integrate.batch import simulate_batch
-from tethersat.integrate.simulation import (
-    Propagator,
-    default_perturbation_m,
-    resolved_step_s,
-    simulate,
-)
+from tethersat.integrate.propagator import Propagator, resolved_step_s
+from tethersat.integrate.simulation import default_perturbation_m, simulate
 from tethersat.limits import MAX_ELASTIC_PHASE_PER_STEP
 
 

@@ -29,7 +29,8 @@ from .fmu.build import BuildError, build_fmus
 from .fmu.tables import FMU_NAMES
 from .integrate import aot
 from .integrate.backend import check as check_backend
-from .integrate.simulation import initial_state, orbit_duration_s, outputs, simulate
+from .integrate.outputs import outputs
+from .integrate.simulation import initial_state, orbit_duration_s, simulate
 from .limits import MAX_ORBITS, MAX_POINTS_PER_RUN, MAX_SCENARIO_BYTES, MAX_WORKERS
 from .model.atmosphere import Exponential, default_us76
 from .model.nrlmsis import NRLMSIS

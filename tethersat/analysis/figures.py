@@ -7,7 +7,8 @@ import math
 import numpy as np
 
 from ..errors import ParameterError
-from ..integrate.simulation import Run, pitch_rate
+from ..integrate.outputs import pitch_rate
+from ..integrate.simulation import Run
 from ..model.frame import orbiter_offset
 
 

@@ -38,7 +38,9 @@ import numpy as np
 
 from ..errors import ParameterError, SimulationError, number_text
 from ..integrate import backend
-from ..integrate.simulation import initial_state, outputs, resolved_step_s
+from ..integrate.outputs import outputs
+from ..integrate.propagator import resolved_step_s
+from ..integrate.simulation import initial_state
 from ..model import kernel
 from ..model.atmosphere import default_us76
 from ..model.kernel import Coefficients

@@ -28,7 +28,8 @@ import numpy as np
 
 from ..analysis.figures import peaks_of, spectrum
 from ..files.record import split_key
-from ..integrate.simulation import Run, pitch_rate
+from ..integrate.outputs import pitch_rate
+from ..integrate.simulation import Run
 from ..model.schema import DISPLAY_UNITS
 from .master import variables
 from .scenario import MAX_FREQUENCY_OMEGA

@@ -34,7 +34,7 @@ from ..fmu.models import check_values, default_values, params_from_values
 from ..fmu.models import reel_law as law_of
 from ..fmu.tables import FMU_NAMES, SPECS
 from ..integrate import aot
-from ..integrate.simulation import steps_per_advance
+from ..integrate.propagator import steps_per_advance
 from ..limits import MAX_ORBITS, MAX_POINTS_PER_RUN, MAX_SCENARIO_BYTES
 from ..model.epoch import parse_epoch
 from ..model.frame import orbit_rate_rad_s

@@ -22,7 +22,9 @@ import numpy as np
 from ..constants import PAPER_EARTH_RATE_RAD_S
 from ..errors import ParameterError, PhysicalEvent, TetherSatError
 from ..integrate.events import ENDED_BY
-from ..integrate.simulation import ROW_KEYS, Propagator, initial_state
+from ..integrate.outputs import ROW_KEYS
+from ..integrate.propagator import Propagator
+from ..integrate.simulation import initial_state
 from ..model import kernel
 from ..model.atmosphere import DensityModel, Exponential, default_us76
 from ..model.epoch import gmst_rad, parse_epoch

@@ -19,7 +19,8 @@ from ..model.kernel import Coefficients
 from ..model.reel import saturated
 from ..model.schema import BY_NAME, DEFAULT_INTERNAL_STEP_S
 from . import backend
-from .simulation import DEFAULT_OUTPUT_STEP_S, initial_states, resolved_step_s, steps_per_advance
+from .propagator import resolved_step_s, steps_per_advance
+from .simulation import DEFAULT_OUTPUT_STEP_S, initial_states
 
 
 @dataclass
