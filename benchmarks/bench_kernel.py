@@ -31,7 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
-from tethersat.cosim import sweep as sw
+from tethersat.cosim.sweep import batched as sweep_batched
+from tethersat.cosim.sweep import cluster
 from tethersat.integrate import backend
 from tethersat.integrate.batch import simulate_batch
 from tethersat.integrate.simulation import initial_state, simulate
@@ -201,13 +202,13 @@ def batched(ns_c):
 
 def dask_batched(ps, T):
     kw = dict(duration_s=T, output_step_s=10.0, internal_step_s=5.0, perturbation_m=0.0)
-    print(f"3. the same sweep on Dask, chunks of {sw.DASK_CHUNK_POINTS} points")
+    print(f"3. the same sweep on Dask, chunks of {sweep_batched.DASK_CHUNK_POINTS} points")
     times = {}
     for workers in (1, 2):
-        with sw.dask_client(None, workers) as cl:
+        with cluster.dask_client(None, workers) as cl:
             # every worker loads the compiled kernel from numba's cache before the timing
-            cl.run(sw.batch_chunk, ps[:2], kw)
-            t, _ = best(1, lambda cl=cl: sw._batched_runs(ps, kw, None, None, None, cl))
+            cl.run(sweep_batched.batch_chunk, ps[:2], kw)
+            t, _ = best(1, lambda cl=cl: sweep_batched.batched_runs(ps, kw, None, None, None, cl))
         times[workers] = t
         print(f"   {workers} worker(s)                          {t:8.2f} s")
     print(f"   2 workers / 1 worker: {times[1] / times[2]:.2f}x")

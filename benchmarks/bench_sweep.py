@@ -18,7 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-from tethersat.cosim.sweep import load_sweep, run_batched, run_fmu
+from tethersat.cosim.sweep.batched import run_batched
+from tethersat.cosim.sweep.cluster import run_fmu
+from tethersat.cosim.sweep.spec import load_sweep
 from tethersat.integrate.batch import simulate_batch
 from tethersat.integrate.simulation import simulate
 from tethersat.model.params import SystemParams

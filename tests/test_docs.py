@@ -94,7 +94,7 @@ def test_the_api_reference_lists_public_documented_names_that_exist():
         "tethersat.analysis.floquet.floquet",
         "tethersat.analysis.verdict.verdict",
         "tethersat.cosim.run.run_scenario",
-        "tethersat.cosim.sweep.run_batched",
+        "tethersat.cosim.sweep.batched.run_batched",
         "tethersat.fmu.build.build_fmus",
     ):
         assert must in seen, must

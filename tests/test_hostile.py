@@ -447,7 +447,8 @@ def test_any_scenario_value_is_checked_without_traceback(key, value, tmp_path):
 def test_a_sweep_workers_failure_keeps_the_fmus_own_reason_and_its_scratch_is_gone(
     tmp_path, build_dir, monkeypatch
 ):
-    from tethersat.cosim.sweep import fmu_point_metrics, load_sweep
+    from tethersat.cosim.sweep.metrics import fmu_point_metrics
+    from tethersat.cosim.sweep.spec import load_sweep
 
     # the argument of latitude fed into the inclination becomes invalid half an orbit in
     f = tmp_path / "fails.toml"

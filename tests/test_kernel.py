@@ -129,7 +129,7 @@ def test_a_failing_point_of_a_batch_is_named_by_its_index():
 
 
 def test_dask_chunks_equal_the_in_process_batch():
-    from tethersat.cosim import sweep as sw
+    from tethersat.cosim.sweep import batched as sw
 
     ps = _grid() * 40  # 640 points: three chunks
     kw = dict(
@@ -138,9 +138,9 @@ def test_dask_chunks_equal_the_in_process_batch():
         internal_step_s=5.0,
         perturbation_m=0.0,
     )
-    here = sw._batched_runs(ps, kw, None, None, None, None)
+    here = sw.batched_runs(ps, kw, None, None, None, None)
     seen = []
-    there = sw._batched_runs(ps, kw, lambda k, n: seen.append((k, n)), None, 2, None)
+    there = sw.batched_runs(ps, kw, lambda k, n: seen.append((k, n)), None, 2, None)
     assert np.array_equal(here[0], there[0]) and np.array_equal(here[1], there[1])
     assert here[2] == there[2] and seen[-1] == (3, 3)
 

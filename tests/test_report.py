@@ -25,7 +25,8 @@ from tethersat.cosim.plots import (
 )
 from tethersat.cosim.run import run_scenario
 from tethersat.cosim.scenario import load
-from tethersat.cosim.sweep import load_sweep, run_batched
+from tethersat.cosim.sweep.batched import run_batched
+from tethersat.cosim.sweep.spec import load_sweep
 from tethersat.files.provenance import header_lines
 from tethersat.files.record import read_results, split_key
 from tethersat.integrate.simulation import simulate

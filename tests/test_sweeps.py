@@ -11,7 +11,9 @@ import pytest
 
 from tethersat.analysis import figures as analysis
 from tethersat.analysis.stability import linear_analyses, linear_analysis
-from tethersat.cosim.sweep import load_sweep, run_batched, run_fmu
+from tethersat.cosim.sweep.batched import run_batched
+from tethersat.cosim.sweep.cluster import run_fmu
+from tethersat.cosim.sweep.spec import load_sweep
 from tethersat.errors import ScenarioError
 from tethersat.files.provenance import file_sha256
 from tethersat.files.record import read_results
@@ -295,7 +297,7 @@ def test_a_batched_sweep_carries_each_points_reel_rate(build_dir, tmp_path):
 
 def test_an_fmu_sweeps_provenance_names_each_fmu_and_the_cluster(build_dir, tmp_path):
     from tethersat.cosim.master import describe
-    from tethersat.cosim.sweep import sweep_provenance
+    from tethersat.cosim.sweep.output import sweep_provenance
 
     f = tmp_path / "s.toml"
     f.write_text(SMALL_SWEEP)

@@ -407,7 +407,7 @@ def _scenario(path: str, build_dir: str, build: bool = True):
 
 def cmd_check(a) -> int:
     from .cosim.scenario import read_toml  # deferred: the core commands run without fmpy
-    from .cosim.sweep import load_sweep  # deferred: the same (it imports the master)
+    from .cosim.sweep.spec import load_sweep  # deferred: the same (it imports the master)
 
     if a.file.endswith(".toml") and "sweep" in read_toml(a.file)[0]:  # a sweep file
         sw = load_sweep(a.file, "build")  # its grid, limits and metrics; nothing is built
@@ -502,15 +502,10 @@ def cmd_export_ssp(a) -> int:
 def cmd_sweep(a) -> int:
     # deferred: the core commands run without fmpy (tests/test_layers.py)
     from .cosim.run import Progress
-    from .cosim.sweep import (
-        DASK_CHUNK_POINTS,
-        load_sweep,
-        run_batched,
-        run_fmu,
-        scheduler_problem,
-        sweep_provenance,
-        write_outputs,
-    )
+    from .cosim.sweep.batched import DASK_CHUNK_POINTS, run_batched
+    from .cosim.sweep.cluster import run_fmu, scheduler_problem
+    from .cosim.sweep.output import sweep_provenance, write_outputs
+    from .cosim.sweep.spec import load_sweep
 
     sw = load_sweep(a.file, a.build_dir, mode=a.mode)
     if a.workers is not None:
