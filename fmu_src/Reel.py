@@ -2,7 +2,7 @@
 
 from _slave_base import SlaveBase, pin_namespace
 
-from tethersat.fmu.models import ReelModel
+from tethersat.fmu.models.reel import ReelModel
 from tethersat.fmu.tables import REEL_INPUTS
 
 pin_namespace(globals())  # see _slave_base.pin_namespace: pythonfmu 0.7.0 workaround

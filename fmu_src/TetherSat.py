@@ -2,7 +2,7 @@
 
 from _slave_base import SlaveBase, pin_namespace
 
-from tethersat.fmu.models import ORBITER_INPUTS, TetherSatModel
+from tethersat.fmu.models.tethersat import ORBITER_INPUTS, TetherSatModel
 
 pin_namespace(globals())  # see _slave_base.pin_namespace: pythonfmu 0.7.0 workaround
 

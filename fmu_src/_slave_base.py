@@ -30,7 +30,7 @@ import scipy.optimize  # noqa: F401
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 
 from tethersat.errors import ParameterError, PhysicalEvent, TetherSatError
-from tethersat.fmu.models import FMUModel
+from tethersat.fmu.models.base import FMUModel
 
 _CAUSALITY = {
     "parameter": Fmi2Causality.parameter,

@@ -22,7 +22,7 @@ from tethersat.integrate import backend
 from tethersat.model.atmosphere import default_us76
 from tethersat.integrate.batch import simulate_batch
 from tethersat.analysis.floquet import floquet
-from tethersat.fmu.models import TetherSatModel
+from tethersat.fmu.models.tethersat import TetherSatModel
 from tethersat.model.params import SystemParams
 from tethersat.integrate.simulation import simulate
 from tethersat.analysis.stability import equilibria

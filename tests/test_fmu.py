@@ -73,7 +73,7 @@ def test_fmu_validates_with_no_problem_and_is_self_describing(fmus, name):
     assert (
         f"resources/{pkg}/model/kernel.py" in names
         and f"resources/{pkg}/integrate/backend.py" in names
-        and f"resources/{pkg}/fmu/models.py" in names
+        and f"resources/{pkg}/fmu/models/tethersat.py" in names
     )
     # only what it runs: no command line, master, report or sweeps, no stray copy of tethersat
     assert not any(
@@ -625,7 +625,7 @@ def test_a_forged_state_payload_is_refused_field_by_field():
     import copy
 
     from tethersat.errors import ParameterError
-    from tethersat.fmu.models import TetherSatModel
+    from tethersat.fmu.models.tethersat import TetherSatModel
 
     m = TetherSatModel()
     m.initialize()

@@ -18,7 +18,7 @@ from fmpy import simulate_fmu
 from tethersat.analysis.stability import linear_analysis
 from tethersat.constants import EARTH_ROTATION_RAD_S, WGS84_A_M, WGS84_B_M
 from tethersat.errors import AtmosphereRangeError, ParameterError
-from tethersat.fmu.models import orbit_outputs
+from tethersat.fmu.models.orbit import orbit_outputs
 from tethersat.model.epoch import gmst_rad, parse_epoch
 from tethersat.model.frame import geodetic_from_ecef
 from tethersat.model.nrlmsis import NRLMSIS

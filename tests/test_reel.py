@@ -329,7 +329,7 @@ def test_a_reel_tables_rate_is_held_from_its_own_time_between_output_steps():
 def test_every_declared_reel_input_gives_a_finite_command(tension, length, rate, pitch, k_length):
     """The Reel FMU's model over its declared inputs and gains: a command, never an error
     (a 200 km length once reached TetherSat's rule across parameters inside the Reel)."""
-    from tethersat.fmu.models import ReelModel
+    from tethersat.fmu.models.reel import ReelModel
 
     m = ReelModel()
     m.values.update(k_length=k_length, unstretched_length=length)

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from tethersat.errors import ParameterError
-from tethersat.fmu.models import params_from_values
+from tethersat.fmu.models.base import params_from_values
 from tethersat.fmu.tables import SPECS
 from tethersat.model.params import SystemParams
 from tethersat.model.schema import BY_NAME, PARAMS, SYSTEM_FIELDS
@@ -137,7 +137,7 @@ from pathlib import Path
 import fmpy
 from tethersat.errors import ParameterError
 from tethersat.fmu.build import build_fmu
-from tethersat.fmu.models import params_from_values
+from tethersat.fmu.models.base import params_from_values
 from tethersat.fmu.tables import SPECS
 from tethersat.model.params import ParamBatch, SystemParams
 from tethersat.integrate.simulation import simulate

@@ -20,7 +20,8 @@ from ..analysis.verdict import verdict
 from ..errors import PhysicalEvent, number_text
 from ..files.provenance import file_sha256, header_lines, provenance, scenario_file
 from ..files.record import CSVSink, column_header
-from ..fmu.models import default_values, density_model
+from ..fmu.models.atmosphere import density_model
+from ..fmu.models.base import default_values
 from ..fmu.tables import SPECS
 from ..integrate.events import ENDED_BY, EventDetector
 from ..integrate.simulation import Run

@@ -30,8 +30,8 @@ from pathlib import Path
 from ..constants import PAPER_R0_M
 from ..errors import FMUError, ParameterError, ScenarioError, TetherSatError, number_text
 from ..fmu.build import build_fmu, source_files
-from ..fmu.models import check_values, default_values, params_from_values
-from ..fmu.models import reel_law as law_of
+from ..fmu.models.base import check_values, default_values, params_from_values
+from ..fmu.models.reel import reel_law as law_of
 from ..fmu.tables import FMU_NAMES, SPECS
 from ..integrate import aot
 from ..integrate.propagator import steps_per_advance
