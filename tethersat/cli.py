@@ -73,7 +73,6 @@ def _system_args(ap: argparse.ArgumentParser, orbit: bool) -> None:
         p = BY_NAME[name]
         if p.cli and (orbit or name not in _ORBIT):
             _option(ap, p, required=name in _REQUIRED)
-    ap.add_argument("--json", action="store_true", help="print JSON")
     if orbit:
         ap.add_argument("--no-aero", action="store_true", help="switch aerodynamic drag off")
 
@@ -564,14 +563,38 @@ EXAMPLES = {
 }
 
 
-def _sub(sub, name: str, help: str) -> argparse.ArgumentParser:
-    """A subcommand whose help ends with its examples."""
+def _shared() -> dict[str, argparse.ArgumentParser]:
+    """The options several commands share, each declared once (argparse parent parsers): the
+    results folder (--out, --force), our FMUs' build folder (--build-dir), JSON on stdout."""
+    results = argparse.ArgumentParser(add_help=False)
+    results.add_argument(
+        "--out",
+        default=None,
+        help="output folder (default: results/<the run's name>, or <name>-2, ... when it "
+        "holds an earlier run)",
+    )
+    results.add_argument(
+        "--force",
+        action="store_true",
+        help="replace the results of another run in --out (refused otherwise)",
+    )
+    fmus = argparse.ArgumentParser(add_help=False)
+    fmus.add_argument("--build-dir", default="build", help="where our FMUs are built (build)")
+    json = argparse.ArgumentParser(add_help=False)
+    json.add_argument("--json", action="store_true", help="print the result as JSON")
+    return {"results": results, "fmus": fmus, "json": json}
+
+
+def _sub(sub, name: str, help: str, shared: dict, *parents: str) -> argparse.ArgumentParser:
+    """A subcommand with the shared options ``parents`` (``_shared``), its help ending with
+    its examples."""
     return sub.add_parser(
         name,
         help=help,
         description=help,
         epilog="examples:\n  " + EXAMPLES[name],
         formatter_class=argparse.RawDescriptionHelpFormatter,
+        parents=[shared[p] for p in parents],
     )
 
 
@@ -587,16 +610,19 @@ def parser() -> argparse.ArgumentParser:
         help="show the Python traceback of an error (for a bug report)",
     )
     sub = ap.add_subparsers(dest="command", required=True)
+    shared = _shared()
     p = _sub(
         sub,
         "linear",
         "equilibrium, modes and Routh stability (e = 0, i = 0); Floquet stability of the "
         "orbit flown (--inclination-deg, --eccentricity)",
+        shared,
+        "json",
     )
     _system_args(p, orbit=True)
     _atmosphere_args(p, place=True)
     p.set_defaults(func=cmd_linear)
-    p = _sub(sub, "simulate", "one nonlinear run in-process")
+    p = _sub(sub, "simulate", "one nonlinear run in-process", shared, "results", "json")
     _system_args(p, orbit=True)
     _atmosphere_args(p, place=False)
     p.add_argument("--orbits", type=float, default=11.0, help="duration in orbits, 2 pi each (11)")
@@ -619,20 +645,8 @@ def parser() -> argparse.ArgumentParser:
         default=None,
         help="a CSV of time_s, rate_m_s: each rate [m/s] held from its time on",
     )
-    p.add_argument(
-        "--out",
-        default=None,
-        help="output folder (default: results/simulate, or results/simulate-2, ... "
-        "when it holds an earlier run)",
-    )
-    p.add_argument(
-        "--force",
-        action="store_true",
-        help="replace the results of another run in --out (refused otherwise)",
-    )
     p.set_defaults(func=cmd_simulate)
-    p = _sub(sub, "reproduce", "the paper's claims next to tethersat's values")
-    p.add_argument("--json", action="store_true", help="print the claims as JSON")
+    p = _sub(sub, "reproduce", "the paper's claims next to tethersat's values", shared, "json")
     p.add_argument(
         "--markdown",
         default=None,
@@ -641,34 +655,27 @@ def parser() -> argparse.ArgumentParser:
         "written without it (the repository's own is docs/reproduction.md)",
     )
     p.set_defaults(func=cmd_reproduce)
-    p = _sub(sub, "build", "build the FMUs")
+    p = _sub(sub, "build", "build the FMUs", shared)
     p.add_argument("names", nargs="*", metavar="NAME", help=f"{', '.join(FMU_NAMES)} (all)")
     p.add_argument("--out", default="build", help="output folder (build)")
     p.set_defaults(func=cmd_build)
-    p = _sub(sub, "check", "check a scenario (.toml), sweep (.toml) or SSP (.ssp) file")
+    p = _sub(sub, "check", "check a scenario (.toml), sweep (.toml) or SSP (.ssp) file", shared)
     p.add_argument("file", help="a scenario (.toml) or SSP (.ssp) file")
     p.set_defaults(func=cmd_check)
-    p = _sub(sub, "run", "run a scenario (.toml) or SSP (.ssp) with the FMUs")
+    p = _sub(
+        sub, "run", "run a scenario (.toml) or SSP (.ssp) with the FMUs", shared, "results",
+        "json", "fmus",
+    )  # fmt: skip
     p.add_argument("file", help="a scenario (.toml) or SSP (.ssp) file")
-    p.add_argument(
-        "--out",
-        default=None,
-        help="output folder (default: results/<name>, or results/<name>-2, ...)",
-    )
-    p.add_argument(
-        "--force",
-        action="store_true",
-        help="replace the results of another run in --out (refused otherwise)",
-    )
-    p.add_argument("--json", action="store_true", help="print the summary as JSON")
-    p.add_argument("--build-dir", default="build", help="where our FMUs are built (build)")
     p.set_defaults(func=cmd_run)
-    p = _sub(sub, "export-ssp", "write a scenario as an SSP 1.0 package")
+    p = _sub(sub, "export-ssp", "write a scenario as an SSP 1.0 package", shared, "fmus")
     p.add_argument("file", help="a scenario (.toml) file")
     p.add_argument("-o", "--output", required=True, help="target .ssp file")
-    p.add_argument("--build-dir", default="build", help="where our FMUs are built (build)")
     p.set_defaults(func=cmd_export_ssp)
-    p = _sub(sub, "sweep", "a scenario over a parameter grid (batched or FMU on Dask)")
+    p = _sub(
+        sub, "sweep", "a scenario over a parameter grid (batched or FMU on Dask)", shared,
+        "results", "json", "fmus",
+    )  # fmt: skip
     p.add_argument("file", help="a sweep file: a scenario with a [sweep] table")
     p.add_argument(
         "--mode", choices=("batched", "fmu"), default=None, help="override the file's sweep.mode"
@@ -687,16 +694,6 @@ def parser() -> argparse.ArgumentParser:
         "default 2; batched mode: without it or --scheduler the grid runs in-process on every "
         "core)",
     )
-    p.add_argument(
-        "--out", default=None, help="output folder (default: results/sweep_<name>, or ...-2, ...)"
-    )
-    p.add_argument(
-        "--force",
-        action="store_true",
-        help="replace the results of another run in --out (refused otherwise)",
-    )
-    p.add_argument("--json", action="store_true", help="print one record per grid point")
-    p.add_argument("--build-dir", default="build", help="where our FMUs are built (build)")
     p.set_defaults(func=cmd_sweep)
     return ap
 
