@@ -25,6 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from tethersat.analysis import floquet as F  # noqa: E402
+from tethersat.analysis import shooting as S  # noqa: E402
 from tethersat.analysis.verdict import verdict  # noqa: E402
 from tethersat.model.atmosphere import default_us76  # noqa: E402
 from tethersat.model.nrlmsis import NRLMSIS  # noqa: E402
@@ -50,7 +51,7 @@ print(time.perf_counter() - t0)
 """
 
 ORBITS = [0.0]  # orbits of integration since the last reset
-_call = F._Flow.__call__
+_call = S.Flow.__call__
 
 
 def _counted(self, states, samples=False):
@@ -79,14 +80,14 @@ def main() -> None:
         ).stdout
     )
     print(f"first analysis in a fresh process (polar default, imports included): {cold:.2f} s")
-    F._Flow.__call__ = _counted
+    S.Flow.__call__ = _counted
     print(
         f"{'case':30s} {'warm':>9s} {'iter':>5s} {'orbits':>7s} {'limit/orbit':>12s} "
         f"{'ratio':>6s}  growth"
     )
     for name, kw in CASES.items():
         p = SystemParams(**kw)
-        flow = F._Flow(p, us76, DEFAULT_INTERNAL_STEP_S)
+        flow = S.Flow(p, us76, DEFAULT_INTERNAL_STEP_S)
         probes = np.repeat(np.array(F.floquet(p, us76).state0)[None, :], 13, axis=0)
         limit = best(lambda flow=flow, probes=probes: flow(probes), 5)[0] / 13
         warm, fl = best(lambda p=p: F.floquet(p, us76))
@@ -103,7 +104,7 @@ def main() -> None:
         try:
             fl = F.floquet(p, col)
             what = f"{fl.iterations:5d}  {fl.growth_rate_1_s:.4g} 1/s ({fl.mode})"
-        except F.NoPeriodicSolution as exc:
+        except S.NoPeriodicSolution as exc:
             what = f"  no periodic motion: {str(exc)[:110]}..."
         t = time.perf_counter() - t0
         print(f"{'polar, NRLMSIS solar ' + level:30s} {1e3 * t:7.1f} ms {what}")
@@ -139,13 +140,13 @@ def stiff() -> None:
     the kernel's load included), beside the same analysis's RK4 steps at the rate of the
     kernel measured here: the bound of 5e7 steps must keep every call under a minute."""
     p = SystemParams(ea_N=1e12)
-    flow = F._Flow(p, default_us76(), DEFAULT_INTERNAL_STEP_S, half=True)
+    flow = S.Flow(p, default_us76(), DEFAULT_INTERNAL_STEP_S, half=True)
     probes = np.repeat(np.array(F.floquet(SystemParams()).state0)[None, :], 13, axis=0)
     t = best(lambda: flow(probes), 1)[0]
     rate = t / (13 * flow.n_span)
     print(
         f"the kernel at EA = 1e12 N: {1e9 * rate:.0f} ns a trajectory-step (13 in a batch); "
-        f"the bound of {F.MAX_WORK_STEPS:.0e} steps is {F.MAX_WORK_STEPS * rate:.1f} s of it"
+        f"the bound of {S.MAX_WORK_STEPS:.0e} steps is {S.MAX_WORK_STEPS * rate:.1f} s of it"
     )
     for ea, i in ((1e10, 0), (1e12, 0), (1e10, 90), (1e12, 90)):
         code = STIFF.format(ea=ea, i=i)

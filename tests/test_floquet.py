@@ -7,13 +7,8 @@ import numpy as np
 import pytest
 from conftest import case
 
-from tethersat.analysis.floquet import (
-    NoPeriodicSolution,
-    WorkBound,
-    critical_length_flown_m,
-    deviation_growth,
-    floquet,
-)
+from tethersat.analysis.floquet import critical_length_flown_m, deviation_growth, floquet
+from tethersat.analysis.shooting import NoPeriodicSolution, WorkBound
 from tethersat.analysis.stability import critical_length_m, linear_analysis
 from tethersat.integrate.simulation import simulate
 from tethersat.model.atmosphere import default_us76
@@ -232,7 +227,7 @@ def test_a_floquet_analysis_past_its_work_bound_stops_and_says_what_it_needs(mon
     minutes of shooting; the analysis stops at its bound (here lowered, to stop at once; the
     bound itself is timed in benchmarks/bench_floquet.py) and names --ea-n and the mode. The
     polar default stays far inside it, and one bound covers the critical-length search."""
-    import tethersat.analysis.floquet as fq
+    import tethersat.analysis.shooting as fq
 
     monkeypatch.setattr(fq, "MAX_WORK_STEPS", 2_000_000)
     p = SystemParams(mass_kg=500.0, length_m=100e3, ea_N=1e12, inclination_rad=math.pi / 2)

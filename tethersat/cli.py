@@ -16,8 +16,9 @@ import numpy as np
 
 from . import __version__, errors
 from .analysis.figures import summary
-from .analysis.floquet import NoPeriodicSolution, WorkBound, floquet
+from .analysis.floquet import floquet
 from .analysis.reproduce import atmosphere_study, claims, fmt, markdown, ratio
+from .analysis.shooting import NoPeriodicSolution, WorkBound
 from .analysis.stability import linear_analysis
 from .cosim.archive import file_problem
 from .errors import ParameterError, ScenarioError, TetherSatError, interval_text, number_text

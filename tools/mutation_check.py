@@ -37,22 +37,22 @@ TESTS = [
 
 # (name, file, the text as it is, the mutated text)
 MUTANTS = [
-    # the Floquet analysis of the orbit flown (tethersat/analysis/floquet.py)
+    # the Floquet analysis of the orbit flown (tethersat/analysis/floquet.py, shooting.py)
     (
         "floquet: half the period",
-        "tethersat/analysis/floquet.py",
+        "tethersat/analysis/shooting.py",
         "self.T = 2.0 * math.pi / p.omega",
         "self.T = math.pi / p.omega",
     ),
     (
         "floquet: the inclination dropped from the continuation",
-        "tethersat/analysis/floquet.py",
+        "tethersat/analysis/shooting.py",
         "q = p.with_(inclination_rad=lam * i, eccentricity=lam * e)",
         "q = p.with_(inclination_rad=0.0 * i, eccentricity=lam * e)",
     ),
     (
         "floquet: one-sided monodromy column",
-        "tethersat/analysis/floquet.py",
+        "tethersat/analysis/shooting.py",
         "M[:, j] = (end[1 + 2 * j] - end[2 + 2 * j]) / (2.0 * steps[j])",
         "M[:, j] = (end[1 + 2 * j] - end[0]) / (2.0 * steps[j])",
     ),
@@ -70,7 +70,7 @@ MUTANTS = [
     ),
     (
         "floquet: a stiff tether probed as a soft one",
-        "tethersat/analysis/floquet.py",
+        "tethersat/analysis/shooting.py",
         "    if strain < fd_step:\n",
         "    if strain < 0.0:\n",
     ),
@@ -204,6 +204,7 @@ def copy_tree(dest: Path) -> None:
 # (pytest -x) before the other modules run; the others follow
 OWN_TESTS = {
     "tethersat/analysis/floquet.py": "tests/test_floquet.py",
+    "tethersat/analysis/shooting.py": "tests/test_floquet.py",
     "tethersat/model/reel.py": "tests/test_reel.py",
     "tethersat/model/kernel.py": "tests/test_first_principles.py",
     "tethersat/model/frame.py": "tests/test_dynamics.py",

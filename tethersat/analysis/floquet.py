@@ -9,113 +9,46 @@ motion grow from one period to the next? The answer is the monodromy matrix M (t
 after one period, as a linear map of the deviation at its start) and its eigenvalues, the
 Floquet multipliers mu: the largest |mu| gives the growth rate ln|mu| / T [1/s].
 
-``floquet`` finds the periodic motion by shooting (Newton on phi_T(s) - s = 0 from the
-static equilibrium, phi_T the flow over one period, with Broyden's secant updates of the
-Jacobian between finite-difference ones; on a circular orbit over half a period, by the
-symmetry of ``REFLECT``), by pseudo-arclength continuation from the equator's rest point
-where the forced response is out of Newton's reach, and M by central finite differences of
-the flow, thirteen trajectories integrated as one batch by the same RK4 the runs use (the
-compiled kernel where it loads). On the circular equatorial orbit the system is autonomous,
-the periodic motion is the equilibrium and M = exp(J T): the growth rate is the eigenvalue
-analysis's (Eq. 12) to ~1e-8 (tests/test_floquet.py).
-
-Cost (benchmarks/bench_floquet.py, docs/benchmarks.md): a Broyden iteration integrates one
-trajectory, a finite-difference Jacobian thirteen, over one orbit (half an orbit on a circular
-one), ~1,100 RK4 steps an orbit. The polar default takes ~190 orbits of integration, 95 ms
-in all (1.3x their cost on the compiled kernel, 2026-12-20); the circular equatorial case 13.5
-(the monodromy over half a period, the motion's samples and its pairs' frequencies).
+``floquet`` finds the periodic motion and M (tethersat.analysis.shooting: shooting on the
+flow over a period, continuation from the equator's rest point, central finite differences
+of the flow by the same RK4 the runs use) and reads the multipliers: the modes, their growth
+rates, the verdict's numbers, the critical length and EA. On the circular equatorial orbit
+the system is autonomous, the periodic motion is the equilibrium and M = exp(J T): the growth
+rate is the eigenvalue analysis's (Eq. 12) to ~1e-8 (tests/test_floquet.py). What it costs
+is measured by benchmarks/bench_floquet.py (docs/benchmarks.md).
 """
 
 from __future__ import annotations
 
 import cmath
-import functools
 import math
-from contextvars import ContextVar
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import ParameterError, SimulationError, number_text
-from ..integrate import backend
 from ..integrate.outputs import outputs
-from ..integrate.propagator import resolved_step_s
-from ..integrate.simulation import initial_state
 from ..model import kernel
 from ..model.atmosphere import default_us76
-from ..model.kernel import Coefficients
 from ..model.params import SystemParams
 from ..model.schema import BY_NAME, DEFAULT_INTERNAL_STEP_S
+from .shooting import (
+    FD_STEP,
+    Flow,
+    NoPeriodicSolution,
+    WorkBound,
+    bounded,
+    monodromy,
+    periodic_motion,
+    tether_axes,
+)
 from .stability import linear_analysis
 
-# central-difference step of the monodromy [-] (lengths in l_u, rates in l_u omega): 1e-5 is
-# good to ~6 digits, ten times larger or smaller moves the multipliers by < 1e-4
-# (tests/test_floquet.py)
-FD_STEP = 1e-5
-FD_STRAIN_FRACTION = 0.1  # the largest step as a fraction of the static strain [-]
-MAX_SAMPLES = 20_000  # the periodic motion's samples a period (the default's: 1,168)
-NEWTON_TOL = 1e-10  # max |phi_T(s) - s| of the periodic motion [-]
-MAX_JACOBIANS = 4  # the finite-difference Jacobians one shooting may take
-# a drift above this between two periods (in tether lengths) is no small periodic response
-MAX_RESIDUAL = 0.5
 # |ln|mu|| per period below which the motion is neutral: the resolution of the analysis
 # (drag off: |ln|mu|| ~1e-11; RK4 damps the elastic mode by ~7e-6 per orbit at 5 s, below the
 # libration pair)
 NEUTRAL_LOG_MULTIPLIER = 1e-6
 MODES = ("elastic", "pitch", "roll")  # along the tether, in the orbit plane, out of it
-
-
-class NoPeriodicSolution(SimulationError):
-    """The motion on this orbit has no small periodic response to analyse; the message says
-    why (it tumbles, goes slack, leaves the atmosphere, or shooting does not converge)."""
-
-
-class WorkBound(SimulationError):
-    """The analysis would take more RK4 steps than MAX_WORK_STEPS (a stiff tether's elastic
-    mode asks for a short step); the message says what the case needs."""
-
-
-# RK4 steps of one trajectory that one analysis (``floquet``, ``critical_length_flown_m``,
-# ``critical_ea_N``) may take: ~20 s of the kernel's shooting on this project's 2-core
-# machine (~0.4 us a trajectory-step, benchmarks/bench_floquet.py), so that no `linear` runs
-# past a minute; the polar default takes 2e5, a circular orbit at EA = 1e12 N 2.6e7
-MAX_WORK_STEPS = 50_000_000
-_WORK: ContextVar[list | None] = ContextVar("tethersat_floquet_work", default=None)
-
-
-def _bounded(fn):
-    """``fn`` under one budget of MAX_WORK_STEPS (the outermost bounded call sets it)."""
-
-    @functools.wraps(fn)
-    def call(*args, **kw):
-        if _WORK.get() is not None:
-            return fn(*args, **kw)
-        token = _WORK.set([0])
-        try:
-            return fn(*args, **kw)
-        finally:
-            _WORK.reset(token)
-
-    return call
-
-
-def _spend(flow, steps: int) -> None:
-    """Count steps against the analysis's budget; WorkBound past it, naming what it needs."""
-    spent = _WORK.get()
-    if spent is None:
-        return
-    spent[0] += steps
-    if spent[0] > MAX_WORK_STEPS:
-        p = flow.p
-        raise WorkBound(
-            f"the Floquet analysis stopped after {MAX_WORK_STEPS:.3g} RK4 steps (its bound, "
-            f"~20 s here): this tether's elastic mode, {p.elastic_rate_rad_s:.4g} rad/s at "
-            f"EA = {number_text(p.ea_N)} N (--ea-n), asks for a "
-            f"{flow.step_s:.3g} s step, {flow.n:,} an orbit, and the shooting needs more "
-            "orbits of integration than that allows. A softer tether (the step grows as "
-            "1/sqrt(EA)), or the circular equatorial orbit (eigenvalues, exact there), is what "
-            "it would need"
-        )
 
 
 @dataclass(frozen=True)
@@ -194,112 +127,7 @@ class Floquet:
         return np.abs(np.asarray(deviation, dtype=float) @ self.left[0])
 
 
-# the reflection of the out-of-plane coordinates z, w: on a circular orbit the equations are
-# unchanged by it together with half a period's shift (the latitude's sin t, the cross-track
-# wind's cos t and the oblate rise's sin^2 t become -sin t, -cos t, sin^2 t)
-REFLECT = np.diag([1.0, 1.0, -1.0, 1.0, 1.0, -1.0])
-
-
-class _Flow:
-    """phi_T: N states of p carried over one period by RK4 at n equal steps (n even), as one
-    batch. With ``half``, the half-period map R phi_(T/2) (R = REFLECT) over the first n/2 of
-    those steps: on a circular orbit its fixed point is the periodic motion that the reflection
-    leaves as it is, the one continued from the equator's equilibrium, and the monodromy there
-    is the square of its Jacobian (``_monodromy``)."""
-
-    def __init__(self, p: SystemParams, atmosphere, internal_step_s: float, half: bool = False):
-        self.p, self.atmosphere, self.half = p, atmosphere, half
-        self.T = 2.0 * math.pi / p.omega
-        self.n = 2 * max(1, math.ceil(0.5 * self.T / resolved_step_s(p, internal_step_s) - 1e-9))
-        # a stiff tether's samples every ``every`` steps, at most MAX_SAMPLES a period (the
-        # pitch and roll vary over the orbit, not over the elastic mode's 0.0035 s); n then a
-        # multiple of 2 every, the step a little shorter
-        self.every = max(1, math.ceil(self.n / MAX_SAMPLES))
-        self.n = 2 * self.every * math.ceil(self.n / (2 * self.every))
-        self.step_s = self.T / self.n
-        self.sample_s = self.every * self.step_s
-        self.span_s = 0.5 * self.T if half else self.T  # how long a call carries a state [s]
-        self.n_span = self.n // 2 if half else self.n
-        self.K = kernel.coefficients(Coefficients.of(p))
-        self.air = kernel.atmosphere_form(atmosphere, p.aero)
-        self.run_batch = backend.functions(atmosphere if p.aero else None).run_batch
-
-    def __call__(self, states: np.ndarray, samples: bool = False) -> np.ndarray:
-        """The states (N, 6) after the span (reflected by R on a half map); with ``samples``,
-        (n_span / every + 1, N, 6) at every ``every``-th step, not reflected."""
-        N = states.shape[0]
-        _spend(self, N * self.n_span)
-        out = np.ascontiguousarray(states, dtype=float).copy()
-        n_out, dt = (self.n_span // self.every, self.sample_s) if samples else (1, self.span_s)
-        kept = np.zeros((n_out + 1, N, 6) if samples else (0, N, 6))
-        status = np.zeros(N, np.int64)
-        fail_k, fail_h = np.zeros(N, np.int64), np.zeros(N)
-        kind, ap, coef = self.air
-        self.run_batch(
-            out, np.repeat(self.K[None, :], N, axis=0), self.p.omega, dt, self.span_s,
-            np.full(N, self.step_s), n_out, kind, ap, coef, np.zeros(N), np.zeros(N),
-            status, fail_k, fail_h, kept, np.repeat(kernel.NO_REEL[None, :], N, axis=0),
-        )  # fmt: skip
-        if (status == kernel.OUT_OF_RANGE).any():
-            h = float(fail_h[np.flatnonzero(status)[0]])
-            raise NoPeriodicSolution(
-                f"the motion leaves the atmosphere's range (altitude {h / 1e3:.1f} km) "
-                "within one orbit"
-            )
-        if (status != kernel.OK).any():
-            raise NoPeriodicSolution("the motion becomes non-finite within one orbit")
-        return kept if samples else self._reflected(out)
-
-    def _reflected(self, out: np.ndarray) -> np.ndarray:
-        return out @ REFLECT if self.half else out  # REFLECT is diagonal: rows times R
-
-
-def _monodromy(flow: _Flow, P: np.ndarray) -> np.ndarray:
-    """The monodromy from the Jacobian P of the flow's map at its fixed point: P itself, or on
-    a half map (R phi_(T/2)) P^2, as phi_T = (R phi_(T/2))^2 on a circular orbit."""
-    return P @ P if flow.half else P
-
-
-def _shoot(flow: _Flow, s: np.ndarray, fd_step: float):
-    """map(s) - s and the map's Jacobian at s by central differences, 13 trajectories (the
-    map: phi_T, or R phi_(T/2) on a half flow), along the state's axes. A probe that stretches
-    the tether by more than FD_STRAIN_FRACTION of its static strain (a stiff tether stretches
-    by 2e-8 of its length at EA = 1e10 N; a probe of 1e-5 made it go slack, which gave |mu| =
-    5,920 for a stable case) is taken along and across the tether instead: across it (pitch,
-    roll and their rates) at fd_step, along it at the strain's fraction."""
-    strain = FD_STRAIN_FRACTION * (flow.p.stretched_length - 1.0)
-    basis, steps = np.eye(6), np.full(6, fd_step)
-    if strain < fd_step:
-        along, across, out = _tether_axes(flow.p, s)
-        axes = np.column_stack([along, across, out])
-        basis = np.zeros((6, 6))
-        basis[:3, :3] = basis[3:, 3:] = axes  # columns: along, across, out; their rates
-        # along the tether: the position at the strain's fraction; its rate too, scaled by the
-        # elastic mode's rate sqrt(Pi_s) [omega], which turns it into a stretch
-        steps[0] = strain
-        steps[3] = min(fd_step, strain * math.sqrt(flow.p.Pi_s))
-    probes = np.repeat(s[None, :], 13, axis=0)
-    for j in range(6):
-        probes[1 + 2 * j] += steps[j] * basis[:, j]
-        probes[2 + 2 * j] -= steps[j] * basis[:, j]
-    end = flow(probes)
-    M = np.empty((6, 6))
-    for j in range(6):
-        M[:, j] = (end[1 + 2 * j] - end[2 + 2 * j]) / (2.0 * steps[j])
-    return end[0] - s, M @ basis.T  # the basis is orthonormal: its inverse is its transpose
-
-
-def _tether_axes(p: SystemParams, s: np.ndarray):
-    """Unit vectors along the tether, across it in the orbit plane and out of the plane, at
-    t = 0 on the state s (the orbiter at (e Pi_l, 0, 0), Eq. 4)."""
-    d = np.array([s[0] - p.eccentricity * p.Pi_l, s[1], s[2]])
-    along = d / np.linalg.norm(d)
-    across = np.array([-d[1], d[0], 0.0]) / math.hypot(d[0], d[1])
-    out = np.cross(along, across)
-    return along, across, out
-
-
-@_bounded
+@bounded
 def floquet(
     p: SystemParams,
     atmosphere=None,
@@ -328,17 +156,17 @@ def _floquet(
     atmosphere = atmosphere or default_us76()
     if not kernel.supports(atmosphere) and hasattr(atmosphere, "tabulated"):
         atmosphere = atmosphere.tabulated()  # NRLMSIS at one place: its spline, for the kernel
-    # shooting on the half-period map where the orbit is circular (``_Flow``), else on phi_T
-    shooting = _Flow(p, atmosphere, internal_step_s, half=p.eccentricity == 0.0)
+    # shooting on the half-period map where the orbit is circular (``Flow``), else on phi_T
+    shooting = Flow(p, atmosphere, internal_step_s, half=p.eccentricity == 0.0)
     # the whole period, for the motion's samples
-    flow = _Flow(p, atmosphere, internal_step_s) if shooting.half else shooting
-    s, P, it, J = _periodic(shooting, atmosphere, internal_step_s, fd_step, guess)
-    M = _monodromy(shooting, P)
+    flow = Flow(p, atmosphere, internal_step_s) if shooting.half else shooting
+    s, P, it, J = periodic_motion(shooting, atmosphere, internal_step_s, fd_step, guess)
+    M = monodromy(shooting, P)
     mu, V = np.linalg.eig(M)
     order = np.argsort(-np.abs(mu), kind="stable")
     mu, V = mu[order], V[:, order]
     left = np.linalg.inv(V)  # row j: w_j^H with w_j^H v_k = delta_jk
-    axes = _tether_axes(p, s)
+    axes = tether_axes(p, s)
     modes = tuple(MODES[int(np.argmax([abs(a @ V[:3, j]) for a in axes]))] for j in range(6))
     path = flow(s[None, :], samples=True)[:, 0, :]
     pitch, roll, tension = _angles(p, flow, path)
@@ -397,7 +225,7 @@ def _rk4_exponent(w: complex) -> complex:
     return z
 
 
-def _elastic_unbiased(mu, modes, flow: _Flow, ref, frequency):
+def _elastic_unbiased(mu, modes, flow: Flow, ref, frequency):
     """The multipliers with RK4's own damping of the elastic pair taken out: (multipliers, the
     pair's frequency [rad/s] (``frequency()`` on this flow, else the eigenvalues'), where the
     elastic rate comes from). At the step that keeps RK4 stable (omega_el h = 0.5)
@@ -426,224 +254,7 @@ def _elastic_unbiased(mu, modes, flow: _Flow, ref, frequency):
     return mu, f, source
 
 
-def _periodic(shooting: _Flow, atmosphere, internal_step_s: float, fd_step: float, guess):
-    """The periodic motion of shooting.p: (state, the map's Jacobian P there, iterations, J),
-    shot from ``guess`` (a neighbour's (state, J)) where there is one and it converges, else
-    from the static equilibrium, else by continuation from the equator (``_continued``)."""
-    p = shooting.p
-    if guess is not None:
-        try:
-            return _newton(shooting, guess[0], fd_step, MAX_JACOBIANS, guess[1])
-        except NoPeriodicSolution:
-            pass  # too far from this case's motion: as if there were no neighbour
-    s0 = np.array(initial_state(p, atmosphere, 0.0)[0])  # the static equilibrium's start
-    try:
-        return _newton(shooting, s0, fd_step, MAX_JACOBIANS)
-    except NoPeriodicSolution as direct:
-        if not (p.inclination_rad or p.eccentricity):
-            raise
-        return _continued(p, atmosphere, internal_step_s, fd_step, direct)
-
-
-def _residual(flow: _Flow, s: np.ndarray) -> np.ndarray | None:
-    """map(s) - s (``_Flow``), one trajectory; None where the motion leaves the atmosphere's
-    range."""
-    try:
-        return flow(s[None, :])[0] - s
-    except NoPeriodicSolution:
-        return None
-
-
-def _broyden(residual, jacobian, x, A, tol: float, max_jacobians: int, length_m: float):
-    """Newton on G(x) = 0 from x to max |G| <= tol with Broyden's rank-one updates of its
-    Jacobian A: an iteration costs one residual (one trajectory), not a finite-difference
-    Jacobian (thirteen). ``residual(x)`` is G, None where the motion leaves the atmosphere's
-    range; ``jacobian(x)`` is (G, A) by finite differences, taken at the start when A is None
-    and whenever a step on the secant A fails or only halves the residual less than once.
-    With a fresh A the step is damped (halved until the residual falls); shooting gives up when
-    even that cannot lower it, or when it would need more than ``max_jacobians``
-    finite-difference Jacobians. Returns (x, A, iterations, whether A is the fresh one at x)."""
-    fresh = A is None  # A is the finite-difference Jacobian at x, not a secant estimate
-    if A is None:
-        G, A = jacobian(x)
-    else:
-        G = residual(x)
-        if G is None:
-            raise NoPeriodicSolution("the guess leaves the atmosphere's range within one orbit")
-    r_norm, it, jacobians = math.inf, 0, 1
-    while jacobians <= max_jacobians:
-        it += 1
-        r_norm = float(np.abs(G).max())
-        if not r_norm <= MAX_RESIDUAL:
-            raise NoPeriodicSolution(
-                f"no periodic motion near the equilibrium: after one orbit the state is "
-                f"{r_norm * length_m / 1e3:.3g} km from where it started"
-            )
-        if r_norm <= tol:
-            return x, A, it, fresh
-        try:
-            dx = np.linalg.solve(A, -G)
-        except np.linalg.LinAlgError as exc:
-            raise NoPeriodicSolution(
-                "a Floquet multiplier is exactly 1: the periodic motion is not isolated"
-            ) from exc
-        lam, G_t = 1.0, residual(x + dx)
-        if fresh:  # damped Newton: halve the step until the residual falls
-            while (G_t is None or np.abs(G_t).max() >= r_norm) and lam > 1.0 / 256.0:
-                lam *= 0.5
-                G_t = residual(x + lam * dx)
-        if G_t is None or not np.abs(G_t).max() < r_norm:
-            if fresh:
-                raise NoPeriodicSolution(
-                    f"shooting stalls after {it} Newton iterations: no step along Newton's "
-                    f"direction lowers the drift of {r_norm * length_m:.3g} m per orbit"
-                )
-            (G, A), fresh, jacobians = jacobian(x), True, jacobians + 1  # the secant went stale
-            continue
-        step = lam * dx
-        x = x + step
-        if fresh or np.abs(G_t).max() <= 0.5 * r_norm:
-            A = A + np.outer(G_t - G - A @ step, step) / float(step @ step)  # Broyden's update
-            G, fresh = G_t, False
-        else:  # a slow step on a secant Jacobian: a fresh one at the new point
-            (G, A), fresh, jacobians = jacobian(x), True, jacobians + 1
-    raise NoPeriodicSolution(
-        f"shooting did not converge in {it} Newton iterations with {max_jacobians} "
-        f"monodromies (the state drifts by {r_norm * length_m:.3g} m per orbit)"
-    )
-
-
-def _newton(
-    flow: _Flow, s: np.ndarray, fd_step: float, max_iter: int = MAX_JACOBIANS,
-    J: np.ndarray | None = None,
-):  # fmt: skip
-    """The periodic motion from the guess s by shooting, Newton-Broyden (``_broyden``) on
-    F(s) = map(s) - s (the flow's map: phi_T, or R phi_(T/2)) with Jacobian J = P - I, from
-    the finite-difference P at s or from ``J`` (a neighbouring case's): (state, the
-    finite-difference P at it, iterations, J), at most ``max_iter`` finite-difference Ps."""
-    eye = np.eye(6)
-
-    def jacobian(x):
-        F, P = _shoot(flow, x, fd_step)
-        return F, P - eye
-
-    s, J, it, fresh = _broyden(
-        lambda x: _residual(flow, x), jacobian, s, J, NEWTON_TOL, max_iter, flow.p.length_m
-    )
-    P = J + eye if fresh else _shoot(flow, s, fd_step)[1]  # at the periodic motion itself
-    return s, P, it, J
-
-
-# pseudo-arclength continuation in (state, lambda): the first step and the largest, the
-# iterations that let the next step be twice as long, the steps the branch takes before
-# giving up; lambda's difference step
-ARC_FIRST, ARC_MAX, ARC_EASY, ARC_STEPS = 0.02, 0.2, 6, 200
-ARC_TOL = 1e-6  # max |G| of a corrector [-]
-ARC_MIN = 1e-4  # the shortest step: continuation stops there
-# the least cosine between two successive steps: a step that turns further has left the
-# branch for another one close by (where a multiplier crosses +1) or cut across a tight bend
-ARC_COS = math.cos(math.radians(60.0))
-D_LAMBDA = 1e-4
-
-
-def _continued(p: SystemParams, atmosphere, internal_step_s, fd_step, direct):
-    """The periodic motion by continuation from the circular equatorial orbit (where it is the
-    equilibrium) to p's inclination and eccentricity, scaled together by lambda in [0, 1]: a
-    large forced response (a polar orbit's ~30 deg) is out of Newton's reach from the static
-    equilibrium, not from the motion of a slightly less inclined orbit.
-
-    Pseudo-arclength continuation of the branch that starts at the equator's equilibrium:
-    the unknowns are the state and lambda, the equations F(s, lambda) = map(s) - s = 0 (the
-    half-period map on a circular orbit, ``_Flow``) and a step of given length along the
-    branch's tangent (the null vector of [dF/ds, dF/dlambda]). It passes where dF/ds is nearly
-    singular along the way, which stops a continuation in lambda alone (default_solar_max's
-    NRLMSIS column on the polar orbit, at 7 %); it stops where the branch folds back (a light
-    subsatellite on the polar orbit) and says so. The last point is solved at lambda = 1 by
-    shooting alone."""
-    i, e, h, L = p.inclination_rad, p.eccentricity, internal_step_s, p.length_m
-    eye = np.eye(6)
-
-    def flow(lam: float) -> _Flow:
-        q = p.with_(inclination_rad=lam * i, eccentricity=lam * e)
-        return _Flow(q, atmosphere, h, half=e == 0.0)
-
-    def residual(x: np.ndarray) -> np.ndarray | None:  # x: the state and lambda
-        if not 0.0 <= x[6] <= 1.0:
-            return None  # no orbit there to shoot on (past p's own i and e, maybe none)
-        return _residual(flow(float(x[6])), x[:6])
-
-    def jacobian(x: np.ndarray):  # [dF/ds, dF/dlambda] by differences: 14 trajectories
-        F, P = _shoot(flow(float(x[6])), x[:6], fd_step)
-        d = D_LAMBDA if x[6] < D_LAMBDA else -D_LAMBDA  # within [0, 1]: orbits that exist
-        F_d = residual(x + d * np.eye(7)[6])
-        if F_d is None:
-            raise NoPeriodicSolution("the branch leaves the atmosphere's range")
-        return F, np.column_stack([P - eye, (F_d - F) / d])
-
-    def tangent(A: np.ndarray, along: np.ndarray) -> np.ndarray:
-        tn = np.linalg.svd(A)[2][-1]  # the null vector of the 6 x 7 Jacobian
-        return tn if tn @ along >= 0.0 else -tn
-
-    s0 = initial_state(p.with_(inclination_rad=0.0, eccentricity=0.0), atmosphere, 0.0)[0]
-    x = np.append(s0, 0.0)
-    _, A = jacobian(x)
-    t = tangent(A, np.eye(7)[6])  # the branch's direction: towards lambda = 1
-    ds, total = ARC_FIRST, 0
-    last_chord = None  # the direction of the last step taken
-    for _ in range(ARC_STEPS):
-        if t[6] > 0.0 and x[6] + ds * t[6] >= 1.0:  # the step passes lambda = 1: solve there
-            guess = x[:6] + (1.0 - x[6]) / t[6] * t[:6]
-            try:
-                s, M, it, J = _newton(flow(1.0), guess, fd_step, MAX_JACOBIANS, A[:, :6])
-                return s, M, total + it, J
-            except NoPeriodicSolution:
-                ds *= 0.5
-                continue
-        x0 = x
-
-        def augmented(y, x0=x0, t=t, ds=ds):
-            G = residual(y)
-            return None if G is None else np.append(G, t @ (y - x0) - ds)
-
-        def augmented_jacobian(y, x0=x0, t=t, ds=ds):
-            G, Ay = jacobian(y)
-            return np.append(G, t @ (y - x0) - ds), np.vstack([Ay, t])
-
-        try:
-            x, A_aug, it, _ = _broyden(
-                augmented, augmented_jacobian, x0 + ds * t, np.vstack([A, t]), ARC_TOL,
-                MAX_JACOBIANS, L,
-            )  # fmt: skip
-        except NoPeriodicSolution:
-            x, ds = x0, 0.5 * ds
-            if ds < ARC_MIN:
-                break
-            continue
-        chord = (x - x0) / np.linalg.norm(x - x0)
-        if last_chord is not None and chord @ last_chord < ARC_COS:
-            # the branch turned more than a step may: a shorter one, along the tangent of a
-            # finite-difference Jacobian (a secant one may point off the branch)
-            x, ds = x0, 0.5 * ds
-            if ds < ARC_MIN:
-                break
-            _, A = jacobian(x)
-            t = tangent(A, t)
-            continue
-        if x[6] < x0[6]:  # the branch folds back: this periodic motion merges with another
-            x = x0
-            break
-        A, t, total, last_chord = A_aug[:6], tangent(A_aug[:6], t), total + it, chord
-        if it <= ARC_EASY:
-            ds = min(ARC_MAX, 2.0 * ds)
-    raise NoPeriodicSolution(
-        f"no periodic motion found near the static equilibrium: continuation from the "
-        f"equatorial orbit (where the motion is at rest) stops at {100 * x[6]:.3g} % of this "
-        f"orbit's inclination and eccentricity, where the forced response stops being "
-        f"periodic (a fold or a resonance); shooting from the equilibrium: {direct}"
-    ) from direct
-
-
-def _pair_frequency(flow: _Flow, s, mu, V, modes, mode: str, near: float) -> float:
+def _pair_frequency(flow: Flow, s, mu, V, modes, mode: str, near: float) -> float:
     """The angular frequency [rad/s] of the mode's complex pair (its largest), else ``near``.
     arg(mu)/T fixes it only up to multiples of omega: the deviation along the mode is
     e^(sigma t) q(t) with q T-periodic, and the frequency is Im(sigma) plus q's dominant
@@ -666,14 +277,14 @@ def _pair_frequency(flow: _Flow, s, mu, V, modes, mode: str, near: float) -> flo
     return abs(sigma.imag + k * flow.p.omega)
 
 
-def _angles(p: SystemParams, flow: _Flow, path: np.ndarray):
+def _angles(p: SystemParams, flow: Flow, path: np.ndarray):
     """Pitch [rad], roll [rad] and tension [N] along sampled states (n + 1, 6)."""
     t = p.omega * flow.sample_s * np.arange(len(path))
     out = outputs(p, t, path)
     return out["pitch_rad"], out["roll_rad"], out["tension_N"]
 
 
-@_bounded
+@bounded
 def critical_length_flown_m(
     p: SystemParams, atmosphere=None, lo_m: float = 20e3, hi_m: float | None = None,
     n_scan: int = 9,
@@ -752,7 +363,7 @@ def _3(x: float) -> str:
     return number_text(float(f"{x:.3g}"))
 
 
-@_bounded
+@bounded
 def critical_ea_N(
     p: SystemParams, atmosphere=None, per_decade: int = 2, known: Floquet | None = None
 ) -> tuple[float | None, str]:

@@ -18,12 +18,11 @@ from ..model.params import SystemParams
 from .floquet import (
     NEUTRAL_LOG_MULTIPLIER,
     Floquet,
-    NoPeriodicSolution,
-    WorkBound,
     critical_ea_N,
     critical_length_flown_m,
     floquet,
 )
+from .shooting import NoPeriodicSolution, WorkBound
 from .stability import LinearAnalysis, critical_length_m, linear_analysis
 
 STABLE, UNSTABLE, NEUTRAL, UNRESOLVED = "stable", "unstable", "neutral", "no periodic motion"
