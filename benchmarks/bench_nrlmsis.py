@@ -4,9 +4,9 @@
 
 The default case (100 km, 500 kg, polar, 11 orbits at 10 s steps):
   * in-process (`tethersat.integrate.simulation.simulate`): US76 evaluated inside every RK4
-    stage, against
-    NRLMSIS evaluated once per 10 s output step under the orbit and held linear in altitude
-    (as TetherSat holds an Atmosphere FMU's outputs), and the cost of one pymsis evaluation;
+    stage, against NRLMSIS evaluated once per 10 s output step under the orbit and held linear
+    in altitude (as TetherSat holds an Atmosphere FMU's outputs), and the cost of one pymsis
+    evaluation;
   * through the three FMUs (`scenarios/default.toml` against `default_solar_max.toml`);
   * the error of the hold: the pitch amplitude after 11 orbits with NRLMSIS evaluated every
     10 s against every 1 s and 0.5 s (RK4 at 0.5 s in all three).

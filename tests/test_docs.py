@@ -100,6 +100,35 @@ def test_the_api_reference_lists_public_documented_names_that_exist():
         assert must in seen, must
 
 
+def test_every_function_of_the_reference_documents_its_arguments_and_result():
+    """The reference's functions have Google-style Args (each parameter, by name) and Returns
+    sections (ruff's D417 checks the names of a section that exists; this, that it exists)."""
+    import inspect
+
+    missing = []
+    for page, path, members in _reference():
+        try:
+            obj = importlib.import_module(path)
+        except ModuleNotFoundError:
+            continue  # a class's own block: its fields are its docstring
+        for name in members:
+            f = getattr(obj, name)
+            if not inspect.isfunction(f):
+                continue
+            doc = inspect.getdoc(f) or ""
+            params = [n for n in inspect.signature(f).parameters if n not in ("self", "cls")]
+            args = doc.partition("Args:")[2].partition("Returns:")[0]
+            for n in params:
+                if not re.search(rf"^\s+{n}:", args, re.M):
+                    missing.append(f"{path}.{name}({n})")
+            if "Returns:" not in doc and inspect.signature(f).return_annotation not in (
+                "None",
+                None,
+            ):
+                missing.append(f"{path}.{name} -> ?")
+    assert not missing, missing
+
+
 def test_the_parameter_table_of_the_reference_is_the_schema():
     from tethersat.model.schema import PARAMS
 

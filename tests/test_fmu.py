@@ -578,8 +578,7 @@ def test_a_set_that_changes_nothing_does_not_reach_the_slave(fmus):
 def test_the_fmu_takes_the_backend_rule_and_equals_simulate_to_the_bit(fmus):
     """TetherSat steps on the compiled kernel wherever numba works, whatever the stop time (the
     one rule of tethersat.integrate.backend): its run equals the core's compiled run to the bit,
-    and so
-    not the Python backend's (they part by ~1e-13 over a long run). orbit_from_inputs too."""
+    and so not the Python backend's (they part by ~1e-13 over a long run). orbit_from_inputs too."""
     from tethersat.integrate import backend
     from tethersat.integrate.simulation import simulate
     from tethersat.model.params import SystemParams

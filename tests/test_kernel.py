@@ -1,7 +1,6 @@
 """The compiled kernel (tethersat/model/kernel.py compiled by tethersat/integrate/backend.py)
-against the same
-source run as Python, in this process and in a process of the python backend; batched against
-single and Dask chunks against in-process."""
+against the same source run as Python, in this process and in a process of the python
+backend; batched against single and Dask chunks against in-process."""
 
 import dataclasses
 import json

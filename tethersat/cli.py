@@ -178,6 +178,7 @@ def _params(a):
 
 
 def cmd_linear(a) -> int:
+    """`tethersat linear`: the equilibrium, the modes and the stability of one case; exit status."""
     atm = _atmosphere(a)
     p = _params(a)
     la = linear_analysis(p, atm)
@@ -302,6 +303,7 @@ def _claim(a, default: Path):
 
 
 def cmd_simulate(a) -> int:
+    """`tethersat simulate`: one nonlinear run in-process, its results folder; exit status."""
     p = _params(a)
     atm = _atmosphere(a, p)
     reel = _reel(a, p)
@@ -358,6 +360,7 @@ def cmd_simulate(a) -> int:
 
 
 def cmd_reproduce(a) -> int:
+    """`tethersat reproduce`: the paper's claims beside ours; exit status."""
     cs = claims()
     if a.markdown is not None:  # written only when asked for
         md = Path(a.markdown)
@@ -377,6 +380,7 @@ def cmd_reproduce(a) -> int:
 
 
 def cmd_build(a) -> int:
+    """`tethersat build`: the FMUs into --out; exit status."""
     names = a.names or list(FMU_NAMES)
     if Path(a.out).exists() and not Path(a.out).is_dir():
         raise BuildError(f"--out {a.out}: is a file, not a folder")
@@ -406,6 +410,7 @@ def _scenario(path: str, build_dir: str, build: bool = True):
 
 
 def cmd_check(a) -> int:
+    """`tethersat check`: every problem of a scenario, sweep or SSP file; exit status."""
     from .cosim.scenario import read_toml  # deferred: the core commands run without fmpy
     from .cosim.sweep.spec import load_sweep  # deferred: the same (it imports the master)
 
@@ -469,6 +474,7 @@ def _print_verdict(summ: dict, fmt) -> None:
 
 def cmd_run(a) -> int:
     # deferred: the core commands run without fmpy (tests/test_layers.py)
+    """`tethersat run`: a scenario or SSP with the FMUs, its results folder; exit status."""
     from .cosim.report import fmt
     from .cosim.run import run_scenario
 
@@ -490,6 +496,7 @@ def cmd_run(a) -> int:
 
 def cmd_export_ssp(a) -> int:
     # deferred: the core commands run without fmpy (tests/test_layers.py)
+    """`tethersat export-ssp`: a scenario as an SSP 1.0 package; exit status."""
     from .cosim.scenario import load
     from .cosim.ssp import export_ssp, validate_ssp
 
@@ -501,6 +508,7 @@ def cmd_export_ssp(a) -> int:
 
 def cmd_sweep(a) -> int:
     # deferred: the core commands run without fmpy (tests/test_layers.py)
+    """`tethersat sweep`: a scenario over its grid, batched or on Dask; exit status."""
     from .cosim.run import Progress
     from .cosim.sweep.batched import DASK_CHUNK_POINTS, run_batched
     from .cosim.sweep.cluster import run_fmu, scheduler_problem
@@ -600,6 +608,7 @@ def _sub(sub, name: str, help: str, shared: dict, *parents: str) -> argparse.Arg
 
 
 def parser() -> argparse.ArgumentParser:
+    """The command line's parser: every command, its options and examples."""
     ap = argparse.ArgumentParser(
         prog="tethersat",
         description="Tethered subsatellite dynamics (de Matteis & de Socio) and its FMUs.",
@@ -719,6 +728,8 @@ def negatives_joined(argv: list[str]) -> list[str]:
 
 
 def main(argv=None) -> int:
+    """Run the command line on argv (sys.argv's by default); the exit status: 0, 1 for a run that
+    failed, 2 for bad input."""
     typed = list(sys.argv[1:] if argv is None else argv)
     args = parser().parse_args(negatives_joined(typed))
     # the command as typed, for the provenance of what it writes

@@ -14,7 +14,14 @@ class TetherSatError(Exception):
 def number_text(x) -> str:
     """A number as a person writes it, the one form of every bound we print (messages, help,
     the FMUs' documentation and the C front's messages): 1e12, 3.141593, 7.292115e-5, 80000;
-    float() of it is within 5e-7 of x."""
+    float() of it is within 5e-7 of x.
+
+    Args:
+        x: a number.
+
+    Returns:
+        str: its text.
+    """
     if isinstance(x, bool):
         return "true" if x else "false"
     if isinstance(x, int) or not isinstance(x, float):
@@ -36,7 +43,16 @@ def number_text(x) -> str:
 
 def interval_text(low: float | None, high: float | None, low_open: bool = False) -> str:
     """A range as every message and document writes it: [lo, hi], (lo, hi], [lo, inf); None
-    is unbounded."""
+    is unbounded.
+
+    Args:
+        low: the lower bound, or None.
+        high: the upper bound, or None.
+        low_open: the lower bound itself excluded.
+
+    Returns:
+        str: the interval's text.
+    """
     lo = "-inf" if low is None else number_text(float(low))
     hi = "inf" if high is None else number_text(float(high))
     left = "(" if low_open or low is None or low == -math.inf else "["
@@ -80,6 +96,8 @@ class ParameterError(TetherSatError, ValueError):
         unit: str = "",
         note: str = "",
     ) -> "ParameterError":
+        """The error of a value outside [lo, hi], as the schema words it: the name as the user wrote
+        it, the value and the range with its unit."""
         unit_s = f" {unit}" if unit and unit != "1" else ""  # "1": dimensionless
         note_s = f" {note}" if note else ""
         rng = interval_text(low, high, low_open)

@@ -28,7 +28,14 @@ def pitch_semi_axes(run: Run) -> tuple[float, float]:
 def summary(run: Run) -> dict:
     """The figures of `tethersat simulate --json` and of summary.json. Every dimensional key
     ends in its SI unit; ``_omega`` marks a rate in units of the orbit rate omega (d/d(omega t),
-    the paper's dimensionless time); counts have no suffix."""
+    the paper's dimensionless time); counts have no suffix.
+
+    Args:
+        run: a finished run.
+
+    Returns:
+        dict: the figures, units in the keys.
+    """
     o = run.out
     th, thd = pitch_semi_axes(run)
     s = {
@@ -68,7 +75,14 @@ def pitch_growth(run: Run) -> dict | None:
     and the least-squares slope of its logarithm against time from the second orbit on (the
     first holds the start's transient) [1/s]; None for runs of fewer than three orbits. For a
     free libration this is the real part of its eigenvalue times omega (Eq. 12). The orbits
-    are counted from the first row (a span of a run may start later than t = 0)."""
+    are counted from the first row (a span of a run may start later than t = 0).
+
+    Args:
+        run: a finished run.
+
+    Returns:
+        dict: the amplitudes per orbit and the growth rate [1/s]; or None.
+    """
     T = 2.0 * math.pi / run.params.omega
     t0 = float(run.time_s[0])
     n = int((run.time_s[-1] - t0) // T + 1e-9)
@@ -88,7 +102,16 @@ def pitch_growth(run: Run) -> dict | None:
 
 def spectrum(t, signal, pad: int = 8):
     """One-sided amplitude spectrum of a uniformly sampled signal against dimensionless angular
-    frequency [-] (units of omega); Hann window, zero padding by ``pad``."""
+    frequency [-] (units of omega); Hann window, zero padding by ``pad``.
+
+    Args:
+        t: the sample times [-], uniform.
+        signal: the samples.
+        pad: the zero-padding factor.
+
+    Returns:
+        tuple: (the angular frequencies [-], the amplitudes).
+    """
     t = np.asarray(t, dtype=float)
     sig = np.asarray(signal, dtype=float)
     if len(t) < 8:
@@ -115,7 +138,19 @@ def spectrum_peaks(
 ):
     """The n largest local maxima of the spectrum above min_freq, as (frequency [-], amplitude)
     sorted by frequency. Peaks closer than ``min_separation`` (default: the window's main-lobe
-    half-width) to a larger one are dropped."""
+    half-width) to a larger one are dropped.
+
+    Args:
+        t: the sample times [-], uniform.
+        signal: the samples.
+        n_peaks: how many peaks.
+        min_freq: the lowest frequency considered [-].
+        pad: the zero-padding factor.
+        min_separation: the least distance to a larger peak [-] (None: the main lobe's).
+
+    Returns:
+        list: (frequency [-], amplitude) of each peak, by frequency.
+    """
     freq, amp = spectrum(t, signal, pad)
     return peaks_of(freq, amp, float(t[-1] - t[0]), n_peaks, min_freq, min_separation)
 
@@ -141,13 +176,27 @@ def peaks_of(freq, amp, T: float, n_peaks: int = 3, min_freq: float = 0.3, min_s
 
 
 def delta_y_e(run: Run) -> float:
-    """Max |y(t) - y(0) - y_B(t)| over the run [-] (Fig. 5, eccentric case)."""
+    """Max |y(t) - y(0) - y_B(t)| over the run [-] (Fig. 5, eccentric case).
+
+    Args:
+        run: a finished run.
+
+    Returns:
+        float: Delta y_e [-].
+    """
     _, y_B = orbiter_offset(run.params.eccentricity, run.params.Pi_l, run.t)
     y = run.states[:, 1]
     return float(np.abs(y - y[0] - y_B).max())
 
 
 def delta_z(run: Run) -> float:
-    """Max |z(t) - z(0)| over the run [-] (Fig. 9)."""
+    """Max |z(t) - z(0)| over the run [-] (Fig. 9).
+
+    Args:
+        run: a finished run.
+
+    Returns:
+        float: Delta z [-].
+    """
     z = run.states[:, 2]
     return float(np.abs(z - z[0]).max())

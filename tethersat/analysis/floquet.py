@@ -141,7 +141,17 @@ def floquet(
     for a shorter one, ``SystemParams.max_step_s``); ``fd_step`` [-] is the monodromy's
     central-difference step. Raises ``NoPeriodicSolution`` (with the reason) when there
     is no small periodic motion: shooting does not converge, the response tumbles (pitch past
-    90 deg), the tether goes slack, or the motion leaves the atmosphere."""
+    90 deg), the tether goes slack, or the motion leaves the atmosphere.
+
+    Args:
+        p: the parameter point.
+        atmosphere: the density model (None: US76).
+        internal_step_s: the longest RK4 step [s].
+        fd_step: the monodromy's central-difference step [-].
+
+    Returns:
+        Floquet: the periodic motion, the multipliers, the modes and their growth rates.
+    """
     return _floquet(p, atmosphere, internal_step_s, fd_step)[0]
 
 
@@ -292,7 +302,18 @@ def critical_length_flown_m(
     """The shortest tether length [m] at which the libration (pitch) on p's own orbit turns
     unstable for p's mass: the zero of the pitch mode's Floquet growth rate along the length
     (on the circular equatorial orbit it is the R = 0 of Eq. 12). SimulationError when the
-    growth keeps one sign over [lo_m, hi_m] or the motion has no periodic solution there."""
+    growth keeps one sign over [lo_m, hi_m] or the motion has no periodic solution there.
+
+    Args:
+        p: the parameter point (its length is scanned).
+        atmosphere: the density model (None: US76).
+        lo_m: the shortest length scanned [m].
+        hi_m: the longest [m] (None: the longest the orbit allows).
+        n_scan: the lengths scanned before the root is bracketed.
+
+    Returns:
+        float: the critical length [m].
+    """
     from scipy.optimize import brentq  # deferred: 0.6 s, only where used
 
     atmosphere = atmosphere or default_us76()
@@ -337,7 +358,16 @@ def deviation_growth(fl: Floquet, time_s, states) -> dict | None:
     the modal amplitude |w^H (s(kT) - s_p)| at t = kT (states interpolated linearly between
     output rows) and the least-squares slope of its logarithm from the second period on [1/s];
     None for a run of fewer than three periods. The periods are those of the orbit (t = kT)
-    within the rows given, which may start later than t = 0 (a span of a run)."""
+    within the rows given, which may start later than t = 0 (a span of a run).
+
+    Args:
+        fl: the Floquet analysis of the run's case.
+        time_s: the rows' times [s].
+        states: the rows' states (n, 6) [-].
+
+    Returns:
+        dict: the amplitudes, the measured and predicted growth rates [1/s]; or None.
+    """
     time_s = np.asarray(time_s, dtype=float)
     states = np.asarray(states, dtype=float)
     k0 = math.ceil(time_s[0] / fl.period_s - 1e-9)
@@ -375,7 +405,17 @@ def critical_ea_N(
     critical length is; the crossing by brentq in log10 EA (to 0.2 %). The rate is the
     eigenvalues' on the circular equatorial orbit, Floquet's on any other; there the search
     first tries a bracket of +-5 % about the circular equatorial orbit's critical EA (the
-    polar default's is 3 % above it), and ``known``, p's own analysis, is its first point."""
+    polar default's is 3 % above it), and ``known``, p's own analysis, is its first point.
+
+    Args:
+        p: the parameter point (its EA is scanned).
+        atmosphere: the density model (None: US76).
+        per_decade: the stiffnesses scanned per decade.
+        known: p's own Floquet analysis, or None.
+
+    Returns:
+        tuple: (the critical EA [N] or None, the finding in words).
+    """
     from scipy.optimize import brentq  # deferred: 0.6 s, only where used
 
     atmosphere = atmosphere or default_us76()

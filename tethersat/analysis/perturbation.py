@@ -69,6 +69,9 @@ def jacobians(t, xi, p: SystemParams, atmosphere, x_B=0.0, y_B=0.0):
 
 @dataclass(frozen=True)
 class PerturbationSolution:
+    """The first-order solution xi = xi_0 + e xi_1 (Eq. 9) on its time grid t [-]: xi_0, xi_1 (n, 4)
+    [-] and the parameter point."""
+
     t: np.ndarray  # dimensionless time [-]
     xi0: np.ndarray  # (n, 4) zero-order solution [-]
     xi1: np.ndarray  # (n, 4) first-order correction [-]
@@ -94,7 +97,18 @@ def first_order_solution(
     p: SystemParams, atmosphere, t_end: float, h: float = 0.005, perturbation_m: float = 100.0
 ) -> PerturbationSolution:
     """Integrate Eq. (14) by RK4 (the paper's method) at step h [-] to t_end [-]; xi_0'(0) is the
-    lateral offset (0, perturbation_m/l_u, 0, 0) of docs/model.md."""
+    lateral offset (0, perturbation_m/l_u, 0, 0) of docs/model.md.
+
+    Args:
+        p: the parameter point.
+        atmosphere: the density model.
+        t_end: the duration [-].
+        h: the RK4 step [-].
+        perturbation_m: the lateral offset at t = 0 [m].
+
+    Returns:
+        PerturbationSolution: xi_0 and xi_1 on the time grid.
+    """
     n = int(round(t_end / h))
     tt = np.arange(2 * n + 1) * (0.5 * h)  # every RK4 stage time, t_k = k h / 2
     dxi0 = (0.0, perturbation_m / p.length_m, 0.0, 0.0)

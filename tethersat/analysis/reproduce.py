@@ -417,6 +417,8 @@ def atmosphere_study() -> list[dict]:
 
 
 def fmt(v) -> str:
+    """A claim's value as the table prints it: four significant digits, the text as it is, or
+    "-" for none."""
     if v is None:
         return "-"
     if isinstance(v, str):
@@ -425,6 +427,7 @@ def fmt(v) -> str:
 
 
 def ratio(c: dict):
+    """A claim's ours-over-paper ratio, None where either is not a number or the paper's is 0."""
     p, t = c["paper"], c["tethersat"]
     if isinstance(p, (int, float)) and isinstance(t, (int, float)) and p != 0:
         return t / p
@@ -432,6 +435,7 @@ def ratio(c: dict):
 
 
 def markdown(cs: list[dict], study: list[dict] | None = None) -> str:
+    """The claims (and the atmosphere study) as the markdown of docs/reproduction.md."""
     lines = [
         "# Reproduction of the paper's numbers",
         "",

@@ -33,18 +33,22 @@ class Equilibrium:
 
     @property
     def pitch_rad(self) -> float:
+        """The equilibrium's pitch [rad], seen from the orbiter."""
         return math.atan2(self.y, self.x)
 
     @property
     def tension_N(self) -> float:
+        """The equilibrium's tension [N]."""
         return self.params.ea_N * (self.l - 1.0)
 
     @property
     def altitude_m(self) -> float:
+        """The subsatellite's altitude at the equilibrium [m]."""
         return altitude_m(self.params.orbit_radius_m, self.x, self.params.length_m)
 
     @property
     def state(self) -> tuple[float, ...]:
+        """The equilibrium as a state (x, y, z, u, v, w) [-], at rest."""
         return (self.x, self.y, self.z, 0.0, 0.0, 0.0)
 
 
@@ -78,7 +82,18 @@ class Equilibria:
 def equilibria(ps: list[SystemParams] | ParamBatch, atmosphere) -> Equilibria:
     """Static equilibria of many parameter points (SystemParams, or a ParamBatch) at once, by
     bisection on x in [l_s/2, l_s] (Eq. 1 at rest gives Pi_s eps/l = 3, so l = l_s and only x
-    is unknown)."""
+    is unknown).
+
+    Args:
+        ps: the parameter points, or a ParamBatch.
+        atmosphere: the density model.
+
+    Returns:
+        Equilibria: the same as arrays (N,).
+
+    Raises:
+        SimulationError: drag exceeds the gravity gradient for a point (no equilibrium).
+    """
     if isinstance(ps, ParamBatch):
         batch = ps
         circular = batch.with_(eccentricity=0.0) if batch.eccentricity.any() else batch
@@ -116,7 +131,15 @@ def equilibria(ps: list[SystemParams] | ParamBatch, atmosphere) -> Equilibria:
 
 
 def equilibrium(p: SystemParams, atmosphere) -> Equilibrium:
-    """The static equilibrium of one parameter point."""
+    """The static equilibrium of one parameter point.
+
+    Args:
+        p: the parameter point.
+        atmosphere: the density model.
+
+    Returns:
+        Equilibrium: x, y, z [-], the tension and the density there.
+    """
     return equilibria([p], atmosphere)[0]
 
 
@@ -183,18 +206,29 @@ def characteristic_polynomials(J: np.ndarray) -> np.ndarray:
 
 def routh_discriminant(coeffs):
     """R = (a1 a2 a3 - a1^2 a4 - a3^2) / (a2^2 - 4 a4) for s^4 + a1 s^3 + a2 s^2 + a3 s + a4
-    (the normalisation fixed in docs/model.md); floats or arrays of coefficients alike."""
+    (the normalisation fixed in docs/model.md); floats or arrays of coefficients alike.
+
+    Args:
+        coeffs: (a1, a2, a3, a4) [-], floats or arrays.
+
+    Returns:
+        R [-], a float or an array.
+    """
     _, a1, a2, a3, a4 = coeffs
     return (a1 * a2 * a3 - a1**2 * a4 - a3**2) / (a2**2 - 4.0 * a4)
 
 
 @dataclass(frozen=True)
 class Mode:
+    """One mode of the linear analysis: its eigenvalue [-], angular frequency [rad/s] and damping
+    ratio [-]."""
+
     eigenvalue: complex  # dimensionless, units of omega
     frequency_rad_s: float  # |Im sigma| omega [rad/s]
     damping_ratio: float  # -Re sigma / |sigma| [-]
 
     def as_dict(self) -> dict:
+        """The mode as JSON-ready numbers, units in the keys."""
         return {
             "eigenvalue_omega": [self.eigenvalue.real, self.eigenvalue.imag],
             "frequency_rad_s": self.frequency_rad_s,
@@ -204,6 +238,9 @@ class Mode:
 
 @dataclass(frozen=True)
 class LinearAnalysis:
+    """The linear analysis of one point (Eqs. 10-13): the equilibrium, the state matrix, det A's
+    coefficients, the Routh discriminant R and the libration and elastic modes."""
+
     equilibrium: Equilibrium
     J: np.ndarray
     coefficients: np.ndarray  # [1, a1, a2, a3, a4] of det A(s)
@@ -214,6 +251,7 @@ class LinearAnalysis:
 
     @property
     def stable(self) -> bool:
+        """Whether every coefficient of det A is positive and R > 0 (Routh)."""
         return bool(np.all(self.coefficients[1:] > 0.0) and self.routh > 0.0)
 
     @property
@@ -222,6 +260,7 @@ class LinearAnalysis:
         return float(self.eigenvalues.real.max() * self.equilibrium.params.omega)
 
     def as_dict(self) -> dict:
+        """The analysis as JSON-ready numbers, units in the keys."""
         eq = self.equilibrium
         return {
             "equilibrium": {
@@ -257,6 +296,7 @@ class LinearAnalyses:
 
     @property
     def stable(self) -> np.ndarray:
+        """Each point's Routh stability: every coefficient positive and R > 0 (N,)."""
         return np.all(self.coefficients[:, 1:] > 0.0, axis=1) & (self.routh > 0.0)
 
     @property
@@ -283,7 +323,15 @@ class LinearAnalyses:
 
 def linear_analyses(ps: list[SystemParams] | ParamBatch, atmosphere) -> LinearAnalyses:
     """Equilibria, eigenvalues, modes and Routh discriminants of many circular equatorial
-    cases (SystemParams, or a ParamBatch) at once."""
+    cases (SystemParams, or a ParamBatch) at once.
+
+    Args:
+        ps: the parameter points, or a ParamBatch.
+        atmosphere: the density model.
+
+    Returns:
+        LinearAnalyses: the same as arrays (N,).
+    """
     batch = ps if isinstance(ps, ParamBatch) else ParamBatch.of(ps)
     if batch.eccentricity.any() or batch.inclination_rad.any():
         batch = batch.with_(eccentricity=0.0, inclination_rad=0.0)
@@ -306,14 +354,36 @@ def linear_analyses(ps: list[SystemParams] | ParamBatch, atmosphere) -> LinearAn
 
 
 def linear_analysis(p: SystemParams, atmosphere) -> LinearAnalysis:
-    """Equilibrium, eigenvalues, modes and Routh discriminant of the circular equatorial case."""
+    """Equilibrium, eigenvalues, modes and Routh discriminant of the circular equatorial case.
+
+    Args:
+        p: the parameter point (its e and i are not used: e = 0, i = 0).
+        atmosphere: the density model.
+
+    Returns:
+        LinearAnalysis: the equilibrium, modes, R and the verdict.
+    """
     return linear_analyses([p], atmosphere)[0]
 
 
 def critical_length_m(
     p: SystemParams, atmosphere, lo_m: float = 20e3, hi_m: float | None = None, n_scan: int = 60
 ) -> float:
-    """The shortest tether length [m] with R = 0 for p's mass (the stability limit of Fig. 3)."""
+    """The shortest tether length [m] with R = 0 for p's mass (the stability limit of Fig. 3).
+
+    Args:
+        p: the parameter point (its length is scanned).
+        atmosphere: the density model.
+        lo_m: the shortest length scanned [m].
+        hi_m: the longest [m] (None: the longest the orbit allows).
+        n_scan: the lengths scanned before the root is bracketed.
+
+    Returns:
+        float: the critical length [m].
+
+    Raises:
+        SimulationError: R keeps one sign over [lo_m, hi_m].
+    """
     hi_m = min(hi_m or p.max_length_m * 0.999, p.max_length_m * 0.999)
     grid = np.linspace(lo_m, hi_m, n_scan)
 

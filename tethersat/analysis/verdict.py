@@ -51,6 +51,7 @@ class Verdict:
 
     @property
     def circular_equatorial(self) -> bool:
+        """Whether the orbit is the paper's circular equatorial one (e = 0, i = 0)."""
         return self.params.inclination_rad == 0.0 and self.params.eccentricity == 0.0
 
     @property
@@ -105,6 +106,7 @@ class Verdict:
 
     @property
     def orbit_period_s(self) -> float:
+        """The reference orbit's period 2 pi / omega [s]."""
         return 2.0 * math.pi / self.params.omega
 
     @property
@@ -123,6 +125,7 @@ class Verdict:
 
     @property
     def elastic_frequency_rad_s(self) -> float:
+        """The elastic mode's angular frequency [rad/s]: the eigenvalues' or Floquet's."""
         if self.floquet is not None:
             return self.floquet.elastic_frequency_rad_s
         return self.linear.elastic.frequency_rad_s
@@ -139,6 +142,7 @@ class Verdict:
         )
 
     def as_dict(self) -> dict:
+        """The verdict as the report's JSON (summary.json's stability), units in the keys."""
         la = self.linear
         d = {
             "analysis": self.analysis,
@@ -177,7 +181,15 @@ class Verdict:
 
 
 def verdict(p: SystemParams, atmosphere) -> Verdict:
-    """The stability verdict for p's own orbit (see ``Verdict``)."""
+    """The stability verdict for p's own orbit (see ``Verdict``).
+
+    Args:
+        p: the parameter point.
+        atmosphere: the density model.
+
+    Returns:
+        Verdict: the classification, its numbers and their sources.
+    """
     la = linear_analysis(p, atmosphere)
     try:
         crit_eq: float | None = critical_length_m(p, atmosphere)

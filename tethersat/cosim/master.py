@@ -51,6 +51,9 @@ ALGORITHMS = ("gauss-seidel", "jacobi")
 
 @dataclass(frozen=True)
 class Component:
+    """One FMU of a system: its instance name, the FMU file, its start values and, for ours, which
+    of our FMUs it is."""
+
     name: str
     fmu: Path
     parameters: dict = field(default_factory=dict)
@@ -59,6 +62,9 @@ class Component:
 
 @dataclass(frozen=True)
 class Connection:
+    """A coupling: the output ``src_var`` of component ``src`` feeds the input ``dst_var`` of
+    component ``dst``."""
+
     src: str
     src_var: str
     dst: str
@@ -70,15 +76,21 @@ class Connection:
 
 @dataclass
 class System:
+    """The components and connections of a co-simulation."""
+
     components: list
     connections: list
 
     def component(self, name: str) -> Component:
+        """The component named ``name`` (StopIteration if there is none)."""
         return next(c for c in self.components if c.name == name)
 
 
 @dataclass
 class Result:
+    """A co-simulation's result: the time [s], the recorded variables by name, and the error that
+    ended it early, if any."""
+
     time_s: np.ndarray
     data: dict  # "instance.variable" -> array
     error: str | None = None
@@ -91,7 +103,14 @@ class Result:
 
 
 def describe(fmu: Path):
-    """The FMU's model description (fmpy), cached per file and modification time."""
+    """The FMU's model description (fmpy), cached per file and modification time.
+
+    Args:
+        fmu: the FMU file.
+
+    Returns:
+        fmpy's ModelDescription.
+    """
 
     key = (str(fmu), Path(fmu).stat().st_mtime_ns)
     if key not in _MD_CACHE:
@@ -105,7 +124,14 @@ _MD_CACHE: dict = {}
 def variables(c: Component) -> dict:
     """The component's variables by name, each with name, type, causality, unit, min and max:
     of one of our FMUs from its tables (no build needed to check a scenario), of any other
-    from its model description."""
+    from its model description.
+
+    Args:
+        c: the component.
+
+    Returns:
+        dict: variable name to its description (a dict).
+    """
     if c.ours is not None:
         return {v.name: v for v in SPECS[c.ours]}
     return {v.name: v for v in describe(c.fmu).modelVariables}

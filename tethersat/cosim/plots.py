@@ -74,6 +74,7 @@ def matplotlib_api() -> SimpleNamespace:
 
 
 def figure(mpl, nrows_hint: int = 1):
+    """A matplotlib figure for a report's plot, sized for nrows_hint rows of axes."""
     h = FIGSIZE[1] if nrows_hint <= 3 else 1.6 * nrows_hint
     return mpl.figure(figsize=(FIGSIZE[0], h))
 
@@ -91,6 +92,7 @@ class VarInfo:
             self.unit, self.factor = display, DISPLAY_UNITS[display][1]
 
     def label(self, what: str | None = None, short: bool = False) -> str:
+        """The axis label of the variable, with its unit (short: without the component)."""
         name = self.name if short else self.ref
         unit = "-" if self.unit in (None, "1") else self.unit
         return f"{what or name} [{unit}]"
@@ -145,6 +147,8 @@ def _moves(v: np.ndarray) -> bool:
 
 
 def default_plots(sc) -> list[dict]:
+    """The plots a scenario gets when it names none: the tether's pitch and roll, the phase plane,
+    the spectrum."""
     if sc.tether is None:
         return [{"kind": "time", "variables": list(sc.record)}] if sc.record else []
     t = sc.tether
@@ -229,6 +233,7 @@ def _panels(sc, spec, res) -> tuple[list[VarInfo], list[str]]:
 
 
 def time_plot(fig, sc, spec, res, run, verdict) -> str | None:
+    """Draw a time plot of the spec's variables into fig; its caption, None when nothing to draw."""
     shown, flat = _panels(sc, spec, res)
     if not shown:
         return None
@@ -284,6 +289,7 @@ PHASE_BANDS = 256  # the phase plane's colours along the path
 
 
 def phase_plot(fig, sc, spec, res, run, verdict) -> str:
+    """Draw the phase plane (Figs. 3-4) into fig; its caption."""
     from matplotlib.collections import LineCollection  # deferred: reports only
 
     units = spec.get("units", "display")
@@ -342,6 +348,7 @@ def _merged(marks, span: float) -> list[tuple[float, str]]:
 
 
 def spectrum_plot(fig, sc, spec, res, run, verdict) -> str | None:
+    """Draw the spectrum (Figs. 2, 6, 7) into fig; its caption, None when the run is too short."""
     from matplotlib.ticker import FuncFormatter, NullLocator  # deferred: reports only
 
     shown, flat = _panels(sc, spec, res)
@@ -513,6 +520,7 @@ METRIC_DISPLAY = {"critical_length_m": ("km", 1e-3)}  # metric -> (unit drawn, f
 
 
 def metric_label(m: str) -> str:
+    """A sweep metric's axis label with its unit."""
     name, unit = split_key(m)
     names = {
         "growth_rate": "growth rate",

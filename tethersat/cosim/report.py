@@ -1,12 +1,11 @@
 """The HTML report of a scenario run: is the configuration safe, and why.
 
 It opens with the verdict for the scenario's own orbit (tethersat.analysis.verdict: eigenvalues
-on the
-circular equatorial orbit, Floquet on any other): stable, unstable or neutral, the growing
-mode, the mechanism (the density gradient at the subsatellite against the drag's damping), the
-e-folding time, the critical length on this orbit and the paper's, the run's deviation from
-the periodic motion against the prediction, and the run's events. Then the plots, the
-summary and the parameters as tables with units, the connections, and the provenance.
+on the circular equatorial orbit, Floquet on any other): stable, unstable or neutral, the
+growing mode, the mechanism (the density gradient at the subsatellite against the drag's
+damping), the e-folding time, the critical length on this orbit and the paper's, the run's
+deviation from the periodic motion against the prediction, and the run's events. Then the plots,
+the summary and the parameters as tables with units, the connections, and the provenance.
 """
 
 from __future__ import annotations
@@ -88,6 +87,7 @@ def _flatten(d: dict, prefix: str = "", unit: str | None = None):
 
 
 def summary_table(summ: dict) -> str:
+    """The run's summary as an HTML table."""
     rows = []
     for key, v, unit in _flatten({k: v for k, v in summ.items() if k != "provenance"}):
         if key.endswith("neglects") or key.endswith("analysis"):
@@ -137,6 +137,7 @@ def parameter_table(sc) -> str:
 
 
 def provenance_table(prov: dict) -> str:
+    """The run's provenance as an HTML table."""
     rows = []
     for line in header_lines(prov):
         k, _, v = line.partition(": ")
@@ -327,6 +328,8 @@ def verdict_html(ver, summ: dict) -> str:
 
 
 def write_report(sc, res, summ, ver, images, out: Path) -> Path:
+    """Write report.html into out (the verdict, the summary, the plots, the provenance); return
+    its path."""
     cons = "".join(f"<li><code>{_e(c)}</code></li>" for c in sc.system.connections)
     imgs = "".join(
         f'<figure><img src="{n}" alt="{_e(cap)}" width="800"><figcaption>{_e(cap)}'

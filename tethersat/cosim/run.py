@@ -59,6 +59,7 @@ class Progress:
         self.bar: Any = None  # a tqdm bar while one is shown
 
     def __call__(self, k: int, n: int) -> None:
+        """Report the progress of step k of n."""
         if not self.enabled:
             return
         if self.bar is None or self.bar.total != n:
@@ -76,6 +77,7 @@ class Progress:
             self.close()
 
     def close(self) -> None:
+        """End the progress line."""
         if self.bar is not None:
             self.bar.close()
             self.bar = None
@@ -122,7 +124,17 @@ def simulate_scenario(
     sc: Scenario, progress: bool = False, csv_path: Path | None = None, preamble=()
 ):
     """The scenario through the master; with ``csv_path``, every recorded row is written
-    there as the run goes (results.csv: the ``preamble`` lines, then the header with units)."""
+    there as the run goes (results.csv: the ``preamble`` lines, then the header with units).
+
+    Args:
+        sc: the scenario.
+        progress: print the progress on stderr.
+        csv_path: where to stream results.csv, or None.
+        preamble: the provenance lines that open results.csv.
+
+    Returns:
+        Result: the master's result (time [s], the recorded variables).
+    """
     master = Master(
         sc.system,
         sc.step_s,
@@ -264,7 +276,17 @@ def run_scenario(
 ) -> dict:
     """Run, write everything into ``out``; returns the summary (with ``error`` on failure):
     the run's figures, the stability verdict for its orbit (``stability``), the measured pitch
-    growth (``measured``) and the provenance, the same as results.csv's opening lines."""
+    growth (``measured``) and the provenance, the same as results.csv's opening lines.
+
+    Args:
+        sc: the scenario.
+        out: the output folder (claimed by the caller).
+        progress: print the progress on stderr.
+        command: the command line, for the provenance.
+
+    Returns:
+        dict: the summary (summary.json).
+    """
     out.mkdir(parents=True, exist_ok=True)
     prov = run_provenance(sc, command)
     res = simulate_scenario(sc, progress, out / "results.csv", header_lines(prov))

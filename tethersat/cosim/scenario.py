@@ -82,6 +82,10 @@ PLOT_KINDS = ("time", "phase", "spectrum")
 
 @dataclass
 class Scenario:
+    """A checked scenario: its file and name, the system, the stop time and output step [s], the
+    master's algorithm, the variables recorded, the plots and which of our FMUs each component
+    is."""
+
     path: Path
     name: str
     description: str
@@ -97,6 +101,7 @@ class Scenario:
     order: list | None = None  # Gauss-Seidel's stepping order, when not sources first
 
     def component(self, name):
+        """The component named ``name`` of the scenario's system."""
         return self.system.component(name)
 
     @property
@@ -209,7 +214,16 @@ def read_toml(path) -> tuple[dict, str]:
 
 
 def load(path, build_dir="build", build=True) -> Scenario:
-    """Read and check a scenario; raises ScenarioError listing every problem."""
+    """Read and check a scenario; raises ScenarioError listing every problem.
+
+    Args:
+        path: the scenario file (.toml).
+        build_dir: where our FMUs are, or are built.
+        build: build our FMUs the scenario uses when they are missing or out of date.
+
+    Returns:
+        Scenario: the checked scenario.
+    """
     data, text = read_toml(path)
     return from_data(data, text, path, build_dir, build)
 

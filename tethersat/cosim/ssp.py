@@ -113,7 +113,15 @@ def _parameter_set(name: str, components, prefix: bool):
 
 
 def export_ssp(sc: Scenario, target: Path) -> Path:
-    """Write ``target`` (.ssp) from a loaded scenario."""
+    """Write ``target`` (.ssp) from a loaded scenario.
+
+    Args:
+        sc: the scenario.
+        target: the .ssp file to write.
+
+    Returns:
+        Path: target.
+    """
 
     root = etree.Element(
         _q("ssd", "SystemStructureDescription"), nsmap=NS, version="1.0", name=sc.name
@@ -223,7 +231,11 @@ def export_ssp(sc: Scenario, target: Path) -> Path:
 
 
 def validate_ssp(path: Path) -> None:
-    """Validate against the SSP 1.0 schema shipped with fmpy (raises on a problem)."""
+    """Validate against the SSP 1.0 schema shipped with fmpy (raises on a problem).
+
+    Args:
+        path: the .ssp file.
+    """
 
     read_ssd(str(path), validate=True)
 
@@ -242,7 +254,15 @@ def _parse_value(el):
 
 def load_ssp(path: Path, workdir: Path) -> Scenario:
     """An SSP (from export_ssp or any SSP 1.0 with inline parameter values) as a Scenario, its
-    files unpacked into workdir (the caller's scratch folder)."""
+    files unpacked into workdir (the caller's scratch folder).
+
+    Args:
+        path: the .ssp file.
+        workdir: where its files are unpacked.
+
+    Returns:
+        Scenario: the checked scenario.
+    """
     path = Path(path)
     bad = archive_problem(path)
     if bad:

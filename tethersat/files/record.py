@@ -43,6 +43,7 @@ class Recorder:
         self.count = 0  # rows added
 
     def add(self, row: Sequence[float]) -> None:
+        """Add one row (time [s], the state...) to the record."""
         if self.sink is not None:
             self._buf[self._n_buf] = row
             self._n_buf += 1
@@ -101,7 +102,14 @@ class Recorder:
 
 def split_key(key: str) -> tuple[str, str | None]:
     """(name, unit) of a key that ends in its unit: ``u_m_s`` -> (``u``, ``m/s``),
-    ``growth_rate_1_s`` -> (``growth_rate``, ``1/s``); (key, None) without a suffix."""
+    ``growth_rate_1_s`` -> (``growth_rate``, ``1/s``); (key, None) without a suffix.
+
+    Args:
+        key: a key with its unit suffix.
+
+    Returns:
+        tuple: (name, unit or None).
+    """
     for suffix, unit in UNIT_SUFFIXES:
         if key.endswith(suffix) and len(key) > len(suffix):
             return key[: -len(suffix)], unit
@@ -120,7 +128,15 @@ def unit_key(name: str, unit: str | None) -> str:
 
 def column_header(name: str, unit: str | None) -> str:
     """A results.csv column header: the name, then the unit in brackets (``tether.pitch [rad]``,
-    ``time [s]``); a variable without a unit keeps its bare name."""
+    ``time [s]``); a variable without a unit keeps its bare name.
+
+    Args:
+        name: the column's name.
+        unit: its unit, or None.
+
+    Returns:
+        str: the header.
+    """
     return f"{name} [{unit}]" if unit else name
 
 
@@ -147,7 +163,14 @@ class Results(NamedTuple):
 def read_results(path) -> Results:
     """Read a results.csv written by ``tethersat run`` or ``tethersat simulate``: the ``# ``
     provenance lines, the header with units, the rows (any reader that skips ``#`` lines does
-    the same: ``pandas.read_csv(path, comment="#")``)."""
+    the same: ``pandas.read_csv(path, comment="#")``).
+
+    Args:
+        path: the results.csv.
+
+    Returns:
+        Results: the provenance, the columns by name with their units, the rows.
+    """
 
     with open(path) as fh:  # one pass: the provenance, the header, then the rows
         prov, header = read_header(fh)
@@ -171,10 +194,12 @@ class CSVSink:
         self.width = len(header)
 
     def __call__(self, rows: np.ndarray) -> None:
+        """Write rows to the CSV file."""
         np.savetxt(self._fh, rows, delimiter=",", fmt="%.17g")
         self._fh.flush()  # what was computed is on disk, whatever happens next
 
     def close(self) -> None:
+        """Close the CSV file."""
         self._fh.close()
 
     def __enter__(self):

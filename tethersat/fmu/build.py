@@ -60,6 +60,7 @@ def sources_dir() -> Path:
 
 
 def package_dir() -> Path:
+    """The installed tethersat package's folder (what an FMU freezes a copy of)."""
     return Path(str(resources.files("tethersat")))
 
 
@@ -472,7 +473,15 @@ def build_fmu(name: str, out_dir: Path) -> Path:
     pythonfmu's build of the slave, then the model description completed from the tables,
     the C front compiled with the GUID and the variables, the documentation and the icon.
     Reproducible: the same sources give the same GUID and bytes. BuildError says what failed
-    (Linux x86_64 only; needs gcc)."""
+    (Linux x86_64 only; needs gcc).
+
+    Args:
+        name: one of FMU_NAMES.
+        out_dir: the folder it is written into.
+
+    Returns:
+        Path: the FMU.
+    """
     if name not in FMU_NAMES:
         raise BuildError(f"NAME must be one of {', '.join(FMU_NAMES)}, got {name!r}")
     if not sys.platform.startswith("linux"):
@@ -508,5 +517,13 @@ def build_fmu(name: str, out_dir: Path) -> Path:
 
 def build_fmus(out_dir: Path, names=FMU_NAMES) -> list[Path]:
     """Build the named FMUs (default: all four) into ``out_dir``; their paths, in order. What
-    ``tethersat build`` does."""
+    ``tethersat build`` does.
+
+    Args:
+        out_dir: the folder the FMUs are written into.
+        names: which FMUs (FMU_NAMES).
+
+    Returns:
+        list: the FMUs' paths.
+    """
     return [build_fmu(n, Path(out_dir)) for n in names]

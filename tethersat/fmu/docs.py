@@ -156,6 +156,7 @@ HOST_RULES = (
 
 
 def host_rules_html() -> str:
+    """The rules a host must follow with our FMUs, as HTML."""
     rows = "".join(
         f"<tr><td>{html.escape(a)}</td><td>{html.escape(b)}</td><td>{html.escape(c)}</td></tr>\n"
         for a, b, c in HOST_RULES
@@ -164,6 +165,7 @@ def host_rules_html() -> str:
 
 
 def host_rules_markdown() -> str:
+    """The rules a host must follow with our FMUs, as markdown (docs/fmus.md)."""
     rows = "".join(f"| {a} | {b} | {c} |\n" for a, b, c in HOST_RULES)
     return "| the host does | it gets | and |\n|---|---|---|\n" + rows
 
@@ -292,6 +294,7 @@ def receiving_markdown(minor: int) -> str:
 
 
 def receiving_html(minor: int) -> str:
+    """ "Receiving these FMUs" as HTML, for CPython 3.minor or newer."""
     intro, steps = RECEIVING_TEXT
     items = "".join(f"<li><b>{html.escape(a)}</b>: {_md_code(b)}</li>" for a, b in steps)
     rows = "".join(
@@ -336,6 +339,7 @@ def variables_markdown(name: str) -> str:
 
 
 def index_html(name: str, guid: str, package: str, minor: int) -> str:
+    """An FMU's documentation/index.html: what it is, its variables, what the receiver needs."""
     spec = SPECS[name]
     rows = "".join(
         f"<tr><td><code>{v.name}</code></td><td>{v.causality}</td><td>{v.type}</td>"

@@ -31,6 +31,9 @@ FMU_NAMES = ("TetherSat", "Orbit", "Atmosphere", "Reel")
 
 @dataclass(frozen=True)
 class Var:
+    """One FMU variable: its name, type, causality, unit, description, start value, bounds (and
+    whether the lower one is open), the inputs an output depends on and its display unit."""
+
     name: str
     type: str  # Real | Boolean | Integer
     causality: str  # parameter | input | output
@@ -45,6 +48,7 @@ class Var:
 
     @property
     def variability(self) -> str:
+        """The FMI variability of the variable (fixed, tunable, continuous)."""
         return "fixed" if self.causality == "parameter" else "continuous"
 
 

@@ -25,6 +25,9 @@ from .simulation import DEFAULT_OUTPUT_STEP_S, initial_states
 
 @dataclass
 class BatchRun:
+    """A batch's result: the points, the output grid [s], the kept states, Delta z and Delta y_e per
+    point [-], and the trajectory-steps it took."""
+
     params: list
     time_s: np.ndarray  # output grid [s]
     states: np.ndarray | None  # (n_t, N, 6) when kept
@@ -34,6 +37,7 @@ class BatchRun:
 
     @property
     def delta_z_m(self) -> np.ndarray:
+        """Delta z of each point [m]."""
         return self.delta_z * np.array([p.length_m for p in self.params])
 
 
@@ -52,7 +56,22 @@ def simulate_batch(
     """Integrate all points of ``ps`` (one orbit radius) together; see the module docstring.
     ``reels``: one tethersat.model.reel.ReelProfile (or None) per point, held over the whole run as
     one closed form: a constant rate (saturated at its max_rate) or an exponential law that
-    stays within its max_rate (a table, or a law that saturates, is simulate's)."""
+    stays within its max_rate (a table, or a law that saturates, is simulate's).
+
+    Args:
+        ps: the parameter points (one orbit radius).
+        duration_s: the duration [s].
+        output_step_s: the output interval [s].
+        internal_step_s: the longest RK4 step [s].
+        perturbation_m: the lateral offset at t = 0 [m] (None: docs/model.md's).
+        atmosphere: the density model (None: US76).
+        keep_states: keep the states on the output grid.
+        progress: called with (done, total) as chunks finish, or None.
+        reels: one ReelProfile (or None) per point, or None.
+
+    Returns:
+        BatchRun: Delta z and Delta y_e per point, the kept states.
+    """
     ps = list(ps)
     if not ps:
         raise ParameterError("simulate_batch needs at least one parameter point, got none")

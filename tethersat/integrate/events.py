@@ -25,12 +25,15 @@ MAX_LISTED = 20
 
 @dataclass(frozen=True)
 class Event:
+    """An event of a run: its kind, time [s] and words."""
+
     kind: str  # rotation | rotation_end | slack | floor | ceiling | reel_* (tethersat.model.reel)
     time_s: float
     orbit: float  # time in orbits of the reference circle [-]
     detail: str  # a sentence a reader understands
 
     def as_dict(self) -> dict:
+        """The event as JSON-ready values."""
         return {
             "kind": self.kind,
             "time_s": self.time_s,

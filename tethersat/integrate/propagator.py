@@ -37,7 +37,16 @@ def resolved_step_s(p: SystemParams, internal_step_s: float, lam_low: float = 1.
     """The RK4 step a run of p takes [s]: internal_step_s, or shorter where the tether's
     elastic mode needs it (SystemParams.max_step_s: omega_el h <= 0.5, tethersat.limits), at
     the shortest unstretched length lam_low [-] it reaches (a reel: the elastic rate grows as
-    1/sqrt(l_u), the step shrinks as sqrt(lam_low); 1 for a fixed tether, sqrt(1) = 1)."""
+    1/sqrt(l_u), the step shrinks as sqrt(lam_low); 1 for a fixed tether, sqrt(1) = 1).
+
+    Args:
+        p: the parameter point.
+        internal_step_s: the step asked for [s].
+        lam_low: the shortest unstretched length of the run [-].
+
+    Returns:
+        float: the RK4 step [s].
+    """
     return min(float(internal_step_s), p.max_step_s * math.sqrt(lam_low))
 
 
@@ -57,6 +66,7 @@ def steps_per_advance(dt_s: float, internal_step_s: float) -> int:
 
 
 def non_finite(t_start_s: float) -> SimulationError:
+    """The error of a step whose state became non-finite."""
     return SimulationError(f"state became non-finite in the step from t={t_start_s!r} s")
 
 
@@ -147,6 +157,8 @@ class Propagator:
         return HeldDensity(*self.held) if self.held is not None else self.atmosphere
 
     def steps_for(self, dt_s: float) -> int:
+        """RK4 steps of an advance over dt_s [s] at the current internal step (cached for a host's
+        one step size)."""
         last = self._steps_for
         if last[0] == dt_s and last[1] == self.internal_step_s:  # a host's one step size
             return last[2]
@@ -237,6 +249,8 @@ class Propagator:
         return tuple(s.tolist())
 
     def outputs(self, orbiter=None, orbiter_rate=None) -> dict:
+        """The SI outputs now (tethersat.integrate.outputs), with the orbiter from outside (and
+        its rates) if given."""
         t = self.params.omega * self.time_s
         return outputs(self.params, t, self.state, orbiter, self.lam, orbiter_rate)
 
@@ -251,6 +265,7 @@ class Propagator:
         return [out[k] for k in ROW_KEYS]
 
     def get_state(self) -> dict:
+        """Everything that determines the future, for the FMU state."""
         return {
             "state": list(self.state),
             "lam": self.lam,
@@ -260,6 +275,7 @@ class Propagator:
         }
 
     def set_state(self, d: dict) -> None:
+        """Restore a state from get_state."""
         self.state = tuple(float(c) for c in d["state"])
         self.lam = float(d.get("lam", 1.0))
         self.time_s = float(d["time_s"])

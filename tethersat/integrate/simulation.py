@@ -48,7 +48,15 @@ DEFAULT_OUTPUT_STEP_S = 10.0  # result sampling [s]
 
 
 def orbit_duration_s(p: SystemParams, orbits: float) -> float:
-    """Duration of ``orbits`` revolutions of the reference orbit, 2 pi orbits / omega [s]."""
+    """Duration of ``orbits`` revolutions of the reference orbit, 2 pi orbits / omega [s].
+
+    Args:
+        p: the parameter point.
+        orbits: the number of revolutions.
+
+    Returns:
+        float: the duration [s].
+    """
     return 2.0 * math.pi * orbits / p.omega
 
 
@@ -89,7 +97,16 @@ def initial_states(ps, atmosphere=None, perturbation_m=None):
 
 
 def initial_state(p: SystemParams, atmosphere=None, perturbation_m: float | None = None):
-    """``initial_states`` of one point: six floats [-] and its Equilibrium."""
+    """``initial_states`` of one point: six floats [-] and its Equilibrium.
+
+    Args:
+        p: the parameter point.
+        atmosphere: the density model (None: US76).
+        perturbation_m: the lateral offset [m] (None: docs/model.md's).
+
+    Returns:
+        tuple: (the state, six floats [-], the Equilibrium).
+    """
     states, eq = initial_states([p], atmosphere, perturbation_m)
     return tuple(float(c) for c in states[0]), eq[0]
 
@@ -122,6 +139,7 @@ class Run:
 
     @property
     def t(self) -> np.ndarray:
+        """The dimensionless time omega t [-] of each row."""
         return self.params.omega * self.time_s
 
 
@@ -146,14 +164,12 @@ def simulate(
     The output grid is t_k = k output_step_s; the last step is shortened to end at the duration.
     A failure mid-run (e.g. the subsatellite leaving the atmosphere table) ends the run early:
     the result keeps what was computed and carries the reason in ``error``. Memory is bounded
-    (tethersat.files.record): ``sink`` receives every row (time [s], the six states [-]) in chunks
-    as
-    the run goes; the Run keeps at most ``keep`` rows, evenly decimated, and the last.
+    (tethersat.files.record): ``sink`` receives every row (time [s], the six states [-]) in
+    chunks as the run goes; the Run keeps at most ``keep`` rows, evenly decimated, and the last.
     ``compiled``: False runs the kernel as Python; None or True by the one backend rule
     (tethersat.integrate.backend: compiled wherever it loads, TETHERSAT_KERNEL to choose). The
-    output
-    rows are made in blocks (kernel.run_point) unless the run is stepped (NRLMSIS along the
-    orbit, a reel table, a controller).
+    output rows are made in blocks (kernel.run_point) unless the run is stepped (NRLMSIS along
+    the orbit, a reel table, a controller).
     An atmosphere that varies along the orbit (``tethersat.model.nrlmsis.NRLMSIS``) is evaluated at
     the subsatellite's altitude under the orbit at the start of each output step and held there
     linear in altitude, as TetherSat holds an Atmosphere FMU's outputs.
@@ -165,6 +181,24 @@ def simulate(
     master (Gauss-Seidel, the tether first): the rate of each output step from the state
     and the tether's outputs at its start, held over it, each step resolved at its shortest
     length; the controller's phases are events.
+
+    Args:
+        p: the parameter point.
+        orbits: the duration in orbits (when duration_s is None).
+        duration_s: the duration [s].
+        output_step_s: the output interval [s].
+        internal_step_s: the longest RK4 step [s].
+        perturbation_m: the lateral offset at t = 0 [m] (None: docs/model.md's).
+        atmosphere: the density model (None: US76).
+        state0: the initial state [-] instead of docs/model.md's.
+        sink: receives every row (time [s], the states [-], the length [-]) in chunks.
+        keep: the rows the Run keeps at most.
+        compiled: False for the Python backend; None or True for the rule's.
+        reel: an open-loop reel profile, or None.
+        controller: a closed-loop reel law, or None.
+
+    Returns:
+        Run: the rows kept, the SI outputs, the events and the error that ended it, if any.
     """
     atmosphere = atmosphere or default_us76()
     local = None  # f(t_s, h_m) -> (rho, drho_dh) for an atmosphere that varies along the orbit

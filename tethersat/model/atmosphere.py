@@ -75,11 +75,20 @@ class DensityModel(Protocol):
     h_min_m: float
     h_max_m: float
 
-    def delta(self, h: float) -> float: ...
-    def delta_array(self, h: np.ndarray) -> np.ndarray: ...
-    def density(self, h): ...
-    def log_gradient(self, h): ...
-    def density_and_gradient(self, h: float) -> tuple[float, float]: ...
+    def delta(self, h: float) -> float:
+        """rho(h)/rho_L [-] at one altitude h [m]."""
+
+    def delta_array(self, h: np.ndarray) -> np.ndarray:
+        """rho(h)/rho_L [-] at an array of altitudes h [m]."""
+
+    def density(self, h):
+        """rho(h) [kg/m^3]."""
+
+    def log_gradient(self, h):
+        """d ln(rho)/dh [1/m]."""
+
+    def density_and_gradient(self, h: float) -> tuple[float, float]:
+        """(rho [kg/m^3], d rho/dh [kg/m^4]) at one altitude h [m]."""
 
 
 class _RangeChecked:
@@ -227,25 +236,30 @@ class Exponential(_RangeChecked):
         self.ln_delta0 = math.log(self.rho0) - _LN_RHO_L
 
     def delta(self, h: float) -> float:
+        """rho(h)/rho_L [-] at one altitude h [m]."""
         if not (self.h_min_m <= h <= self.h_max_m):
             raise self._out_of_range(h)
         return math.exp(self.ln_delta0 - (h - self.h0) / self.H)
 
     def delta_array(self, h: np.ndarray) -> np.ndarray:
+        """rho(h)/rho_L [-] at an array of altitudes h [m]."""
         self._check_array(h)
         return np.exp(self.ln_delta0 - (h - self.h0) / self.H)
 
     def density_and_gradient(self, h: float) -> tuple[float, float]:
+        """(rho [kg/m^3], d rho/dh [kg/m^4]) at one altitude h [m]."""
         rho = self.delta(h) * RHO_SEA_LEVEL_KG_M3
         return rho, -rho / self.H
 
     def density(self, h):
+        """rho(h) [kg/m^3]."""
         h = np.asarray(h, dtype=float)
         self._check_array(h)
         out = self.rho0 * np.exp(-(h - self.h0) / self.H)
         return float(out) if out.ndim == 0 else out
 
     def log_gradient(self, h):
+        """d ln(rho)/dh [1/m]: -1/H."""
         h = np.asarray(h, dtype=float)
         self._check_array(h)
         out = np.full(h.shape, -1.0 / self.H)
@@ -264,6 +278,7 @@ class HeldDensity(_RangeChecked):
         self.rho, self.drho, self.h_ref = float(rho_kg_m3), float(drho_dh_kg_m4), float(h_ref_m)
 
     def delta(self, h: float) -> float:
+        """rho(h)/rho_L [-] extrapolated linearly from the held point."""
         rho = self.rho + self.drho * (h - self.h_ref)
         if not rho >= 0.0:
             raise AtmosphereRangeError(
@@ -273,12 +288,15 @@ class HeldDensity(_RangeChecked):
         return rho / RHO_SEA_LEVEL_KG_M3
 
     def delta_array(self, h: np.ndarray) -> np.ndarray:
+        """rho(h)/rho_L [-] at an array of altitudes h [m]."""
         return np.array([self.delta(float(v)) for v in np.ravel(h)]).reshape(np.shape(h))
 
     def density(self, h):
+        """rho(h) [kg/m^3]."""
         return self.delta(float(h)) * RHO_SEA_LEVEL_KG_M3
 
     def log_gradient(self, h):
+        """d ln(rho)/dh [1/m] at h."""
         return self.drho / self.density(h)
 
 
@@ -286,7 +304,11 @@ _US76 = None
 
 
 def default_us76() -> US76:
-    """The shared US76 instance (the table is read once per process)."""
+    """The shared US76 instance (the table is read once per process).
+
+    Returns:
+        US76: one instance per process.
+    """
     global _US76
     if _US76 is None:
         _US76 = US76()

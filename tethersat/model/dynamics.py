@@ -56,7 +56,12 @@ def derivatives(
 
     Args:
         t: the time [-] (t = 0 at perigee and at the ascending node).
-        x, y, z, u, v, w: the state [-], floats.
+        x: the state's x [-] (toward the Earth), a float.
+        y: its y [-] (against the orbital velocity).
+        z: its z [-] (along the orbit normal).
+        u: dx/dt [-].
+        v: dy/dt [-].
+        w: dz/dt [-].
         k: the coefficients of one point (floats).
         delta: rho/rho_L [-] as a function of the subsatellite's altitude [m] (Eqs. 8, 24).
         lam: the unstretched length [-] in units of l_u(0) (a reel; 1 for a fixed tether).
@@ -102,7 +107,15 @@ def rhs(t: float, state, k: Coefficients, delta: Callable) -> np.ndarray:
 
 def jacobi_integral(state, Pi_s):
     """Jacobi integral of the drag-free circular case [-], conserved with aero off and e = 0:
-    J = (u^2 + v^2 + w^2)/2 - 3 x^2/2 + z^2/2 + Pi_s eps^2/2 (from Eqs. 17-19)."""
+    J = (u^2 + v^2 + w^2)/2 - 3 x^2/2 + z^2/2 + Pi_s eps^2/2 (from Eqs. 17-19).
+
+    Args:
+        state: states (..., 6) [-].
+        Pi_s: the stiffness group [-].
+
+    Returns:
+        The integral J [-], of the states' shape without the last axis.
+    """
     s = np.asarray(state, dtype=float)
     x, y, z, u, v, w = (s[..., j] for j in range(6))
     eps = np.maximum(np.sqrt(x * x + y * y + z * z) - 1.0, 0.0)

@@ -119,8 +119,7 @@ NO_REEL = np.array([1.0, 0.0, 0.0, 0.0, np.inf])
 EQ4, POLYNOMIAL = 0.0, 1.0  # an orbiter's form: orb[0]
 EQ4_ORBIT = np.zeros(1)  # the orbiter of Eq. (4)
 
-# inlined by numba into their callers (tethersat.integrate.backend): one function per RK4 step
-# for LLVM
+# inlined by numba into their callers (tethersat.integrate.backend): one function a step for LLVM
 _altitude = altitude_m
 _eq4_offset = eq4_offset
 _eq4_velocity = eq4_velocity

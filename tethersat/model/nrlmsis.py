@@ -77,6 +77,7 @@ class NRLMSIS(_RangeChecked):
         self._msis = _pymsis()
 
     def describe(self) -> dict:
+        """What the model is, for a run's provenance: the version, the indices, the epoch."""
         return {
             "model": "nrlmsis",
             "version": MSIS_VERSION,
@@ -182,6 +183,7 @@ class Column(_RangeChecked):
         self.h_min_m, self.h_max_m = msis.h_min_m, msis.h_max_m
 
     def describe(self) -> dict:
+        """What the column is, for a run's provenance: where and when it was taken."""
         when = self.msis.epoch + datetime.timedelta(seconds=self.t)
         return {
             **self.msis.describe(),
@@ -191,10 +193,12 @@ class Column(_RangeChecked):
         }
 
     def density(self, h):
+        """rho(h) [kg/m^3]."""
         out = self.msis.density_at(h, self.lat, self.lon, self.t)
         return float(out) if out.ndim == 0 else out
 
     def delta_array(self, h: np.ndarray) -> np.ndarray:
+        """rho(h)/rho_L [-] at an array of altitudes h [m]."""
         return self.msis.density_at(h, self.lat, self.lon, self.t) / RHO_SEA_LEVEL_KG_M3
 
     def tabulated(self, dh_m: float = 1e3) -> SplineTable:
@@ -207,11 +211,14 @@ class Column(_RangeChecked):
         return SplineTable.of_profile(f"{self.name} ({dh_m / 1e3:g}-km spline)", h, ln_rho)
 
     def delta(self, h: float) -> float:
+        """rho(h)/rho_L [-] at one altitude h [m]."""
         return float(self.delta_array(np.asarray(h, dtype=float)))
 
     def log_gradient(self, h):
+        """d ln(rho)/dh [1/m]."""
         _, lam = self.msis.density_and_log_gradient(h, self.lat, self.lon, self.t)
         return float(lam) if np.ndim(lam) == 0 else lam
 
     def density_and_gradient(self, h: float) -> tuple[float, float]:
+        """(rho [kg/m^3], d rho/dh [kg/m^4]) at one altitude h [m]."""
         return self.msis.density_and_gradient_at(h, self.lat, self.lon, self.t)

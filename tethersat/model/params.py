@@ -278,6 +278,7 @@ class ParamBatch(_Groups):
 
     @property
     def omega(self):
+        """The reference orbit's rate sqrt(mu/R0^3) [rad/s]."""
         return self._omega
 
     def __len__(self) -> int:

@@ -102,6 +102,7 @@ class ReelProfile:
 
     @property
     def moving(self) -> bool:
+        """Whether the profile moves the tether at all."""
         return bool(self.rate_m_s or self.growth_1_s or self.table)
 
     def command_m_s(self, t_s: float, l_u_m: float) -> float:
@@ -166,7 +167,15 @@ class ReelProfile:
 
 
 def saturated(rate_m_s: float, max_rate_m_s: float) -> float:
-    """A reel command held within +-max_rate_m_s, the reel's fastest rate either way [m/s]."""
+    """A reel command held within +-max_rate_m_s, the reel's fastest rate either way [m/s].
+
+    Args:
+        rate_m_s: the command [m/s].
+        max_rate_m_s: the reel's fastest rate [m/s].
+
+    Returns:
+        float: the rate applied [m/s].
+    """
     return min(max(rate_m_s, -max_rate_m_s), max_rate_m_s)
 
 
@@ -180,7 +189,18 @@ def _numeric(text: str) -> bool:
 
 def hold(p: SystemParams, lam: float, rate_m_s: float, max_rate_m_s: float, min_length_m: float):
     """The kernel's reel array for a rate held over the next step (the TetherSat FMU's input):
-    (the array, whether the command was saturated)."""
+    (the array, whether the command was saturated).
+
+    Args:
+        p: the parameter point (its length is the reference).
+        lam: the unstretched length now [-].
+        rate_m_s: the commanded rate [m/s].
+        max_rate_m_s: the reel's fastest rate [m/s].
+        min_length_m: the shortest length it leaves out [m].
+
+    Returns:
+        tuple: (the kernel's reel array, whether the command was saturated).
+    """
     rate = saturated(rate_m_s, max_rate_m_s)
     reel = np.array(
         [lam, rate / (p.omega * p.length_m), 0.0, min_length_m / p.length_m,
@@ -215,7 +235,18 @@ def phase_text(phase: int, t_s: float, l_c_m: float) -> str:
 
 
 def length_events(lam_min: float, lam_max: float, times_s, lam, moving) -> list[tuple[str, float]]:
-    """(kind, time [s]) where the length reached its bounds while the reel pushed on."""
+    """(kind, time [s]) where the length reached its bounds while the reel pushed on.
+
+    Args:
+        lam_min: the shortest length [-].
+        lam_max: the longest length [-].
+        times_s: the output steps' ends [s].
+        lam: the length at each [-].
+        moving: whether the reel was driven in each step.
+
+    Returns:
+        list: (kind, time [s]) of each event.
+    """
     out = []
     at_min = (lam <= lam_min) & moving
     at_max = (lam >= lam_max) & moving

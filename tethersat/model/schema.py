@@ -67,6 +67,7 @@ class Param:
 
     @property
     def cli_bounds(self) -> tuple[float, float]:
+        """The bounds the command line shows, in its display unit."""
         lo = -math.inf if self.min is None else self.min
         hi = math.inf if self.max is None else self.max
         return lo / self.cli_scale, hi / self.cli_scale
@@ -552,8 +553,7 @@ class Output:
         return self.name + SUFFIX_OF_UNIT.get(self.unit, "")
 
 
-# the tether model's outputs, in the FMU's order: tethersat.integrate.simulation.outputs
-# computes each
+# the tether model's outputs, in the FMU's order: tethersat.integrate.outputs computes each
 # key, the TetherSat FMU publishes each name
 TETHER_OUTPUTS = (
     Output(
@@ -635,11 +635,26 @@ TETHER_OUTPUTS = (
 
 
 def for_fmu(fmu: str) -> list[tuple[Param, str, str]]:
-    """(entry, variable name, causality) of the parameters and inputs an FMU has, in order."""
+    """(entry, variable name, causality) of the parameters and inputs an FMU has, in order.
+
+    Args:
+        fmu: one of FMU_NAMES.
+
+    Returns:
+        list: (Param, the FMU's variable name, its causality) in the FMU's order.
+    """
     return [(p, *p.fmu[fmu]) for p in PARAMS if fmu in p.fmu]
 
 
 def fmu_name(fmu: str, core_name: str) -> str:
     """The variable of FMU ``fmu`` for the core's parameter ``core_name`` (``length_m`` is
-    TetherSat's ``l_u``)."""
+    TetherSat's ``l_u``).
+
+    Args:
+        fmu: one of FMU_NAMES.
+        core_name: a schema entry's core name, its unit in the name (``length_m``).
+
+    Returns:
+        str: the FMU's variable name.
+    """
     return BY_NAME[core_name].fmu[fmu][0]

@@ -72,7 +72,18 @@ def run_batched(
 ) -> list[dict]:
     """Every grid point by the compiled batched core (see the module docstring): in-process on
     all cores, or in chunks over a Dask cluster (``client``, ``scheduler`` or a LocalCluster
-    of ``workers``)."""
+    of ``workers``).
+
+    Args:
+        sweep: the sweep.
+        progress: called with (done, total) as chunks finish, or None.
+        scheduler: a Dask scheduler's address, or None.
+        workers: the workers of a LocalCluster, or None (in-process).
+        client: a Dask client to use, or None.
+
+    Returns:
+        list: one record (dict) per grid point: its values and its metrics.
+    """
     points = sweep.points()
     ps, dy0s = params_of(sweep, points)
     if len(dy0s) != 1:

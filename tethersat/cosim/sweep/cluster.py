@@ -33,7 +33,16 @@ def scheduler_problem(address: str) -> str | None:
 def dask_client(scheduler: str | None = None, workers: int | None = 2, client=None):
     """``client`` if given, else a Client of the scheduler at ``scheduler``, else of a
     LocalCluster of ``workers`` single-threaded processes whose scratch space is removed
-    afterwards; closed on exit when made here."""
+    afterwards; closed on exit when made here.
+
+    Args:
+        scheduler: a Dask scheduler's address, or None.
+        workers: the workers of a LocalCluster.
+        client: a Dask client to use as it is, or None.
+
+    Returns:
+        A context manager giving the Dask client.
+    """
     from dask.distributed import Client, LocalCluster  # deferred: 0.4 s, Dask only
 
     if client is not None:
@@ -64,7 +73,18 @@ def run_fmu(
     sweep: Sweep, scheduler: str | None = None, workers: int = 2, progress=None, client=None
 ) -> list[dict]:
     """Every grid point as FMU co-simulations on a Dask cluster: ``client`` if given, else a
-    scheduler at ``scheduler``, else a LocalCluster of ``workers`` processes."""
+    scheduler at ``scheduler``, else a LocalCluster of ``workers`` processes.
+
+    Args:
+        sweep: the sweep.
+        scheduler: a Dask scheduler's address, or None.
+        workers: the workers of a LocalCluster.
+        progress: called with (done, total) as points finish, or None.
+        client: a Dask client to use, or None.
+
+    Returns:
+        list: one record (dict) per grid point: its values and its metrics.
+    """
     from dask.distributed import as_completed  # deferred: 0.4 s, Dask runs only
 
     points = sweep.points()

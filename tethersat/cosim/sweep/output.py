@@ -63,7 +63,17 @@ def write_outputs(
 ) -> tuple[list[Path], dict]:
     """sweep.csv (the provenance as ``# key: value`` lines, then every column's header with
     its unit in brackets, as results.csv), sweep.json (``sweep_document``), a plot per metric
-    and report.html; the files written, and sweep.json's content."""
+    and report.html; the files written, and sweep.json's content.
+
+    Args:
+        sweep: the sweep.
+        records: one record per grid point (``run_batched``, ``run_fmu``).
+        out: the output folder.
+        prov: the provenance (``sweep_provenance``), or None.
+
+    Returns:
+        tuple: (the files written, sweep.json's content).
+    """
 
     out.mkdir(parents=True, exist_ok=True)
     prov = prov if prov is not None else sweep_provenance(sweep)

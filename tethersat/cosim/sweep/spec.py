@@ -78,6 +78,7 @@ class Sweep:
         return list(self.grid) + (["case"] if self.cases else [])
 
     def scenario_at(self, point: dict) -> Scenario:
+        """The scenario at one grid point: its values set on the components they name."""
         comps = []
         for c in self.scenario.system.components:
             params = dict(c.parameters)
@@ -125,7 +126,16 @@ def _in_range(where, v, values) -> str | None:
 def load_sweep(path, build_dir="build", mode: str | None = None) -> Sweep:
     """Read a sweep file (``mode`` overrides its sweep.mode); ScenarioError lists every
     problem with file and key. Nothing is built: fmu mode builds our FMUs into build_dir when
-    it runs (``run_fmu``), batched mode never needs them."""
+    it runs (``run_fmu``), batched mode never needs them.
+
+    Args:
+        path: the sweep file (.toml).
+        build_dir: where our FMUs are built (fmu mode).
+        mode: "batched" or "fmu" instead of the file's, or None.
+
+    Returns:
+        Sweep: the checked sweep.
+    """
     path = Path(path)
     data, text = read_toml(path)
     f = str(path)

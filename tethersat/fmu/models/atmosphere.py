@@ -49,6 +49,7 @@ class AtmosphereModel(ModelBase):
         self._at: tuple[float, ...] | None = None  # (altitude, latitude, longitude, time)
 
     def initialize(self, start_time_s: float = 0.0, stop_time_s: float | None = None) -> None:
+        """Build the density model from the parameters and publish the outputs at the start."""
         validate_values("Atmosphere", self.values)
         self._build()
         self.time_s = float(start_time_s)
@@ -87,6 +88,7 @@ class AtmosphereModel(ModelBase):
             self.error = str(exc)
 
     def step(self, t_s: float, dt_s: float) -> None:
+        """The outputs at the end of the step (the density at the subsatellite's altitude input)."""
         before = self.time_s
         self.time_s = t_s + dt_s
         self.evaluate()
@@ -95,9 +97,11 @@ class AtmosphereModel(ModelBase):
             raise TetherSatError(self.error)
 
     def get_state(self) -> dict:
+        """Everything that determines the future, for the FMU state."""
         return {**super().get_state(), "time_s": self.time_s}
 
     def set_state(self, d: dict) -> None:
+        """Restore a state from get_state (checked field by field)."""
         super().set_state(d)
         self.atm, self.msis, self.error, self._at = None, None, None, None
         self.time_s = typed(d, "time_s", float) if "time_s" in d else 0.0

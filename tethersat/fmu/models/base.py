@@ -90,6 +90,7 @@ def typed(d, key: str, kind, what: str = "state"):
 
 
 def finite_list(v, n: int | None, what: str) -> list[float]:
+    """v as n finite floats (any count when n is None); ParameterError naming what it is."""
     if not (isinstance(v, list) and (n is None or len(v) == n)):
         raise ParameterError(f"{what} must be a list of {n or 'some'} numbers, got {v!r}")
     out = []
@@ -101,6 +102,8 @@ def finite_list(v, n: int | None, what: str) -> list[float]:
 
 
 class ModelBase:
+    """What the four models share: the values by variable name, the ready flag, and their state."""
+
     spec: tuple[Var, ...] = ()
 
     def __init__(self):
@@ -108,15 +111,19 @@ class ModelBase:
         self.ready = False  # initialize() has succeeded
 
     def initialize(self, start_time_s: float = 0.0, stop_time_s: float | None = None) -> None:
+        """Leave initialization mode: the model is ready to step from start_time_s [s]."""
         raise NotImplementedError
 
     def step(self, t_s: float, dt_s: float) -> None:
+        """Advance from t_s over dt_s [s]."""
         raise NotImplementedError
 
     def get_state(self) -> dict:
+        """Everything that determines the future, for the FMU state."""
         return {"values": dict(self.values), "ready": self.ready}
 
     def set_state(self, d: dict) -> None:
+        """Restore a state from get_state (checked field by field)."""
         values = typed(d, "values", dict)
         if set(values) != set(self.values):
             raise ParameterError(

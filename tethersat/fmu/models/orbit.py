@@ -63,11 +63,13 @@ class OrbitModel(ModelBase):
         self._gmst: tuple[str, float] | None = None  # (epoch, its sidereal angle [rad])
 
     def initialize(self, start_time_s: float = 0.0, stop_time_s: float | None = None) -> None:
+        """Publish the orbit's outputs at the start."""
         validate_values("Orbit", self.values)
         self.ready = True
         self._publish(start_time_s)
 
     def step(self, t_s: float, dt_s: float) -> None:
+        """The orbit's outputs at the end of the step."""
         self._publish(t_s + dt_s)
 
     def _publish(self, t_s: float) -> None:

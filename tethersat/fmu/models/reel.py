@@ -57,6 +57,7 @@ class ReelModel(ModelBase):
         return Plant(orbit_rate_rad_s(float(v["R0"])), float(v["m"]), float(v["EA"]))
 
     def initialize(self, start_time_s: float = 0.0, stop_time_s: float | None = None) -> None:
+        """Build the reel law from the parameters and start it at the tether's length."""
         validate_values("Reel", self.values)
         v = self.values
         # the law reads the orbit rate, m and EA only: no SystemParams of the input length,
@@ -80,16 +81,19 @@ class ReelModel(ModelBase):
         v["phase"] = float(self.law_state["phase"])
 
     def step(self, t_s: float, dt_s: float) -> None:
+        """Advance the law's phase over the step and publish the commanded rate."""
         assert self.law_state is not None, "step before initialize"  # the C front forbids it
         self.law_state = self._law().advance(self.law_state, dt_s, float(self.values["pitch"]))
         self.evaluate()
 
     def get_state(self) -> dict:
+        """Everything that determines the future, for the FMU state."""
         d = super().get_state()
         d["law"] = None if self.law_state is None else dict(self.law_state)
         return d
 
     def set_state(self, d: dict) -> None:
+        """Restore a state from get_state (checked field by field)."""
         super().set_state(d)
         law = d.get("law")
         if law is None:

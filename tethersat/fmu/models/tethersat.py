@@ -85,6 +85,7 @@ class TetherSatModel(ModelBase):
         self._orbiter: tuple | None = None  # the (x_B, y_B, u) [-] of the outputs
 
     def params(self) -> SystemParams:
+        """The parameter point the values give."""
         return params_from_values(self.values)
 
     def initialize(self, start_time_s: float = 0.0, stop_time_s: float | None = None) -> None:
@@ -186,6 +187,8 @@ class TetherSatModel(ModelBase):
         self._publish((orbiter[0], orbiter[1], orbiter[2]))
 
     def step(self, t_s: float, dt_s: float) -> None:
+        """Advance the tether from t_s over dt_s [s] with the inputs held (the orbiter's
+        extrapolated)."""
         v, prop = self.values, self.prop
         assert prop is not None, "step before initialize"  # the C front forbids it
         p = prop.params
@@ -272,6 +275,7 @@ class TetherSatModel(ModelBase):
         return None if self.prop is None else self.prop.time_s
 
     def get_state(self) -> dict:
+        """Everything that determines the future, for the FMU state."""
         d = super().get_state()
         d["prop"] = None if self.prop is None else self.prop.get_state()
         d["samples"] = [list(row) for row in self.samples]
@@ -280,6 +284,7 @@ class TetherSatModel(ModelBase):
         return d
 
     def set_state(self, d: dict) -> None:
+        """Restore a state from get_state (checked field by field)."""
         super().set_state(d)
         self.prop = None
         self.samples = [finite_list(row, 4, "an orbiter sample") for row in d.get("samples", [])]

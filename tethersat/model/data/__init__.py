@@ -1,0 +1,1 @@
+"""The atmosphere tables (US76) shipped with tethersat."""
