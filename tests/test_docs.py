@@ -106,7 +106,7 @@ def test_every_function_of_the_reference_documents_its_arguments_and_result():
     import inspect
 
     missing = []
-    for page, path, members in _reference():
+    for _page, path, members in _reference():
         try:
             obj = importlib.import_module(path)
         except ModuleNotFoundError:

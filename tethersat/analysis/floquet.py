@@ -56,20 +56,35 @@ class Floquet:
     """The periodic motion of p on its orbit and its Floquet multipliers."""
 
     params: SystemParams
-    period_s: float  # T = 2 pi / omega [s]
-    state0: np.ndarray  # the periodic motion at t = 0 (ascending node, perigee) [-], (6,)
-    monodromy: np.ndarray  # M (6, 6) [-]
-    multipliers: np.ndarray  # (6,) complex, largest modulus first
-    modes: tuple[str, ...]  # the mode of each multiplier (MODES)
-    left: np.ndarray  # (6, 6) complex: row j is multiplier j's left eigenvector
-    iterations: int  # Newton iterations of the shooting
-    internal_step_s: float  # the RK4 step used [s]
-    periodic_pitch_amplitude_rad: float  # half the pitch's range over the periodic motion
-    periodic_roll_amplitude_rad: float  # half the roll's range over the periodic motion
-    min_tension_N: float  # the smallest tension on the periodic motion [N]
-    libration_frequency_rad_s: float  # the pitch pair's frequency on this orbit [rad/s]
-    elastic_frequency_rad_s: float  # the elastic pair's frequency on this orbit [rad/s]
-    elastic_from: str = "floquet"  # where the elastic multipliers' modulus comes from
+    """The parameter point."""
+    period_s: float
+    """T = 2 pi / omega [s]."""
+    state0: np.ndarray
+    """The periodic motion at t = 0 (ascending node, perigee) [-], (6,)."""
+    monodromy: np.ndarray
+    """M (6, 6) [-]."""
+    multipliers: np.ndarray
+    """(6,) complex, largest modulus first."""
+    modes: tuple[str, ...]
+    """The mode of each multiplier (MODES)."""
+    left: np.ndarray
+    """(6, 6) complex: row j is multiplier j's left eigenvector."""
+    iterations: int
+    """Newton iterations of the shooting."""
+    internal_step_s: float
+    """The RK4 step used [s]."""
+    periodic_pitch_amplitude_rad: float
+    """Half the pitch's range over the periodic motion."""
+    periodic_roll_amplitude_rad: float
+    """Half the roll's range over the periodic motion."""
+    min_tension_N: float
+    """The smallest tension on the periodic motion [N]."""
+    libration_frequency_rad_s: float
+    """The pitch pair's frequency on this orbit [rad/s]."""
+    elastic_frequency_rad_s: float
+    """The elastic pair's frequency on this orbit [rad/s]."""
+    elastic_from: str = "floquet"
+    """Where the elastic multipliers' modulus comes from."""
 
     @property
     def multiplier_abs(self) -> float:

@@ -72,10 +72,14 @@ class PerturbationSolution:
     """The first-order solution xi = xi_0 + e xi_1 (Eq. 9) on its time grid t [-]: xi_0, xi_1 (n, 4)
     [-] and the parameter point."""
 
-    t: np.ndarray  # dimensionless time [-]
-    xi0: np.ndarray  # (n, 4) zero-order solution [-]
-    xi1: np.ndarray  # (n, 4) first-order correction [-]
+    t: np.ndarray
+    """Dimensionless time [-]."""
+    xi0: np.ndarray
+    """(n, 4) zero-order solution [-]."""
+    xi1: np.ndarray
+    """(n, 4) first-order correction [-]."""
     e: float
+    """The eccentricity [-] the first-order term is scaled by."""
 
     @property
     def xi(self) -> np.ndarray:

@@ -24,12 +24,19 @@ class Equilibrium:
     """Stationary equilibrium [-] (lengths in l_u) and its SI face."""
 
     x: float
+    """x [-] (toward the Earth, units of l_u)."""
     y: float
+    """y [-] (against the orbital velocity)."""
     z: float
-    l: float  # stretched length l_s [-]
-    delta: float  # rho/rho_L at the subsatellite [-]
-    lambda_l: float  # (1/delta) d delta/dx = -l_u d ln(rho)/dh [-], Eq. (13c)
+    """z [-] (along the orbit normal)."""
+    l: float
+    """Stretched length l_s [-]."""
+    delta: float
+    """Rho/rho_L at the subsatellite [-]."""
+    lambda_l: float
+    """(1/delta) d delta/dx = -l_u d ln(rho)/dh [-], Eq. (13c)."""
     params: SystemParams
+    """The parameter point."""
 
     @property
     def pitch_rad(self) -> float:
@@ -223,9 +230,12 @@ class Mode:
     """One mode of the linear analysis: its eigenvalue [-], angular frequency [rad/s] and damping
     ratio [-]."""
 
-    eigenvalue: complex  # dimensionless, units of omega
-    frequency_rad_s: float  # |Im sigma| omega [rad/s]
-    damping_ratio: float  # -Re sigma / |sigma| [-]
+    eigenvalue: complex
+    """Dimensionless, units of omega."""
+    frequency_rad_s: float
+    """|Im sigma| omega [rad/s]."""
+    damping_ratio: float
+    """-Re sigma / |sigma| [-]."""
 
     def as_dict(self) -> dict:
         """The mode as JSON-ready numbers, units in the keys."""
@@ -242,12 +252,19 @@ class LinearAnalysis:
     coefficients, the Routh discriminant R and the libration and elastic modes."""
 
     equilibrium: Equilibrium
+    """The static equilibrium."""
     J: np.ndarray
-    coefficients: np.ndarray  # [1, a1, a2, a3, a4] of det A(s)
+    """The state matrix J (4, 4) [-] with xi' = J xi (Eq. 12)."""
+    coefficients: np.ndarray
+    """[1, a1, a2, a3, a4] of det A(s)."""
     eigenvalues: np.ndarray
+    """The eigenvalues of J [-] (units of omega)."""
     libration: Mode
+    """The libration (pitch) mode."""
     elastic: Mode
+    """The elastic (stretch) mode."""
     routh: float
+    """The Routh discriminant R [-] (stable when every a_k > 0 and R > 0)."""
 
     @property
     def stable(self) -> bool:
@@ -286,13 +303,21 @@ class LinearAnalyses:
     """Linear analyses of a batch (arrays over N points)."""
 
     equilibria: Equilibria
-    J: np.ndarray  # (N, 4, 4)
-    coefficients: np.ndarray  # (N, 5)
-    eigenvalues: np.ndarray  # (N, 4), dimensionless
-    libration: np.ndarray  # (N,) upper eigenvalue of the slow pair (NaN if not oscillatory)
-    elastic: np.ndarray  # (N,) upper eigenvalue of the fast pair
-    routh: np.ndarray  # (N,)
-    omega: np.ndarray  # (N,) [rad/s]
+    """The static equilibria."""
+    J: np.ndarray
+    """(N, 4, 4)."""
+    coefficients: np.ndarray
+    """(N, 5)."""
+    eigenvalues: np.ndarray
+    """(N, 4), dimensionless."""
+    libration: np.ndarray
+    """(N,) upper eigenvalue of the slow pair (NaN if not oscillatory)."""
+    elastic: np.ndarray
+    """(N,) upper eigenvalue of the fast pair."""
+    routh: np.ndarray
+    """(N,)."""
+    omega: np.ndarray
+    """(N,) [rad/s]."""
 
     @property
     def stable(self) -> np.ndarray:

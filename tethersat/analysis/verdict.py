@@ -35,19 +35,33 @@ class Verdict:
     which mode, the critical length and what drives it."""
 
     params: SystemParams
-    linear: LinearAnalysis  # p's circular equatorial case (Eqs. 10-13): R, the paper's figures
-    floquet: Floquet | None  # the orbit flown, when it is inclined or eccentric
-    no_periodic_motion: str | None  # why the orbit flown has no periodic motion to analyse
-    critical_length_m: float | None  # the libration turns unstable above it, on this orbit
-    equatorial_critical_length_m: float | None  # R = 0 of the circular equatorial orbit
-    scale_height_m: float  # 1/lambda: -1/(d ln rho/dh) at the subsatellite [m]
-    node_altitude_m: float  # the subsatellite at the node, the lowest point of its orbit [m]
-    highest_altitude_m: float  # at the orbit's highest latitude over the oblate Earth [m]
-    density_ratio: float  # rho at the node / rho at the highest latitude [-]
-    atmosphere: str = "US76"  # the density model's name
-    not_computed: str | None = None  # why Floquet stopped at its work bound, if it did
-    critical_ea_N: float | None = None  # the libration changes stability at this EA [N]
-    stiffness: str = ""  # what the libration's stability does with EA, in words
+    """The parameter point."""
+    linear: LinearAnalysis
+    """P's circular equatorial case (Eqs. 10-13): R, the paper's figures."""
+    floquet: Floquet | None
+    """The orbit flown, when it is inclined or eccentric."""
+    no_periodic_motion: str | None
+    """Why the orbit flown has no periodic motion to analyse."""
+    critical_length_m: float | None
+    """The libration turns unstable above it, on this orbit."""
+    equatorial_critical_length_m: float | None
+    """R = 0 of the circular equatorial orbit."""
+    scale_height_m: float
+    """1/lambda: -1/(d ln rho/dh) at the subsatellite [m]."""
+    node_altitude_m: float
+    """The subsatellite at the node, the lowest point of its orbit [m]."""
+    highest_altitude_m: float
+    """At the orbit's highest latitude over the oblate Earth [m]."""
+    density_ratio: float
+    """Rho at the node / rho at the highest latitude [-]."""
+    atmosphere: str = "US76"
+    """The density model's name."""
+    not_computed: str | None = None
+    """Why Floquet stopped at its work bound, if it did."""
+    critical_ea_N: float | None = None
+    """The libration changes stability at this EA [N]."""
+    stiffness: str = ""
+    """What the libration's stability does with EA, in words."""
 
     @property
     def circular_equatorial(self) -> bool:

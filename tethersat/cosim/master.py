@@ -55,9 +55,13 @@ class Component:
     of our FMUs it is."""
 
     name: str
+    """The instance name."""
     fmu: Path
+    """The FMU file."""
     parameters: dict = field(default_factory=dict)
-    ours: str | None = None  # one of tethersat's FMUs (FMU_NAMES): its tables describe it
+    """Start values by variable name."""
+    ours: str | None = None
+    """One of tethersat's FMUs (FMU_NAMES): its tables describe it."""
 
 
 @dataclass(frozen=True)
@@ -66,9 +70,13 @@ class Connection:
     component ``dst``."""
 
     src: str
+    """The component whose output is read."""
     src_var: str
+    """That output's name."""
     dst: str
+    """The component whose input is set."""
     dst_var: str
+    """That input's name."""
 
     def __str__(self):
         return f"{self.src}.{self.src_var} -> {self.dst}.{self.dst_var}"
@@ -79,7 +87,9 @@ class System:
     """The components and connections of a co-simulation."""
 
     components: list
+    """The components (Component)."""
     connections: list
+    """The connections (Connection)."""
 
     def component(self, name: str) -> Component:
         """The component named ``name`` (StopIteration if there is none)."""
@@ -92,11 +102,17 @@ class Result:
     ended it early, if any."""
 
     time_s: np.ndarray
-    data: dict  # "instance.variable" -> array
+    """The communication points recorded [s]."""
+    data: dict
+    """"instance.variable" -> array."""
     error: str | None = None
-    log: list = field(default_factory=list)  # (instance, status, message)
-    samples: int | None = None  # rows the run made; more than len(time_s) when decimated
-    ended: RunEnded | None = None  # an FMU ended the run on its physics at ended.time_s
+    """Why the run stopped early, None when it ran to the end."""
+    log: list = field(default_factory=list)
+    """(instance, status, message)."""
+    samples: int | None = None
+    """Rows the run made; more than len(time_s) when decimated."""
+    ended: RunEnded | None = None
+    """An FMU ended the run on its physics at ended.time_s."""
 
     def __getitem__(self, key):
         return self.data[key]

@@ -87,18 +87,31 @@ class Scenario:
     is."""
 
     path: Path
+    """The scenario file."""
     name: str
+    """Its name (the file's stem): the results folder's."""
     description: str
+    """What the scenario is, in words."""
     system: System
+    """The components and connections."""
     stop_s: float
+    """The stop time [s]."""
     step_s: float
+    """The communication step [s]."""
     algorithm: str
+    """The master's algorithm (gauss-seidel or jacobi)."""
     output_every: int
+    """Rows recorded every this many communication steps."""
     record: list
+    """The variables recorded (component.variable)."""
     plots: list
-    fmu_names: dict = field(default_factory=dict)  # component -> our FMU name (or None)
+    """The report's plots."""
+    fmu_names: dict = field(default_factory=dict)
+    """Component -> our FMU name (or None)."""
     text: str = ""
-    order: list | None = None  # Gauss-Seidel's stepping order, when not sources first
+    """The file's text, for the provenance."""
+    order: list | None = None
+    """Gauss-Seidel's stepping order, when not sources first."""
 
     def component(self, name):
         """The component named ``name`` of the scenario's system."""

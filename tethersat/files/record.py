@@ -155,9 +155,12 @@ class Results(NamedTuple):
     """A results.csv as read back: columns by name (without units), their units, and the
     provenance lines that open the file."""
 
-    data: dict  # name -> np.ndarray
-    units: dict  # name -> unit or None
-    provenance: dict  # flattened key -> value string
+    data: dict
+    """Name -> np.ndarray."""
+    units: dict
+    """Name -> unit or None."""
+    provenance: dict
+    """Flattened key -> value string."""
 
 
 def read_results(path) -> Results:

@@ -29,11 +29,17 @@ class BatchRun:
     point [-], and the trajectory-steps it took."""
 
     params: list
-    time_s: np.ndarray  # output grid [s]
-    states: np.ndarray | None  # (n_t, N, 6) when kept
-    delta_z: np.ndarray  # (N,) max |z - z(0)| over the run [-] (Fig. 9)
-    delta_y_e: np.ndarray  # (N,) max |y - y(0) - y_B| over the run [-] (Fig. 5)
-    trajectory_steps: int  # N x internal RK4 steps
+    """The parameter points."""
+    time_s: np.ndarray
+    """Output grid [s]."""
+    states: np.ndarray | None
+    """(n_t, N, 6) when kept."""
+    delta_z: np.ndarray
+    """(N,) max |z - z(0)| over the run [-] (Fig. 9)."""
+    delta_y_e: np.ndarray
+    """(N,) max |y - y(0) - y_B| over the run [-] (Fig. 5)."""
+    trajectory_steps: int
+    """N x internal RK4 steps."""
 
     @property
     def delta_z_m(self) -> np.ndarray:

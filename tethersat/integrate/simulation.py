@@ -116,17 +116,29 @@ class Run:
     """A finished simulation: time [s], dimensionless states, SI outputs."""
 
     params: SystemParams
+    """The parameter point."""
     time_s: np.ndarray
+    """The rows' times [s]."""
     states: np.ndarray
+    """The rows' states (n, 6) [-]."""
     eq: Equilibrium
+    """The static equilibrium the run started about."""
     rhs_evaluations: int = 0
-    error: str | None = None  # set when the run stopped early; the arrays hold what was done
+    """Right-hand sides evaluated (four an RK4 step)."""
+    error: str | None = None
+    """Set when the run stopped early; the arrays hold what was done."""
     out: dict = field(default_factory=dict)
-    samples: int | None = None  # rows the run made; more than len(time_s) when decimated
-    events: list[Event] = field(default_factory=list)  # rotation, slack, floor (events.py)
-    ended_by: Event | None = None  # the physical event that ended the run early, if any
-    event_counts: dict = field(default_factory=dict)  # every event of each kind
-    lam: np.ndarray | float = 1.0  # the unstretched length [-] per row (tethersat.model.reel)
+    """The SI outputs of every row kept, by key (tethersat.integrate.outputs)."""
+    samples: int | None = None
+    """Rows the run made; more than len(time_s) when decimated."""
+    events: list[Event] = field(default_factory=list)
+    """Rotation, slack, floor (events.py)."""
+    ended_by: Event | None = None
+    """The physical event that ended the run early, if any."""
+    event_counts: dict = field(default_factory=dict)
+    """Every event of each kind."""
+    lam: np.ndarray | float = 1.0
+    """The unstretched length [-] per row (tethersat.model.reel)."""
 
     def __post_init__(self):
         self.out = outputs(self.params, self.t, self.states, lam=self.lam)

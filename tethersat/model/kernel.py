@@ -41,16 +41,27 @@ class Coefficients(NamedTuple):
     is the kernel's array's (``coefficients``; the positions PI_L ... SIN2_I)."""
 
     Pi_l: Num
+    """Pi_l = R0 / l_u [-]."""
     Pi_s: Num
+    """Pi_s = EA / (m omega^2 l_u) [-]."""
     Pi_A: Num
+    """Pi_A = rho_L C_D S l_u / (2 m) [-]."""
     Pi_Omega: Num
+    """Pi_Omega = Omega_E / omega [-]."""
     e: Num
-    l_u: Num  # [m], turns x into an altitude
-    R0: Num  # [m]
-    e_Pi_l: Num  # e Pi_l: the orbiter's offset amplitude, Eq. (4)
-    wind_y: Num  # 1 - Pi_Omega cos i, Eq. (21)
-    wind_z: Num  # Pi_Omega sin i, Eq. (22)
-    sin2_i: Num  # sin^2 i, for the latitude under the orbit
+    """The eccentricity [-]."""
+    l_u: Num
+    """[m], turns x into an altitude."""
+    R0: Num
+    """[m]."""
+    e_Pi_l: Num
+    """E Pi_l: the orbiter's offset amplitude, Eq. (4)."""
+    wind_y: Num
+    """1 - Pi_Omega cos i, Eq. (21)."""
+    wind_z: Num
+    """Pi_Omega sin i, Eq. (22)."""
+    sin2_i: Num
+    """Sin^2 i, for the latitude under the orbit."""
 
     @classmethod
     def of(cls, p: SystemParams | ParamBatch) -> Coefficients:

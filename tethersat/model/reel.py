@@ -45,10 +45,15 @@ class ReelProfile:
     saturated at ``max_rate_m_s``, stopped at ``min_length_m``."""
 
     rate_m_s: float = 0.0
+    """A constant reel rate [m/s] (positive pays out)."""
     growth_1_s: float = 0.0
+    """The exponential law's rate c [1/s] in l_u' = c l_u."""
     table: tuple[tuple[float, float], ...] = ()
+    """A table of (time [s], rate [m/s]), each rate held from its time on."""
     max_rate_m_s: float = float(BY_NAME["max_reel_rate_m_s"].default)
+    """The reel's fastest rate either way [m/s]."""
     min_length_m: float = float(BY_NAME["min_length_m"].default)
+    """The shortest unstretched length it leaves out [m]."""
 
     def __post_init__(self):
         BY_NAME["reel_rate_m_s"].check(self.rate_m_s)
@@ -293,15 +298,25 @@ class TensionLaw:
     ``control`` off the reel runs the ramp open loop, l_u' = c l_u (the uncontrolled case)."""
 
     target_length_m: float
+    """The length the ramp ends at [m]: then station-keeping."""
     phase_rate_1_s: float
+    """The ramp's rate c [1/s] (> 0 deploys, < 0 retrieves)."""
     k_length: float = 4.0
+    """Rupp's length gain k_l [-] (stable above 3)."""
     k_rate: float = 2.0
+    """Rupp's rate gain k_v [-] (stable above 0)."""
     servo_time_s: float = 30.0
+    """The reel servo's time constant [s]."""
     pitch_limit_rad: float = 0.6
+    """The |pitch| above which the ramp pauses [rad]."""
     control: bool = True
+    """Rupp's law on; off, the ramp runs open loop."""
     max_ramp_rate_m_s: float = 2.0
+    """The ramp's fastest rate [m/s]."""
     max_rate_m_s: float = float(BY_NAME["max_reel_rate_m_s"].default)
+    """The reel's fastest rate either way [m/s]."""
     min_length_m: float = float(BY_NAME["min_length_m"].default)
+    """The shortest unstretched length it leaves out [m]."""
 
     def rate_m_s(
         self, state: dict, p: SystemParams | Plant, tension_N, l_u_m, length_rate_m_s, pitch

@@ -41,19 +41,32 @@ DISPLAY_UNITS = {"deg": ("rad", 180.0 / math.pi), "km": ("m", 1e-3)}
 class Param:
     """One parameter as every surface sees it."""
 
-    name: str  # in the core: a SystemParams field, or a run's / an atmosphere's key
-    unit: str | None  # SI, as FMI writes it: "kg", "m", "m2", "rad", "1"; None for flags
+    name: str
+    """In the core: a SystemParams field, or a run's / an atmosphere's key."""
+    unit: str | None
+    """SI, as FMI writes it: "kg", "m", "m2", "rad", "1"; None for flags."""
     description: str
+    """What it is, in words."""
     default: float | bool | int | str
+    """The default value (SI)."""
     min: float | None = None
+    """The lower bound (SI), None for none."""
     max: float | None = None
-    min_open: bool = False  # the lower bound itself is not allowed (a mass > 0)
-    display_unit: str | None = None  # what people read: deg for angles, km for lengths
-    fmu: dict[str, tuple[str, str]] = field(default_factory=dict)  # FMU -> (name, causality)
-    cli: str | None = None  # the command-line option
-    cli_unit: str | None = None  # the option's unit when not SI: a display unit (km, deg)
-    type: str = "Real"  # Real | Boolean | Integer | String (FMI types; a String is a UTC time)
-    system: bool = False  # a field of SystemParams (and ParamBatch), in the order of PARAMS
+    """The upper bound (SI), None for none."""
+    min_open: bool = False
+    """The lower bound itself is not allowed (a mass > 0)."""
+    display_unit: str | None = None
+    """What people read: deg for angles, km for lengths."""
+    fmu: dict[str, tuple[str, str]] = field(default_factory=dict)
+    """FMU -> (name, causality)."""
+    cli: str | None = None
+    """The command-line option."""
+    cli_unit: str | None = None
+    """The option's unit when not SI: a display unit (km, deg)."""
+    type: str = "Real"
+    """Real | Boolean | Integer | String (FMI types; a String is a UTC time)."""
+    system: bool = False
+    """A field of SystemParams (and ParamBatch), in the order of PARAMS."""
 
     @property
     def python_type(self) -> Any:  # a type; "type" is this class's field
@@ -540,11 +553,16 @@ SUFFIX_OF_UNIT = {unit: suffix for suffix, unit in UNIT_SUFFIXES}  # the inverse
 class Output:
     """One output of the tether model: the TetherSat FMU's variable, the core's key."""
 
-    name: str  # the FMU's variable
-    unit: str  # SI
+    name: str
+    """The FMU's variable."""
+    unit: str
+    """SI."""
     description: str
-    depends: tuple[str, ...] = ()  # the FMU's inputs it depends on directly
+    """What it is, in words."""
+    depends: tuple[str, ...] = ()
+    """The FMU's inputs it depends on directly."""
     display_unit: str | None = None
+    """The unit people read it in, None for the SI unit."""
 
     @property
     def key(self) -> str:
