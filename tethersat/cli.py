@@ -30,7 +30,7 @@ from .fmu.build import BuildError, build_fmus
 from .fmu.tables import FMU_NAMES
 from .integrate import aot
 from .integrate.backend import check as check_backend
-from .integrate.outputs import outputs
+from .integrate.outputs import ROW_KEYS, outputs
 from .integrate.simulation import initial_state, orbit_duration_s, simulate
 from .limits import MAX_ORBITS, MAX_POINTS_PER_RUN, MAX_SCENARIO_BYTES, MAX_WORKERS
 from .model.atmosphere import Exponential, default_us76
@@ -231,21 +231,9 @@ def cmd_linear(a) -> int:
 
 
 REEL_OPTIONS = ("reel_rate_m_s", "reel_growth_1_s", "max_reel_rate_m_s", "min_length_m")
-# the columns of `tethersat simulate`'s results.csv (SI, unit in the name)
-RESULT_COLUMNS = (
-    "pitch_rad",
-    "roll_rad",
-    "tension_N",
-    "x_m",
-    "y_m",
-    "z_m",
-    "u_m_s",
-    "v_m_s",
-    "w_m_s",
-    "altitude_m",
-    "unstretched_length_m",
-    "length_rate_m_s",
-)
+# the columns of `tethersat simulate`'s results.csv (SI, unit in the name): the kernel's
+# outputs but the latitude
+RESULT_COLUMNS = tuple(k for k in ROW_KEYS if k != "latitude_rad")
 
 
 def _reel(a, p):
