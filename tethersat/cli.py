@@ -461,8 +461,8 @@ def _print_verdict(summ: dict, fmt) -> None:
 
 
 def cmd_run(a) -> int:
-    # deferred: the core commands run without fmpy (tests/test_layers.py)
     """`tethersat run`: a scenario or SSP with the FMUs, its results folder; exit status."""
+    # deferred: the core commands run without fmpy (tests/test_layers.py)
     from .cosim.report import fmt
     from .cosim.run import run_scenario
 
@@ -483,8 +483,8 @@ def cmd_run(a) -> int:
 
 
 def cmd_export_ssp(a) -> int:
-    # deferred: the core commands run without fmpy (tests/test_layers.py)
     """`tethersat export-ssp`: a scenario as an SSP 1.0 package; exit status."""
+    # deferred: the core commands run without fmpy (tests/test_layers.py)
     from .cosim.scenario import load
     from .cosim.ssp import export_ssp, validate_ssp
 
@@ -495,8 +495,8 @@ def cmd_export_ssp(a) -> int:
 
 
 def cmd_sweep(a) -> int:
-    # deferred: the core commands run without fmpy (tests/test_layers.py)
     """`tethersat sweep`: a scenario over its grid, batched or on Dask; exit status."""
+    # deferred: the core commands run without fmpy (tests/test_layers.py)
     from .cosim.run import Progress
     from .cosim.sweep.batched import DASK_CHUNK_POINTS, run_batched
     from .cosim.sweep.cluster import run_fmu, scheduler_problem
