@@ -23,6 +23,7 @@ from ..integrate import backend
 from ..integrate.propagator import resolved_step_s
 from ..integrate.simulation import initial_state
 from ..model import kernel
+from ..model.frame import orbiter_offset
 from ..model.kernel import Coefficients
 from ..model.params import SystemParams
 
@@ -189,7 +190,7 @@ def _shoot(flow: Flow, s: np.ndarray, fd_step: float):
 def tether_axes(p: SystemParams, s: np.ndarray):
     """Unit vectors along the tether, across it in the orbit plane and out of the plane, at
     t = 0 on the state s (the orbiter at (e Pi_l, 0, 0), Eq. 4)."""
-    d = np.array([s[0] - p.eccentricity * p.Pi_l, s[1], s[2]])
+    d = np.array([s[0] - orbiter_offset(p.eccentricity, p.Pi_l, 0.0)[0], s[1], s[2]])
     along = d / np.linalg.norm(d)
     across = np.array([-d[1], d[0], 0.0]) / math.hypot(d[0], d[1])
     out = np.cross(along, across)

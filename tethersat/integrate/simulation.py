@@ -25,6 +25,7 @@ from ..limits import (
     MAX_POINTS_PER_RUN,
 )
 from ..model.atmosphere import default_us76
+from ..model.frame import eq4_offset, eq4_velocity
 from ..model.params import SystemParams
 from ..model.reel import (
     ReelProfile,
@@ -91,8 +92,10 @@ def initial_states(ps, atmosphere=None, perturbation_m=None):
         )
     eq = equilibria(ps, atmosphere or default_us76())
     e_Pi_l = np.array([p.eccentricity * p.Pi_l for p in ps])
+    x_B, _ = eq4_offset(e_Pi_l, 1.0, 0.0)  # the orbiter at t = 0 (perigee)
+    _, v_B = eq4_velocity(e_Pi_l, 1.0, 0.0)
     zero = np.zeros(len(ps))
-    states = np.stack([eq.x + e_Pi_l, eq.y + dy / L, eq.z, zero, -2.0 * e_Pi_l, zero], axis=1)
+    states = np.stack([eq.x + x_B, eq.y + dy / L, eq.z, zero, v_B, zero], axis=1)
     return states, eq
 
 
