@@ -24,6 +24,10 @@ plugins:
           paths: [.]
           options:
             docstring_style: google
+            # the types are the signatures' (where they have them); the docstrings give what a
+            # value is and its unit, not its type again
+            docstring_options:
+              warn_missing_types: false
             show_source: false
             show_root_heading: true
             show_root_full_path: false
