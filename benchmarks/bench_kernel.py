@@ -61,11 +61,12 @@ def c_limit(p, s0, h, n):
     with tempfile.TemporaryDirectory() as d:
         exe = Path(d) / "limit"
         subprocess.run([cc, "-O2", "-o", str(exe), str(HERE / "limit_rk4.c"), "-lm"], check=True)
-        _, ap, coef = kernel.atmosphere_form(default_us76())
+        _, air, coef = kernel.atmosphere_form(default_us76())
         k = kernel.coefficients(Coefficients.of(p))
         text = " ".join(
             map(
-                repr, [*k.tolist(), 0.0, h, n, *s0, *ap.tolist(), len(coef)] + coef.ravel().tolist()
+                repr,
+                [*k.tolist(), 0.0, h, n, *s0, *air.tolist(), len(coef)] + coef.ravel().tolist(),
             )
         )
         runs = [

@@ -104,12 +104,12 @@ def test_a_model_without_a_compiled_form_runs_as_python_by_its_own_delta():
             return 2.0
 
     assert backend.functions(Scaled()).compiled is False
-    kind, ap, coef = kernel.atmosphere_form(Scaled())
+    kind, air, coef = kernel.atmosphere_form(Scaled())
     assert kind == kernel.PYTHON_MODEL and coef.__class__ is Scaled
-    assert kernel._delta(100e3, kind, ap, coef) == (2.0, True)
-    assert kernel._delta(50e3, kind, ap, coef) == (0.0, False)  # outside: the step stops
+    assert kernel._delta(100e3, kind, air, coef) == (2.0, True)
+    assert kernel._delta(50e3, kind, air, coef) == (0.0, False)  # outside: the step stops
     # clipped into its range for the equilibrium search, as the kernel's own kinds
-    assert kernel._delta(50e3, kind + kernel.CLIPPED, ap, coef) == (2.0, True)
+    assert kernel._delta(50e3, kind + kernel.CLIPPED, air, coef) == (2.0, True)
     resolved = backend.resolve()
     assert resolved.compiled == (resolved.name != "python") and isinstance(resolved.reason, str)
 

@@ -132,10 +132,10 @@ class Flow:
         kept = np.zeros((n_out + 1, N, 6) if samples else (0, N, 6))
         status = np.zeros(N, np.int64)
         fail_k, fail_h = np.zeros(N, np.int64), np.zeros(N)
-        kind, ap, coef = self.air
+        kind, air, coef = self.air
         self.run_batch(
             out, np.repeat(self.K[None, :], N, axis=0), self.p.omega, dt, self.span_s,
-            np.full(N, self.step_s), n_out, kind, ap, coef, np.zeros(N), np.zeros(N),
+            np.full(N, self.step_s), n_out, kind, air, coef, np.zeros(N), np.zeros(N),
             status, fail_k, fail_h, kept, np.repeat(kernel.NO_REEL[None, :], N, axis=0),
         )  # fmt: skip
         if (status == kernel.OUT_OF_RANGE).any():

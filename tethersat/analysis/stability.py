@@ -111,7 +111,7 @@ def equilibria(ps: list[SystemParams] | ParamBatch, atmosphere) -> Equilibria:
     l_s = np.ascontiguousarray(batch.stretched_length, dtype=float)
     aero = bool(batch.aero.any())
     # the kernel's bisection (kernel.equilibrium_x), probes outside the model held at its ends
-    kind, ap, coef = kernel.atmosphere_form(atmosphere, aero)
+    kind, air, coef = kernel.atmosphere_form(atmosphere, aero)
     if kind in (kernel.TABLE, kernel.EXPONENTIAL, kernel.PYTHON_MODEL):
         kind += kernel.CLIPPED
     model = atmosphere if aero else None
@@ -121,7 +121,7 @@ def equilibria(ps: list[SystemParams] | ParamBatch, atmosphere) -> Equilibria:
         search = backend.functions(model).equilibrium_x
     x, y, z = np.zeros(len(l_s)), np.zeros(len(l_s)), np.zeros(len(l_s))
     good = np.zeros(len(l_s), dtype=np.bool_)
-    search(kernel.coefficients(k), l_s, kind, ap, coef, x, y, z, good)
+    search(kernel.coefficients(k), l_s, kind, air, coef, x, y, z, good)
     if not good.all():
         p = batch[int(np.flatnonzero(~good)[0])]
         raise SimulationError(

@@ -169,7 +169,7 @@ def _kernel_batch(
     n_out = math.ceil(duration_s / output_step_s - 1e-9)
     K = kernel.coefficients(k)
     aero = any(p.aero for p in ps)
-    kind, ap, coef = kernel.atmosphere_form(atmosphere, aero)
+    kind, air, coef = kernel.atmosphere_form(atmosphere, aero)
     if kind != kernel.NO_AIR and not all(p.aero for p in ps):
         raise ParameterError("a batch needs aero on for every point or for none")
     states = np.ascontiguousarray(s0, dtype=float)
@@ -188,7 +188,7 @@ def _kernel_batch(
             steps_s[a:b],
             n_out,
             kind,
-            ap,
+            air,
             coef,
             dz[a:b],
             dye[a:b],

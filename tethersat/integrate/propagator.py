@@ -225,13 +225,13 @@ class Propagator:
             density = self._density()
             self._air = (air_key, kernel.atmosphere_form(density, self.params.aero))
             self.fns = backend.functions(density, self._asked)
-        kind, ap, coef = self._air[1]
+        kind, air, coef = self._air[1]
         s = self._s
         if not (self._row_of and self._row_of[0] is self.state):  # else it holds the state
             s[:] = self.state
         self._row_of = ()  # s changes now; a failed step leaves it unlike self.state
         status, alt = self.fns.advance_point(
-            t0, s, h, n, K, kind, ap, coef, reel, orb, u_end, MIN_ALTITUDE_M, MAX_ALTITUDE_M,
+            t0, s, h, n, K, kind, air, coef, reel, orb, u_end, MIN_ALTITUDE_M, MAX_ALTITUDE_M,
             op, self._row,
         )  # fmt: skip
         if status == kernel.OUT_OF_RANGE:  # inside the steps: the model's own words

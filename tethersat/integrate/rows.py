@@ -82,7 +82,7 @@ def kernel_rows(
     run. ``reel`` as ``stepped_rows``."""
     p = prop.params
     K = kernel.coefficients(prop.k)
-    kind, ap, coef = kernel.atmosphere_form(prop.atmosphere, p.aero)
+    kind, air, coef = kernel.atmosphere_form(prop.atmosphere, p.aero)
     s = np.array(prop.state)
     lengths = prop._rest.copy() if reel is None else reel[0].copy()
     lengths[kernel.LAM] = prop.lam
@@ -94,7 +94,7 @@ def kernel_rows(
         rates = no_rates if reel is None else np.ascontiguousarray(reel[1][k0 : k0 + len(rows)])
         status, done, alt = prop.fns.run_point(
             s, K, p.omega, float(output_step_s), float(duration_s), prop.internal_step_s, k0,
-            rows, kind, ap, coef, MIN_ALTITUDE_M, MAX_ALTITUDE_M, lengths, rates,
+            rows, kind, air, coef, MIN_ALTITUDE_M, MAX_ALTITUDE_M, lengths, rates,
         )  # fmt: skip
         rec.add_rows(rows[:done])
         prop.state = tuple(s.tolist())

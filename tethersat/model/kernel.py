@@ -9,7 +9,7 @@ FMU. No function here knows
 which backend runs it, and nothing here imports numba.
 
 Arguments: ``k`` the coefficients (``Coefficients``, or its array ``coefficients(k)``),
-``(kind, ap, coef)`` the atmosphere (``atmosphere_form``: no air, a cubic spline of ln(rho),
+``(kind, air, coef)`` the atmosphere (``atmosphere_form``: no air, a cubic spline of ln(rho),
 the exponential model, a density held from outside; or, run as Python only, any density
 model), ``reel`` the closed form of the unstretched length (LAM ... LAM_MAX), ``orb`` the
 orbiter (EQ4_ORBIT: Eq. 4; or a polynomial in time from outside, ``polynomial_orbit``).
@@ -170,18 +170,18 @@ def atmosphere_form(model, aero: bool = True):
         aero: False for no air at all.
 
     Returns:
-        tuple: (kind, ap, coef): the kind (NO_AIR, TABLE, EXPONENTIAL, HELD; PYTHON_MODEL
+        tuple: (kind, air, coef): the kind (NO_AIR, TABLE, EXPONENTIAL, HELD; PYTHON_MODEL
         for a model the compiled kernel has no form for, with the model as coef), its
         parameters and its polynomial coefficients.
     """
     if not aero:
         return NO_AIR, np.zeros(1), _EMPTY
     if isinstance(model, SplineTable):
-        ap = np.array([model.h_min_m, model.h_max_m, 1.0 / model.dh_m, model.dh_m])
-        return TABLE, ap, np.ascontiguousarray(np.column_stack(model.columns))
+        air = np.array([model.h_min_m, model.h_max_m, 1.0 / model.dh_m, model.dh_m])
+        return TABLE, air, np.ascontiguousarray(np.column_stack(model.columns))
     if isinstance(model, Exponential):
-        ap = np.array([model.ln_delta0, model.h0, model.H, model.h_min_m, model.h_max_m])
-        return EXPONENTIAL, ap, _EMPTY
+        air = np.array([model.ln_delta0, model.h0, model.H, model.h_min_m, model.h_max_m])
+        return EXPONENTIAL, air, _EMPTY
     if isinstance(model, HeldDensity):
         return HELD, np.array([model.rho, model.drho, model.h_ref, RHO_SEA_LEVEL_KG_M3]), _EMPTY
     return PYTHON_MODEL, np.array([model.h_min_m, model.h_max_m]), model
@@ -196,35 +196,35 @@ def _model_delta(h, model):
         return 0.0, False
 
 
-def _delta(h, kind, ap, coef):
+def _delta(h, kind, air, coef):
     """rho/rho_L at altitude h [m], and whether h is inside the model (as atmosphere.py). The
     CLIPPED kinds hold the model's end values outside its range (the equilibrium search)."""
     if kind >= CLIPPED and kind != PYTHON_MODEL:
         kind -= CLIPPED
-        lo, hi = (ap[3], ap[4]) if kind == EXPONENTIAL else (ap[0], ap[1])
+        lo, hi = (air[3], air[4]) if kind == EXPONENTIAL else (air[0], air[1])
         h = min(max(h, lo), hi)
     if kind == PYTHON_MODEL:
         return _model_delta(h, coef)
     if kind == NO_AIR:
         return 0.0 * h, True
     if kind == TABLE:
-        if not (ap[0] <= h <= ap[1]):
+        if not (air[0] <= h <= air[1]):
             return 0.0, False
-        q = (h - ap[0]) * ap[2]
+        q = (h - air[0]) * air[2]
         j = int(q)
         last = coef.shape[0] - 1
         if j > last:
             j = last
-        s = (q - j) * ap[3]
+        s = (q - j) * air[3]
         return math.exp(((coef[j, 0] * s + coef[j, 1]) * s + coef[j, 2]) * s + coef[j, 3]), True
     if kind == EXPONENTIAL:
-        if not (ap[3] <= h <= ap[4]):
+        if not (air[3] <= h <= air[4]):
             return 0.0, False
-        return math.exp(ap[0] - (h - ap[1]) / ap[2]), True
-    rho = ap[0] + ap[1] * (h - ap[2])  # HELD
+        return math.exp(air[0] - (h - air[1]) / air[2]), True
+    rho = air[0] + air[1] * (h - air[2])  # HELD
     if not rho >= 0.0:
         return 0.0, False
-    return rho / ap[3], True
+    return rho / air[3], True
 
 
 def _rhs(cos_u, sin_u, dx, dy, x, z, u, v, w, k, d, lam):
@@ -260,7 +260,7 @@ def polynomial_orbit(orb, t):
     return x_B, y_B, a
 
 
-def _deriv(t, cos_t, sin_t, x, y, z, u, v, w, k, kind, ap, coef, lam, orb):
+def _deriv(t, cos_t, sin_t, x, y, z, u, v, w, k, kind, air, coef, lam, orb):
     """The state's time derivatives at time t [-] (cos_t, sin_t its cosine and sine: the two
     middle stages of a step share theirs), with ok and the altitude [m]."""
     if orb[0] == EQ4:
@@ -270,7 +270,7 @@ def _deriv(t, cos_t, sin_t, x, y, z, u, v, w, k, kind, ap, coef, lam, orb):
         x_B, y_B, arg = polynomial_orbit(orb, t)
         cos_u, sin_u = math.cos(arg), math.sin(arg)
     h = _altitude(k[R0], x, k[L_U], k[SIN2_I] * (sin_u * sin_u))  # Eq. (24)
-    d, ok = _delta(h, kind, ap, coef)
+    d, ok = _delta(h, kind, air, coef)
     du, dv, dw = _rhs(cos_u, sin_u, x - x_B, y - y_B, x, z, u, v, w, k, d, lam)
     return u, v, w, du, dv, dw, ok, h
 
@@ -287,7 +287,7 @@ def reel_length(reel, tau):
     return min(max(lam, reel[LAM_MIN]), reel[LAM_MAX])
 
 
-def rk4_point(t0, s, h, n, k, kind, ap, coef, reel):
+def rk4_point(t0, s, h, n, k, kind, air, coef, reel):
     """n RK4 steps of size h [-] from t0 [-] on the state s (six floats, updated in place)
     with Eq. (4)'s orbiter, the unstretched length following ``reel`` from t0, reel[LAM] set
     to its value at the end. Returns (status, altitude [m] where it failed); on failure s and
@@ -295,10 +295,10 @@ def rk4_point(t0, s, h, n, k, kind, ap, coef, reel):
     # the stages' cos and sin from those at t by the angle-sum formulas (one cos and one sin
     # per step instead of three of each; within a rounding of the direct values)
     trig = (math.cos(0.5 * h), math.sin(0.5 * h), math.cos(h), math.sin(h))
-    return _rk4_steps(t0, s, h, n, k, kind, ap, coef, trig, reel, EQ4_ORBIT)
+    return _rk4_steps(t0, s, h, n, k, kind, air, coef, trig, reel, EQ4_ORBIT)
 
 
-def _rk4_steps(t0, s, h, n, k, kind, ap, coef, trig, reel, orb):
+def _rk4_steps(t0, s, h, n, k, kind, air, coef, trig, reel, orb):
     """The RK4 step, written once: rk4_point with the cos and sin of h/2 and h given (a caller
     that makes many calls of one step size takes them once) and the orbiter ``orb``."""
     x, y, z, u, v, w = s[0], s[1], s[2], s[3], s[4], s[5]
@@ -318,26 +318,26 @@ def _rk4_steps(t0, s, h, n, k, kind, ap, coef, trig, reel, orb):
                 reel_length(reel, (j + 1) * h),
             )
         a1, a2, a3, a4, a5, a6, ok, alt = _deriv(
-            t, ct, st, x, y, z, u, v, w, k, kind, ap, coef, la, orb
+            t, ct, st, x, y, z, u, v, w, k, kind, air, coef, la, orb
         )
         if not ok:
             return OUT_OF_RANGE, alt
         tm = t + h2
         b1, b2, b3, b4, b5, b6, ok, alt = _deriv(
             tm, cm, sm, x + h2 * a1, y + h2 * a2, z + h2 * a3, u + h2 * a4, v + h2 * a5,
-            w + h2 * a6, k, kind, ap, coef, lm, orb,
+            w + h2 * a6, k, kind, air, coef, lm, orb,
         )  # fmt: skip
         if not ok:
             return OUT_OF_RANGE, alt
         c1, c2, c3, c4, c5, c6, ok, alt = _deriv(
             tm, cm, sm, x + h2 * b1, y + h2 * b2, z + h2 * b3, u + h2 * b4, v + h2 * b5,
-            w + h2 * b6, k, kind, ap, coef, lm, orb,
+            w + h2 * b6, k, kind, air, coef, lm, orb,
         )  # fmt: skip
         if not ok:
             return OUT_OF_RANGE, alt
         d1, d2, d3, d4, d5, d6, ok, alt = _deriv(
             t + h, ct * c1h - st * s1h, st * c1h + ct * s1h, x + h * c1, y + h * c2,
-            z + h * c3, u + h * c4, v + h * c5, w + h * c6, k, kind, ap, coef, lb, orb,
+            z + h * c3, u + h * c4, v + h * c5, w + h * c6, k, kind, air, coef, lb, orb,
         )  # fmt: skip
         if not ok:
             return OUT_OF_RANGE, alt
@@ -353,7 +353,7 @@ def _rk4_steps(t0, s, h, n, k, kind, ap, coef, trig, reel, orb):
     return OK, 0.0
 
 
-def advance_point(t0, s, h, n, k, kind, ap, coef, reel, orb, u_end, lo, hi, op, row):
+def advance_point(t0, s, h, n, k, kind, air, coef, reel, orb, u_end, lo, hi, op, row):
     """Propagator.advance's step with its checks and the outputs at its end, in one call:
     n RK4 steps on s (six floats, updated in place) and reel with the orbiter ``orb``; then
     the end state checked finite and its altitude at the argument of latitude u_end [rad]
@@ -362,7 +362,7 @@ def advance_point(t0, s, h, n, k, kind, ap, coef, reel, orb, u_end, lo, hi, op, 
     altitude [m]): OK; OUT_OF_RANGE inside the steps (the altitude there; s and reel
     unchanged); NON_FINITE; LEFT, the end outside [lo, hi] (its altitude)."""
     trig = (math.cos(0.5 * h), math.sin(0.5 * h), math.cos(h), math.sin(h))
-    st, alt = _rk4_steps(t0, s, h, n, k, kind, ap, coef, trig, reel, orb)
+    st, alt = _rk4_steps(t0, s, h, n, k, kind, air, coef, trig, reel, orb)
     if st != OK:
         return st, alt
     for c in range(6):
@@ -417,7 +417,7 @@ def outputs_rows(t, states, lam, op, rows):
 
 
 def run_point(
-    s, k, omega, out_step_s, duration_s, step_s, k0, rows, kind, ap, coef, lo, hi, reel, rates
+    s, k, omega, out_step_s, duration_s, step_s, k0, rows, kind, air, coef, lo, hi, reel, rates
 ):
     """Output steps k0, k0 + 1, ... of one run, one row each of ``rows`` (m, 8): the time [s],
     the state after the step and the unstretched length [-]; s (six floats) and reel[LAM]
@@ -440,7 +440,7 @@ def run_point(
             h_last, trig = h, (math.cos(0.5 * h), math.sin(0.5 * h), math.cos(h), math.sin(h))
         if len(rates) > 0:
             reel[RATE], reel[GROWTH] = rates[r][0], rates[r][1]
-        st, alt = _rk4_steps(omega * t0, s, h, n, k, kind, ap, coef, trig, reel, EQ4_ORBIT)
+        st, alt = _rk4_steps(omega * t0, s, h, n, k, kind, air, coef, trig, reel, EQ4_ORBIT)
         if st == OK:
             for c in range(6):
                 if not math.isfinite(s[c]):
@@ -469,7 +469,7 @@ def run_batch(
     steps_s,
     n_out,
     kind,
-    ap,
+    air,
     coef,
     dz,
     dye,
@@ -504,7 +504,7 @@ def run_batch(
             t0 = j * out_step_s
             dt = min(out_step_s, duration_s - t0)
             n = max(1, math.ceil(dt / steps_s[p] - 1e-9))
-            st, alt = rk4_point(omega * t0, s, omega * dt / n, n, k, kind, ap, coef, reel)
+            st, alt = rk4_point(omega * t0, s, omega * dt / n, n, k, kind, air, coef, reel)
             if st == OK:
                 for c in range(6):
                     if not math.isfinite(s[c]):
@@ -524,7 +524,7 @@ def run_batch(
         reels[p][LAM] = reel[LAM]
 
 
-def equilibrium_x(K, l_s, kind, ap, coef, x_out, y_out, z_out, ok):
+def equilibrium_x(K, l_s, kind, air, coef, x_out, y_out, z_out, ok):
     """Each point's static equilibrium (x, y, z) [-] by bisection of x on [l_s/2, l_s]: y, z
     from Eqs. (18)-(19) at rest with Pi_s eps/l = 3. ``kind`` CLIPPED + the model for the
     search; ``ok`` false where drag exceeds the gravity gradient (no equilibrium). Once the
@@ -537,7 +537,7 @@ def equilibrium_x(K, l_s, kind, ap, coef, x_out, y_out, z_out, ok):
         for j in range(65):
             x = lo if j == 0 else 0.5 * (lo + hi)
             _, _, _, _, dv, dw, _, _ = _deriv(
-                0.0, 1.0, 0.0, x, 0.0, 0.0, 0.0, 0.0, 0.0, k, kind, ap, coef, 1.0, EQ4_ORBIT
+                0.0, 1.0, 0.0, x, 0.0, 0.0, 0.0, 0.0, 0.0, k, kind, air, coef, 1.0, EQ4_ORBIT
             )
             y, z = dv / 3.0, dw / 4.0
             neg = x * x + y * y + z * z - ls2 <= 0.0
@@ -553,7 +553,7 @@ def equilibrium_x(K, l_s, kind, ap, coef, x_out, y_out, z_out, ok):
                 hi = x
         x = 0.5 * (lo + hi)
         _, _, _, _, dv, dw, _, _ = _deriv(
-            0.0, 1.0, 0.0, x, 0.0, 0.0, 0.0, 0.0, 0.0, k, kind, ap, coef, 1.0, EQ4_ORBIT
+            0.0, 1.0, 0.0, x, 0.0, 0.0, 0.0, 0.0, 0.0, k, kind, air, coef, 1.0, EQ4_ORBIT
         )
         x_out[p], y_out[p], z_out[p] = x, dv / 3.0, dw / 4.0
 
