@@ -87,7 +87,7 @@ def test_the_python_backend_runs_the_kernels_own_functions():
     themselves (on lists of floats); the compiled one is numba's compile of their code."""
     python = backend.functions(compiled=False)
     for name in kernel.PUBLIC:
-        assert getattr(python, name).__closure__[0].cell_contents is getattr(kernel, name), name
+        assert getattr(python, name).__wrapped__ is getattr(kernel, name), name
     if backend.resolve().name == "jit":
         jitted = backend._jit()
         assert jitted["rk4_point"].py_func.__code__ is kernel.rk4_point.__code__

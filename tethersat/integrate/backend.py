@@ -157,19 +157,20 @@ def parallel(name: str, model=None):
 
 # --- the Python backend: the kernel's own functions, run as Python ----------------------------
 # It reads its state, coefficients, atmosphere parameters and reels from lists: Python's
-# floats, not numpy's scalars (three times faster, the same bits). Per function: the
-# argument positions passed as lists, and of those the ones written back.
-_AS_LISTS = {
-    "rk4_point": ((1, 4, 6, 8), (1, 8)),
-    "advance_point": ((1, 4, 6, 8, 9, 13, 14), (1, 8, 14)),
-    "run_point": ((0, 1, 9, 13, 14), (0, 13)),
-    "run_batch": ((0, 1, 8, 16), (0, 16)),
-    "equilibrium_x": ((0, 1, 3), ()),
-    "outputs_rows": ((0, 1, 2, 3), ()),
-}
+# floats, not numpy's scalars (three times faster, the same bits). The kernel's argument names
+# say which: those it reads as floats go as lists, and of those the ones it writes come back.
+AS_LISTS = frozenset(("s", "k", "K", "air", "reel", "reels", "orb", "op", "row", "rates",
+                      "states", "state_rows", "l_s", "t", "lam"))  # fmt: skip
+WRITTEN = frozenset(("s", "reel", "reels", "row", "states"))
 
 
-def _with_lists(f, lists: tuple, written: tuple):
+def _with_lists(f):
+    """f called on lists where its arguments are named in AS_LISTS, those in WRITTEN copied
+    back into the arrays given."""
+    names = f.__code__.co_varnames[: f.__code__.co_argcount]
+    lists = tuple(j for j, n in enumerate(names) if n in AS_LISTS)
+    written = tuple(j for j, n in enumerate(names) if n in WRITTEN)
+
     def call(*given):
         args = list(given)
         for j in lists:
@@ -180,11 +181,12 @@ def _with_lists(f, lists: tuple, written: tuple):
             given[j][...] = args[j]
         return out
 
+    call.__wrapped__ = f  # type: ignore[attr-defined]
     return call
 
 
 def _python_functions() -> types.SimpleNamespace:
-    fs = {name: _with_lists(getattr(kernel, name), *_AS_LISTS[name]) for name in kernel.PUBLIC}
+    fs = {name: _with_lists(getattr(kernel, name)) for name in kernel.PUBLIC}
     return types.SimpleNamespace(compiled=False, **fs)
 
 

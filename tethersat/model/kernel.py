@@ -409,11 +409,11 @@ def outputs_row(t, s, lam, op, row):
     outputs_of(s[0] - x_B, s[1] - y_B, s[3] - u_B, s[4] - v_B, sin_u, s, lam, op, row)
 
 
-def outputs_rows(t, states, lam, op, rows):
-    """``outputs_row`` of every row: times t (n,) [-], states (n, 6), lengths lam (n,) [-],
-    into rows (n, 13)."""
+def outputs_rows(t, state_rows, lam, op, rows):
+    """``outputs_row`` of every row: times t (n,) [-], states state_rows (n, 6), lengths lam
+    (n,) [-], into rows (n, 13)."""
     for r in range(len(t)):
-        outputs_row(t[r], states[r], lam[r], op, rows[r])
+        outputs_row(t[r], state_rows[r], lam[r], op, rows[r])
 
 
 def run_point(
