@@ -20,13 +20,6 @@ import sys
 from array import array
 from collections.abc import Callable
 
-# scipy.integrate and scipy.optimize are imported when the FMU loads, though the models import
-# them only where used: with them imported late (or never), a C host that exits without freeing
-# an instance (after an fmi2Error) crashed at exit in pythonfmu 0.7.0's exit sequence, a double
-# free that the C front now defuses (docs/fmi-notes.md); the FMU's Python keeps the module set
-# it was tested with. The core imports them lazily: 0.7 s of every command.
-import scipy.integrate  # noqa: F401
-import scipy.optimize  # noqa: F401
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 
 from tethersat.errors import ParameterError, PhysicalEvent, TetherSatError

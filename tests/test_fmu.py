@@ -82,8 +82,8 @@ def test_fmu_validates_with_no_problem_and_is_self_describing(fmus, name):
         for n in names
     )
     assert "CPython 3.10+" in requirements  # pyproject's requires-python: the binary links none
-    for lib in ("numpy", "scipy"):  # a range: lower and upper bound
-        assert re.search(rf"^{lib}(?=.*>=\d)(?=.*<\d)", requirements, re.M), requirements
+    assert re.search(r"^numpy(?=.*>=\d)(?=.*<\d)", requirements, re.M), requirements  # a range
+    assert "scipy" not in requirements  # no FMU imports it at run time
     assert icon.startswith(b"\x89PNG\r\n") and 'src="../model.png"' in doc
     assert md.author and md.license == "MIT" and "Copyright" in xml.get("copyright")
     assert md.generationTool.startswith("tethersat ") and "pythonfmu 0.7.0" in md.generationTool

@@ -13,7 +13,7 @@ What pythonfmu 0.7.0 leaves to us (docs/fmi-notes.md), done here after its build
   Python host that imported any other ``tethersat`` still runs the FMU's own model; it holds only
   the modules the FMU imports (not the command line, master, report or sweeps);
 * ``model.png`` (an icon drawn here), ``documentation/index.html``, ``resources/requirements.txt``
-  with the numpy/scipy ranges;
+  with the numpy (and pymsis) ranges;
 * a reproducible zip: fixed entry order, timestamps and permissions, so that building the same
   sources twice gives the same bytes and the same GUID.
 
@@ -132,8 +132,9 @@ def min_python() -> tuple[int, int]:
 
 
 def _pins(name: str) -> tuple[list[str], list[str]]:
-    """The FMU's required and optional pins, as tethersat itself requires them: numpy and scipy
-    (and pymsis for the Atmosphere FMU's NRLMSIS); numba, optional, for TetherSat."""
+    """The FMU's required and optional pins, as tethersat itself requires them: numpy (and
+    pymsis for the Atmosphere FMU's NRLMSIS); numba, optional, for TetherSat. No scipy: no FMU
+    imports it at run time (docs/fmi-notes.md, "pythonfmu's exit")."""
     try:
         reqs = importlib.metadata.requires("tethersat") or []
     except importlib.metadata.PackageNotFoundError:
@@ -148,7 +149,7 @@ def _pins(name: str) -> tuple[list[str], list[str]]:
             if re.match(pattern, r) and "extra ==" not in r
         ]
 
-    required = pin(r"(numpy|scipy)\b" + ("|pymsis" if name == "Atmosphere" else ""))
+    required = pin(r"numpy\b" + ("|pymsis" if name == "Atmosphere" else ""))
     # without it every run takes the Python backend (tethersat.integrate.backend)
     optional = pin(r"numba\b") if name == "TetherSat" else []
     return required, optional

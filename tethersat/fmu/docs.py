@@ -202,7 +202,7 @@ res = simulate_fmu("{name}.fmu", stop_time={stop}, output_interval=10.0,
 # docs/receiving.md shows the same text, written from here; the messages are the front's own.
 RECEIVING_TEXT = (
     "The FMUs run on Linux x86_64 in any CPython 3.{minor} or newer that has the packages in "
-    "each FMU's `resources/requirements.txt` (numpy and scipy; pymsis too for the Atmosphere). "
+    "each FMU's `resources/requirements.txt` (numpy; pymsis too for the Atmosphere). "
     "The binary links no Python: in a Python host (fmpy, libcosimpy, ecospy) the FMU runs in "
     "the host's own interpreter; in any other host (a C master, the FMI Compliance Checker, "
     "Simulink, Dymola, OMSimulator) it loads the Python named by `TETHERSAT_PYTHON`, else "
@@ -218,7 +218,7 @@ RECEIVING_TEXT = (
         ),
         (
             "check",
-            '`python3 -c "import numpy, scipy"` in the Python the host will use (for '
+            '`python3 -c "import numpy"` in the Python the host will use (for '
             "the Atmosphere also `import pymsis`)",
         ),
         (
