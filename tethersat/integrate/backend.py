@@ -5,7 +5,8 @@ process, on the first call that needs the kernel (``resolve``), from what this m
 never from what the process did before:
 
 - ``auto`` (the default): the module `tethersat build` compiled ahead of time for these
-  sources and this interpreter (``aot_path``: 0.8 MB, no numba in the process); else numba's
+  sources and this interpreter (the one a self-contained FMU carries, ``bundled_aot_path``,
+  else ``aot_path``: 0.8 MB, no numba in the process); else numba's
   just-in-time compile of the same source (cached on disk in the user's cache folder); else,
   where neither works here, the source run as Python, with the reason (``Backend.reason``).
 - ``compiled``: the same, but an error where neither compiled kind loads.
@@ -196,12 +197,23 @@ def aot_path() -> str:
     interpreter.
 
     Returns:
-        str: in the kernel's cache folder (``cache_folder``), a subfolder per numpy major
-        version (the module is built against numpy's C API), named with this interpreter's
-        extension suffix (cpython-311-x86_64-linux-gnu), so another Python never finds it.
+        str: in the kernel's cache folder (``cache_folder``), ``aot_name()``.
     """
-    folder = os.path.join(cache_folder(), f"aot-numpy{np.__version__.partition('.')[0]}")
-    return os.path.join(folder, AOT_MODULE + EXTENSION_SUFFIXES[0])
+    return os.path.join(cache_folder(), aot_name())
+
+
+def aot_name() -> str:
+    """The module's path below its folder: a subfolder per numpy major version (the module is
+    built against numpy's C API), named with this interpreter's extension suffix
+    (cpython-311-x86_64-linux-gnu), so another Python never finds it."""
+    return os.path.join(
+        f"aot-numpy{np.__version__.partition('.')[0]}", AOT_MODULE + EXTENSION_SUFFIXES[0]
+    )
+
+
+def bundled_aot_path() -> str:
+    """Where a self-contained FMU carries the module: beside this file (``aot_name()``)."""
+    return os.path.join(os.path.dirname(os.path.abspath(__file__)), aot_name())
 
 
 def cache_folder() -> str:
@@ -223,7 +235,9 @@ def cache_folder() -> str:
 def _ahead_of_time() -> dict | str:
     """PUBLIC from the ahead-of-time module (``aot_path``), or why not: none built for this
     interpreter, or it does not import (built for another numpy, a damaged file)."""
-    path = aot_path()
+    path = bundled_aot_path()  # a self-contained FMU's, else the cache's
+    if not os.path.isfile(path):
+        path = aot_path()
     if not os.path.isfile(path):
         return "no ahead-of-time kernel built for these sources (`tethersat build` makes it)"
     try:
