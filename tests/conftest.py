@@ -27,6 +27,21 @@ def build_dir(tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
+def sc_build_dir(tmp_path_factory):
+    """Every FMU as a self-contained build (tethersat build --self-contained), once."""
+    from tethersat.fmu.build import build_fmus
+
+    d = tmp_path_factory.mktemp("build-self-contained")
+    build_fmus(d, self_contained=True)
+    return d
+
+
+@pytest.fixture(scope="session")
+def sc_fmus(sc_build_dir):
+    return {p.stem: p for p in sorted(sc_build_dir.glob("*.fmu"))}
+
+
+@pytest.fixture(scope="session")
 def reader_folder(build_dir, tmp_path_factory):
     """One working folder as a reader's clone is: the repository's scenarios and sweeps, and
     the FMUs built for this test session as build/."""

@@ -190,28 +190,8 @@ def test_c_host_without_the_guid_gets_no_instance_and_the_reason(fmus, c_host, t
     assert "GUID  is not this FMU's {" in r.stderr
 
 
-def test_c_host_sees_an_honest_status_for_every_misuse(fmus, tmp_path):
-    """The misuse sequence from plain C, as a C tool (Simulink, Dymola, the Compliance Checker)
-    sees it: no fmi2Fatal, no crash, and the instance works afterwards."""
-    exe = compile_c(MISUSE_SRC, tmp_path / "misuse")
-    fmu = fmus["TetherSat"]
-    d = unzip(fmu, tmp_path / "TetherSat")
-    vr = vrs(fmu)
-    r = subprocess.run(
-        [
-            str(exe),
-            str(d),
-            read_model_description(str(fmu)).guid,
-            str(vr["m"]),
-            str(vr["l_u"]),
-            str(vr["x"]),
-            str(vr["pitch"]),
-        ],
-        capture_output=True,
-        text=True,
-        env=host_env(),
-        timeout=300,
-    )
+def assert_honest_misuse(r):
+    """What misuse.c must see: every misuse an fmi2Error, every good call fmi2OK, no fatal."""
     assert r.returncode == 0, r.stderr
     got = dict(line.rsplit(" ", 1) for line in r.stdout.splitlines() if line.strip())
     errors = [
@@ -254,6 +234,31 @@ def test_c_host_sees_an_honest_status_for_every_misuse(fmus, tmp_path):
     assert 9e4 < float(got["x after them"]) < 1.1e5
     assert "[LOG 4]" not in r.stderr and "fatal" not in r.stderr.lower()
     assert "pitch is an output: outputs cannot be set" in r.stderr
+
+
+def test_c_host_sees_an_honest_status_for_every_misuse(fmus, tmp_path):
+    """The misuse sequence from plain C, as a C tool (Simulink, Dymola, the Compliance Checker)
+    sees it: no fmi2Fatal, no crash, and the instance works afterwards."""
+    exe = compile_c(MISUSE_SRC, tmp_path / "misuse")
+    fmu = fmus["TetherSat"]
+    d = unzip(fmu, tmp_path / "TetherSat")
+    vr = vrs(fmu)
+    r = subprocess.run(
+        [
+            str(exe),
+            str(d),
+            read_model_description(str(fmu)).guid,
+            str(vr["m"]),
+            str(vr["l_u"]),
+            str(vr["x"]),
+            str(vr["pitch"]),
+        ],
+        capture_output=True,
+        text=True,
+        env=host_env(),
+        timeout=300,
+    )
+    assert_honest_misuse(r)
 
 
 @pytest.mark.parametrize("name", ["default", "default_massive"])

@@ -340,7 +340,10 @@ def test_a_message_is_filed_under_the_instance_that_logged_it(fmus):
     res = Master(system, 10.0, record=["atm.rho"]).run(100.0)
     assert res.error.startswith("atm: fmi2SetReal(altitude) failed at t = 0.0 s")
     assert "FMU log: fmi2SetReal: altitude must be in [80000, 1e6] m, got 0.0" in res.error
-    assert [m for inst, _, m in res.log if inst == "orbit"] == []
+    # the orbit's own: only its notice of the Python it runs in (fmi2OK, logging on)
+    orbit = [(st, m) for inst, st, m in res.log if inst == "orbit"]
+    assert orbit == [(0, "fmi2Instantiate: Orbit runs in " + orbit[0][1].split(" runs in ")[1])]
+    assert "the host's own CPython" in orbit[0][1]
 
 
 @pytest.mark.parametrize("name", FMU_NAMES)

@@ -229,16 +229,21 @@ def test_the_atmosphere_state_restored_into_a_fresh_instance_follows_its_input(b
     assert v["rho at 120 km"][0] == pytest.approx(2.222e-8, rel=1e-3)
 
 
-def test_two_builds_of_the_same_sources_are_the_same_fmu(fmus, tmp_path):
-    again = build_fmu("TetherSat", tmp_path)
-    first = read_model_description(str(fmus["TetherSat"]))
+@pytest.mark.parametrize("self_contained", [False, True])
+def test_two_builds_of_the_same_sources_are_the_same_fmu(fmus, sc_fmus, tmp_path, self_contained):
+    """The plain build and the self-contained one, built again in this process (the
+    self-contained one's runtime comes from the same files by the same steps)."""
+    name = "Orbit" if self_contained else "TetherSat"  # Orbit: the smallest runtime
+    built = (sc_fmus if self_contained else fmus)[name]
+    again = build_fmu(name, tmp_path, self_contained)
+    first = read_model_description(str(built))
     assert read_model_description(str(again)).guid == first.guid
-    assert again.read_bytes() == fmus["TetherSat"].read_bytes()  # byte for byte
+    assert again.read_bytes() == built.read_bytes()  # byte for byte
     assert (
         "generationDateAndTime" not in zipfile.ZipFile(again).read("modelDescription.xml").decode()
     )
-    guids = {read_model_description(str(f)).guid for f in fmus.values()}
-    assert len(guids) == len(FMU_NAMES)
+    guids = {read_model_description(str(f)).guid for f in [*fmus.values(), *sc_fmus.values()]}
+    assert len(guids) == 2 * len(FMU_NAMES)  # each FMU and each build its own
 
 
 def test_a_changed_equation_gives_a_new_guid(tmp_path, monkeypatch):

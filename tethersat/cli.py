@@ -431,13 +431,21 @@ def cmd_reproduce(a) -> int:
     return 0
 
 
+SELF_CONTAINED_DIR = "build/self-contained"
+SELF_CONTAINED_HELP = (
+    "FMUs that carry CPython, numpy (pymsis for the Atmosphere) and the compiled kernel: the "
+    "receiver needs no Python (docs/receiving.md)"
+)
+
+
 def cmd_build(a) -> int:
     """`tethersat build`: the FMUs into --out; exit status."""
     names = a.names or list(FMU_NAMES)
-    if Path(a.out).exists() and not Path(a.out).is_dir():
-        raise BuildError(f"--out {a.out}: is a file, not a folder")
-    for path in build_fmus(Path(a.out), names):
-        print(f"built {path}")
+    out = a.out or (SELF_CONTAINED_DIR if a.self_contained else "build")
+    if Path(out).exists() and not Path(out).is_dir():
+        raise BuildError(f"--out {out}: is a file, not a folder")
+    for path in build_fmus(Path(out), names, a.self_contained):
+        print(f"built {path}" + (" (self-contained)" if a.self_contained else ""))
     kernel = aot.ensure()  # in the user's cache folder: every run's, and TetherSat's
     if kernel is not None:
         print(f"kernel {kernel}")
@@ -552,7 +560,8 @@ def cmd_export_ssp(a) -> int:
     from .cosim.scenario import load
     from .cosim.ssp import export_ssp, validate_ssp
 
-    target = export_ssp(load(a.file, a.build_dir), Path(a.output))
+    build_dir = Path(a.build_dir) / "self-contained" if a.self_contained else a.build_dir
+    target = export_ssp(load(a.file, build_dir, self_contained=a.self_contained), Path(a.output))
     validate_ssp(target)
     print(f"wrote {target} (validated against the SSP 1.0 schema)")
     return 0
@@ -612,7 +621,8 @@ EXAMPLES = {
     "--atmosphere nrlmsis --f107 70 --f107a 70 --ap 4",
     "reproduce": "tethersat reproduce\n  tethersat reproduce --json > claims.json\n"
     "  tethersat reproduce --markdown docs/reproduction.md",
-    "build": "tethersat build\n  tethersat build TetherSat --out /tmp/fmus",
+    "build": "tethersat build\n  tethersat build TetherSat --out /tmp/fmus\n"
+    "  tethersat build --self-contained",
     "check": "tethersat check scenarios/default.toml\n  tethersat check default.ssp\n"
     "  tethersat check sweeps/fig9.toml",
     "run": "tethersat run scenarios/default.toml\n"
@@ -725,7 +735,12 @@ def parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_reproduce)
     p = _sub(sub, "build", "build the FMUs", shared)
     p.add_argument("names", nargs="*", metavar="NAME", help=f"{', '.join(FMU_NAMES)} (all)")
-    p.add_argument("--out", default="build", help="output folder (build)")
+    p.add_argument(
+        "--out",
+        default=None,
+        help=f"output folder (build; {SELF_CONTAINED_DIR} with --self-contained)",
+    )
+    p.add_argument("--self-contained", action="store_true", help=SELF_CONTAINED_HELP)
     p.set_defaults(func=cmd_build)
     p = _sub(sub, "check", "check a scenario (.toml), sweep (.toml) or SSP (.ssp) file", shared)
     p.add_argument("file", help="a scenario (.toml) or SSP (.ssp) file")
@@ -739,6 +754,11 @@ def parser() -> argparse.ArgumentParser:
     p = _sub(sub, "export-ssp", "write a scenario as an SSP 1.0 package", shared, "fmus")
     p.add_argument("file", help="a scenario (.toml) file")
     p.add_argument("-o", "--output", required=True, help="target .ssp file")
+    p.add_argument(
+        "--self-contained",
+        action="store_true",
+        help=SELF_CONTAINED_HELP + " (built into BUILD_DIR/self-contained)",
+    )
     p.set_defaults(func=cmd_export_ssp)
     p = _sub(
         sub, "sweep", "a scenario over a parameter grid (batched or FMU on Dask)", shared,

@@ -29,7 +29,7 @@ from pathlib import Path
 
 from ..constants import PAPER_R0_M
 from ..errors import FMUError, ParameterError, ScenarioError, TetherSatError, number_text
-from ..fmu.build import build_fmu, source_files
+from ..fmu.build import build_fmu, carries_runtime, source_files
 from ..fmu.models.base import check_values, default_values, params_from_values
 from ..fmu.models.reel import reel_law as law_of
 from ..fmu.tables import FMU_NAMES, SPECS
@@ -172,9 +172,10 @@ def name_problem(name) -> str | None:
     return None
 
 
-def ensure_built(build_dir: Path, names) -> dict:
-    """Our FMUs in build_dir, built when missing or older than their sources; says so on
-    stderr, since it writes into the build folder (``--build-dir``, default ./build)."""
+def ensure_built(build_dir: Path, names, self_contained: bool = False) -> dict:
+    """Our FMUs in build_dir, built when missing, older than their sources or of the other
+    kind (``self_contained``: carrying their runtime); says so on stderr, since it writes
+    into the build folder (``--build-dir``, default ./build)."""
 
     build_dir = Path(build_dir)
     if build_dir.exists() and not build_dir.is_dir():
@@ -185,16 +186,21 @@ def ensure_built(build_dir: Path, names) -> dict:
     for n in names:
         p = build_dir / f"{n}.fmu"
         broken = p.exists() and archive_problem(p)
-        if not p.exists() or p.stat().st_mtime < newest or broken:
+        other = not broken and p.exists() and carries_runtime(p) != self_contained
+        if not p.exists() or p.stat().st_mtime < newest or broken or other:
             why = (
                 "not built yet"
                 if not p.exists()
                 else f"unreadable: {broken}"
                 if broken
+                else "not self-contained"
+                if other and self_contained
+                else "self-contained"
+                if other
                 else "older than its sources"
             )
             print(f"tethersat: building {p} ({why})", file=sys.stderr)
-            build_fmu(n, build_dir)
+            build_fmu(n, build_dir, self_contained)
         out[n] = p
     return out
 
@@ -226,22 +232,25 @@ def read_toml(path) -> tuple[dict, str]:
         raise ScenarioError([f"{path}: not valid TOML: {exc}"]) from None
 
 
-def load(path, build_dir="build", build=True) -> Scenario:
+def load(path, build_dir="build", build=True, self_contained=False) -> Scenario:
     """Read and check a scenario; raises ScenarioError listing every problem.
 
     Args:
         path: the scenario file (.toml).
         build_dir: where our FMUs are, or are built.
         build: build our FMUs the scenario uses when they are missing or out of date.
+        self_contained: those FMUs carry their runtime (``tethersat build --self-contained``).
 
     Returns:
         Scenario: the checked scenario.
     """
     data, text = read_toml(path)
-    return from_data(data, text, path, build_dir, build)
+    return from_data(data, text, path, build_dir, build, self_contained)
 
 
-def from_data(data: dict, text: str, path, build_dir="build", build=True) -> Scenario:
+def from_data(
+    data: dict, text: str, path, build_dir="build", build=True, self_contained=False
+) -> Scenario:
     """Check a parsed scenario (see ``load``): every problem at once, each with its key."""
     path = Path(path)
     f = str(path)
@@ -253,7 +262,7 @@ def from_data(data: dict, text: str, path, build_dir="build", build=True) -> Sce
     bad_name = name_problem(name)
     if bad_name:
         problems.append(f"{f}: name: {bad_name}")
-    components, fmu_names = _components(problems, f, path, data, build_dir, build)
+    components, fmu_names = _components(problems, f, path, data, build_dir, build, self_contained)
     system = System(components, _connections(problems, f, data))
     # every problem at once: the system's own checks run whatever else is wrong in the file
     # (they see only the components and connections that could be read)
@@ -314,7 +323,7 @@ def _list(data: dict, key: str) -> list:
     return data.get(key, []) if isinstance(data.get(key), list) else []
 
 
-def _components(problems, f, path: Path, data, build_dir, build):
+def _components(problems, f, path: Path, data, build_dir, build, self_contained=False):
     """The components (our FMUs built when needed, or .fmu files beside the scenario)."""
     comps = data.get("components", {}) if isinstance(data.get("components"), dict) else {}
     if not comps:
@@ -327,7 +336,7 @@ def _components(problems, f, path: Path, data, build_dir, build):
     built = {}
     if ours and build:
         try:
-            built = ensure_built(Path(build_dir), ours)
+            built = ensure_built(Path(build_dir), ours, self_contained)
         except TetherSatError as exc:
             problems.append(f"{f}: building {', '.join(ours)}: {exc}")
     for cname, c in comps.items():

@@ -43,7 +43,7 @@ from lxml import etree
 from .. import __author__, __copyright__, __license__, __version__
 from ..errors import BuildError
 from ..files.scratch import scratch
-from . import docs
+from . import docs, runtime
 from .tables import DEFAULT_EXPERIMENTS, DESCRIPTIONS, DISPLAY_UNITS, FMU_NAMES, SPECS, UNITS
 
 ZIP_DATE = (1980, 1, 1, 0, 0, 0)  # the earliest a zip can hold: no build time in the file
@@ -200,16 +200,20 @@ def _stage(tmp: Path, name: str) -> Path:
 # --- modelDescription.xml -----------------------------------------------------------------
 
 
-def complete_model_description(xml: bytes, name: str, guid: str) -> bytes:
+def complete_model_description(
+    xml: bytes, name: str, guid: str, carried: runtime.Bundle | None = None
+) -> bytes:
     """pythonfmu's model description with units, display units, bounds, descriptions, output
-    dependencies, InitialUnknowns, provenance, DefaultExperiment and the given GUID."""
+    dependencies, InitialUnknowns, provenance, DefaultExperiment and the given GUID; for a
+    self-contained build (``carried``: its runtime, ``build_kind``) needsExecutionTool
+    false and the build named in the description."""
     spec = {v.name: v for v in SPECS[name]}
     root = etree.fromstring(xml, etree.XMLParser(remove_blank_text=True))
     root.set("guid", guid)
     root.attrib.pop("generationDateAndTime", None)  # reproducible: no build time
     pfmu = importlib.metadata.version("pythonfmu")
     root.set("generationTool", f"tethersat {__version__} (pythonfmu {pfmu})")
-    root.set("description", DESCRIPTIONS[name])
+    root.set("description", DESCRIPTIONS[name] + " " + build_kind(carried))
     root.set("author", __author__)
     root.set("copyright", __copyright__)
     root.set("license", __license__)
@@ -217,6 +221,7 @@ def complete_model_description(xml: bytes, name: str, guid: str) -> bytes:
     cs = root.find("CoSimulation")
     cs.set("canGetAndSetFMUstate", "true")
     cs.set("canSerializeFMUstate", "true")
+    cs.set("needsExecutionTool", "true" if carried is None else "false")  # a Python, or nothing
     for old in root.findall("UnitDefinitions") + root.findall("DefaultExperiment"):
         root.remove(old)
     used = sorted({v.unit for v in spec.values() if v.unit})
@@ -269,6 +274,20 @@ def complete_model_description(xml: bytes, name: str, guid: str) -> bytes:
     return etree.tostring(root, pretty_print=True, xml_declaration=True, encoding="UTF-8")
 
 
+def build_kind(carried: runtime.Bundle | None) -> str:
+    """The sentence that says which build an FMU is and what its receiver needs (the model
+    description, documentation/index.html)."""
+    if carried is not None:
+        return (
+            f"Self-contained build: carries {carried.what} in resources/runtime/; the receiver "
+            f"needs nothing but Linux x86_64 with glibc {carried.glibc} or newer."
+        )
+    return (
+        f"Plain build: runs in the receiver's CPython 3.{min_python()[1]}+ with "
+        "resources/requirements.txt installed."
+    )
+
+
 def content_guid(name: str, parts: dict[str, bytes]) -> str:
     """A GUID from the content: the same sources give the same GUID, any change a new one."""
     h = hashlib.sha256()
@@ -304,7 +323,7 @@ def _c_str(s: str | None) -> str:
     return "NULL" if s is None else '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
-def front_header(name: str, guid: str, md_xml: bytes) -> str:
+def front_header(name: str, guid: str, md_xml: bytes, self_contained: bool = False) -> str:
     """front_model.h: identity, the library names and every variable as the front checks it."""
     spec = {v.name: v for v in SPECS[name]}
     rows = []
@@ -322,6 +341,8 @@ def front_header(name: str, guid: str, md_xml: bytes) -> str:
         f"#define TS_INNER {_c_str(name + '_pythonfmu.so')}\n"
         f"#define TS_SLAVE_MODULE {_c_str(name)}\n"
         f"#define TS_PY_MIN_MINOR {min_python()[1]}\n"
+        f"#define TS_SELF_CONTAINED {int(self_contained)}\n"
+        f"#define TS_RUNTIME {_c_str(runtime.RUNTIME[len('resources/') :])}\n"
         f"#define TS_NVARS {len(rows)}\n"
         "#ifdef TS_DEFINE_TABLES  /* in one part of the front (instances.c) */\n"
         "const char *const TS_REQUIRES[] = {"
@@ -344,7 +365,9 @@ def _front_sources() -> dict[str, bytes]:
     return {name: folder.joinpath(name).read_bytes() for name in FRONT_PARTS}
 
 
-def compile_front(tmp: Path, name: str, guid: str, md_xml: bytes) -> bytes:
+def compile_front(
+    tmp: Path, name: str, guid: str, md_xml: bytes, self_contained: bool = False
+) -> bytes:
     """The FMU's binary: the front's parts with front_model.h. It links no libpython: it finds
     the interpreter at run time (front/python.c), so one binary serves every CPython 3.10+."""
     cc = shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
@@ -358,7 +381,7 @@ def compile_front(tmp: Path, name: str, guid: str, md_xml: bytes) -> bytes:
     work.mkdir()
     for part, text in _front_sources().items():
         (work / part).write_bytes(text)
-    (work / "front_model.h").write_text(front_header(name, guid, md_xml))
+    (work / "front_model.h").write_text(front_header(name, guid, md_xml, self_contained))
     # relative source names and no debug information: the same inputs give the same bytes
     cmd = [
         cc,
@@ -421,14 +444,19 @@ def _entry(name: str) -> zipfile.ZipInfo:
     return info
 
 
-def assemble(built: Path, name: str, tmp: Path) -> dict[str, bytes]:
-    """The entries of the finished FMU from pythonfmu's."""
+def assemble(
+    built: Path, name: str, tmp: Path, carried: runtime.Bundle | None = None
+) -> dict[str, bytes]:
+    """The entries of the finished FMU from pythonfmu's, with ``carried``'s runtime when the
+    build is self-contained."""
     with zipfile.ZipFile(built) as z:
         raw = {i.filename: z.read(i) for i in z.infolist() if not i.is_dir()}
     inner = raw[f"binaries/linux64/{name}.so"]
     res = {k: v for k, v in raw.items() if k.startswith("resources/")}
+    if carried is not None:
+        res.update(carried.entries)
     placeholder = "{00000000-0000-0000-0000-000000000000}"
-    md = complete_model_description(raw["modelDescription.xml"], name, placeholder)
+    md = complete_model_description(raw["modelDescription.xml"], name, placeholder, carried)
     guid = content_guid(
         name,
         {
@@ -452,10 +480,14 @@ def assemble(built: Path, name: str, tmp: Path) -> dict[str, bytes]:
         elif rel == f"{name}.py":
             v = privatize(v.decode(), pkg).encode()
         out[k] = v
-    out[f"binaries/linux64/{name}.so"] = compile_front(tmp, name, guid, md)
+    out[f"binaries/linux64/{name}.so"] = compile_front(tmp, name, guid, md, carried is not None)
     out[f"binaries/linux64/{name}_pythonfmu.so"] = inner
     out["model.png"] = icon_png()
-    out["documentation/index.html"] = docs.index_html(name, guid, pkg, min_python()[1]).encode()
+    out["documentation/index.html"] = docs.index_html(
+        name, guid, pkg, min_python()[1], build_kind(carried), carried is not None
+    ).encode()
+    for file, text in (carried.licences if carried is not None else {}).items():
+        out[f"documentation/licenses/{file}"] = text
     return out
 
 
@@ -465,11 +497,13 @@ def write_zip(target: Path, entries: dict[str, bytes]) -> None:
     tmp = target.with_name(target.name + ".part")
     with zipfile.ZipFile(tmp, "w") as z:
         for k in order:
-            z.writestr(_entry(k), entries[k], compresslevel=9)
+            # a runtime's 60 MB at level 6: 3 times faster than 9, 0.7 % larger
+            level = 6 if k.startswith(runtime.RUNTIME + "/") else 9
+            z.writestr(_entry(k), entries[k], compresslevel=level)
     tmp.replace(target)
 
 
-def build_fmu(name: str, out_dir: Path) -> Path:
+def build_fmu(name: str, out_dir: Path, self_contained: bool = False) -> Path:
     """Build FMU ``name`` (one of ``FMU_NAMES``) into ``out_dir``/NAME.fmu and return its path:
     pythonfmu's build of the slave, then the model description completed from the tables,
     the C front compiled with the GUID and the variables, the documentation and the icon.
@@ -479,6 +513,9 @@ def build_fmu(name: str, out_dir: Path) -> Path:
     Args:
         name: one of FMU_NAMES.
         out_dir: the folder it is written into.
+        self_contained: carry the runtime it needs (``tethersat.fmu.runtime``): CPython, numpy
+            (pymsis for the Atmosphere) and the compiled kernel, so that the receiver needs no
+            Python at all.
 
     Returns:
         Path: the FMU.
@@ -511,20 +548,34 @@ def build_fmu(name: str, out_dir: Path) -> Path:
         built = dest / f"{name}.fmu"
         if r.returncode != 0 or not built.exists():
             raise BuildError(f"pythonfmu build of {name} failed:\n{r.stdout}{r.stderr}")
+        carried = None
+        if self_contained:
+            work = tmp / "runtime"
+            work.mkdir()
+            scripts = tuple(sources_dir() / f"{n}.py" for n in FMU_NAMES)
+            path = (str(sources_dir()), str(package_dir().parent))
+            carried = runtime.bundle(name, required_modules(name), scripts, path, work)
         target = out_dir / f"{name}.fmu"
-        write_zip(target, assemble(built, name, tmp))
+        write_zip(target, assemble(built, name, tmp, carried))
     return target
 
 
-def build_fmus(out_dir: Path, names=FMU_NAMES) -> list[Path]:
+def carries_runtime(fmu: Path) -> bool:
+    """Whether an FMU file is a self-contained build (it carries resources/runtime/)."""
+    with zipfile.ZipFile(fmu) as z:
+        return f"{runtime.RUNTIME}/{runtime.MANIFEST}" in z.namelist()
+
+
+def build_fmus(out_dir: Path, names=FMU_NAMES, self_contained: bool = False) -> list[Path]:
     """Build the named FMUs (default: all four) into ``out_dir``; their paths, in order. What
     ``tethersat build`` does.
 
     Args:
         out_dir: the folder the FMUs are written into.
         names: which FMUs (FMU_NAMES).
+        self_contained: each FMU carries its runtime (``build_fmu``).
 
     Returns:
         list: the FMUs' paths.
     """
-    return [build_fmu(n, Path(out_dir)) for n in names]
+    return [build_fmu(n, Path(out_dir), self_contained) for n in names]

@@ -272,6 +272,77 @@ RECEIVING_MESSAGES = (
 )
 
 
+# A self-contained build (tethersat build --self-contained): what its receiver needs and may be
+# told. docs/receiving.md shows the same text, written from here.
+SELF_CONTAINED_TEXT = (
+    "A self-contained build carries its runtime in `resources/runtime/`: CPython's shared "
+    "library and the standard modules the FMU imports, numpy (pymsis too for the Atmosphere) "
+    "and, for TetherSat, the kernel compiled ahead of time (no numba). The receiver needs "
+    "Linux x86_64 with glibc as new as the model description states, and nothing else: no "
+    "Python, no packages, no environment variable. In a Python host (fmpy, libcosimpy, "
+    "ecospy) the FMU runs in the host's own interpreter, as a plain build does; in any other "
+    "host it starts the Python it carries, and every further self-contained FMU in that "
+    "process shares it. With logging on, fmi2Instantiate logs which Python the FMU runs in.",
+    (
+        ("install", "nothing: unzip the FMU, or let the FMI tool do it"),
+        (
+            "check",
+            '`needsExecutionTool="false"` and the description\'s "Self-contained build" '
+            "in `modelDescription.xml`; the licences of what it carries are in "
+            "`documentation/licenses/`",
+        ),
+    ),
+)
+SELF_CONTAINED_MESSAGES = (
+    (
+        "cannot start the Python it carries: the resources folder is damaged: runtime/... is "
+        "missing (or does not have the N bytes)",
+        "a file of the runtime is missing or truncated",
+        "unzip the whole FMU again",
+    ),
+    (
+        "the Python this FMU carries needs glibc X or newer, and this machine has glibc Y",
+        "the machine's Linux is older than the builder's",
+        "run it on a newer Linux, or use the plain build with the machine's own Python",
+    ),
+    (
+        "cannot load the Python this FMU carries (...), or the bundled libffi.so.8, ...",
+        "a bundled library does not load here; the loader's reason follows",
+        "report it with the message",
+    ),
+    (
+        "GUID ... is not this FMU's",
+        "modelDescription.xml and the binary come from different builds",
+        "unzip the FMU again",
+    ),
+)
+
+
+def self_contained_markdown() -> str:
+    """The "A self-contained build" section of docs/receiving.md."""
+    intro, steps = SELF_CONTAINED_TEXT
+    lines = [intro, ""] + [f"- **{a}**: {b}" for a, b in steps]
+    lines += ["", "| the message says | it means | do |", "|---|---|---|"]
+    lines += [f"| {a} | {b} | {c} |" for a, b, c in SELF_CONTAINED_MESSAGES]
+    return "\n".join(lines) + "\n"
+
+
+def self_contained_html() -> str:
+    """ "Receiving this FMU" of a self-contained build as HTML."""
+    intro, steps = SELF_CONTAINED_TEXT
+    items = "".join(f"<li><b>{html.escape(a)}</b>: {_md_code(b)}</li>" for a, b in steps)
+    rows = "".join(
+        f"<tr><td>{html.escape(a)}</td><td>{html.escape(b)}</td><td>{html.escape(c)}</td></tr>\n"
+        for a, b, c in SELF_CONTAINED_MESSAGES
+    )
+    return (
+        f"<h2>Receiving this FMU</h2>\n<p>{_md_code(intro)}</p>\n<ul>{items}</ul>\n"
+        "<p>What a failed fmi2Instantiate logs (always, as fmi2Error):</p>\n"
+        f'<table class="prose"><tr><th>the message says</th><th>it means</th><th>do</th></tr>\n'
+        f"{rows}</table>"
+    )
+
+
 def _md_code(text: str) -> str:
     """Markdown backticks as HTML code elements, the rest escaped."""
     parts = text.split("`")
@@ -293,8 +364,11 @@ def receiving_markdown(minor: int) -> str:
     return "\n".join(lines) + "\n"
 
 
-def receiving_html(minor: int) -> str:
-    """ "Receiving these FMUs" as HTML, for CPython 3.minor or newer."""
+def receiving_html(minor: int, self_contained: bool = False) -> str:
+    """ "Receiving these FMUs" as HTML, for CPython 3.minor or newer; for a self-contained
+    build what it needs instead (SELF_CONTAINED_TEXT)."""
+    if self_contained:
+        return self_contained_html()
     intro, steps = RECEIVING_TEXT
     items = "".join(f"<li><b>{html.escape(a)}</b>: {_md_code(b)}</li>" for a, b in steps)
     rows = "".join(
@@ -338,8 +412,11 @@ def variables_markdown(name: str) -> str:
     )
 
 
-def index_html(name: str, guid: str, package: str, minor: int) -> str:
-    """An FMU's documentation/index.html: what it is, its variables, what the receiver needs."""
+def index_html(
+    name: str, guid: str, package: str, minor: int, kind: str, self_contained: bool = False
+) -> str:
+    """An FMU's documentation/index.html: what it is, which build (``kind``, the sentence of
+    ``build.build_kind``), its variables, what the receiver needs."""
     spec = SPECS[name]
     rows = "".join(
         f"<tr><td><code>{v.name}</code></td><td>{v.causality}</td><td>{v.type}</td>"
@@ -371,13 +448,14 @@ units (deg, km) are what tools may show.</p>
 <p>GUID <code>{guid}</code>; the frozen model is the Python package <code>{package}</code> in
 <code>resources/</code>, imported under that private name so that a host's own tethersat
 never replaces it.</p>
+<p><b>{html.escape(kind)}</b></p>
 <h2>Model</h2>
 {OVERVIEW[name]}
 <h2>Variables</h2>
 <div class="wide"><table><tr><th>name</th><th>causality</th><th>type</th><th>unit</th>
 <th>display unit</th><th>start</th><th>range</th><th>meaning</th></tr>
 {rows}</table></div>
-{receiving_html(minor)}
+{receiving_html(minor, self_contained)}
 {ERRORS}
 {host_rules_html().replace("<table>", '<table class="prose">', 1)}
 {STATE}

@@ -141,11 +141,12 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
              "folder");
         return NULL;
     }
-    if (!load_inner(why, sizeof why)) {
+    if (!load_inner(dir, why, sizeof why)) {
         say0(cb, name, "fmi2Instantiate: %s", why);
         return NULL;
     }
     PyGILState_STATE g = PyGILState_Ensure();
+    add_own_packages(dir);
     int met = requirements_met(dir, msg, sizeof msg);
     PyGILState_Release(g);
     if (!met) {
@@ -193,6 +194,8 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid,
     in->next = instances;
     instances = in;
     pthread_mutex_unlock(&lock);
+    which_python(why, sizeof why);
+    fail(in, fmi2OK, "fmi2Instantiate: %s runs in %s", TS_MODEL_IDENTIFIER, why);
     return in;
 }
 

@@ -28,6 +28,10 @@
  *     set_real itself (pythonfmu's fmi2DoStep and fmi2SetReal only call them too, and flush a
  *     log queue our slaves do not use), and does not pass on the values of an fmi2SetReal
  *     that a variable already has (a co-simulation master sets constant inputs every step);
+ *   - in a self-contained build (TS_SELF_CONTAINED, tethersat/fmu/runtime.py), in a process
+ *     without Python, starts the CPython the FMU carries in resources/runtime/ after checking
+ *     every file of it, the machine's glibc and the libraries it needs (python.c); a runtime
+ *     another of our FMUs started is shared, this FMU's own packages added to its path;
  *   - links no libpython (docs/receiving.md): it uses the interpreter already in the process
  *     when there is one (a Python host), else it finds a CPython (3.10 or newer) at the first
  *     fmi2Instantiate ($TETHERSAT_PYTHON, else python3 on PATH), loads that Python's libpython
@@ -63,6 +67,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <sys/types.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -151,7 +156,10 @@ typedef struct {
     X(int, PyObject_GetBuffer, (PyObject *, Py_buffer *, int)) \
     X(void, PyBuffer_Release, (Py_buffer *)) \
     X(PyObject *, PyImport_ImportModule, (const char *)) \
-    X(PyObject *, PySys_GetObject, (const char *))
+    X(PyObject *, PySys_GetObject, (const char *)) \
+    X(PyObject *, PyUnicode_DecodeFSDefault, (const char *)) \
+    X(int, PySequence_Contains, (PyObject *, PyObject *)) \
+    X(int, PyList_Append, (PyObject *, PyObject *))
 
 #define PY_FIELD(ret, name, args) ret (*name) args;
 /* the functions looked up in the interpreter (python.c); the exception API by version: 3.12's
@@ -258,6 +266,8 @@ typedef struct {
     char why[4096];    /* why there is no Python, when there is none */
     char exe[4096];    /* the interpreter (sys.executable), for messages */
     char version[32];
+    char prefix[4096]; /* sys.prefix: a tethersat runtime's folder holds runtime.txt */
+    int started;       /* 0 the process had it, 1 this FMU started one found, 2 its own */
 } PythonFound;
 extern PythonFound python;
 
@@ -271,9 +281,11 @@ int exception_text(char *buf, size_t n);
 
 int is_tuple(PyObject *o, Py_ssize_t n);
 PyObject *pair(double a, const double *b);
-int find_python(void);
+int find_python(const char *res);
+void add_own_packages(const char *res);
+void which_python(char *buf, size_t n);
 void release_py_state(void);
-int load_inner(char *why, size_t n);
+int load_inner(const char *res, char *why, size_t n);
 PyObject *key(void);
 void clear_report(void);
 void drop_fast(Instance *in);

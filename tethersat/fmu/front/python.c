@@ -141,14 +141,109 @@ int exception_text(char *buf, size_t n) {
     return t != NULL;
 }
 
+/* "2.34" against "2.17": <0, 0, >0 as a is older, the same, newer (numbers, not text) */
+static int version_cmp(const char *a, const char *b) {
+    while (*a || *b) {
+        long x = strtol(a, (char **)&a, 10), y = strtol(b, (char **)&b, 10);
+        if (x != y) return x < y ? -1 : 1;
+        if (*a == '.') a++;
+        if (*b == '.') b++;
+        if ((*a && !isdigit((unsigned char)*a)) || (*b && !isdigit((unsigned char)*b))) break;
+    }
+    return 0;
+}
+
+/* The runtime a self-contained FMU carries (resources/runtime/, tethersat/fmu/runtime.py),
+ * checked before anything of it is loaded: every file there with its size, this machine's
+ * glibc against the oldest the runtime runs on; its libraries beyond glibc preloaded where the
+ * machine has none of that name. 1 with its libpython and program name, else 0 and what is
+ * missing. */
+static int runtime_ready(const char *res, char *lib, char *exe, char *version, char *why,
+                         size_t nwhy) {
+    char path[4200], line[4400], rel[4096], name[256], glibc[32] = "";
+    snprintf(path, sizeof path, "%s/%s/runtime.txt", res, TS_RUNTIME);
+    FILE *f = fopen(path, "r");
+    if (!f) {
+        snprintf(why, nwhy, "the resources folder is damaged: %.4000s is missing (unzip the "
+                 "whole FMU again)", path);
+        return 0;
+    }
+    long files = 0;
+    int ok = 1;
+    while (ok && fgets(line, sizeof line, f)) {
+        long size;
+        line[strcspn(line, "\r\n")] = 0;
+        if (sscanf(line, "file %4095s %ld", rel, &size) == 2) {
+            struct stat st;
+            snprintf(path, sizeof path, "%s/%s/%s", res, TS_RUNTIME, rel);
+            files++;
+            if (stat(path, &st)) {
+                snprintf(why, nwhy, "the resources folder is damaged: %s/%.3000s is missing "
+                         "(unzip the whole FMU again)", TS_RUNTIME, rel);
+                ok = 0;
+            } else if (st.st_size != size) {
+                snprintf(why, nwhy, "the resources folder is damaged: %s/%.3000s has %lld "
+                         "bytes, not %ld (unzip the whole FMU again)", TS_RUNTIME, rel,
+                         (long long)st.st_size, size);
+                ok = 0;
+            }
+        } else if (sscanf(line, "python %31s", version) == 1) {
+        } else if (sscanf(line, "libpython %4095s", rel) == 1) {
+            snprintf(lib, 4096, "%.2000s/%s/%.2000s", res, TS_RUNTIME, rel);
+        } else if (sscanf(line, "program %255s", name) == 1) {
+            snprintf(exe, 4096, "%.2000s/%s/%s", res, TS_RUNTIME, name);
+        } else if (sscanf(line, "glibc %31s", glibc) == 1) {
+            const char *(*libc_version)(void);
+            *(void **)&libc_version = dlsym(RTLD_DEFAULT, "gnu_get_libc_version");
+            const char *have = libc_version ? libc_version() : NULL;
+            if (!have || version_cmp(have, glibc) < 0) {
+                snprintf(why, nwhy, "the Python this FMU carries needs glibc %s or newer, and "
+                         "this machine has %s%s: run the FMU on a newer Linux, or use its "
+                         "plain build with a Python of the machine's own", glibc,
+                         have ? "glibc " : "a C library that is not glibc", have ? have : "");
+                ok = 0;
+            }
+        }
+    }
+    fclose(f);
+    if (ok && (!*lib || !*exe || !*version || !*glibc || !files)) {
+        snprintf(why, nwhy, "the resources folder is damaged: %s/runtime.txt is incomplete "
+                 "(unzip the whole FMU again)", TS_RUNTIME);
+        ok = 0;
+    }
+    /* preloaded only after every file checked: nothing is loaded from a damaged folder */
+    f = ok ? fopen((snprintf(path, sizeof path, "%s/%s/runtime.txt", res, TS_RUNTIME), path), "r")
+           : NULL;
+    while (ok && f && fgets(line, sizeof line, f)) {
+        if (sscanf(line, "preload %4095s %255s", rel, name) != 2) continue;
+        if (dlopen(name, RTLD_NOW | RTLD_GLOBAL)) continue;   /* the machine's own */
+        snprintf(path, sizeof path, "%s/%s/%s", res, TS_RUNTIME, rel);
+        if (!dlopen(path, RTLD_NOW | RTLD_GLOBAL)) {
+            snprintf(why, nwhy, "cannot load the bundled %s: %.2000s", name, dlerror());
+            ok = 0;
+        }
+    }
+    if (f) fclose(f);
+    return ok;
+}
+
 /* The interpreter in this process, or one found, loaded and started: 1, else 0 and the reason
- * in python.why. Called once, under the lock. */
-int find_python(void) {
+ * in python.why. For a self-contained FMU in a process without Python, the Python it carries
+ * in resources folder res. Called once, under the lock. */
+int find_python(const char *res) {
     char *why = python.why;
     size_t nwhy = sizeof python.why;
     void *h = RTLD_DEFAULT;
     char lib[4096] = "", exe[4096] = "", version[32] = "";
-    if (!dlsym(RTLD_DEFAULT, "Py_IsInitialized")) {   /* no Python in this process */
+    if (!dlsym(RTLD_DEFAULT, "Py_IsInitialized") && TS_SELF_CONTAINED) {
+        if (!runtime_ready(res, lib, exe, version, why, nwhy)) return 0;
+        if (!(h = dlopen(lib, RTLD_NOW | RTLD_GLOBAL))) {
+            snprintf(why, nwhy, "cannot load the Python this FMU carries (%s): %s", lib,
+                     dlerror());
+            return 0;
+        }
+        python.started = 2;
+    } else if (!dlsym(RTLD_DEFAULT, "Py_IsInitialized")) {   /* no Python in this process */
         const char *want = getenv("TETHERSAT_PYTHON");
         if (want && !*want) want = NULL;
         char out[9000];
@@ -165,6 +260,7 @@ int find_python(void) {
                      "--enable-shared", exe, version, dlerror());
             return 0;
         }
+        python.started = 1;
     }
 #define PY_LOOKUP(ret, name, args) \
     if (!(*(void **)&py.name = dlsym(h, #name))) { \
@@ -192,6 +288,9 @@ int find_python(void) {
         (void)py.PyEval_SaveThread();
     }
     PyGILState_STATE g = PyGILState_Ensure();
+    PyObject *prefix = py.PySys_GetObject("prefix");   /* borrowed */
+    const char *p = prefix ? py.PyUnicode_AsUTF8AndSize(prefix, NULL) : NULL;
+    snprintf(python.prefix, sizeof python.prefix, "%s", p ? p : "");
     PyObject *e = py.PySys_GetObject("executable");   /* borrowed */
     const char *s = e ? py.PyUnicode_AsUTF8AndSize(e, NULL) : NULL;
     snprintf(python.exe, sizeof python.exe, "%s", s && *s ? s : (*exe ? exe : "python3"));
@@ -201,4 +300,51 @@ int find_python(void) {
     PyErr_Clear();
     PyGILState_Release(g);
     return 1;
+}
+
+/* A self-contained FMU in a tethersat runtime that another FMU started: its own packages
+ * (pymsis for the Atmosphere) on the path after that runtime's, when both carry the same
+ * CPython minor version; in any other Python nothing changes (the front's import check then
+ * names what is missing). The GIL held. */
+void add_own_packages(const char *res) {
+    char path[4200], line[4400], site[4096] = "", version[32] = "";
+    if (!TS_SELF_CONTAINED) return;
+    snprintf(path, sizeof path, "%s/runtime.txt", python.prefix);
+    if (access(path, R_OK)) return;   /* not a tethersat runtime: the host's Python */
+    snprintf(path, sizeof path, "%s/%s/runtime.txt", res, TS_RUNTIME);
+    FILE *f = fopen(path, "r");
+    while (f && fgets(line, sizeof line, f)) {
+        sscanf(line, "python %31s", version);
+        sscanf(line, "site %4095s", site);
+    }
+    if (f) fclose(f);
+    const char *a = strchr(version, '.'), *b = strchr(python.version, '.');
+    size_t la = a ? strcspn(a + 1, ".") : 0, lb = b ? strcspn(b + 1, ".") : 0;
+    if (!*site || !a || !b || (size_t)(a - version) != (size_t)(b - python.version) || la != lb
+        || strncmp(version, python.version, (size_t)(a - version) + 1 + la))
+        return;
+    snprintf(path, sizeof path, "%s/%s/%s", res, TS_RUNTIME, site);
+    PyObject *sys_path = py.PySys_GetObject("path");   /* borrowed */
+    PyObject *entry = py.PyUnicode_DecodeFSDefault(path);
+    if (sys_path && entry && py.PySequence_Contains(sys_path, entry) == 0)
+        py.PyList_Append(sys_path, entry);
+    Py_XDECREF(entry);
+    PyErr_Clear();
+}
+
+/* Which Python the FMU runs in, for the log. */
+void which_python(char *buf, size_t n) {
+    char marker[4200];
+    snprintf(marker, sizeof marker, "%s/runtime.txt", python.prefix);
+    if (python.started == 2)
+        snprintf(buf, n, "the CPython %s this FMU carries (%s), started by this FMU",
+                 python.version, python.prefix);
+    else if (python.started == 1)
+        snprintf(buf, n, "CPython %s at %s, found and started by this FMU", python.version,
+                 python.exe);
+    else if (!access(marker, R_OK))
+        snprintf(buf, n, "the CPython %s that another self-contained FMU carries (%s), "
+                 "started by it", python.version, python.prefix);
+    else
+        snprintf(buf, n, "the host's own CPython %s (%s)", python.version, python.exe);
 }

@@ -27,14 +27,17 @@ void release_py_state(void) {
 }
 
 /* pythonfmu's library beside this one; NULL and the reason in *why when it cannot be loaded */
-int load_inner(char *why, size_t n) {
+int load_inner(const char *res, char *why, size_t n) {
     pthread_mutex_lock(&lock);
     if (!python.tried) {
         python.tried = 1;
-        python.ok = find_python();
+        python.ok = find_python(res);
     }
     int ok = inner.lib != NULL;
-    if (!python.ok) {
+    if (!python.ok && TS_SELF_CONTAINED) {
+        snprintf(why, n, "%s cannot start the Python it carries: %s", TS_MODEL_IDENTIFIER,
+                 python.why);
+    } else if (!python.ok) {
         snprintf(why, n, "%s runs in CPython 3.%d or newer and found none: %s. Install one "
                  "(with resources/requirements.txt), or set TETHERSAT_PYTHON to its python "
                  "executable (see the FMU's documentation, \"Receiving these FMUs\")",
