@@ -19,7 +19,12 @@ from mkdocs.structure.files import File
 
 from tethersat.errors import interval_text, number_text
 from tethersat.fmu.build import min_python
-from tethersat.fmu.docs import host_rules_markdown, receiving_markdown, variables_markdown
+from tethersat.fmu.docs import (
+    host_rules_markdown,
+    receiving_markdown,
+    self_contained_markdown,
+    variables_markdown,
+)
 from tethersat.model.schema import PARAMS
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -54,6 +59,8 @@ def expand(markdown: str) -> str:
             text = variables_markdown(arg).replace("<details>", '<details markdown="1">', 1)
         elif kind == "receiving":
             text = receiving_markdown(min_python()[1])
+        elif kind == "self-contained":
+            text = self_contained_markdown()
         elif kind == "host-rules":
             text = host_rules_markdown()
         elif kind == "parameters":
