@@ -172,10 +172,12 @@ def name_problem(name) -> str | None:
     return None
 
 
-def ensure_built(build_dir: Path, names, self_contained: bool = False) -> dict:
-    """Our FMUs in build_dir, built when missing, older than their sources or of the other
-    kind (``self_contained``: carrying their runtime); says so on stderr, since it writes
-    into the build folder (``--build-dir``, default ./build)."""
+def ensure_built(build_dir: Path, names, self_contained: bool | None = None) -> dict:
+    """Our FMUs in build_dir, built when missing or older than their sources; says so on
+    stderr, since it writes into the build folder (``--build-dir``, default ./build).
+
+    ``self_contained``: True or False, FMUs of that kind (carrying their runtime or not),
+    rebuilt when they are of the other; None (a run), either kind, rebuilt as it was."""
 
     build_dir = Path(build_dir)
     if build_dir.exists() and not build_dir.is_dir():
@@ -186,21 +188,22 @@ def ensure_built(build_dir: Path, names, self_contained: bool = False) -> dict:
     for n in names:
         p = build_dir / f"{n}.fmu"
         broken = p.exists() and archive_problem(p)
-        other = not broken and p.exists() and carries_runtime(p) != self_contained
-        if not p.exists() or p.stat().st_mtime < newest or broken or other:
+        has = bool(p.exists() and not broken and carries_runtime(p))
+        want = has if self_contained is None else self_contained
+        if not p.exists() or p.stat().st_mtime < newest or broken or has != want:
             why = (
                 "not built yet"
                 if not p.exists()
                 else f"unreadable: {broken}"
                 if broken
                 else "not self-contained"
-                if other and self_contained
+                if has != want and want
                 else "self-contained"
-                if other
+                if has != want
                 else "older than its sources"
             )
             print(f"tethersat: building {p} ({why})", file=sys.stderr)
-            build_fmu(n, build_dir, self_contained)
+            build_fmu(n, build_dir, want)
         out[n] = p
     return out
 
@@ -232,14 +235,15 @@ def read_toml(path) -> tuple[dict, str]:
         raise ScenarioError([f"{path}: not valid TOML: {exc}"]) from None
 
 
-def load(path, build_dir="build", build=True, self_contained=False) -> Scenario:
+def load(path, build_dir="build", build=True, self_contained=None) -> Scenario:
     """Read and check a scenario; raises ScenarioError listing every problem.
 
     Args:
         path: the scenario file (.toml).
         build_dir: where our FMUs are, or are built.
         build: build our FMUs the scenario uses when they are missing or out of date.
-        self_contained: those FMUs carry their runtime (``tethersat build --self-contained``).
+        self_contained: those FMUs carry their runtime (``tethersat build --self-contained``)
+            or not; None: either (``ensure_built``).
 
     Returns:
         Scenario: the checked scenario.
@@ -249,7 +253,7 @@ def load(path, build_dir="build", build=True, self_contained=False) -> Scenario:
 
 
 def from_data(
-    data: dict, text: str, path, build_dir="build", build=True, self_contained=False
+    data: dict, text: str, path, build_dir="build", build=True, self_contained=None
 ) -> Scenario:
     """Check a parsed scenario (see ``load``): every problem at once, each with its key."""
     path = Path(path)
@@ -323,7 +327,7 @@ def _list(data: dict, key: str) -> list:
     return data.get(key, []) if isinstance(data.get(key), list) else []
 
 
-def _components(problems, f, path: Path, data, build_dir, build, self_contained=False):
+def _components(problems, f, path: Path, data, build_dir, build, self_contained=None):
     """The components (our FMUs built when needed, or .fmu files beside the scenario)."""
     comps = data.get("components", {}) if isinstance(data.get("components"), dict) else {}
     if not comps:
