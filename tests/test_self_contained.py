@@ -332,3 +332,39 @@ def test_export_ssp_self_contained_puts_the_fmus_that_carry_their_runtime_in_the
         assert len(fmus) == 3
         for n in fmus:
             assert ssp.read(n) == (sc_build_dir / Path(n).name).read_bytes()
+
+
+def test_self_contained_fmus_of_two_builds_run_side_by_side_each_with_its_own_model(
+    bare, sc_fmus, tmp_path, monkeypatch
+):
+    """An Orbit FMU of another build (one comment changed: another GUID, another private
+    package) in the same C process as this build's: the second finds the Python the first
+    started and runs its own model; both give the same orbit."""
+    import tethersat.fmu.build as build
+
+    pkg = tmp_path / "tree" / "tethersat"
+    shutil.copytree(build.package_dir(), pkg, ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copytree(build.sources_dir(), tmp_path / "tree" / "fmu_src")
+    orbit = pkg / "fmu" / "models" / "orbit.py"
+    orbit.write_text(orbit.read_text() + "# another build\n")
+    monkeypatch.setattr(build, "package_dir", lambda: pkg)
+    other = build.build_fmu("Orbit", tmp_path / "other", self_contained=True)
+    monkeypatch.undo()
+    assert guid(other) != guid(sc_fmus["Orbit"])
+    with zipfile.ZipFile(other) as z:
+        z.extractall(bare / "fmu" / "Orbit-other")
+    vr = vrs(other)["altitude"]
+    plan = (
+        f"fmu mine /fmu/Orbit Orbit {guid(sc_fmus['Orbit'])}\n"
+        f"fmu theirs /fmu/Orbit-other Orbit {guid(other)}\n"
+        f"order mine\norder theirs\nrecord mine {vr}\nrecord theirs {vr}\nrun 0.0 600.0 10.0\n"
+    )
+    (bare / "tmp" / "two.txt").write_text(plan)
+    r = run_bare(bare, ["/bin/cosim", "/tmp/two.txt"])
+    shutil.rmtree(bare / "fmu" / "Orbit-other")
+    assert r.returncode == 0, r.stderr
+    said = [line for line in r.stderr.splitlines() if " runs in " in line]
+    assert "started by this FMU" in said[0] and "another self-contained FMU" in said[1], said
+    out = np.loadtxt(r.stdout.splitlines(), delimiter=",")
+    assert out.shape == (60, 3) and out[:, 1].min() > 1e5
+    np.testing.assert_array_equal(out[:, 1], out[:, 2])
