@@ -443,6 +443,15 @@ def test_the_ahead_of_time_kernel_gives_the_jit_kernels_bits_without_numba(ahead
 
 
 def test_a_damaged_ahead_of_time_module_falls_back_to_numbas_compile(tmp_path, ahead_of_time):
+    # numba's cache of these sources comes along (35 s of compile otherwise): the fallback is
+    # what is tested, and numba takes its cache only for the very same sources
+    real = Path(backend.cache_folder())
+    if real.is_dir():
+        shutil.copytree(
+            real,
+            tmp_path / "tethersat" / "numba" / real.name,
+            ignore=shutil.ignore_patterns("aot-*"),
+        )
     env = {"XDG_CACHE_HOME": str(tmp_path)}
     code = (
         "import sys\nfrom tethersat.integrate import backend\nprint(backend.aot_path())\n"
