@@ -4,8 +4,9 @@ Under ``resources/runtime/`` (docs/receiving.md, "A self-contained build"):
 
 * ``lib/libpython3.X.so.1.0``: the builder's CPython shared library, stripped of its symbols
   for debugging;
-* ``lib/python3.X/``: the standard library modules the FMU's import closure reaches (found by
-  ``modulefinder`` from the slave script, imports inside functions included), as sourceless
+* ``lib/python3.X/``: the standard library modules the import closure of every FMU's slave
+  script reaches (found by ``modulefinder``, imports inside functions included: one set for
+  all, since the first FMU loaded starts the interpreter for the others), as sourceless
   bytecode, and the extension modules among them in ``lib-dynload/``;
 * ``lib/python3.X/site-packages/``: numpy (and pymsis for the Atmosphere): the packages the
   FMU's requirements name (``build.required_modules``), without their tests, headers and
@@ -115,7 +116,7 @@ class Bundle:
         licences: the licences of what it carries, by file name (documentation/licenses/).
         python: the CPython version carried (3.11.7).
         packages: the site-packages distributions carried, as "name version".
-        glibc: the oldest glibc the carried binaries run on (2.34).
+        glibc: the oldest glibc the carried binaries run on (2.36).
     """
 
     entries: dict[str, bytes]
