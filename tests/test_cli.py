@@ -143,9 +143,19 @@ def test_bad_input_exits_2_with_name_value_and_range(args, needle, tmp_path):
 def test_reproduce_json_lists_claims(tmp_path, monkeypatch, capsys):
     (tmp_path / "empty").mkdir()
     r = tethersat(
-        "reproduce", "--json", "--markdown", str(tmp_path / "r.md"), cwd=tmp_path / "empty"
-    )
+        "reproduce", "--json", "--markdown", str(tmp_path / "r.md"),
+        "--figures", str(tmp_path / "figs"), "--figures-dpi", "20", cwd=tmp_path / "empty",
+    )  # fmt: skip
     assert r.returncode == 0, r.stderr
+    # the paper's figures, drawn again at low resolution: the same files, and the verdicts
+    # (computed from the runs, not the pixels) those the documentation shows
+    from tethersat.analysis import paper_figures
+
+    docs_figures = ROOT / "docs" / "figures"
+    mine, docs = paper_figures.read(tmp_path / "figs"), paper_figures.read(docs_figures)
+    assert [f.number for f in mine] == [str(n) for n in range(2, 10)]
+    assert mine == docs
+    assert "](figs/fig2.png)" in (tmp_path / "r.md").read_text()  # relative to the page
     cs = json.loads(r.stdout)
     assert all(set(c) == {"claim", "paper", "tethersat", "unit", "note"} for c in cs)
     routh = next(c for c in cs if "Routh" in c["claim"])
@@ -162,7 +172,8 @@ def test_reproduce_json_lists_claims(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(cli, "claims", lambda: cs)
     monkeypatch.chdir(tmp_path / "empty")
     for as_json in (False, True):
-        assert cli.cmd_reproduce(SimpleNamespace(markdown=None, json=as_json)) == 0
+        a = SimpleNamespace(markdown=None, json=as_json, figures=None, figures_dpi=None)
+        assert cli.cmd_reproduce(a) == 0
         assert list((tmp_path / "empty").iterdir()) == []
     assert "Routh" in capsys.readouterr().out
 

@@ -136,3 +136,33 @@ def test_the_parameter_table_of_the_reference_is_the_schema():
     for p in PARAMS:
         assert f"| `{p.name}`" in page, p.name
     assert "| `ea_N` (system) | N | 20000 | (0, 1e12] | TetherSat.`EA` (parameter)" in page
+
+
+def test_every_image_the_docs_show_exists_is_small_and_is_current_for_its_sources():
+    """The images in docs/ are made by one command, never by hand: each one a page links is
+    there, a PNG under 150 KB whose bytes are the ones `tethersat reproduce --figures` wrote
+    (its hash in figures.json), and figures.json names the sources they were drawn from as
+    they are now. The verdicts the page prints are figures.json's."""
+    import hashlib
+
+    from tethersat.analysis import paper_figures
+
+    folder = ROOT / "docs" / "figures"
+    manifest = __import__("json").loads((folder / paper_figures.MANIFEST).read_text())
+    assert manifest["inputs_sha256"] == paper_figures.inputs_sha256(), (
+        "docs/figures is stale: run tethersat reproduce --markdown docs/reproduction.md "
+        "--figures docs/figures"
+    )
+    linked = set()
+    for page in sorted((ROOT / "docs").rglob("*.md")):
+        for target in re.findall(r"!\[[^\]]+\]\(([^)]+)\)", page.read_text()):
+            path = (page.parent / target).resolve()
+            linked.add(path)
+            assert path.is_file(), f"{page.name} links {target}, which is not there"
+            data = path.read_bytes()
+            assert data.startswith(b"\x89PNG") and len(data) < paper_figures.MAX_PNG_BYTES
+            assert hashlib.sha256(data).hexdigest() == manifest["files"][path.name], target
+    assert {folder / f for f in manifest["files"]} <= linked  # every figure is shown
+    page = (ROOT / "docs" / "reproduction.md").read_text()
+    for f in paper_figures.read(folder):
+        assert f"### Fig. {f.number}" in page and f.verdict in page and f.caption in page

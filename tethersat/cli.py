@@ -6,6 +6,7 @@ import argparse
 import contextlib
 import json
 import math
+import os
 import re
 import shlex
 import signal
@@ -15,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__, errors
+from .analysis import paper_figures
 from .analysis.figures import summary
 from .analysis.floquet import floquet
 from .analysis.reproduce import atmosphere_study, claims, density_study, fmt, markdown, ratio
@@ -413,11 +415,21 @@ def cmd_simulate(a) -> int:
 
 def cmd_reproduce(a) -> int:
     """`tethersat reproduce`: the paper's claims beside ours; exit status."""
+    if a.figures_dpi is not None and not 10 <= a.figures_dpi <= 600:
+        raise ParameterError(
+            f"--figures-dpi must be in [10, 600], got {a.figures_dpi}", name="--figures-dpi"
+        )
+    if a.figures is not None and Path(a.figures).exists() and not Path(a.figures).is_dir():
+        raise ParameterError(f"--figures {a.figures}: is a file, not a folder", name="--figures")
     cs = claims()
+    figs = None
+    if a.figures is not None:  # the paper's Figs. 2-9, drawn from our runs
+        figs = paper_figures.draw(Path(a.figures), a.figures_dpi or paper_figures.DPI)
     if a.markdown is not None:  # written only when asked for
         md = Path(a.markdown)
         md.parent.mkdir(parents=True, exist_ok=True)
-        md.write_text(markdown(cs, atmosphere_study(), density_study()))
+        at = os.path.relpath(a.figures, md.parent) if a.figures is not None else "figures"
+        md.write_text(markdown(cs, atmosphere_study(), density_study(), figs, Path(at).as_posix()))
     if a.json:
         print(json.dumps(cs, indent=2))
         return 0
@@ -428,6 +440,10 @@ def cmd_reproduce(a) -> int:
         )
     if a.markdown is not None:
         print(f"wrote {a.markdown}")
+    if figs is not None:
+        print(
+            f"wrote {len(figs)} figures (Figs. {figs[0].number}-{figs[-1].number}) to {a.figures}"
+        )
     return 0
 
 
@@ -620,7 +636,7 @@ EXAMPLES = {
     "  tethersat simulate --length-km 100 --mass-kg 500 --inclination-deg 90 "
     "--atmosphere nrlmsis --f107 70 --f107a 70 --ap 4",
     "reproduce": "tethersat reproduce\n  tethersat reproduce --json > claims.json\n"
-    "  tethersat reproduce --markdown docs/reproduction.md",
+    "  tethersat reproduce --markdown docs/reproduction.md --figures docs/figures",
     "build": "tethersat build\n  tethersat build TetherSat --out /tmp/fmus\n"
     "  tethersat build --self-contained",
     "check": "tethersat check scenarios/default.toml\n  tethersat check default.ssp\n"
@@ -731,6 +747,20 @@ def parser() -> argparse.ArgumentParser:
         metavar="FILE",
         help="also write the table (and the atmosphere study) as markdown to FILE; nothing is "
         "written without it (the repository's own is docs/reproduction.md)",
+    )
+    p.add_argument(
+        "--figures",
+        default=None,
+        metavar="DIR",
+        help="also draw the paper's Figs. 2-9 from our runs into DIR (figN.png and "
+        "figures.json); with --markdown the page shows them (the repository's: docs/figures)",
+    )
+    p.add_argument(
+        "--figures-dpi",
+        type=int,
+        default=None,
+        metavar="N",
+        help=f"their resolution, 10-600 dots per inch ({paper_figures.DPI})",
     )
     p.set_defaults(func=cmd_reproduce)
     p = _sub(sub, "build", "build the FMUs", shared)

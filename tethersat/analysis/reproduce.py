@@ -548,10 +548,15 @@ def ratio(c: dict):
 
 
 def markdown(
-    cs: list[dict], study: list[dict] | None = None, density: list[dict] | None = None
+    cs: list[dict],
+    study: list[dict] | None = None,
+    density: list[dict] | None = None,
+    figures: list | None = None,
+    figures_at: str = "figures",
 ) -> str:
-    """The claims (and the atmosphere and density studies) as the markdown of
-    docs/reproduction.md."""
+    """The claims (and the atmosphere and density studies, and the paper's figures drawn by
+    ``paper_figures.draw`` into the folder ``figures_at``, relative to the page) as the
+    markdown of docs/reproduction.md."""
     lines = [
         "# Reproduction of the paper's numbers",
         "",
@@ -565,6 +570,8 @@ def markdown(
     for c in cs:
         cells = (c["claim"], fmt(c["paper"]), fmt(c["tethersat"]), fmt(ratio(c)), c["unit"])
         lines.append("| " + " | ".join(_cell(x) for x in (*cells, c["note"])) + " |")
+    if figures:
+        lines += _figures_markdown(figures, figures_at)
     lines += _fig8_markdown(cs)
     lines += _ref5_markdown(cs)
     if study is not None:
@@ -572,6 +579,33 @@ def markdown(
     if density is not None:
         lines += _density_markdown(density)
     return "\n".join(lines) + "\n"
+
+
+def _figures_markdown(figures: list, at: str) -> list[str]:
+    """Each of the paper's figures drawn from our runs, with the paper's caption and words
+    beside it and our verdict (tethersat.analysis.paper_figures)."""
+    lines = [
+        "",
+        "## The paper's figures, drawn from our runs",
+        "",
+        "Drawn by `tethersat reproduce --markdown docs/reproduction.md --figures "
+        "docs/figures`, with the paper's cases, axes and units (x, y, z in units of the tether "
+        "length, t in units of 1/omega). The paper's own images are not available: each is "
+        "compared with the paper's caption and words, quoted.",
+    ]
+    for f in figures:
+        lines += [
+            "",
+            f"### Fig. {f.number}",
+            "",
+            f"![{f.alt}]({at}/{f.file})",
+            "",
+            f"*Fig. {f.number} (the paper's caption): {f.caption}*",
+            "",
+            f'- **The paper**: "{f.statement}".',
+            f"- **Ours**: {f.verdict}",
+        ]
+    return lines
 
 
 def _cell(text) -> str:
