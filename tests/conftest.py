@@ -27,12 +27,19 @@ def build_dir(tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
-def sc_build_dir(tmp_path_factory):
-    """Every FMU as a self-contained build (tethersat build --self-contained), once."""
-    from tethersat.fmu.build import build_fmus
+def sc_build_dir(build_dir):
+    """Every FMU as a self-contained build, once: in the session's build folder's
+    self-contained/, where the README's `tethersat build --self-contained`, run as written
+    in the reader's folder (tests/test_docs_commands.py), puts them too; built here unless
+    that run made them from these sources."""
+    from tethersat.fmu.build import build_fmus, carries_runtime, source_files
+    from tethersat.fmu.tables import FMU_NAMES
 
-    d = tmp_path_factory.mktemp("build-self-contained")
-    build_fmus(d, self_contained=True)
+    d = build_dir / "self-contained"
+    newest = max(p.stat().st_mtime for p in source_files())
+    fmus = [d / f"{n}.fmu" for n in FMU_NAMES]
+    if not all(p.is_file() and p.stat().st_mtime > newest and carries_runtime(p) for p in fmus):
+        build_fmus(d, self_contained=True)
     return d
 
 
