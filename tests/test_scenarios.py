@@ -39,6 +39,10 @@ def test_every_scenario_checks_and_runs(path, build_dir, tmp_path):
     for f in ("results.csv", "summary.json", "report.html"):
         assert (tmp_path / f).exists()
     assert list(tmp_path.glob("*.png"))
+    if sc.paper_figure is not None:  # a case of the paper's figures: the report compares
+        assert summ["paper_figure"]["figure"] == sc.paper_figure
+        report = (tmp_path / "report.html").read_text()
+        assert f"The paper's Fig. {sc.paper_figure}" in report and "This run:" in report
     law = reel_law(sc)  # a Reel drives the tether: the in-process twin of the coupling
     assert summ["samples"] == 121 and (summ["tension_N"]["min"] > 0 or law is not None)
     # the co-simulation against the core: the same case in-process
@@ -194,6 +198,8 @@ def test_run_cli_on_an_ssp_gives_the_toml_summary(build_dir, tmp_path):
     assert r2.returncode == 0 and r3.returncode == 0, r2.stderr + r3.stderr
     s2, s3 = json.loads(r2.stdout), json.loads(r3.stdout)
     p2, p3 = s2.pop("provenance"), s3.pop("provenance")
+    # the TOML names the paper's figure its case is; an SSP has no place for that
+    assert s3.pop("paper_figure")["figure"] == "3" and "paper_figure" not in s2
     assert s2 == s3
     # the provenance names what each run read: the package or the TOML file, the same FMUs
     assert p2["scenario"]["file"].endswith("f3.ssp") and p3["scenario"]["file"] == str(toml)
@@ -465,3 +471,23 @@ def test_a_reeled_runs_summary_events_and_verdict_are_the_runs_own(
         assert "measured" not in summ and "needs at least 3" in summ["measured_left_out"]
         page = (out / "report.html").read_text()
         assert "it holds at the end of the run (station-keeping" in page
+
+
+def test_a_figure_scenarios_report_says_whether_the_run_agrees_with_the_paper(build_dir, tmp_path):
+    """fig3_circular over its 11 orbits: the paper's ellipse (semi-axes 1.6e-3, 2.8e-3),
+    reproduced; the same scenario at 100 km is no such ellipse, and the report says so. A
+    paper_figure that no single run reproduces is refused."""
+    sc = load(ROOT / "scenarios" / "fig3_circular.toml", build_dir)
+    summ = run_scenario(sc, tmp_path / "61", progress=False)
+    said = summ["paper_figure"]["verdict"]
+    assert said.startswith("Reproduced: an ellipse of semi-axes 0.0016 rad and 0.0028"), said
+    assert "bounded by two limit cycles" in (tmp_path / "61" / "report.html").read_text()
+    sc.component("tether").parameters["l_u"] = 100e3
+    summ = run_scenario(sc, tmp_path / "100", progress=False)
+    assert summ["paper_figure"]["verdict"].startswith("Not reproduced: an ellipse of")
+    bad = tmp_path / "bad.toml"
+    bad.write_text((ROOT / "scenarios" / "fig3_circular.toml").read_text().replace(
+        'paper_figure = "3"', 'paper_figure = "5"'))  # fmt: skip
+    r = tethersat("check", str(bad))
+    assert r.returncode == 2 and "paper_figure must be one of 2, 3, 4, 7, 8" in r.stderr
+    assert "got '5'" in r.stderr and "Traceback" not in r.stderr

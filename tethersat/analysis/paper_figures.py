@@ -16,13 +16,14 @@ import hashlib
 import io
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from ..constants import ORBITS_11, PAPER_ECCENTRICITY
 from ..integrate.outputs import pitch_rate
+from ..integrate.simulation import Run, simulate
 from . import figures as analysis
 from .reproduce import case, delta_y_ratio, delta_z, run_t, z_only_run
 
@@ -56,6 +57,82 @@ class PaperFigure:
     statement: str
     verdict: str
     alt: str
+
+
+# the paper's caption of each figure, its words about it (Sec. II or III), and our image's
+# alternative text: the figures' and a scenario report's (tethersat.cosim.report)
+TEXT = {
+    "2": (
+        "Time history of a) the vertical x and b) the horizontal y displacements relative to "
+        "the initial state: l_u = 60 km, m = 500 kg, e = 1.5e-4.",
+        "the libration, elastic and forcing frequencies are omega_l = 2.1e-3 1/s, omega_e = "
+        "2.6e-2 1/s and omega = 1.2e-3 1/s; the libration motion is aperiodic",
+        "Three panels: x - x(0) and y - y(0) over 11 orbits for 60 km, 500 kg, e = 1.5e-4, "
+        "and their pitch spectrum with the forcing, libration and elastic peaks marked.",
+    ),
+    "3": (
+        "Phase plane trajectory for l_u = 61 km, and e = 1.5e-4.",
+        "for e = 0 the solution is an ellipse with semiaxes theta = 1.6e-3 and dtheta/dt = "
+        "2.8e-3; when e = 1.5e-4 the trajectory is bounded by two limit cycles; the same "
+        "nondivergent behaviour is apparent for e as high as 1.5e-3",
+        "Phase plane of the pitch at 61 km over 11 orbits: the e = 0 ellipse and the bounded "
+        "trajectories for e = 1.5e-4 and 1.5e-3.",
+    ),
+    "4": (
+        "Phase plane trajectories for l_u = 100 km: a) e = 0, and b) e = 1.5e-4.",
+        "the linear analysis indicates an unstable motion (R = -2.7e-3), which is confirmed "
+        "in Fig. 4a; with e = 1.5e-4 the maximum pitch is several times larger than for e = "
+        "0; without aerodynamic forces the ellipse has semiaxes 9.8e-4 and 1.7e-3",
+        "Two phase planes of the pitch at 100 km over 11 orbits: a) e = 0, a slowly growing "
+        "spiral; b) e = 1.5e-4, a wider trajectory, and the small no-drag ellipse.",
+    ),
+    "5": (
+        "Maximum horizontal displacement Delta y_e / Delta y vs tether length l_u and "
+        "subsatellite mass m.",
+        "the eccentricity has practically no influence on the oscillations for tethers "
+        "shorter than 80 km whereas, for longer cables, the subsatellite experiences much "
+        "greater oscillations than for a circular orbit; the relative displacement decreases "
+        "for heavier subsatellites",
+        "The ratio of the largest horizontal displacement with e = 1.5e-4 to that with e = 0, "
+        "over tether lengths 60-100 km, for 500 and 1000 kg: near 1 below 80 km, rising "
+        "above.",
+    ),
+    "6": (
+        "Fast Fourier transform of z - z(0): i = pi/2, l_u = 60 km, m = 500 kg, y = y_S, and "
+        "x = x_S.",
+        "the three larger amplitudes are associated with frequency values of 1, 2 (the "
+        "natural frequency), and 3",
+        "Spectrum of the out-of-plane displacement z - z(0) on the polar orbit, 60 km, with "
+        "its three largest peaks marked near 1, 2 and 3 times the orbit rate.",
+    ),
+    "7": (
+        "Fast Fourier transform of y - y(0): i = pi/2, l_u = 60 km, and m = 500 kg.",
+        "the two peaks on the left are at sqrt(3) (the libration frequency) and 2",
+        "Spectrum of the horizontal displacement y - y(0) on the polar orbit, 60 km, with its "
+        "two largest peaks marked near 1.73 and 2.",
+    ),
+    "8": (
+        "Time histories of the y - y(0) and z - z(0) displacements: i = pi/2, l_u = 90 km, "
+        "and m = 500 kg.",
+        "both the pitch and roll motions present a divergent behavior",
+        "Two panels: y - y(0) and z - z(0) over 11 orbits on the polar orbit at 90 km, both "
+        "growing.",
+    ),
+    "9": (
+        "Maximum out-of-plane dimensionless displacement Delta z vs tether length l_u, "
+        "subsatellite mass m and orbit inclination i.",
+        "Delta z is rather small for l lower than 80 km, whereas, for longer cables, it shows "
+        "an exponential increase; the effect of the subsatellite mass is similar to the one "
+        "discussed for the eccentricity (Fig. 5)",
+        "The largest out-of-plane displacement over six orbits against tether length, for 500 "
+        "and 1000 kg on the polar orbit and 500 kg at 45 degrees, on a log scale.",
+    ),
+}
+
+
+def _made(number: str, verdict: str) -> PaperFigure:
+    caption, statement, alt = TEXT[number]
+    return PaperFigure(number, f"fig{number}.png", caption, statement, verdict, alt)
 
 
 def inputs_sha256() -> str:
@@ -116,6 +193,119 @@ def _phase_axes(ax, run, label: str, color: str) -> tuple[float, float]:
     return analysis.half_range(theta), analysis.half_range(rate)
 
 
+def _growth(a) -> float:
+    """The largest |a| of a run's second half over that of its first half [-]."""
+    a = np.asarray(a)
+    half = len(a) // 2
+    return float(np.abs(a[half:]).max() / np.abs(a[:half]).max())
+
+
+def _yes(ok: bool) -> str:
+    return "Reproduced" if ok else "Not reproduced"
+
+
+def _verdict2(run: Run) -> str:
+    dtheta = run.out["pitch_rad"] - run.out["pitch_rad"][0]
+    freq, amp = analysis.spectrum(run.t, dtheta)
+
+    def band(lo, hi):  # the largest peak in [lo, hi] [units of omega]
+        sel = (freq >= lo) & (freq <= hi)
+        return float(freq[sel][np.argmax(amp[sel])]) * run.params.omega
+
+    forcing, libr, elas = band(0.5, 1.3), band(1.3, 3.0), band(10.0, 40.0)
+    ok = abs(libr / 2.1e-3 - 1) < 0.1 and abs(elas / 2.6e-2 - 1) < 0.1
+    return (
+        f"{_yes(ok)}: the pitch spectrum's peaks are the forcing at {forcing:.2g} 1/s, the "
+        f"libration at {libr:.2g} 1/s and the elastic mode at {elas:.2g} 1/s (the paper: "
+        "1.2e-3, 2.1e-3 and 2.6e-2 1/s)."
+    )
+
+
+def _verdict3(run: Run) -> str:
+    th, thd = analysis.pitch_semi_axes(run)
+    if run.params.eccentricity == 0.0:
+        ok = abs(th / 1.6e-3 - 1) < 0.1 and abs(thd / 2.8e-3 - 1) < 0.1
+        return (
+            f"{_yes(ok)}: an ellipse of semi-axes {th:.2g} rad and {thd:.2g} (the paper: "
+            "1.6e-3 and 2.8e-3)."
+        )
+    g = _growth(run.out["pitch_rad"] - run.eq.pitch_rad)
+    return (
+        f"{_yes(g < 1.5 and th < 0.05)}: bounded, a half-width of {th:.2g} rad over the run; "
+        f"the largest swing of its second half is {g:.2f} times the first half's."
+    )
+
+
+def _verdict4(run: Run) -> str:
+    th, thd = analysis.pitch_semi_axes(run)
+    dev = run.out["pitch_rad"] - run.eq.pitch_rad
+    if not run.params.aero:
+        ok = abs(th / 9.8e-4 - 1) < 0.1 and abs(thd / 1.7e-3 - 1) < 0.1
+        return (
+            f"{_yes(ok)}: without drag, an ellipse of semi-axes {th:.2g} rad and {thd:.2g} "
+            "(the paper: 9.8e-4 and 1.7e-3)."
+        )
+    if run.params.eccentricity == 0.0:
+        g = _growth(dev)
+        return (
+            f"{_yes(g > 1.0)}: the pitch grows, its largest swing in the second half "
+            f"{g:.2f} times the first half's (unstable, as R < 0 says)."
+        )
+    circular = simulate(
+        replace(run.params, **{"eccentricity": 0.0}),  # the fields come from the schema
+        duration_s=float(run.time_s[-1]),
+        output_step_s=float(run.time_s[1] - run.time_s[0]),
+    )
+    times = float(np.abs(dev).max()) / float(
+        np.abs(circular.out["pitch_rad"] - circular.eq.pitch_rad).max()
+    )
+    return (
+        f"{_yes(times > 2.0)}: the largest pitch deviation is {times:.1f} times that of the "
+        "same case on a circular orbit (the core's run of it, 100 m offset)."
+    )
+
+
+def _verdict7(run: Run) -> str:
+    y = run.states[:, 1] - run.states[0, 1]
+    fs = [f for f, _ in analysis.spectrum_peaks(run.t, y, n_peaks=2, min_freq=1.2)]
+    ok = len(fs) == 2 and abs(fs[0] - math.sqrt(3)) < 0.1 and abs(fs[1] - 2) < 0.1
+    return (
+        f"{_yes(ok)}: the two largest peaks of the y spectrum above 1.2 are at "
+        f"{', '.join(f'{f:.2f}' for f in fs)} (the paper: sqrt(3) = 1.73, the libration, and 2)."
+    )
+
+
+def _verdict8(run: Run) -> str:
+    gy = _growth(run.states[:, 1] - run.states[0, 1])
+    gz = _growth(run.states[:, 2] - run.states[0, 2])
+    return (
+        f"{'Reproduced' if gy > 1.2 and gz > 1.2 else 'Reproduced by Floquet, barely in the run'}"
+        f": the largest |y - y(0)| of the run's second half is {gy:.2f} times its first "
+        f"half's, of |z - z(0)| {gz:.2f} times; over 11 orbits the forced response dominates. "
+        "Floquet on this orbit finds both modes divergent, the roll by a parametric resonance "
+        "with the density's twice-per-orbit swing (`tethersat reproduce`'s Fig. 8 rows)."
+    )
+
+
+# what one run of a figure's case says against the paper: a scenario's report (its
+# paper_figure) and the figures below; Figs. 5 and 9 are sweeps, Fig. 6 a run of Eq. (19) alone
+VERDICTS = {"2": _verdict2, "3": _verdict3, "4": _verdict4, "7": _verdict7, "8": _verdict8}
+
+
+def verdict(number: str, run: Run) -> str:
+    """Whether ``run``, a run of the case of the paper's Fig. ``number`` (one of VERDICTS),
+    agrees with what the paper says of it, and the numbers that say so.
+
+    Args:
+        number: the figure ("2", "3", "4", "7" or "8").
+        run: the run (the core's, or a co-simulation's as tethersat.cosim.run makes it).
+
+    Returns:
+        str: the verdict, in words.
+    """
+    return VERDICTS[number](run)
+
+
 def _fig2(dpi: int) -> tuple[PaperFigure, bytes]:
     p = case(60, e=PAPER_ECCENTRICITY)
     r = run_t(p, ORBITS_11)
@@ -129,62 +319,34 @@ def _fig2(dpi: int) -> tuple[PaperFigure, bytes]:
     b.set_title("b) horizontal", fontsize=10)
     dtheta = r.out["pitch_rad"] - r.out["pitch_rad"][0]
     freq, amp = analysis.spectrum(r.t, dtheta)
-
-    def band(lo, hi):
+    marks = []
+    for (lo, hi), name in (
+        ((0.5, 1.3), "omega"),
+        ((1.3, 3.0), "omega_l"),
+        ((10.0, 40.0), "omega_e"),
+    ):
         sel = (freq >= lo) & (freq <= hi)
-        return float(freq[sel][np.argmax(amp[sel])])
-
-    forcing, libr, elas = band(0.5, 1.3), band(1.3, 3.0), band(10.0, 40.0)
-    _spectrum_axes(c, r.t, dtheta, [(forcing, "omega"), (libr, "omega_l"), (elas, "omega_e")],
-                   40.0, "theta - theta(0)")  # fmt: skip
+        marks.append((float(freq[sel][np.argmax(amp[sel])]), name))
+    _spectrum_axes(c, r.t, dtheta, marks, 40.0, "theta - theta(0)")
     c.set_title("c) ours: its pitch spectrum", fontsize=10)
-    w = p.omega
-    ok = abs(libr * w / 2.1e-3 - 1) < 0.1 and abs(elas * w / 2.6e-2 - 1) < 0.1
     verdict = (
-        f"{'Reproduced' if ok else 'Not reproduced'}: the spectrum's peaks are the forcing at "
-        f"{forcing * w:.2g} 1/s, the libration at {libr * w:.2g} 1/s and the elastic mode at "
-        f"{elas * w:.2g} 1/s (the paper: 1.2e-3, 2.1e-3 and 2.6e-2 1/s). The libration is "
-        "aperiodic, as the paper says; panel c is ours, the spectrum the frequencies are read "
-        "from."
+        _verdict2(r) + " The libration is aperiodic, as the paper says; panel c is ours, the "
+        "spectrum the frequencies are read from."
     )
-    return PaperFigure(
-        "2",
-        "fig2.png",
-        "Time history of a) the vertical x and b) the horizontal y displacements relative to "
-        "the initial state: l_u = 60 km, m = 500 kg, e = 1.5e-4.",
-        "the libration, elastic and forcing frequencies are omega_l = 2.1e-3 1/s, "
-        "omega_e = 2.6e-2 1/s and omega = 1.2e-3 1/s; the libration motion is aperiodic",
-        verdict,
-        "Three panels: x - x(0) and y - y(0) over 11 orbits for 60 km, 500 kg, e = 1.5e-4, "
-        "and their pitch spectrum with the forcing, libration and elastic peaks marked.",
-    ), _png(fig, dpi)
+    return _made("2", verdict), _png(fig, dpi)
 
 
 def _fig3(dpi: int) -> tuple[PaperFigure, bytes]:
     fig, (a,) = _figure(6.0, 4.2, 1)
-    axes = []
+    words: list[str] = []
     for e, color in ((1.5e-3, "C2"), (PAPER_ECCENTRICITY, "C1"), (0.0, "C0")):
-        axes.append(_phase_axes(a, run_t(case(61, e=e), ORBITS_11), f"e = {e:g}", color))
+        r = run_t(case(61, e=e), ORBITS_11)
+        label = "e = " + ("0" if e == 0 else f"{e:.1e}".replace("e-0", "e-"))  # 1.5e-4
+        _phase_axes(a, r, label, color)
+        words.insert(0, f"{label}: {_verdict3(r)}")
     a.legend(fontsize=8)
-    (th3, _), (th2, _), (th0, thd0) = axes
-    ok = abs(th0 / 1.6e-3 - 1) < 0.1 and abs(thd0 / 2.8e-3 - 1) < 0.1 and max(th2, th3) < 0.05
-    verdict = (
-        f"{'Reproduced' if ok else 'Not reproduced'}: for e = 0 the trajectory is an ellipse "
-        f"of semi-axes {th0:.2g} rad and {thd0:.2g} (the paper: 1.6e-3 and 2.8e-3); for "
-        f"e = 1.5e-4 and 1.5e-3 it stays bounded (half-widths {th2:.2g} and {th3:.2g} rad "
-        "after 11 orbits), between two limit cycles."
-    )
-    return PaperFigure(
-        "3",
-        "fig3.png",
-        "Phase plane trajectory for l_u = 61 km, and e = 1.5e-4.",
-        "for e = 0 the solution is an ellipse with semiaxes theta = 1.6e-3 and "
-        "dtheta/dt = 2.8e-3; when e = 1.5e-4 the trajectory is bounded by two limit cycles; "
-        "the same nondivergent behaviour is apparent for e as high as 1.5e-3",
-        verdict,
-        "Phase plane of the pitch at 61 km over 11 orbits: the e = 0 ellipse and the bounded "
-        "trajectories for e = 1.5e-4 and 1.5e-3.",
-    ), _png(fig, dpi)
+    verdict = " ".join(words)
+    return _made("3", verdict), _png(fig, dpi)
 
 
 def _fig4(dpi: int) -> tuple[PaperFigure, bytes]:
@@ -195,33 +357,11 @@ def _fig4(dpi: int) -> tuple[PaperFigure, bytes]:
     _phase_axes(a, r0, "e = 0", "C0")
     a.set_title("a) e = 0")
     _phase_axes(b, re_, "e = 1.5e-4", "C1")
-    thn, thdn = _phase_axes(b, rn, "e = 1.5e-4, no drag", "0.5")
+    _phase_axes(b, rn, "e = 1.5e-4, no drag", "0.5")
     b.set_title("b) e = 1.5e-4")
     b.legend(fontsize=8)
-    th = r0.out["pitch_rad"] - r0.eq.pitch_rad
-    half = len(th) // 2
-    grows = float(np.abs(th[half:]).max() / np.abs(th[:half]).max())
-    dev = lambda r: float(np.abs(r.out["pitch_rad"] - r.eq.pitch_rad).max())  # noqa: E731
-    times = dev(re_) / dev(r0)
-    ok = grows > 1.0 and times > 2.0 and abs(thn / 9.8e-4 - 1) < 0.1
-    verdict = (
-        f"{'Reproduced' if ok else 'Not reproduced'}: for e = 0 the pitch grows (its largest "
-        f"swing in orbits 6-11 is {grows:.2f} times that of orbits 1-5: unstable, R < 0); "
-        f"with e = 1.5e-4 the largest pitch deviation is {times:.1f} times that for e = 0; "
-        f"without drag the trajectory is an ellipse of semi-axes {thn:.2g} and {thdn:.2g} "
-        "(the paper: 9.8e-4 and 1.7e-3)."
-    )
-    return PaperFigure(
-        "4",
-        "fig4.png",
-        "Phase plane trajectories for l_u = 100 km: a) e = 0, and b) e = 1.5e-4.",
-        "the linear analysis indicates an unstable motion (R = -2.7e-3), which is confirmed "
-        "in Fig. 4a; with e = 1.5e-4 the maximum pitch is several times larger than for "
-        "e = 0; without aerodynamic forces the ellipse has semiaxes 9.8e-4 and 1.7e-3",
-        verdict,
-        "Two phase planes of the pitch at 100 km over 11 orbits: a) e = 0, a slowly growing "
-        "spiral; b) e = 1.5e-4, a wider trajectory, and the small no-drag ellipse.",
-    ), _png(fig, dpi)
+    verdict = f"a) {_verdict4(r0)} b) {_verdict4(re_)} {_verdict4(rn)}"
+    return _made("4", verdict), _png(fig, dpi)
 
 
 def _fig5(dpi: int) -> tuple[PaperFigure, bytes]:
@@ -243,19 +383,7 @@ def _fig5(dpi: int) -> tuple[PaperFigure, bytes]:
         f"{r100[1000.0]:.1f} for 1000 kg, smaller for the heavier subsatellite, as the paper "
         "says."
     )
-    return PaperFigure(
-        "5",
-        "fig5.png",
-        "Maximum horizontal displacement Delta y_e / Delta y vs tether length l_u and "
-        "subsatellite mass m.",
-        "the eccentricity has practically no influence on the oscillations for tethers shorter "
-        "than 80 km whereas, for longer cables, the subsatellite experiences much greater "
-        "oscillations than for a circular orbit; the relative displacement decreases for "
-        "heavier subsatellites",
-        verdict,
-        "The ratio of the largest horizontal displacement with e = 1.5e-4 to that with e = 0, "
-        "over tether lengths 60-100 km, for 500 and 1000 kg: near 1 below 80 km, rising above.",
-    ), _png(fig, dpi)
+    return _made("5", verdict), _png(fig, dpi)
 
 
 def _fig6(dpi: int) -> tuple[PaperFigure, bytes]:
@@ -271,17 +399,7 @@ def _fig6(dpi: int) -> tuple[PaperFigure, bytes]:
         f"at {', '.join(f'{f:.2f}' for f in fs)} (x and y held at their equilibrium, as the "
         "paper's Eq. (19) alone)."
     )
-    return PaperFigure(
-        "6",
-        "fig6.png",
-        "Fast Fourier transform of z - z(0): i = pi/2, l_u = 60 km, m = 500 kg, y = y_S, and "
-        "x = x_S.",
-        "the three larger amplitudes are associated with frequency values of 1, 2 (the natural "
-        "frequency), and 3",
-        verdict,
-        "Spectrum of the out-of-plane displacement z - z(0) on the polar orbit, 60 km, with "
-        "its three largest peaks marked near 1, 2 and 3 times the orbit rate.",
-    ), _png(fig, dpi)
+    return _made("6", verdict), _png(fig, dpi)
 
 
 def _fig7(dpi: int) -> tuple[PaperFigure, bytes]:
@@ -290,22 +408,8 @@ def _fig7(dpi: int) -> tuple[PaperFigure, bytes]:
     peaks = analysis.spectrum_peaks(r.t, y, n_peaks=2, min_freq=1.2)
     fig, (a,) = _figure(6.0, 3.6, 1)
     _spectrum_axes(a, r.t, y, [(f, f"{f:.2f}") for f, _ in peaks], 8.0, "y - y(0)")
-    fs = [f for f, _ in peaks]
-    ok = len(fs) == 2 and abs(fs[0] - math.sqrt(3)) < 0.1 and abs(fs[1] - 2) < 0.1
-    verdict = (
-        f"{'Reproduced' if ok else 'Not reproduced'}: the two largest peaks above 1.2 are at "
-        f"{', '.join(f'{f:.2f}' for f in fs)} (the paper: sqrt(3) = 1.73, the libration, and "
-        "2)."
-    )
-    return PaperFigure(
-        "7",
-        "fig7.png",
-        "Fast Fourier transform of y - y(0): i = pi/2, l_u = 60 km, and m = 500 kg.",
-        "the two peaks on the left are at sqrt(3) (the libration frequency) and 2",
-        verdict,
-        "Spectrum of the horizontal displacement y - y(0) on the polar orbit, 60 km, with its "
-        "two largest peaks marked near 1.73 and 2.",
-    ), _png(fig, dpi)
+    verdict = _verdict7(r)
+    return _made("7", verdict), _png(fig, dpi)
 
 
 def _fig8(dpi: int) -> tuple[PaperFigure, bytes]:
@@ -317,27 +421,8 @@ def _fig8(dpi: int) -> tuple[PaperFigure, bytes]:
     a.set(xlabel="t [-]", ylabel="y - y(0) [-]")
     b.plot(r.t, dz, lw=0.7, color="C1")
     b.set(xlabel="t [-]", ylabel="z - z(0) [-]")
-    half = len(r.t) // 2
-    gy = float(np.abs(dy[half:]).max() / np.abs(dy[:half]).max())
-    gz = float(np.abs(dz[half:]).max() / np.abs(dz[:half]).max())
-    grown = gy > 1.2 and gz > 1.2
-    verdict = (
-        f"{'Reproduced' if grown else 'Reproduced by Floquet, barely in this run'}: the "
-        f"largest |y - y(0)| of orbits 6-11 is {gy:.2f} times that of orbits 1-5, of "
-        f"|z - z(0)| {gz:.2f} times; over 11 orbits the forced response dominates. Floquet on "
-        "this orbit (the Fig. 8 rows of the table above) finds both modes divergent, the roll "
-        "by a parametric resonance with the density's twice-per-orbit swing."
-    )
-    return PaperFigure(
-        "8",
-        "fig8.png",
-        "Time histories of the y - y(0) and z - z(0) displacements: i = pi/2, l_u = 90 km, "
-        "and m = 500 kg.",
-        "both the pitch and roll motions present a divergent behavior",
-        verdict,
-        "Two panels: y - y(0) and z - z(0) over 11 orbits on the polar orbit at 90 km, both "
-        "growing.",
-    ), _png(fig, dpi)
+    verdict = _verdict8(r)
+    return _made("8", verdict), _png(fig, dpi)
 
 
 def _fig9(dpi: int) -> tuple[PaperFigure, bytes]:
@@ -363,18 +448,7 @@ def _fig9(dpi: int) -> tuple[PaperFigure, bytes]:
         f"heavier subsatellite's is {'smaller' if heavier else 'not smaller'} at 95 km, as "
         "with the eccentricity in Fig. 5."
     )
-    return PaperFigure(
-        "9",
-        "fig9.png",
-        "Maximum out-of-plane dimensionless displacement Delta z vs tether length l_u, "
-        "subsatellite mass m and orbit inclination i.",
-        "Delta z is rather small for l lower than 80 km, whereas, for longer cables, it shows "
-        "an exponential increase; the effect of the subsatellite mass is similar to the one "
-        "discussed for the eccentricity (Fig. 5)",
-        verdict,
-        "The largest out-of-plane displacement over six orbits against tether length, for "
-        "500 and 1000 kg on the polar orbit and 500 kg at 45 degrees, on a log scale.",
-    ), _png(fig, dpi)
+    return _made("9", verdict), _png(fig, dpi)
 
 
 DRAWERS = (_fig2, _fig3, _fig4, _fig5, _fig6, _fig7, _fig8, _fig9)

@@ -588,9 +588,9 @@ def _figures_markdown(figures: list, at: str) -> list[str]:
         "",
         "## The paper's figures, drawn from our runs",
         "",
-        "Drawn by `tethersat reproduce --markdown docs/reproduction.md --figures "
-        "docs/figures`, with the paper's cases, axes and units (x, y, z in units of the tether "
-        "length, t in units of 1/omega). The paper's own images are not available: each is "
+        "Drawn by `tethersat reproduce --markdown FILE --figures DIR` (FILE = this page, "
+        "DIR = docs/figures), with the paper's cases, axes and units (x, y, z in units of the "
+        "tether length, t in units of 1/omega). The paper's own images are not available: each is "
         "compared with the paper's caption and words, quoted.",
     ]
     for f in figures:

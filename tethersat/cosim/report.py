@@ -363,6 +363,21 @@ def verdict_html(ver, summ: dict) -> str:
     return f'<div class="verdict {cls}"><p class="big">{_e(head)}</p><ul>{lis}</ul></div>'
 
 
+def paper_html(cmp: dict | None) -> str:
+    """The paper's figure this scenario's case is: its caption, its words and our verdict
+    (summary.json's paper_figure), or nothing."""
+    if not cmp:
+        return ""
+    return (
+        f"<h2>The paper's Fig. {_e(cmp['figure'])}</h2>"
+        f"<p><i>{_e(cmp['caption'])}</i></p>"
+        f"<blockquote>The paper: &ldquo;{_e(cmp['statement'])}&rdquo;</blockquote>"
+        f"<p><b>This run:</b> {_e(cmp['verdict'])} The paper's own image is not available: the "
+        "comparison is with its words and numbers; docs/reproduction.md draws the figure from "
+        "the core's runs.</p>"
+    )
+
+
 def write_report(sc, res, summ, ver, images, out: Path) -> Path:
     """Write report.html into out (the verdict, the summary, the plots, the provenance); return
     its path."""
@@ -385,7 +400,7 @@ def write_report(sc, res, summ, ver, images, out: Path) -> Path:
 <meta name="viewport" content="width=device-width, initial-scale=1">
 <title>{_e(sc.name)}: tethersat report</title><style>{CSS}</style></head>
 <body><h1>{_e(sc.name)}</h1><p>{_e(sc.description)}</p>{err}
-<h2>Verdict</h2>{verdict_html(ver, summ)}
+<h2>Verdict</h2>{verdict_html(ver, summ)}{paper_html(summ.get("paper_figure"))}
 <h2>Plots</h2>{imgs or "<p>no plots (too few samples)</p>"}
 <h2>Summary</h2>{summary_table(summ)}
 <h2>Experiment</h2><p>Stop time {fmt(sc.stop_s)} s{span}, communication step {fmt(sc.step_s)} s,

@@ -15,8 +15,10 @@ from tqdm import tqdm
 from ..analysis.figures import pitch_growth
 from ..analysis.figures import summary as run_summary
 from ..analysis.floquet import deviation_growth
+from ..analysis.paper_figures import TEXT
+from ..analysis.paper_figures import verdict as verdict_of_figure
 from ..analysis.verdict import verdict
-from ..errors import PhysicalEvent, number_text
+from ..errors import ParameterError, PhysicalEvent, number_text
 from ..files.provenance import file_sha256, header_lines, provenance, scenario_file
 from ..files.record import CSVSink, column_header
 from ..fmu.models.atmosphere import density_model
@@ -283,6 +285,18 @@ def tether_events(sc: Scenario, res, run: Run) -> None:
     run.take_events(det, ended)
 
 
+def paper_comparison(number: str, run: Run) -> dict:
+    """The paper's Fig. ``number`` against this run: its caption, its words and our verdict
+    (tethersat.analysis.paper_figures), for summary.json and the report."""
+    caption, statement, _ = TEXT[number]
+    out = {"figure": number, "caption": caption, "statement": statement}
+    try:
+        out["verdict"] = verdict_of_figure(number, run)
+    except (ParameterError, ValueError, IndexError, ZeroDivisionError) as exc:
+        out["verdict"] = f"not compared: the run is too short or too flat for it ({exc})"
+    return out
+
+
 def run_scenario(
     sc: Scenario, out: Path, progress: bool = True, command: str | None = None
 ) -> dict:
@@ -339,6 +353,8 @@ def run_scenario(
                 dev = deviation_growth(ver.floquet, span.time_s, span.states)
                 if dev is not None:
                     summ["measured"]["floquet_deviation"] = dev
+    if sc.paper_figure is not None and run is not None:
+        summ["paper_figure"] = paper_comparison(sc.paper_figure, run)
     summ["provenance"] = prov
     (out / "summary.json").write_text(json.dumps(summ, indent=2) + "\n")
 

@@ -27,6 +27,7 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..analysis.paper_figures import VERDICTS
 from ..constants import PAPER_R0_M
 from ..errors import FMUError, ParameterError, ScenarioError, TetherSatError, number_text
 from ..fmu.build import build_fmu, carries_runtime, source_files
@@ -55,6 +56,7 @@ TOP_KEYS = {
     "connections": list,
     "record": list,
     "plots": list,
+    "paper_figure": str,  # the paper's figure the scenario's case is (its report compares)
 }
 EXPERIMENT_KEYS = {
     "stop_orbits": (int, float),
@@ -112,6 +114,9 @@ class Scenario:
     """The file's text, for the provenance."""
     order: list | None = None
     """Gauss-Seidel's stepping order, when not sources first."""
+    paper_figure: str | None = None
+    """The paper's figure whose case this is (tethersat.analysis.paper_figures.VERDICTS): the
+    report quotes it and says whether the run agrees."""
 
     def component(self, name):
         """The component named ``name`` of the scenario's system."""
@@ -304,6 +309,14 @@ def from_data(
                 problems.append(
                     f"{f}: plots[{j}].variables: {ref!r} is no Real variable of this scenario"
                 )
+    figure = data.get("paper_figure")
+    if isinstance(figure, str) and figure not in VERDICTS:
+        problems.append(
+            f"{f}: paper_figure must be one of {', '.join(VERDICTS)} (the paper's figures one "
+            f"run of one case reproduces), got {figure!r}"
+        )
+    elif isinstance(figure, str) and "TetherSat" not in fmu_names.values():
+        problems.append(f"{f}: paper_figure: the scenario has no TetherSat component to compare")
     if problems:
         raise ScenarioError(problems)
     return Scenario(
@@ -320,6 +333,7 @@ def from_data(
         fmu_names,
         text,
         list(order) if isinstance(order, list) else None,
+        figure if isinstance(figure, str) else None,
     )
 
 
