@@ -13,6 +13,8 @@ theme:
     - content.code.copy
   palette:
     scheme: default
+extra_css:
+  - stylesheets/extra.css
 # what the generated parts of the pages come from: the FMUs' tables and the schema
 hooks:
   - tools/docs_hooks.py

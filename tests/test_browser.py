@@ -72,12 +72,19 @@ SITE_CHECK = _FRAME.replace(
     if (r.width > 0 && (r.right > column + 20 || spills) && !scrolled(el))
       bad.push('past the column: <' + el.tagName.toLowerCase() + '> ' +
         el.textContent.slice(0, 60));
-  }""",
+  }
+  // a command block that scrolls hides the end of the command: it must wrap instead
+  for (const box of document.querySelectorAll('article pre, article pre > code'))
+    if (getComputedStyle(box).display !== 'inline' && box.scrollWidth > box.clientWidth + 1)
+      bad.push('cut off: <pre> ' + box.textContent.slice(0, 60));
+  for (const img of document.querySelectorAll('article img'))
+    if (!img.alt) bad.push('no alt text: ' + img.src);""",
 )
 
 
-def render(page: Path, shot: Path, check: str = CHECK) -> dict:
-    """The page's check result, and its screenshot at ``shot``."""
+def render(page: Path, shot: Path | None, check: str = CHECK, width: int = WIDTH) -> dict:
+    """The page's check result, and its screenshot at ``shot`` (none when None: half the
+    time), in a window ``width`` pixels wide."""
     assert CHROMIUM is not None, "TETHERSAT_REQUIRE_BROWSER is set but chromium is not on PATH"
     probe = page.with_name(f"_check_{page.name}")
     probe.write_text(page.read_text().replace("</body>", check + "</body>"))
@@ -86,18 +93,19 @@ def render(page: Path, shot: Path, check: str = CHECK) -> dict:
         "--headless",
         "--no-sandbox",  # CI runs as root
         "--disable-gpu",
-        f"--window-size={WIDTH},1200",
+        f"--window-size={width},1200",
         "--virtual-time-budget=10000",
     ]
     url = probe.as_uri()
     dom = subprocess.run(
         [*common, "--dump-dom", url], capture_output=True, text=True, timeout=120
     ).stdout
-    subprocess.run(
-        [*common, "--hide-scrollbars", f"--screenshot={shot}", url],
-        capture_output=True,
-        timeout=120,
-    )
+    if shot is not None:
+        subprocess.run(
+            [*common, "--hide-scrollbars", f"--screenshot={shot}", url],
+            capture_output=True,
+            timeout=120,
+        )
     probe.unlink()
     m = re.search(r'<pre id="tethersat-check">(.*?)</pre>', dom, re.S)
     assert m, f"the check did not run in {page}: {dom[:300]!r}"
@@ -146,6 +154,22 @@ def test_the_site_check_sees_text_past_the_column(tmp_path):
     assert any(p.startswith("past the column: <p>") for p in got["problems"])
 
 
+def test_the_site_check_sees_a_command_cut_off_and_an_image_without_alt_text(tmp_path):
+    """A command block that scrolls (Material's default before docs/stylesheets/extra.css)
+    hides the end of the command; an image needs its alt text."""
+    png = tmp_path / "dot.png"
+    png.write_bytes((ROOT / "docs" / "figures" / "fig5.png").read_bytes())
+    page = tmp_path / "cut.html"
+    page.write_text(
+        '<!DOCTYPE html><html><body><article style="width:300px">'
+        f'<pre style="overflow-x:auto"><code>tethersat {"--x " * 100}</code></pre>'
+        f'<img src="{png.name}" style="max-width:100%"></article></body></html>'
+    )
+    got = render(page, tmp_path / "cut.png", SITE_CHECK)
+    assert any(p.startswith("cut off: <pre> tethersat --x") for p in got["problems"])
+    assert any(p.startswith("no alt text: ") for p in got["problems"])
+
+
 SITE_PAGES = [
     "index.html",
     "getting-started/index.html",
@@ -177,6 +201,13 @@ def test_the_documentation_site_builds_strictly_and_renders_whole(tmp_path):
     for name in SITE_PAGES:
         got = render(site / name, tmp_path / (name.replace("/", "_") + ".png"), SITE_CHECK)
         assert got["problems"] == [], name
+    # the pages with the widest commands and the paper's figures, at a wide and a narrow window
+    for name in ("reproduction/index.html", "deployment/index.html"):
+        for width in (1300, 800):
+            got = render(site / name, None, SITE_CHECK, width)
+            assert got["problems"] == [], (name, width, got["problems"])
+        if name.startswith("reproduction"):
+            assert got["images"] >= 8  # Figs. 2-9, each loaded (naturalWidth > 0)
     api = (site / "api" / "params" / "index.html").read_text()
     assert "mass_kg" in api and "Pi_s" in api and "_Groups" not in api  # no private name
     # no builtin type's docstring as an attribute's (Run.lam read "Convert a string or number
