@@ -101,8 +101,8 @@ def test_every_document_and_benchmark_the_sources_name_is_in_the_repository():
 
 def test_imports_are_at_the_top_but_for_heavy_ones_deferred_with_a_reason():
     """A function-level import is a heavy dependency (numba, dask, matplotlib and its Pillow,
-    pymsis, scipy) or, in the CLI, the co-simulation layer (the core commands run without fmpy), and the line
-    or the one before says why it is deferred."""
+    pymsis, scipy) or, in the CLI, the co-simulation layer (the core commands run without
+    fmpy), and the line or the one before says why it is deferred."""
     heavy = ("numba", "dask", "matplotlib", "PIL", "pymsis", "scipy")
     bad = []
     for f in [*ROOT.glob("tethersat/**/*.py"), *ROOT.glob("fmu_src/*.py")]:
