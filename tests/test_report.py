@@ -141,6 +141,10 @@ def _leaf_keys(d, unit=None, prefix=""):
 
 # counts, flags, dimensionless groups and prose: the keys that carry no unit suffix
 UNITLESS = {
+    "figure",  # paper_figure: the paper's figure number, its caption and words, our verdict
+    "caption",
+    "statement",
+    "verdict",
     "samples",
     "stable",
     "classification",
