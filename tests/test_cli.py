@@ -178,6 +178,18 @@ def test_reproduce_json_lists_claims(tmp_path, monkeypatch, capsys):
     assert "Routh" in capsys.readouterr().out
 
 
+def test_reproduce_refuses_a_bad_figures_option_before_it_computes(tmp_path):
+    """Exit 2, the option as written, its value and what it may be; nothing written."""
+    (tmp_path / "a_file").write_text("")
+    for args, said in (
+        (["--figures-dpi", "5"], "--figures-dpi must be in [10, 600], got 5"),
+        (["--figures", str(tmp_path / "a_file")], "is a file, not a folder"),
+    ):
+        r = tethersat("reproduce", *args, cwd=tmp_path)
+        assert r.returncode == 2 and said in r.stderr and "Traceback" not in r.stderr, r.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
+
+
 def test_version_and_every_argument_has_help_and_every_command_examples():
     from tethersat import __version__
     from tethersat.cli import EXAMPLES, parser
