@@ -128,6 +128,23 @@ def spectrum(t, signal, pad: int = 8):
     return freq, amp
 
 
+# the bands of Fig. 2's pitch spectrum [units of omega]: the forcing, the libration, the elastic
+FIG2_BANDS = ((0.5, 1.3), (1.3, 3.0), (10.0, 40.0))
+
+
+def band_peak(freq, amp, lo: float, hi: float) -> float:
+    """The frequency of the largest amplitude in [lo, hi] of a spectrum (``spectrum``) [-]."""
+    sel = (freq >= lo) & (freq <= hi)
+    return float(freq[sel][np.argmax(amp[sel])])
+
+
+def half_growth(a) -> float:
+    """The largest |a| of a run's second half over that of its first half [-]."""
+    a = np.asarray(a)
+    half = len(a) // 2
+    return float(np.abs(a[half:]).max() / np.abs(a[:half]).max())
+
+
 def spectrum_peaks(
     t,
     signal,

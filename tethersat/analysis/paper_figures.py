@@ -193,13 +193,6 @@ def _phase_axes(ax, run, label: str, color: str) -> tuple[float, float]:
     return analysis.half_range(theta), analysis.half_range(rate)
 
 
-def _growth(a) -> float:
-    """The largest |a| of a run's second half over that of its first half [-]."""
-    a = np.asarray(a)
-    half = len(a) // 2
-    return float(np.abs(a[half:]).max() / np.abs(a[:half]).max())
-
-
 def _yes(ok: bool) -> str:
     return "Reproduced" if ok else "Not reproduced"
 
@@ -207,12 +200,8 @@ def _yes(ok: bool) -> str:
 def _verdict2(run: Run) -> str:
     dtheta = run.out["pitch_rad"] - run.out["pitch_rad"][0]
     freq, amp = analysis.spectrum(run.t, dtheta)
-
-    def band(lo, hi):  # the largest peak in [lo, hi] [units of omega]
-        sel = (freq >= lo) & (freq <= hi)
-        return float(freq[sel][np.argmax(amp[sel])]) * run.params.omega
-
-    forcing, libr, elas = band(0.5, 1.3), band(1.3, 3.0), band(10.0, 40.0)
+    w = run.params.omega
+    forcing, libr, elas = (analysis.band_peak(freq, amp, *b) * w for b in analysis.FIG2_BANDS)
     ok = abs(libr / 2.1e-3 - 1) < 0.1 and abs(elas / 2.6e-2 - 1) < 0.1
     return (
         f"{_yes(ok)}: the pitch spectrum's peaks are the forcing at {forcing:.2g} 1/s, the "
@@ -229,7 +218,7 @@ def _verdict3(run: Run) -> str:
             f"{_yes(ok)}: an ellipse of semi-axes {th:.2g} rad and {thd:.2g} (the paper: "
             "1.6e-3 and 2.8e-3)."
         )
-    g = _growth(run.out["pitch_rad"] - run.eq.pitch_rad)
+    g = analysis.half_growth(run.out["pitch_rad"] - run.eq.pitch_rad)
     return (
         f"{_yes(g < 1.5 and th < 0.05)}: bounded, a half-width of {th:.2g} rad over the run; "
         f"the largest swing of its second half is {g:.2f} times the first half's."
@@ -246,7 +235,7 @@ def _verdict4(run: Run) -> str:
             "(the paper: 9.8e-4 and 1.7e-3)."
         )
     if run.params.eccentricity == 0.0:
-        g = _growth(dev)
+        g = analysis.half_growth(dev)
         return (
             f"{_yes(g > 1.0)}: the pitch grows, its largest swing in the second half "
             f"{g:.2f} times the first half's (unstable, as R < 0 says)."
@@ -276,8 +265,8 @@ def _verdict7(run: Run) -> str:
 
 
 def _verdict8(run: Run) -> str:
-    gy = _growth(run.states[:, 1] - run.states[0, 1])
-    gz = _growth(run.states[:, 2] - run.states[0, 2])
+    gy = analysis.half_growth(run.states[:, 1] - run.states[0, 1])
+    gz = analysis.half_growth(run.states[:, 2] - run.states[0, 2])
     return (
         f"{'Reproduced' if gy > 1.2 and gz > 1.2 else 'Reproduced by Floquet, barely in the run'}"
         f": the largest |y - y(0)| of the run's second half is {gy:.2f} times its first "
@@ -319,14 +308,10 @@ def _fig2(dpi: int) -> tuple[PaperFigure, bytes]:
     b.set_title("b) horizontal", fontsize=10)
     dtheta = r.out["pitch_rad"] - r.out["pitch_rad"][0]
     freq, amp = analysis.spectrum(r.t, dtheta)
-    marks = []
-    for (lo, hi), name in (
-        ((0.5, 1.3), "omega"),
-        ((1.3, 3.0), "omega_l"),
-        ((10.0, 40.0), "omega_e"),
-    ):
-        sel = (freq >= lo) & (freq <= hi)
-        marks.append((float(freq[sel][np.argmax(amp[sel])]), name))
+    marks = [
+        (analysis.band_peak(freq, amp, *b), name)
+        for b, name in zip(analysis.FIG2_BANDS, ("omega", "omega_l", "omega_e"))
+    ]
     _spectrum_axes(c, r.t, dtheta, marks, 40.0, "theta - theta(0)")
     c.set_title("c) ours: its pitch spectrum", fontsize=10)
     verdict = (

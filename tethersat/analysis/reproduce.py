@@ -112,14 +112,9 @@ def _fig2_spectrum(add, atm) -> None:
     p2 = case(60, e=PAPER_ECCENTRICITY)
     r2 = run_t(p2, ORBITS_11)
     dtheta = r2.out["pitch_rad"] - r2.out["pitch_rad"][0]
-
-    def band_peak(lo, hi):  # the largest spectral peak in [lo, hi] [-]
-        freq, amp = analysis.spectrum(r2.t, dtheta)
-        sel = (freq >= lo) & (freq <= hi)
-        return float(freq[sel][np.argmax(amp[sel])])
-
+    freq, amp = analysis.spectrum(r2.t, dtheta)
     w = p2.omega
-    forcing, libr, elas = band_peak(0.5, 1.3), band_peak(1.3, 3.0), band_peak(10.0, 40.0)
+    forcing, libr, elas = (analysis.band_peak(freq, amp, *b) for b in analysis.FIG2_BANDS)
     note_fft = (
         "largest FFT peak of theta - theta(0) in its band (0.5-1.3, 1.3-3, 10-40 omega), "
         "11 orbits sampled every 10 s"
@@ -363,12 +358,11 @@ def _fig8_floquet(add, atm) -> None:
     r = run_t(p, ORBITS_11)
     dy = r.states[:, 1] - r.states[0, 1]
     dz = r.states[:, 2] - r.states[0, 2]
-    half = len(r.t) // 2
     for name, d in (("y - y(0)", dy), ("z - z(0)", dz)):
         add(
             f"Fig. 8: max |{name}| in orbits 6-11 over orbits 1-5, 90 km",
             "> 1 (growing)",
-            float(np.abs(d[half:]).max() / np.abs(d[:half]).max()),
+            analysis.half_growth(d),
             "-",
             "the 11-orbit run the paper plots: mostly the forced response on top of growth by "
             "|mu|^11",
