@@ -320,23 +320,38 @@ SELF_CONTAINED_MESSAGES = (
 
 def self_contained_markdown() -> str:
     """The "A self-contained build" section of docs/receiving.md."""
-    intro, steps = SELF_CONTAINED_TEXT
-    lines = [intro, ""] + [f"- **{a}**: {b}" for a, b in steps]
-    lines += ["", "| the message says | it means | do |", "|---|---|---|"]
-    lines += [f"| {a} | {b} | {c} |" for a, b, c in SELF_CONTAINED_MESSAGES]
-    return "\n".join(lines) + "\n"
+    return _section_markdown(*SELF_CONTAINED_TEXT, SELF_CONTAINED_MESSAGES)
 
 
 def self_contained_html() -> str:
     """ "Receiving this FMU" of a self-contained build as HTML."""
-    intro, steps = SELF_CONTAINED_TEXT
+    return _section_html("Receiving this FMU", *SELF_CONTAINED_TEXT, SELF_CONTAINED_MESSAGES)
+
+
+def _plain(minor: int):
+    """RECEIVING_TEXT and RECEIVING_MESSAGES for CPython 3.minor or newer."""
+    intro, steps = RECEIVING_TEXT
+    msgs = [(a.format(minor=minor), b, c.format(minor=minor)) for a, b, c in RECEIVING_MESSAGES]
+    return intro.format(minor=minor), steps, msgs
+
+
+def _section_markdown(intro: str, steps, messages) -> str:
+    """A receiving section as Markdown: the intro, the steps, the messages' table."""
+    lines = [intro, ""] + [f"- **{a}**: {b}" for a, b in steps]
+    lines += ["", "| the message says | it means | do |", "|---|---|---|"]
+    lines += [f"| {a} | {b} | {c} |" for a, b, c in messages]
+    return "\n".join(lines) + "\n"
+
+
+def _section_html(title: str, intro: str, steps, messages) -> str:
+    """The same section as HTML, under the heading ``title``."""
     items = "".join(f"<li><b>{html.escape(a)}</b>: {_md_code(b)}</li>" for a, b in steps)
     rows = "".join(
         f"<tr><td>{html.escape(a)}</td><td>{html.escape(b)}</td><td>{html.escape(c)}</td></tr>\n"
-        for a, b, c in SELF_CONTAINED_MESSAGES
+        for a, b, c in messages
     )
     return (
-        f"<h2>Receiving this FMU</h2>\n<p>{_md_code(intro)}</p>\n<ul>{items}</ul>\n"
+        f"<h2>{html.escape(title)}</h2>\n<p>{_md_code(intro)}</p>\n<ul>{items}</ul>\n"
         "<p>What a failed fmi2Instantiate logs (always, as fmi2Error):</p>\n"
         f'<table class="prose"><tr><th>the message says</th><th>it means</th><th>do</th></tr>\n'
         f"{rows}</table>"
@@ -353,15 +368,7 @@ def _md_code(text: str) -> str:
 
 def receiving_markdown(minor: int) -> str:
     """The "Receiving these FMUs" section of docs/receiving.md."""
-    intro, steps = RECEIVING_TEXT
-    lines = [intro.format(minor=minor), ""]
-    lines += [f"- **{a}**: {b}" for a, b in steps]
-    lines += ["", "| the message says | it means | do |", "|---|---|---|"]
-    lines += [
-        f"| {a.format(minor=minor)} | {b} | {c.format(minor=minor)} |"
-        for a, b, c in RECEIVING_MESSAGES
-    ]
-    return "\n".join(lines) + "\n"
+    return _section_markdown(*_plain(minor))
 
 
 def receiving_html(minor: int, self_contained: bool = False) -> str:
@@ -369,19 +376,7 @@ def receiving_html(minor: int, self_contained: bool = False) -> str:
     build what it needs instead (SELF_CONTAINED_TEXT)."""
     if self_contained:
         return self_contained_html()
-    intro, steps = RECEIVING_TEXT
-    items = "".join(f"<li><b>{html.escape(a)}</b>: {_md_code(b)}</li>" for a, b in steps)
-    rows = "".join(
-        f"<tr><td>{html.escape(a.format(minor=minor))}</td><td>{html.escape(b)}</td>"
-        f"<td>{html.escape(c.format(minor=minor))}</td></tr>\n"
-        for a, b, c in RECEIVING_MESSAGES
-    )
-    return (
-        f"<h2>Receiving these FMUs</h2>\n<p>{_md_code(intro.format(minor=minor))}</p>\n"
-        f"<ul>{items}</ul>\n<p>What a failed fmi2Instantiate logs (always, as fmi2Error):</p>\n"
-        f'<table class="prose"><tr><th>the message says</th><th>it means</th><th>do</th></tr>\n'
-        f"{rows}</table>"
-    )
+    return _section_html("Receiving these FMUs", *_plain(minor))
 
 
 def _range(v) -> str:
