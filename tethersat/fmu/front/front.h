@@ -268,6 +268,7 @@ typedef struct {
     char version[32];
     char prefix[4096]; /* sys.prefix: a tethersat runtime's folder holds runtime.txt */
     int started;       /* 0 the process had it, 1 this FMU started one found, 2 its own */
+    int runtime;       /* it is a tethersat runtime, ours or another FMU's (prefix/runtime.txt) */
 } PythonFound;
 extern PythonFound python;
 

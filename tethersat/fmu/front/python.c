@@ -291,6 +291,9 @@ int find_python(const char *res) {
     PyObject *prefix = py.PySys_GetObject("prefix");   /* borrowed */
     const char *p = prefix ? py.PyUnicode_AsUTF8AndSize(prefix, NULL) : NULL;
     snprintf(python.prefix, sizeof python.prefix, "%s", p ? p : "");
+    char marker[4200];   /* a tethersat runtime (ours or another FMU's) holds its manifest */
+    snprintf(marker, sizeof marker, "%s/runtime.txt", python.prefix);
+    python.runtime = *python.prefix && !access(marker, R_OK);
     PyObject *e = py.PySys_GetObject("executable");   /* borrowed */
     const char *s = e ? py.PyUnicode_AsUTF8AndSize(e, NULL) : NULL;
     snprintf(python.exe, sizeof python.exe, "%s", s && *s ? s : (*exe ? exe : "python3"));
@@ -308,9 +311,8 @@ int find_python(const char *res) {
  * names what is missing). The GIL held. */
 void add_own_packages(const char *res) {
     char path[4200], line[4400], site[4096] = "", version[32] = "";
-    if (!TS_SELF_CONTAINED) return;
-    snprintf(path, sizeof path, "%s/runtime.txt", python.prefix);
-    if (access(path, R_OK)) return;   /* not a tethersat runtime: the host's Python */
+    int have_major, have_minor, our_major, our_minor;
+    if (!TS_SELF_CONTAINED || !python.runtime) return;   /* the host's Python: as it is */
     snprintf(path, sizeof path, "%s/%s/runtime.txt", res, TS_RUNTIME);
     FILE *f = fopen(path, "r");
     while (f && fgets(line, sizeof line, f)) {
@@ -318,10 +320,9 @@ void add_own_packages(const char *res) {
         sscanf(line, "site %4095s", site);
     }
     if (f) fclose(f);
-    const char *a = strchr(version, '.'), *b = strchr(python.version, '.');
-    size_t la = a ? strcspn(a + 1, ".") : 0, lb = b ? strcspn(b + 1, ".") : 0;
-    if (!*site || !a || !b || (size_t)(a - version) != (size_t)(b - python.version) || la != lb
-        || strncmp(version, python.version, (size_t)(a - version) + 1 + la))
+    if (!*site || sscanf(version, "%d.%d", &our_major, &our_minor) != 2
+        || sscanf(python.version, "%d.%d", &have_major, &have_minor) != 2
+        || our_major != have_major || our_minor != have_minor)
         return;
     snprintf(path, sizeof path, "%s/%s/%s", res, TS_RUNTIME, site);
     PyObject *sys_path = py.PySys_GetObject("path");   /* borrowed */
@@ -334,15 +335,13 @@ void add_own_packages(const char *res) {
 
 /* Which Python the FMU runs in, for the log. */
 void which_python(char *buf, size_t n) {
-    char marker[4200];
-    snprintf(marker, sizeof marker, "%s/runtime.txt", python.prefix);
     if (python.started == 2)
         snprintf(buf, n, "the CPython %s this FMU carries (%s), started by this FMU",
                  python.version, python.prefix);
     else if (python.started == 1)
         snprintf(buf, n, "CPython %s at %s, found and started by this FMU", python.version,
                  python.exe);
-    else if (!access(marker, R_OK))
+    else if (python.runtime)
         snprintf(buf, n, "the CPython %s that another self-contained FMU carries (%s), "
                  "started by it", python.version, python.prefix);
     else
