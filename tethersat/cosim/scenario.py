@@ -195,18 +195,17 @@ def ensure_built(build_dir: Path, names, self_contained: bool | None = None) -> 
         broken = p.exists() and archive_problem(p)
         has = bool(p.exists() and not broken and carries_runtime(p))
         want = has if self_contained is None else self_contained
-        if not p.exists() or p.stat().st_mtime < newest or broken or has != want:
-            why = (
-                "not built yet"
-                if not p.exists()
-                else f"unreadable: {broken}"
-                if broken
-                else "not self-contained"
-                if has != want and want
-                else "self-contained"
-                if has != want
-                else "older than its sources"
-            )
+        if not p.exists():
+            why = "not built yet"
+        elif broken:
+            why = f"unreadable: {broken}"
+        elif has != want:
+            why = "not self-contained" if want else "self-contained"
+        elif p.stat().st_mtime < newest:
+            why = "older than its sources"
+        else:
+            why = ""
+        if why:
             print(f"tethersat: building {p} ({why})", file=sys.stderr)
             build_fmu(n, build_dir, want)
         out[n] = p

@@ -198,7 +198,7 @@ def _stdlib_files(
 ) -> tuple[list[Path], list[Path]]:
     """The standard library's sources and extension modules among ``mods``, and the packages
     on the way (with every ``encodings`` codec: the interpreter picks one at start)."""
-    stdlib, dynload = Path(info["stdlib"]), Path(info["dynload"])
+    stdlib, dynload = Path(info["stdlib"]).resolve(), Path(info["dynload"]).resolve()
     site = {
         Path(p).resolve()
         for p in (sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"])
@@ -209,15 +209,15 @@ def _stdlib_files(
         f = Path(file).resolve() if file else None
         if f is None or any(s in f.parents for s in site):
             continue
-        if f.suffix == ".so" and f.parent == dynload.resolve():
+        if f.suffix == ".so" and f.parent == dynload:
             extensions.add(f)
-        elif f.suffix == ".py" and stdlib.resolve() in f.parents:
+        elif f.suffix == ".py" and stdlib in f.parents:
             sources.add(f)
-            for parent in f.relative_to(stdlib.resolve()).parents:
-                init = stdlib.resolve() / parent / "__init__.py"
+            for parent in f.relative_to(stdlib).parents:
+                init = stdlib / parent / "__init__.py"
                 if parent != Path(".") and init.is_file():
                     sources.add(init)
-    sources |= set((stdlib / "encodings").resolve().glob("*.py"))
+    sources |= set((stdlib / "encodings").glob("*.py"))
     return sorted(sources), sorted(extensions)
 
 
@@ -417,7 +417,7 @@ def bundle(
 
     licences["python-LICENSE.txt"] = (stdlib / "LICENSE.txt").read_bytes()
     glibc = oldest_glibc([entries[rel] for rel, _ in objects])
-    dirs = [f"lib/python{xy}", f"lib/python{xy}/lib-dynload", f"lib/python{xy}/site-packages"]
+    dirs = [d[len(RUNTIME) + 1 :] for d in (std, std_dynload, sitep)]  # relative to the _pth
     entries[f"{RUNTIME}/{PTH}"] = "".join(d + "\n" for d in dirs).encode()
     in_zip = sorted(entries)
     manifest = (
