@@ -11,6 +11,8 @@ import numpy as np
 import pytest
 from conftest import check_edited
 
+from tethersat.cosim.master import Result
+from tethersat.cosim.plots import overlapping_texts, scenario_figures
 from tethersat.cosim.run import run_scenario, simulate_scenario
 from tethersat.cosim.scenario import load, reel_law, tether_params
 from tethersat.cosim.ssp import export_ssp, load_ssp, validate_ssp
@@ -471,6 +473,17 @@ def test_a_reeled_runs_summary_events_and_verdict_are_the_runs_own(
         assert "measured" not in summ and "needs at least 3" in summ["measured_left_out"]
         page = (out / "report.html").read_text()
         assert "it holds at the end of the run (station-keeping" in page
+        # the report's first plot: the reel's five panels, the phases in its legend, no label
+        # running into another (docs/deployment.md shows it)
+        res = Result(results.data["time"], {k: v for k, v in results.data.items() if k != "time"})
+        _, _, fig, caption = next(iter(scenario_figures(sc, res, None, None)))
+        roll = ["roll [deg]"] if name == "deployment" else []  # in the plane: a flat roll
+        assert [a.get_ylabel().split("\n")[0] for a in fig.axes if a.get_ylabel()] == [
+            "unstretched_length", "length_rate", "pitch [deg]", *roll, "tension [N]",
+        ]  # fmt: skip
+        legend = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+        assert legend == ["ramp", "station-keeping"] and "phases shaded" in caption
+        assert overlapping_texts(fig) == []
 
 
 def test_a_figure_scenarios_report_says_whether_the_run_agrees_with_the_paper(build_dir, tmp_path):

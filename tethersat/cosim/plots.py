@@ -75,7 +75,7 @@ def matplotlib_api() -> SimpleNamespace:
 
 def figure(mpl, nrows_hint: int = 1):
     """A matplotlib figure for a report's plot, sized for nrows_hint rows of axes."""
-    h = FIGSIZE[1] if nrows_hint <= 3 else 1.6 * nrows_hint
+    h = FIGSIZE[1] if nrows_hint <= 3 else 1.8 * nrows_hint
     return mpl.figure(figsize=(FIGSIZE[0], h))
 
 
@@ -252,7 +252,9 @@ def time_plot(fig, sc, spec, res, run, verdict) -> str | None:
         what = info.name if info.inst == sc.tether else info.ref
         if rel:
             what += " - " + ("equilibrium" if rel == "equilibrium" else "start")
-        a.set_ylabel(info.label(what))
+        label = info.label(what)
+        # a panel of a tall figure is shorter than a long label: its unit on a line of its own
+        a.set_ylabel(label.replace(" [", "\n[", 1) if len(shown) > 3 and len(label) > 16 else label)
     axes[-1].set_xlabel("time [h]")
     _orbit_axis(axes[0], run)
     fig.align_ylabels(axes)
@@ -272,7 +274,8 @@ PHASE_SHADES = {1: ("ramp", "#d8e8f8"), 2: ("paused", "#f8dcd0"), 3: ("station-k
 
 def _shade_phases(axes, res, ref) -> list[str]:
     """Shade each spell of the phase variable ``ref`` (the Reel's phase) on every panel, the
-    first panel labelled; the phases shown, in order."""
+    phases named in the first panel's legend (a name inside a short spell would run past it);
+    the phases shown, in order."""
     if not ref or ref not in res.data:
         return []
     phase = np.rint(np.asarray(res[ref], dtype=float)).astype(int)
@@ -282,13 +285,13 @@ def _shade_phases(axes, res, ref) -> list[str]:
     seen: list[str] = []
     for a0, a1 in zip(starts, ends):
         name, color = PHASE_SHADES.get(int(phase[a0]), (f"phase {phase[a0]}", "#eeeeee"))
-        for ax in axes:
-            ax.axvspan(t_h[a0], t_h[a1], color=color, lw=0, zorder=0)
+        for k, ax in enumerate(axes):
+            label = name if k == 0 and name not in seen else None
+            ax.axvspan(t_h[a0], t_h[a1], color=color, lw=0, zorder=0, label=label)
         if name not in seen:
-            mid = (t_h[a0] + t_h[a1]) / 2
-            where = axes[0].get_xaxis_transform()
-            axes[0].text(mid, 0.96, name, transform=where, ha="center", va="top", size="small")
             seen.append(name)
+    if seen:
+        axes[0].legend(loc="best", fontsize="small", framealpha=0.8)
     return seen
 
 
@@ -551,12 +554,19 @@ def declutter(fig) -> None:
 
 
 def overlapping_texts(fig) -> list[tuple[str, str]]:
-    """Pairs of texts in one axes whose boxes overlap (what ``declutter`` prevents; the
-    tests check every figure with it)."""
+    """Pairs of texts in one axes whose boxes overlap (what ``declutter`` prevents), and
+    pairs of the figure's axis labels that do (a long label of a short panel runs into the
+    next one's), and a y label taller than its panel (``(label, "its panel")``); the tests
+    check every figure with it."""
     fig.draw_without_rendering()  # the layout, without rasterizing
+    labels = [a.yaxis.label for a in fig.axes] + [a.xaxis.label for a in fig.axes]
     pairs = []
-    for ax in fig.axes:
-        ts = [t for t in ax.texts if t.get_visible() and t.get_text().strip()]
+    for a in fig.axes:
+        box, panel = _bbox(fig, a.yaxis.label), a.get_window_extent(fig.canvas.get_renderer())
+        if a.get_ylabel() and (box.y0 < panel.y0 - 1.0 or box.y1 > panel.y1 + 1.0):
+            pairs.append((a.get_ylabel(), "its panel"))
+    for group in [list(ax.texts) for ax in fig.axes] + [labels]:
+        ts = [t for t in group if t.get_visible() and t.get_text().strip()]
         boxes = [_bbox(fig, t) for t in ts]
         for i in range(len(ts)):
             for j in range(i + 1, len(ts)):
