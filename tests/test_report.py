@@ -18,6 +18,7 @@ from tethersat.analysis.verdict import verdict
 from tethersat.constants import WGS84_A_M, WGS84_B_M
 from tethersat.cosim.master import Result
 from tethersat.cosim.plots import (
+    PAPER_MARK,
     decade_label,
     overlapping_texts,
     scenario_figures,
@@ -359,6 +360,38 @@ def test_a_stability_map_is_in_km_and_kg_with_both_sides_named(tmp_path):
     ticks = fig.axes[1].get_yticks()
     assert (ticks < 0).sum() >= 2 and (ticks > 0).sum() >= 2 and 0.0 in ticks
     assert overlapping_texts(fig) == []
+    # the paper's critical length, on the R = 0 line it names (63.2 km in our US76)
+    (star,) = [line for line in ax.get_lines() if line.get_marker() == "*"]
+    assert star.get_label() == PAPER_MARK and "61 km for 500 kg" in PAPER_MARK
+    assert (star.get_xdata()[0], star.get_ydata()[0]) == (61.0, 500.0)
+
+
+def _paper_star(fig):
+    return [line for ax in fig.axes for line in ax.get_lines() if line.get_label() == PAPER_MARK]
+
+
+def test_the_critical_length_curve_marks_the_papers_61_km_only_for_the_papers_case(tmp_path):
+    """sweeps/critical_length.toml's curve against the mass, US76 only and five masses: the
+    paper's point (500 kg, 61 km) beside our curve (63.2 km there). A subsatellite of another
+    C_D S, or a sweep over the tether's stiffness, is not the paper's case: no mark."""
+    sweep = load_sweep(ROOT / "sweeps" / "critical_length.toml", tmp_path)
+    sweep.grid = {"tether.m": [300.0, 400.0, 500.0, 600.0, 700.0]}
+    sweep.cases = sweep.cases[:1]
+    records = run_batched(sweep)
+    ((_, fig),) = sweep_figures(sweep, records)
+    (star,) = _paper_star(fig)
+    assert (star.get_xdata()[0], star.get_ydata()[0]) == (500.0, 61.0)
+    ours = next(r["critical_length_m"] for r in records if r["tether.m"] == 500.0)
+    assert ours == pytest.approx(63_238, rel=1e-3)
+    assert PAPER_MARK in [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert overlapping_texts(fig) == []
+    sweep.scenario.component("tether").parameters["CdS"] = 4.0
+    ((_, fig),) = sweep_figures(sweep, run_batched(sweep))
+    assert _paper_star(fig) == []
+    sweep.scenario.component("tether").parameters["CdS"] = 2.0
+    sweep.grid["tether.EA"] = [2e4, 4e4]
+    ((_, fig),) = sweep_figures(sweep, run_batched(sweep))
+    assert _paper_star(fig) == []
 
 
 def test_a_1000_orbit_run_keeps_its_spectrum_on_decimated_records(us76, tmp_path):

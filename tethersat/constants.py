@@ -12,6 +12,9 @@ PAPER_EARTH_RATE_RAD_S = 7.3e-5  # Earth angular velocity Omega [rad/s]
 EARTH_ROTATION_RAD_S = 7.292115e-5  # WGS-84 Earth rotation rate [rad/s]: for ground tracks
 PAPER_CDS_M2 = 2.0  # drag coefficient times reference area C_D S [m^2]
 PAPER_ECCENTRICITY = 1.5e-4  # e of Figs. 2-5 [-]
+# the paper's critical length: R = 0 at 61 km for 500 kg (Sec. II, Fig. 3), US76
+PAPER_CRITICAL_LENGTH_M = 61e3  # [m]
+PAPER_CRITICAL_MASS_KG = 500.0  # [kg]
 
 ORBITS_11 = 70.0  # 11 orbits as the paper counts them: t = 70 (Sec. II) [-]
 SIX_ORBITS = 12.0 * 3.141592653589793  # six orbits, the span of Fig. 9: t = 12 pi [-]

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from ..constants import ORBITS_11, PAPER_ECCENTRICITY, SIX_ORBITS
+from ..constants import ORBITS_11, PAPER_CRITICAL_LENGTH_M, PAPER_ECCENTRICITY, SIX_ORBITS
 from ..errors import ParameterError, SimulationError
 from ..integrate.simulation import simulate
 from ..model.atmosphere import default_us76
@@ -134,7 +134,7 @@ def _fig3_critical_length_and_ellipse(add, atm) -> None:
     Lc = critical_length_m(case(60), atm)
     add(
         "tether length where R = 0, m = 500 kg",
-        61e3,
+        PAPER_CRITICAL_LENGTH_M,
         Lc,
         "m",
         "R crosses zero where lambda and delta balance; sensitive to the density fit near "
@@ -709,7 +709,7 @@ def _study_markdown(rows: list[dict]) -> list[str]:
     msis = [r for r in rows if r["atmosphere"].startswith("NRLMSIS")]
     lo = min(r["critical_length_m"] for r in msis) / 1e3
     hi = max(r["critical_length_m"] for r in msis) / 1e3
-    closest = min(rows, key=lambda r: abs(r["critical_length_m"] - 61e3))
+    closest = min(rows, key=lambda r: abs(r["critical_length_m"] - PAPER_CRITICAL_LENGTH_M))
     out = [
         "",
         "## What the paper's US76 hides: other atmospheres",

@@ -27,9 +27,11 @@ from typing import Any
 import numpy as np
 
 from ..analysis.figures import peaks_of, spectrum
+from ..constants import PAPER_CRITICAL_LENGTH_M, PAPER_CRITICAL_MASS_KG
 from ..files.record import split_key
 from ..integrate.outputs import node_positions_m, pitch_rate
 from ..integrate.simulation import Run
+from ..model.params import SystemParams
 from ..model.schema import DISPLAY_UNITS
 from .master import variables
 from .scenario import MAX_FREQUENCY_OMEGA, tether_params
@@ -617,6 +619,31 @@ def _region_labels(ax, xs, ys, stable_mask):
         )
 
 
+PAPER_MARK = (
+    f"the paper: R = 0 at {PAPER_CRITICAL_LENGTH_M / 1e3:g} km for {PAPER_CRITICAL_MASS_KG:g} kg "
+    "(Fig. 3, US76)"
+)
+
+
+def _paper_axes(sweep) -> tuple[str, str] | None:
+    """The grid keys of the tether's length and mass when the sweep's case is the paper's but
+    for them and the air (the critical length is the circular equatorial one whatever the
+    orbit): then its plots mark the paper's critical length; else None."""
+    t = sweep.scenario.tether
+    if t is None:
+        return None
+    keys = (f"{t}.l_u", f"{t}.m")
+    varied = set(sweep.grid) | {k for case in sweep.cases for k in case if k != "case"}
+    if any(k.partition(".")[0] == t and k not in keys for k in varied):
+        return None
+    p = tether_params(sweep.scenario)[0]
+    if p.with_(eccentricity=0.0, inclination_rad=0.0) != SystemParams(
+        length_m=p.length_m, mass_kg=p.mass_kg
+    ):
+        return None
+    return keys
+
+
 def sweep_plots(sweep, records: list[dict], out: Path) -> list[Path]:
     """One PNG a metric (``sweep_figures``)."""
     mpl = matplotlib_api()
@@ -683,6 +710,10 @@ def sweep_figures(sweep, records: list[dict]):
                     ax.clabel(cs, fmt={0.0: "R = 0"}, fontsize=8)
                 if stable is not None:
                     _region_labels(ax, xs, ys, stable)
+                if R is not None and _paper_axes(sweep) == tuple(axes_):
+                    ax.plot(PAPER_CRITICAL_LENGTH_M * ix.factor, PAPER_CRITICAL_MASS_KG * iy.factor,
+                            "k*", ms=12, label=PAPER_MARK)  # fmt: skip
+                    ax.legend(loc="upper right")
                 ax.set_xlabel(ix.label(short=False))
                 ax.set_ylabel(iy.label(short=False))
             else:
@@ -693,6 +724,7 @@ def sweep_figures(sweep, records: list[dict]):
                 groups: dict[tuple, list] = {}
                 for r in records:
                     groups.setdefault(tuple(r[o] for o in others), []).append((r[x], r[m]))
+                mf = METRIC_DISPLAY.get(m, ("", 1.0))[1]
                 for g, pts in groups.items():
                     pts.sort()
                     label = ", ".join(
@@ -701,7 +733,6 @@ def sweep_figures(sweep, records: list[dict]):
                         else f"{o} = {v * infos[o].factor:g} {infos[o].unit or ''}".strip()
                         for o, v in zip(others, g)
                     )
-                    mf = METRIC_DISPLAY.get(m, ("", 1.0))[1]
                     ax.plot(
                         [p[0] * ix.factor for p in pts],
                         [p[1] * mf for p in pts],
@@ -709,11 +740,15 @@ def sweep_figures(sweep, records: list[dict]):
                         ms=3,
                         label=label or None,
                     )
+                marked = m == "critical_length_m" and (_paper_axes(sweep) or "")[1:] == (x,)
+                if marked:
+                    ax.plot(PAPER_CRITICAL_MASS_KG * ix.factor, PAPER_CRITICAL_LENGTH_M * mf,
+                            "k*", ms=12, ls="none", label=PAPER_MARK)  # fmt: skip
                 if m == "delta_z_m" and any(r[m] > 0 for r in records):
                     ax.set_yscale("log")
                 ax.set_xlabel(ix.label())
                 ax.set_ylabel(metric_label(m))
-                if others:
+                if others or marked:
                     ax.legend()
             ax.set_title(f"{sweep.scenario.name}: {metric_label(m)}")
             yield m, fig
