@@ -132,7 +132,7 @@ def test_the_default_report_renders_whole(build_dir, tmp_path):
     out = tmp_path / "default"
     run_scenario(sc, out, progress=False, command="tethersat run scenarios/default.toml")
     got = render(out / "report.html", tmp_path / "report.png")
-    assert got == {"images": 3, "problems": []}
+    assert got == {"images": 4, "problems": []}  # three plots and the coupling diagram
     assert (tmp_path / "report.png").stat().st_size > 10_000
 
 

@@ -19,6 +19,7 @@ from tethersat.constants import WGS84_A_M, WGS84_B_M
 from tethersat.cosim.master import Result
 from tethersat.cosim.plots import (
     PAPER_MARK,
+    coupling_figure,
     decade_label,
     overlapping_texts,
     scenario_figures,
@@ -413,3 +414,36 @@ def test_a_1000_orbit_run_keeps_its_spectrum_on_decimated_records(us76, tmp_path
     _, cap = figs["spectrum"]
     # 20,000 rows over 1000 orbits: Nyquist ~10 omega, below the elastic mode's 21.8 omega
     assert "above the record's Nyquist frequency" in cap and "not resolved" in cap
+
+
+def test_the_coupling_diagram_draws_each_component_and_every_connection_once():
+    """The default's three FMUs as boxes in their order, one arrow per component feeding
+    another, labelled with each connection's variable and unit: left to right above the
+    boxes, right to left below (atmosphere -> tether), no text over another."""
+    sc = load(ROOT / "scenarios" / "default.toml", build=False)
+    fig, caption = coupling_figure(sc.system, "default")
+    ax = fig.axes[0]
+    boxes = [t for t in ax.texts if "\n" in t.get_text() and ".fmu" in t.get_text()]
+    assert [t.get_text() for t in boxes] == [
+        "orbit\nOrbit.fmu", "tether\nTetherSat.fmu", "atmosphere\nAtmosphere.fmu",
+    ]  # fmt: skip
+    x = {t.get_text().split("\n")[0]: t.get_position()[0] for t in boxes}
+    labels = {t.get_text(): t.get_position() for t in ax.texts if t not in boxes and t.get_text()}
+    assert set(labels) == {
+        "e [-]\ni [rad]", "latitude [rad]\nlongitude [rad]", "altitude [m]",
+        "rho [kg/m3]\ndrho_dh [kg/m4]",
+    }  # fmt: skip
+    arrows = [a for a in ax.texts if hasattr(a, "arrow_patch") and a.arrow_patch is not None]
+    assert len(arrows) == 4  # one per ordered pair of components
+    for text, (lx, ly) in labels.items():
+        back = text.startswith("rho")  # atmosphere -> tether, the only arrow to the left
+        assert (ly < 0.0) == back
+        # the arrow whose middle the label sits over
+        a = next(a for a in arrows if abs(lx - (a.xy[0] + a.xyann[0]) / 2) < 1e-9
+                 and (a.xy[1] < 0) == back)  # fmt: skip
+        assert (a.xy[0] < a.xyann[0]) == back  # the head on the receiving side
+    assert x["orbit"] < x["tether"] < x["atmosphere"]
+    assert "3 components (orbit, tether, atmosphere)" in caption and "7 connections" in caption
+    assert overlapping_texts(fig) == []
+    lone = load(ROOT / "scenarios" / "fig3_circular.toml", build=False)
+    assert coupling_figure(lone.system, "fig3") is None  # one FMU, nothing connected

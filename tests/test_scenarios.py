@@ -12,7 +12,7 @@ import pytest
 from conftest import check_edited
 
 from tethersat.cosim.master import Result
-from tethersat.cosim.plots import overlapping_texts, scenario_figures
+from tethersat.cosim.plots import coupling_figure, overlapping_texts, scenario_figures
 from tethersat.cosim.run import run_scenario, simulate_scenario
 from tethersat.cosim.scenario import load, reel_law, tether_params
 from tethersat.cosim.ssp import export_ssp, load_ssp, validate_ssp
@@ -128,7 +128,14 @@ def test_a_scenario_toml_and_its_exported_ssp_agree(build_dir, tmp_path, name):
     ssp = export_ssp(sc, tmp_path / f"{name}.ssp")
     validate_ssp(ssp)
     a = simulate_scenario(sc)
-    b = simulate_scenario(load_ssp(ssp, tmp_path / "unpacked"))
+    from_ssp = load_ssp(ssp, tmp_path / "unpacked")
+    b = simulate_scenario(from_ssp)
+    # the report's coupling diagram drawn from the SSP is the TOML's
+    texts = [
+        sorted(t.get_text() for t in coupling_figure(s.system, "x")[0].axes[0].texts)
+        for s in (sc, from_ssp)
+    ]
+    assert texts[0] == texts[1] and len(texts[0]) >= 5
     assert list(a.data) == list(b.data)
     np.testing.assert_array_equal(a.time_s, b.time_s)
     for k in a.data:

@@ -206,6 +206,97 @@ def scenario_plots(sc, res, run, verdict, out: Path, twin=None) -> list[tuple[st
     return images
 
 
+COUPLING_SPACING = 3.0  # between the centres of two components' boxes [box half-widths 1]
+
+
+def _coupling_label(system, cons) -> str:
+    """The connections of one arrow, a line each: the output, the input where its name differs,
+    the unit."""
+    lines = []
+    for c in cons:
+        v = variables(system.component(c.src)).get(c.src_var)
+        unit = getattr(v, "unit", None)
+        name = c.src_var if c.src_var == c.dst_var else f"{c.src_var} \u2192 {c.dst_var}"
+        lines.append(f"{name} [{'-' if unit in (None, '', '1') else unit}]")
+    return "\n".join(lines)
+
+
+def coupling_figure(system, title: str):
+    """The components of a co-simulation (an SSP's or a scenario's) as boxes in their order,
+    and one arrow for each component feeding another, labelled with what it carries: left to
+    right above the boxes, right to left below, higher the farther apart. Returns the figure
+    (Agg, no pyplot) and its caption; None without connections.
+
+    Args:
+        system: tethersat.cosim.master.System (its components and connections).
+        title: the figure's title.
+    """
+    from matplotlib.patches import FancyBboxPatch  # deferred: reports only
+
+    if not system.connections:
+        return None
+    names = [c.name for c in system.components]
+    xc = {n: COUPLING_SPACING * k for k, n in enumerate(names)}
+    pairs: dict[tuple[str, str], list] = {}
+    for c in system.connections:
+        pairs.setdefault((c.src, c.dst), []).append(c)
+    mpl = matplotlib_api()
+    with mpl.style.context(STYLE):
+        fig = mpl.figure(figsize=(FIGSIZE[0], 1.0))  # its height once the arrows are known
+        ax = fig.subplots()
+        ax.set_axis_off()
+        for n, comp in zip(names, system.components):
+            ax.add_patch(FancyBboxPatch((xc[n] - 1.0, -0.5), 2.0, 1.0, fc="#e8eef6", ec="0.2",
+                                        boxstyle="round,pad=0.02,rounding_size=0.15"))  # fmt: skip
+            ax.text(xc[n], 0.0, f"{n}\n{Path(comp.fmu).name}", ha="center", va="center")
+        top = bottom = 0.5
+        for (a, b), cons in pairs.items():
+            d = (xc[b] - xc[a]) / COUPLING_SPACING  # > 0: left to right, drawn above
+            side = 1.0 if d > 0 else -1.0
+            # adjacent boxes: from the inner halves of their tops; farther ones from nearer
+            # their middles, so that no two arrows leave from one point
+            inset = max(-0.6, 0.6 - 0.6 * (abs(d) - 1.0))
+            x0, x1 = xc[a] + side * inset, xc[b] - side * inset
+            h = 0.55 + 0.75 * (abs(d) - 1.0)  # the arc's rise above the box [data]
+            rad = -2.0 * h / abs(x1 - x0)  # arc3: the apex rises half as far as its control
+            y0 = 0.5 * side
+            ax.annotate("", xy=(x1, y0), xytext=(x0, y0),
+                        arrowprops={"arrowstyle": "-|>", "color": "0.25", "lw": 1.2,
+                                    "shrinkA": 0, "shrinkB": 0,
+                                    "connectionstyle": f"arc3,rad={rad}"})  # fmt: skip
+            label = _coupling_label(system, cons)
+            ax.text((x0 + x1) / 2, y0 + side * h, label, ha="center", va="center", fontsize=8,
+                    bbox={"boxstyle": "round,pad=0.25", "fc": "white", "ec": "0.7"})  # fmt: skip
+            lines = label.count("\n") + 1
+            top = max(top, y0 + h + 0.12 * lines + 0.2) if side > 0 else top
+            bottom = max(bottom, -(y0 - h) + 0.12 * lines + 0.2) if side < 0 else bottom
+        x_lo, x_hi = -1.3, xc[names[-1]] + 1.3
+        ax.set_xlim(x_lo, x_hi)
+        ax.set_ylim(-bottom, top)
+        ax.set_aspect("equal")
+        fig.set_size_inches(FIGSIZE[0], FIGSIZE[0] * (top + bottom) / (x_hi - x_lo) + 0.45)
+        fig.suptitle(title)
+    caption = (
+        f"the {len(names)} components ({', '.join(names)}) and their "
+        f"{len(system.connections)} connections: each arrow an output feeding an input, "
+        "with its unit"
+    )
+    return fig, caption
+
+
+def coupling_plot(sc, out: Path) -> tuple[str, str] | None:
+    """Write the scenario's coupling diagram (``coupling_figure``) as coupling.png into
+    ``out``; (file name, caption), None without connections."""
+    made = coupling_figure(sc.system, f"{sc.name}: the co-simulation's components and connections")
+    if made is None:
+        return None
+    fig, caption = made
+    mpl = matplotlib_api()
+    with mpl.style.context(STYLE):
+        fig.savefig(out / "coupling.png")
+    return "coupling.png", caption
+
+
 def _orbit_axis(ax, run):
     """A top axis in orbits beside the bottom one in hours."""
     if run is None:

@@ -378,15 +378,20 @@ def paper_html(cmp: dict | None) -> str:
     )
 
 
-def write_report(sc, res, summ, ver, images, out: Path) -> Path:
-    """Write report.html into out (the verdict, the summary, the plots, the provenance); return
-    its path."""
-    cons = "".join(f"<li><code>{_e(c)}</code></li>" for c in sc.system.connections)
-    imgs = "".join(
+def _figures(images) -> str:
+    return "".join(
         f'<figure><img src="{n}" alt="{_e(cap)}" width="800"><figcaption>{_e(cap)}'
         f"</figcaption></figure>"
         for n, cap in images
     )
+
+
+def write_report(sc, res, summ, ver, images, out: Path, coupling=None) -> Path:
+    """Write report.html into out (the verdict, the summary, the plots, the connections and
+    their diagram ``coupling``, a (file name, caption) pair or None, the provenance); return
+    its path."""
+    cons = "".join(f"<li><code>{_e(c)}</code></li>" for c in sc.system.connections)
+    imgs = _figures(images)
     err = (
         f'<p class="error"><b>The run stopped early:</b> {_e(res.error)}. '
         f"Results up to t = {res.time_s[-1]:.1f} s are kept.</p>"
@@ -407,7 +412,7 @@ def write_report(sc, res, summ, ver, images, out: Path) -> Path:
 {_e(sc.algorithm)}, {fmt(res.samples or len(res.time_s))} samples
 (results.csv; its header gives every column's unit).</p>
 <h2>Parameters</h2>{parameter_table(sc)}
-<h2>Connections</h2><ul>{cons or "<li>none</li>"}</ul>
+<h2>Connections</h2>{_figures([coupling] if coupling else [])}<ul>{cons or "<li>none</li>"}</ul>
 <h2>Provenance</h2>{provenance_table(summ.get("provenance", {}))}
 <h2>Scenario file</h2><pre>{_e(sc.text)}</pre>
 </body></html>

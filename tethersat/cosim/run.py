@@ -41,7 +41,7 @@ from ..model.reel import (
 )
 from ..model.schema import BY_NAME, DEFAULT_INTERNAL_STEP_S, MAX_TETHER_M, TETHER_OUTPUTS
 from .master import Master, describe, variables
-from .plots import scenario_plots
+from .plots import coupling_plot, scenario_plots
 from .report import write_report
 from .scenario import Scenario, tether_params
 
@@ -362,5 +362,5 @@ def run_scenario(
     if run is not None and run.params.segments > 1 and len(res.time_s) >= 2:
         twin = core_twin(sc, float(res.time_s[-1]))
     images = scenario_plots(sc, res, run, ver, out, twin)
-    write_report(sc, res, summ, ver, images, out)
+    write_report(sc, res, summ, ver, images, out, coupling_plot(sc, out))
     return summ

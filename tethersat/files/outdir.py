@@ -39,7 +39,8 @@ MANIFEST = ".tethersat-run.json"
 INCOMPLETE = "INCOMPLETE"
 OURS = (LOCK, MANIFEST, INCOMPLETE)
 # what a run may write: a foreign file of such a name is refused, never written over
-RESULT_NAMES = ("results.csv", "summary.json", "report.html", "sweep.csv", "sweep.json")
+RESULT_NAMES = ("results.csv", "summary.json", "report.html", "coupling.png", "sweep.csv",
+                "sweep.json")  # fmt: skip
 RESULT_PATTERNS = ("plot*_*.png", "sweep_*.png")
 # never an output folder: the root, and the system's own trees (anything under them)
 SYSTEM_TREES = ("/bin", "/boot", "/dev", "/etc", "/lib", "/lib32", "/lib64", "/proc", "/sbin",
