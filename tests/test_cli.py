@@ -35,6 +35,30 @@ def test_linear_json_has_the_documented_keys():
     )
 
 
+def test_linear_draws_a_massive_tethers_shape_and_modes_and_refuses_a_bad_plot(tmp_path):
+    """--plot FILE: the PNG and the same modes as --json; a paper tether, a name that is not
+    a PNG, a folder or a missing folder are refused by name before anything is computed."""
+    massive = ("linear", "--length-km", "100", "--mass-kg", "500", "--segments", "10",
+               "--tether-density-kg-m", "1.4e-3")  # fmt: skip
+    r = tethersat(*massive, "--plot", "shape.png", "--json", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "shape.png").read_bytes().startswith(b"\x89PNG")
+    assert r.stderr.strip() == "wrote shape.png" and json.loads(r.stdout)["modes"]
+    (tmp_path / "a_folder.png").mkdir()
+    for args, said in (
+        (("linear", "--length-km", "100", "--mass-kg", "500", "--plot", "p.png"),
+         "--plot p.png: draws a massive tether's nodes and string modes; give --segments in "
+         "[2, 200] with --tether-density-kg-m > 0, got --segments 1"),
+        ((*massive, "--plot", "p.pdf"), "--plot p.pdf: expected a .png file name"),
+        ((*massive, "--plot", "a_folder.png"), "--plot a_folder.png: is a folder, not a file"),
+        ((*massive, "--plot", "no/p.png"), "--plot no/p.png: no folder no to write it in"),
+    ):  # fmt: skip
+        r = tethersat(*args, cwd=tmp_path)
+        assert r.returncode == 2 and said in r.stderr and "Traceback" not in r.stderr, r.stderr
+        assert r.stdout == ""  # refused before the analysis
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["a_folder.png", "shape.png"]
+
+
 def test_linear_gives_the_floquet_answer_of_the_orbit_flown():
     base = ("linear", "--length-km", "100", "--mass-kg", "500", "--json")
     eq = json.loads(tethersat(*base).stdout)

@@ -23,6 +23,7 @@ from tethersat.cosim.plots import (
     decade_label,
     overlapping_texts,
     scenario_figures,
+    shape_modes_figure,
     sweep_figures,
 )
 from tethersat.cosim.run import run_scenario
@@ -447,3 +448,43 @@ def test_the_coupling_diagram_draws_each_component_and_every_connection_once():
     assert overlapping_texts(fig) == []
     lone = load(ROOT / "scenarios" / "fig3_circular.toml", build=False)
     assert coupling_figure(lone.system, "fig3") is None  # one FMU, nothing connected
+
+
+def test_the_shape_and_modes_figure_draws_the_kernels_shape_and_named_modes(us76):
+    """`tethersat linear --plot`'s figure for 10 segments of TiPS's tether without drag: the
+    bow is zero at both ends, the tension the shape's (falling from the orbiter down), pitch
+    and roll turn the whole tether (one sign, the subsatellite's +1), string mode r crosses
+    zero r - 1 times inside the tether, and every frequency is the mode's own."""
+    from tethersat.analysis.shape import basis_modes, modal_basis, static_shape
+
+    p = TSS2.with_(segments=10, tether_density_kg_m=1.4e-3)
+    shape = static_shape(p, us76)
+    basis = modal_basis(shape, us76)
+    fig, caption = shape_modes_figure(shape, basis, "TiPS")
+    bow, tension, in_plane, out_of_plane = fig.axes
+    b = bow.get_lines()[0].get_ydata()
+    assert (
+        b[0] == 0.0
+        and abs(b[-1]) < 1e-6
+        and np.abs(b).max() == pytest.approx(shape.max_deflection_m, rel=1e-9)
+    )
+    t = tension.get_lines()[0].get_ydata()
+    np.testing.assert_array_equal(t, shape.tension_N)
+    assert (np.diff(t) < 0).all()
+    freq = {m.kind: m.frequency_omega for m in basis_modes(p, basis)}
+    for ax, first, prefix in ((in_plane, "pitch", "string-inplane"),
+                              (out_of_plane, "roll", "string-outofplane")):  # fmt: skip
+        lines = {ln.get_label().split(":")[0]: ln for ln in ax.get_lines() if ":" in ln.get_label()}
+        assert list(lines) == [first] + [f"{prefix}-{r}" for r in (1, 2, 3)]
+        for kind, ln in lines.items():
+            y = ln.get_ydata()
+            assert y[0] == 0.0 and np.abs(y).max() == pytest.approx(1.0, rel=1e-12)  # the orbiter
+            assert ln.get_label() == f"{kind}: {freq[kind]:.3g} omega"
+            crossings = int(np.count_nonzero(np.diff(np.sign(y[1:-1]))))
+            rank = 0 if kind == first else int(kind.rsplit("-", 1)[1])
+            assert crossings == max(rank - 1, 0), (kind, y)
+            if kind == first:  # the whole tether turns
+                assert (np.diff(y) > 0).all() and y[-1] == pytest.approx(1.0, rel=1e-12)
+    assert freq["roll"] == pytest.approx(2.0, rel=1e-5)  # the roll at 2 omega for any density
+    assert "10 segments of 100 km, 1.4 kg/km, under 500 kg" in caption
+    assert overlapping_texts(fig) == []

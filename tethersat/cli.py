@@ -20,7 +20,7 @@ from .analysis import paper_figures
 from .analysis.figures import summary
 from .analysis.floquet import floquet
 from .analysis.reproduce import atmosphere_study, claims, density_study, fmt, markdown, ratio
-from .analysis.shape import static_shape, tether_modes
+from .analysis.shape import basis_modes, modal_basis, static_shape
 from .analysis.shooting import NoPeriodicSolution, WorkBound
 from .analysis.stability import linear_analysis
 from .cosim.archive import file_problem
@@ -196,12 +196,34 @@ AT_REST = (
 )
 
 
+def _check_plot_file(name: str, p: SystemParams) -> None:
+    """--plot FILE: a PNG file name in an existing folder, of a massive tether."""
+    path = Path(name)
+    if p.segments < 2:
+        raise ParameterError(
+            f"--plot {name}: draws a massive tether's nodes and string modes; give --segments "
+            f"in [2, {BY_NAME['segments'].max:g}] with --tether-density-kg-m > 0, got --segments "
+            f"{p.segments}",
+            name="--plot",
+        )
+    if path.suffix.lower() != ".png":
+        raise ParameterError(f"--plot {name}: expected a .png file name", name="--plot")
+    if path.is_dir():
+        raise ParameterError(f"--plot {name}: is a folder, not a file", name="--plot")
+    if not path.parent.is_dir():
+        raise ParameterError(f"--plot {name}: no folder {path.parent} to write it in",
+                             name="--plot")  # fmt: skip
+
+
 def cmd_linear(a) -> int:
     """`tethersat linear`: the equilibrium, the modes and the stability of one case; exit status."""
     atm = _atmosphere(a)
     p = _params(a)
+    if a.plot is not None:  # refused before anything is computed
+        _check_plot_file(a.plot, p)
     shape = static_shape(p, atm)
-    modes = tether_modes(shape, atm)
+    basis = modal_basis(shape, atm)
+    modes = basis_modes(shape.params, basis)
     rc = 0
     if p.paper_tether:
         la = linear_analysis(p, atm)
@@ -221,7 +243,17 @@ def cmd_linear(a) -> int:
     except WorkBound as exc:  # the eigenvalues stand; the run asked for did not finish
         res["floquet"] = {"error": str(exc), "not_computed": True}
         rc = 1
+    if a.plot is not None:
+        # deferred: matplotlib only where a figure is drawn
+        from .cosim.plots import STYLE, matplotlib_api, shape_modes_figure
+
+        title = f"{p.length_m / 1e3:g} km, {p.segments} segments: the static shape and the modes"
+        fig, _ = shape_modes_figure(shape, basis, title)
+        with matplotlib_api().style.context(STYLE):
+            fig.savefig(a.plot)
     if a.json:
+        if a.plot is not None:  # stdout is the JSON's
+            print(f"wrote {a.plot}", file=sys.stderr)
         print(json.dumps(res, indent=2))
         return rc
     eq = res["equilibrium"]
@@ -275,6 +307,8 @@ def cmd_linear(a) -> int:
         f"atmosphere {air['model']}: rho = {air['rho_kg_m3']:.4g} kg/m3, lambda = "
         f"{air['lambda_1_m']:.4g} 1/m at {air['altitude_m'] / 1e3:.3f} km"
     )
+    if a.plot is not None:
+        print(f"wrote {a.plot}")
     return rc
 
 
@@ -628,6 +662,8 @@ def cmd_sweep(a) -> int:
 EXAMPLES = {
     "linear": "tethersat linear --length-km 100 --mass-kg 500\n"
     "  tethersat linear --length-km 61 --mass-kg 500 --json\n"
+    "  tethersat linear --length-km 100 --mass-kg 500 --segments 20 --tether-density-kg-m "
+    "1.4e-3 --tether-diameter-m 2e-3 --plot shape.png\n"
     "  tethersat linear --length-km 100 --mass-kg 500 --inclination-deg 90\n"
     "  tethersat linear --length-km 100 --mass-kg 500 --atmosphere nrlmsis --f107 250 "
     "--f107a 250 --ap 50 --latitude-deg 45",
@@ -709,6 +745,13 @@ def parser() -> argparse.ArgumentParser:
     )
     _system_args(p, orbit=True)
     _atmosphere_args(p, place=True)
+    p.add_argument(
+        "--plot",
+        default=None,
+        metavar="FILE",
+        help="also draw a massive tether's static shape and its slowest modes (pitch, roll and "
+        "the first string modes in and out of the plane) into FILE, a PNG",
+    )
     p.set_defaults(func=cmd_linear)
     p = _sub(sub, "simulate", "one nonlinear run in-process", shared, "results", "json")
     _system_args(p, orbit=True)

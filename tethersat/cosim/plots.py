@@ -463,6 +463,82 @@ def shape_plot(fig, sc, res, twin) -> str | None:
     )
 
 
+STRING_MODES_DRAWN = 3  # the string modes drawn in each plane, beside pitch or roll
+
+
+def _mode_shape(shape, basis, kind: str) -> tuple[np.ndarray, float] | None:
+    """A named mode's motion across the tether at each node from the orbiter (0, fixed) down,
+    scaled so its largest swing is +1; and its frequency [omega]. None when there is no such
+    mode."""
+    from ..analysis.shape import direction, node_axes  # the shape's own directions
+
+    js = [j for j in basis.upper if basis.kinds[j] == kind]
+    if not js:
+        return None
+    j, n = js[0], shape.params.segments
+    pos = np.array([6 * k + c for k in range(n) for c in range(3)])
+    _, part = direction(node_axes(shape.nodes), basis.vectors[pos, j].reshape(n, 3))
+    # the state's order (the subsatellite first) to the chain's, the orbiter's zero on top
+    chain = np.concatenate([[0.0], part[1:], part[:1]])
+    big = chain[np.argmax(np.abs(chain))]
+    return (chain * np.conj(big) / abs(big) ** 2).real, abs(basis.eigenvalues[j].imag)
+
+
+def shape_modes_figure(shape, basis, title: str):
+    """A massive tether's static shape and its slowest modes (``tethersat linear --plot``):
+    its bow off the chord and its tension along it, then pitch and the first string modes in
+    the orbit plane and roll and the first ones across it, each node's motion across the
+    tether. Returns the figure (Agg, no pyplot) and its caption.
+
+    Args:
+        shape: tethersat.analysis.shape.Shape.
+        basis: its tethersat.analysis.shape.ModalBasis.
+        title: the figure's title.
+    """
+    p = shape.params
+    L = p.length_m
+    chord = shape.nodes[-1] / np.linalg.norm(shape.nodes[-1])
+    along_km = shape.nodes @ chord * L / 1e3
+    # in the orbit plane, off the chord: > 0 toward +y (against the orbital velocity)
+    bow_m = (shape.nodes[:, 1] * chord[0] - shape.nodes[:, 0] * chord[1]) * L
+    mpl = matplotlib_api()
+    with mpl.style.context(STYLE):
+        fig = mpl.figure(figsize=(FIGSIZE[0], 6.5))
+        (ax_bow, ax_t), (ax_in, ax_out) = fig.subplots(2, 2, sharex=True)
+        ax_bow.plot(along_km, bow_m, "o-", ms=2.5, color="C0")
+        ax_bow.axhline(0.0, color="0.5", lw=0.8, ls="--", label="the chord")
+        ax_bow.set_ylabel("off the chord, in plane [m]")
+        ax_bow.legend(loc="best", fontsize="small")
+        mid_km = (along_km[1:] + along_km[:-1]) / 2
+        ax_t.plot(mid_km, shape.tension_N, "o-", ms=2.5, color="C1")
+        ax_t.set_ylabel("tension [N]")
+        shown = []
+        for ax, first, prefix in ((ax_in, "pitch", "string-inplane"),
+                                  (ax_out, "roll", "string-outofplane")):  # fmt: skip
+            kinds = [first] + [f"{prefix}-{r}" for r in range(1, STRING_MODES_DRAWN + 1)]
+            for k, kind in enumerate(kinds):
+                made = _mode_shape(shape, basis, kind)
+                if made is None:
+                    continue
+                motion, f = made
+                ax.plot(along_km, motion, "o-", ms=2, color=f"C{k}", label=f"{kind}: {f:.3g} omega")
+                shown.append(kind)
+            ax.axhline(0.0, color="0.6", lw=0.6)
+            ax.legend(loc="best", fontsize="small")
+            ax.set_xlabel("along the chord, from the orbiter [km]")
+        ax_in.set_ylabel("in-plane motion across the tether [-]")
+        ax_out.set_ylabel("motion out of the plane [-]")
+        fig.suptitle(title)
+    caption = (
+        f"the static shape of {p.segments} segments of {L / 1e3:g} km, "
+        f"{p.tether_density_kg_m * 1e3:g} kg/km"
+        + (f", {p.tether_diameter_m * 1e3:g} mm" if p.tether_diameter_m else "")
+        + f", under {p.mass_kg:g} kg (largest bow {shape.max_deflection_m:.4g} m), and its "
+        f"modes {', '.join(shown)}: each node's motion across the tether, the largest +1"
+    )
+    return fig, caption
+
+
 def mpl_colours(n: int) -> list:
     """n colours along viridis, early to late."""
     from matplotlib import colormaps  # deferred: reports only
