@@ -94,6 +94,17 @@ def docs_page(name: str) -> str:
     return expand((root / "docs" / name).read_text())
 
 
+def docs_figures():
+    """tools/docs_figures.py, the one command that makes the site's images."""
+    root = Path(__file__).resolve().parents[1]
+    sys.path.insert(0, str(root / "tools"))
+    try:
+        import docs_figures as module
+    finally:
+        sys.path.pop(0)
+    return module
+
+
 @pytest.fixture(scope="session")
 def us76():
     return default_us76()

@@ -176,6 +176,7 @@ SITE_PAGES = [
     "fmus/index.html",
     "receiving/index.html",
     "sweeps/index.html",
+    "model/index.html",
     "api/params/index.html",
     "api/analysis/index.html",
     "api/cosim/index.html",
@@ -201,13 +202,17 @@ def test_the_documentation_site_builds_strictly_and_renders_whole(tmp_path):
     for name in SITE_PAGES:
         got = render(site / name, tmp_path / (name.replace("/", "_") + ".png"), SITE_CHECK)
         assert got["problems"] == [], name
+        md = ROOT / "docs" / f"{name.removesuffix('index.html').rstrip('/') or 'index'}.md"
+        shows = md.read_text().count("](figures/") if md.is_file() else 0  # not a notebook
+        assert got["images"] >= shows, (name, got)  # every guide's picture loaded
     # the pages with the widest commands and the paper's figures, at a wide and a narrow window
     for name in ("reproduction/index.html", "deployment/index.html"):
         for width in (1300, 800):
             got = render(site / name, None, SITE_CHECK, width)
             assert got["problems"] == [], (name, width, got["problems"])
-        if name.startswith("reproduction"):
-            assert got["images"] >= 8  # Figs. 2-9, each loaded (naturalWidth > 0)
+        # Figs. 2-9; the deployment's and the two retrievals' plots; each loaded
+        # (naturalWidth > 0)
+        assert got["images"] >= (8 if name.startswith("reproduction") else 3)
     api = (site / "api" / "params" / "index.html").read_text()
     assert "mass_kg" in api and "Pi_s" in api and "_Groups" not in api  # no private name
     # no builtin type's docstring as an attribute's (Run.lam read "Convert a string or number

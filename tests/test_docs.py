@@ -11,7 +11,7 @@ from pathlib import Path
 
 import nbformat
 import pytest
-from conftest import docs_page
+from conftest import docs_figures, docs_page
 from nbclient import NotebookClient
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -139,30 +139,52 @@ def test_the_parameter_table_of_the_reference_is_the_schema():
 
 
 def test_every_image_the_docs_show_exists_is_small_and_is_current_for_its_sources():
-    """The images in docs/ are made by one command, never by hand: each one a page links is
-    there, a PNG under 150 KB whose bytes are the ones `tethersat reproduce --figures` wrote
-    (its hash in figures.json), and figures.json names the sources they were drawn from as
-    they are now. The verdicts the page prints are figures.json's."""
+    """The images in docs/ are made by one command, never by hand (tools/docs_figures.py):
+    each one a page shows is there, with alt text and a caption below it, a PNG under 150 KB
+    whose bytes are the ones the command wrote (its hash in its folder's figures.json), and
+    each figures.json names the sources its images were drawn from as they are now. Every
+    image is shown; a guide's picture on the page the command table names, which shows the
+    commands that made it. The verdicts the reproduction page prints are figures.json's."""
     import hashlib
+    import json
+
+    from test_docs_commands import commands
 
     from tethersat.analysis import paper_figures
 
-    folder = ROOT / "docs" / "figures"
-    manifest = __import__("json").loads((folder / paper_figures.MANIFEST).read_text())
-    assert manifest["inputs_sha256"] == paper_figures.inputs_sha256(), (
-        "docs/figures is stale: run tethersat reproduce --markdown docs/reproduction.md "
-        "--figures docs/figures"
-    )
-    linked = set()
+    made = docs_figures()
+    rerun = f"is stale: run {made.MADE_BY}"
+    paper, guides = ROOT / "docs" / "figures", made.GUIDES
+    manifests = {
+        folder: (json.loads((folder / paper_figures.MANIFEST).read_text()), now)
+        for folder, now in ((paper, paper_figures.inputs_sha256()), (guides, made.guides_sha256()))
+    }
+    for folder, (manifest, now) in manifests.items():
+        assert manifest["inputs_sha256"] == now, f"{folder.relative_to(ROOT)} {rerun}"
+    shown: dict[Path, Path] = {}
     for page in sorted((ROOT / "docs").rglob("*.md")):
-        for target in re.findall(r"!\[[^\]]+\]\(([^)]+)\)", page.read_text()):
+        text = page.read_text()
+        for m in re.finditer(r"!\[([^\]]*)\]\(([^)]+)\)", text):
+            alt, target = m.groups()
             path = (page.parent / target).resolve()
-            linked.add(path)
+            shown[path] = page
+            assert alt.strip(), f"{page.name}: {target} has no alt text"
+            assert text[m.end() :].startswith("\n\n*"), f"{page.name}: {target} has no caption"
             assert path.is_file(), f"{page.name} links {target}, which is not there"
             data = path.read_bytes()
             assert data.startswith(b"\x89PNG") and len(data) < paper_figures.MAX_PNG_BYTES
+            manifest = manifests[path.parent][0]
             assert hashlib.sha256(data).hexdigest() == manifest["files"][path.name], target
-    assert {folder / f for f in manifest["files"]} <= linked  # every figure is shown
+    for folder, (manifest, _) in manifests.items():
+        assert {folder / f for f in manifest["files"]} <= set(shown)  # every image is shown
+    on_disk = {p.resolve() for p in (ROOT / "docs").rglob("*.png")}
+    assert on_disk == set(shown), "an image no page shows, or one the command did not make"
+    table = [{**f.__dict__, "commands": list(f.commands)} for f in made.FIGURES]
+    assert manifests[guides][0]["figures"] == table, f"docs/figures/guides {rerun}"
+    for f in made.FIGURES:  # on its page, which shows the commands that made it
+        page = shown[guides / f.file]
+        assert page.name == f.page
+        assert set(f.commands) <= set(commands(page.read_text())), (f.file, f.commands)
     page = (ROOT / "docs" / "reproduction.md").read_text()
-    for f in paper_figures.read(folder):
+    for f in paper_figures.read(paper):
         assert f"### Fig. {f.number}" in page and f.verdict in page and f.caption in page

@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import docs_figures
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
@@ -65,10 +66,35 @@ def test_every_command_on_the_page_runs_as_written(page, reader_folder, reeled_r
             r = reeled_runs[c]
             assert r.returncode == 0, f"{page.name}: {c}\n{r.stderr[-2000:]}"
             continue
-        args = shlex.split(c)
-        r = subprocess.run(
-            [sys.executable, "-m", "tethersat", *args[1:]],
-            capture_output=True, text=True, cwd=reader_folder, timeout=300,
-        )  # fmt: skip
+        r = run(c, reader_folder)
         assert r.returncode == 0, f"{page.name}: {c}\n{r.stderr[-2000:]}"
         assert "Traceback" not in r.stderr
+
+
+def run(command: str, folder: Path) -> subprocess.CompletedProcess:
+    """A page's command as the reader types it, in the reader's folder."""
+    return subprocess.run(
+        [sys.executable, "-m", "tethersat", *shlex.split(command)[1:]],
+        capture_output=True, text=True, cwd=folder, timeout=300,
+    )  # fmt: skip
+
+
+def test_each_guides_picture_is_the_file_its_pages_commands_write(reader_folder):
+    """The guides' pictures (tools/docs_figures.py's table): the commands their pages show,
+    run above in the reader's folder, write the file each picture is made from, a PNG of the
+    picture's size (its pixels are the run's, re-encoded; tests/test_docs.py checks that the
+    picture is current for its sources). A command the test above did not run here (this test
+    alone) is run now."""
+    from PIL import Image
+
+    made = docs_figures()
+    for f in made.FIGURES:
+        out = reader_folder / f.output
+        if not out.is_file():
+            for c in f.commands:
+                r = run(c, reader_folder)
+                assert r.returncode == 0, f"{c}\n{r.stderr[-2000:]}"
+        assert out.is_file(), f"{' && '.join(f.commands)} wrote no {f.output}"
+        with Image.open(out) as ran, Image.open(made.GUIDES / f.file) as shown:
+            assert ran.size == shown.size, (f.file, ran.size, shown.size)
+            assert ran.format == shown.format == "PNG"

@@ -135,18 +135,27 @@ def _made(number: str, verdict: str) -> PaperFigure:
     return PaperFigure(number, f"fig{number}.png", caption, statement, verdict, alt)
 
 
-def inputs_sha256() -> str:
-    """The SHA-256 of every source the figures are made of (the core's model, integration and
-    analysis, its constants and limits): any change to them makes the images stale."""
-    root = Path(__file__).resolve().parents[1]
-    files = [f for d in SOURCE_DIRS for f in sorted((root / d).rglob("*")) if f.is_file()]
-    files += [root / f for f in SOURCE_FILES]
+def sources_sha256(root: Path, paths) -> str:
+    """The SHA-256 of the files under ``root`` at ``paths`` (files, or folders taken whole but
+    for their __pycache__), each with its path relative to ``root``: what a set of images is
+    drawn from, written beside them so that a test can tell whether they are current."""
+    root = Path(root)
+    files = []
+    for rel in paths:
+        f = root / rel
+        files += sorted(g for g in f.rglob("*") if g.is_file()) if f.is_dir() else [f]
     h = hashlib.sha256()
     for f in files:
         if "__pycache__" in f.parts:
             continue
         h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes())
     return h.hexdigest()
+
+
+def inputs_sha256() -> str:
+    """The SHA-256 of every source the figures are made of (the core's model, integration and
+    analysis, its constants and limits): any change to them makes the images stale."""
+    return sources_sha256(Path(__file__).resolve().parents[1], SOURCE_DIRS + SOURCE_FILES)
 
 
 def _figure(width_in: float, height_in: float, panels: int):
@@ -157,19 +166,25 @@ def _figure(width_in: float, height_in: float, panels: int):
     return fig, [fig.add_subplot(1, panels, k + 1) for k in range(panels)]
 
 
-def _png(fig, dpi: int) -> bytes:
-    """The figure as a PNG of 64 colours (a phase plane's antialiased spiral is 200 KB in
-    full colour, 60 KB so): no date or software in it, so the same run gives the same bytes."""
+def small_png(data: bytes) -> bytes:
+    """A PNG as one of 64 colours (a phase plane's antialiased spiral is 200 KB in full
+    colour, 60 KB so), without the text chunks (software, date): the same pixels give the
+    same bytes. The documentation's images are all written by it."""
     # deferred: Pillow, matplotlib's own dependency, only where figures are drawn
     from PIL import Image
 
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None})
-    img = Image.open(io.BytesIO(buf.getvalue())).convert("RGB")
+    img = Image.open(io.BytesIO(data)).convert("RGB")
     small = img.quantize(colors=64, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
     out = io.BytesIO()
     small.save(out, format="PNG", optimize=True)
     return out.getvalue()
+
+
+def _png(fig, dpi: int) -> bytes:
+    """The figure as ``small_png``'s PNG at ``dpi``."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None})
+    return small_png(buf.getvalue())
 
 
 def _spectrum_axes(ax, t, signal, marks, xmax: float, label: str) -> None:
