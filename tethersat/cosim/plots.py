@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from ..analysis.figures import peaks_of, spectrum
+from ..analysis.shape import direction, node_axes
 from ..constants import PAPER_CRITICAL_LENGTH_M, PAPER_CRITICAL_MASS_KG
 from ..files.record import split_key
 from ..integrate.outputs import node_positions_m, pitch_rate
@@ -470,8 +471,6 @@ def _mode_shape(shape, basis, kind: str) -> tuple[np.ndarray, float] | None:
     """A named mode's motion across the tether at each node from the orbiter (0, fixed) down,
     scaled so its largest swing is +1; and its frequency [omega]. None when there is no such
     mode."""
-    from ..analysis.shape import direction, node_axes  # the shape's own directions
-
     js = [j for j in basis.upper if basis.kinds[j] == kind]
     if not js:
         return None
