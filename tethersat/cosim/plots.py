@@ -523,7 +523,10 @@ def shape_modes_figure(shape, basis, title: str):
                 ax.plot(along_km, motion, "o-", ms=2, color=f"C{k}", label=f"{kind}: {f:.3g} omega")
                 shown.append(kind)
             ax.axhline(0.0, color="0.6", lw=0.6)
-            ax.legend(loc="best", fontsize="small")
+            # above the curves (each within +-1), where none runs
+            ax.set_ylim(-1.15, 2.3)
+            ax.set_yticks([-1.0, -0.5, 0.0, 0.5, 1.0])
+            ax.legend(loc="upper center", fontsize="x-small")
             ax.set_xlabel("along the chord, from the orbiter [km]")
         ax_in.set_ylabel("in-plane motion across the tether [-]")
         ax_out.set_ylabel("motion out of the plane [-]")
