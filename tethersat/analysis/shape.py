@@ -364,6 +364,30 @@ def modal_basis(shape: Shape, atmosphere) -> ModalBasis:
     return ModalBasis(sig, vec, tuple(kinds), tuple(upper))
 
 
+def mode_shape(shape: Shape, basis: ModalBasis, kind: str) -> tuple[np.ndarray, float] | None:
+    """A named mode's motion in its own direction (across the tether in the plane, out of it,
+    or along it) at each node from the orbiter down, scaled so that its largest swing is +1.
+
+    Args:
+        shape: the static shape.
+        basis: its modal basis (``modal_basis``).
+        kind: the mode's kind (``TetherMode.kind``: "pitch", "string-outofplane-2", ...).
+
+    Returns:
+        tuple: (N + 1,) the motion [-], the orbiter's 0 first and the subsatellite's last, and
+        the mode's frequency [-] (units of omega); None when the basis has no such mode.
+    """
+    js = [j for j in basis.upper if basis.kinds[j] == kind]
+    if not js:
+        return None
+    j, n = js[0], shape.params.segments
+    _, part = direction(node_axes(shape.nodes), basis.vectors[_positions(n), j].reshape(n, 3))
+    # the state's order (the subsatellite first) to the chain's, the orbiter fixed on top
+    chain = np.concatenate([[0.0], part[1:], part[:1]])
+    big = chain[np.argmax(np.abs(chain))]
+    return (chain * np.conj(big) / abs(big) ** 2).real, abs(basis.eigenvalues[j].imag)
+
+
 def tether_modes(shape: Shape, atmosphere) -> list[TetherMode]:
     """The modes of the N-node tether about its shape: 3 N pairs, slowest first by kind.
 

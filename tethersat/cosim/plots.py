@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from ..analysis.figures import peaks_of, spectrum
-from ..analysis.shape import direction, node_axes
+from ..analysis.shape import mode_shape
 from ..constants import PAPER_CRITICAL_LENGTH_M, PAPER_CRITICAL_MASS_KG
 from ..files.record import split_key
 from ..integrate.outputs import node_positions_m, pitch_rate
@@ -253,12 +253,15 @@ def coupling_figure(system, title: str):
         top = bottom = 0.5
         for (a, b), cons in pairs.items():
             d = (xc[b] - xc[a]) / COUPLING_SPACING  # > 0: left to right, drawn above
-            side = 1.0 if d > 0 else -1.0
-            # adjacent boxes: from the inner halves of their tops; farther ones from nearer
-            # their middles, so that no two arrows leave from one point
-            inset = max(-0.6, 0.6 - 0.6 * (abs(d) - 1.0))
+            if a == b:  # a component feeding itself: a loop under its box
+                side, inset, h = -1.0, -0.5, 0.55
+            else:
+                side = 1.0 if d > 0 else -1.0
+                # adjacent boxes: from the inner halves of their tops; farther ones from
+                # nearer their middles, so that no two arrows leave from one point
+                inset = max(-0.6, 0.6 - 0.6 * (abs(d) - 1.0))
+                h = 0.55 + 0.75 * (abs(d) - 1.0)  # the arc's rise above the box [data]
             x0, x1 = xc[a] + side * inset, xc[b] - side * inset
-            h = 0.55 + 0.75 * (abs(d) - 1.0)  # the arc's rise above the box [data]
             rad = -2.0 * h / abs(x1 - x0)  # arc3: the apex rises half as far as its control
             y0 = 0.5 * side
             ax.annotate("", xy=(x1, y0), xytext=(x0, y0),
@@ -467,22 +470,6 @@ def shape_plot(fig, sc, res, twin) -> str | None:
 STRING_MODES_DRAWN = 3  # the string modes drawn in each plane, beside pitch or roll
 
 
-def _mode_shape(shape, basis, kind: str) -> tuple[np.ndarray, float] | None:
-    """A named mode's motion across the tether at each node from the orbiter (0, fixed) down,
-    scaled so its largest swing is +1; and its frequency [omega]. None when there is no such
-    mode."""
-    js = [j for j in basis.upper if basis.kinds[j] == kind]
-    if not js:
-        return None
-    j, n = js[0], shape.params.segments
-    pos = np.array([6 * k + c for k in range(n) for c in range(3)])
-    _, part = direction(node_axes(shape.nodes), basis.vectors[pos, j].reshape(n, 3))
-    # the state's order (the subsatellite first) to the chain's, the orbiter's zero on top
-    chain = np.concatenate([[0.0], part[1:], part[:1]])
-    big = chain[np.argmax(np.abs(chain))]
-    return (chain * np.conj(big) / abs(big) ** 2).real, abs(basis.eigenvalues[j].imag)
-
-
 def shape_modes_figure(shape, basis, title: str):
     """A massive tether's static shape and its slowest modes (``tethersat linear --plot``):
     its bow off the chord and its tension along it, then pitch and the first string modes in
@@ -516,7 +503,7 @@ def shape_modes_figure(shape, basis, title: str):
                                   (ax_out, "roll", "string-outofplane")):  # fmt: skip
             kinds = [first] + [f"{prefix}-{r}" for r in range(1, STRING_MODES_DRAWN + 1)]
             for k, kind in enumerate(kinds):
-                made = _mode_shape(shape, basis, kind)
+                made = mode_shape(shape, basis, kind)
                 if made is None:
                     continue
                 motion, f = made
