@@ -448,6 +448,16 @@ def test_the_coupling_diagram_draws_each_component_and_every_connection_once():
     assert overlapping_texts(fig) == []
     lone = load(ROOT / "scenarios" / "fig3_circular.toml", build=False)
     assert coupling_figure(lone.system, "fig3") is None  # one FMU, nothing connected
+    # a component feeding itself: a loop under its own box
+    from tethersat.cosim.master import Connection, System
+
+    looped = Connection("tether", "altitude", "tether", "rho")
+    fig, _ = coupling_figure(System(sc.system.components, [looped]), "loop")
+    ((arrow,), (label,)) = ([a for a in fig.axes[0].texts if hasattr(a, "arrow_patch")],
+                            [t for t in fig.axes[0].texts if "\u2192" in t.get_text()])  # fmt: skip
+    assert label.get_text() == "altitude \u2192 rho [m]" and label.get_position()[1] < 0.0
+    assert arrow.xy[0] < x["tether"] < arrow.xyann[0] and arrow.xy[1] == -0.5
+    assert overlapping_texts(fig) == []
 
 
 def test_the_shape_and_modes_figure_draws_the_kernels_shape_and_named_modes(us76):
