@@ -57,6 +57,10 @@ def test_linear_draws_a_massive_tethers_shape_and_modes_and_refuses_a_bad_plot(t
         assert r.returncode == 2 and said in r.stderr and "Traceback" not in r.stderr, r.stderr
         assert r.stdout == ""  # refused before the analysis
     assert sorted(f.name for f in tmp_path.iterdir()) == ["a_folder.png", "shape.png"]
+    # a file that cannot be written: the analysis printed first, then the error by name
+    r = tethersat(*massive, "--plot", "/proc/tethersat-shape.png", cwd=tmp_path)
+    assert r.returncode == 2 and "largest growth rate" in r.stdout and "Traceback" not in r.stderr
+    assert "--plot /proc/tethersat-shape.png: cannot write it: " in r.stderr, r.stderr
 
 
 def test_linear_gives_the_floquet_answer_of_the_orbit_flown():

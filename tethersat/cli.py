@@ -215,6 +215,26 @@ def _check_plot_file(name: str, p: SystemParams) -> None:
                              name="--plot")  # fmt: skip
 
 
+def _plot_shape(name: str | None, shape, basis, say) -> None:
+    """--plot FILE: the shape and the modes drawn into FILE, after the analysis is printed (a
+    file that cannot be written loses nothing of it)."""
+    if name is None:
+        return
+    # deferred: matplotlib only where a figure is drawn
+    from .cosim.plots import STYLE, matplotlib_api, shape_modes_figure
+
+    p = shape.params
+    title = f"{p.length_m / 1e3:g} km, {p.segments} segments: the static shape and the modes"
+    fig, _ = shape_modes_figure(shape, basis, title)
+    try:
+        with matplotlib_api().style.context(STYLE):
+            fig.savefig(name)
+    except OSError as exc:
+        raise ParameterError(f"--plot {name}: cannot write it: {exc.strerror or exc}",
+                             name="--plot") from exc  # fmt: skip
+    print(f"wrote {name}", file=say)
+
+
 def cmd_linear(a) -> int:
     """`tethersat linear`: the equilibrium, the modes and the stability of one case; exit status."""
     atm = _atmosphere(a)
@@ -243,18 +263,9 @@ def cmd_linear(a) -> int:
     except WorkBound as exc:  # the eigenvalues stand; the run asked for did not finish
         res["floquet"] = {"error": str(exc), "not_computed": True}
         rc = 1
-    if a.plot is not None:
-        # deferred: matplotlib only where a figure is drawn
-        from .cosim.plots import STYLE, matplotlib_api, shape_modes_figure
-
-        title = f"{p.length_m / 1e3:g} km, {p.segments} segments: the static shape and the modes"
-        fig, _ = shape_modes_figure(shape, basis, title)
-        with matplotlib_api().style.context(STYLE):
-            fig.savefig(a.plot)
     if a.json:
-        if a.plot is not None:  # stdout is the JSON's
-            print(f"wrote {a.plot}", file=sys.stderr)
-        print(json.dumps(res, indent=2))
+        print(json.dumps(res, indent=2), flush=True)
+        _plot_shape(a.plot, shape, basis, sys.stderr)  # stdout is the JSON's
         return rc
     eq = res["equilibrium"]
     print(
@@ -307,8 +318,7 @@ def cmd_linear(a) -> int:
         f"atmosphere {air['model']}: rho = {air['rho_kg_m3']:.4g} kg/m3, lambda = "
         f"{air['lambda_1_m']:.4g} 1/m at {air['altitude_m'] / 1e3:.3f} km"
     )
-    if a.plot is not None:
-        print(f"wrote {a.plot}")
+    _plot_shape(a.plot, shape, basis, sys.stdout)
     return rc
 
 
