@@ -223,9 +223,7 @@ def _plot_shape(name: str | None, shape, basis, say) -> None:
     # deferred: matplotlib only where a figure is drawn
     from .cosim.plots import STYLE, matplotlib_api, shape_modes_figure
 
-    p = shape.params
-    title = f"{p.length_m / 1e3:g} km, {p.segments} segments: the static shape and the modes"
-    fig, _ = shape_modes_figure(shape, basis, title)
+    fig, _ = shape_modes_figure(shape, basis)
     try:
         with matplotlib_api().style.context(STYLE):
             fig.savefig(name)

@@ -470,7 +470,7 @@ def shape_plot(fig, sc, res, twin) -> str | None:
 STRING_MODES_DRAWN = 3  # the string modes drawn in each plane, beside pitch or roll
 
 
-def shape_modes_figure(shape, basis, title: str):
+def shape_modes_figure(shape, basis, title: str | None = None):
     """A massive tether's static shape and its slowest modes (``tethersat linear --plot``):
     its bow off the chord and its tension along it, then pitch and the first string modes in
     the orbit plane and roll and the first ones across it, each node's motion across the
@@ -479,9 +479,11 @@ def shape_modes_figure(shape, basis, title: str):
     Args:
         shape: tethersat.analysis.shape.Shape.
         basis: its tethersat.analysis.shape.ModalBasis.
-        title: the figure's title.
+        title: the figure's title (by default the length and the number of segments).
     """
     p = shape.params
+    if title is None:
+        title = f"{p.length_m / 1e3:g} km, {p.segments} segments: the static shape and the modes"
     L = p.length_m
     chord = shape.nodes[-1] / np.linalg.norm(shape.nodes[-1])
     along_km = shape.nodes @ chord * L / 1e3
