@@ -1,3 +1,4 @@
+import shlex
 import subprocess
 import sys
 from pathlib import Path
@@ -51,13 +52,16 @@ def sc_fmus(sc_build_dir):
 @pytest.fixture(scope="session")
 def reader_folder(build_dir, tmp_path_factory):
     """One working folder as a reader's clone is: the repository's scenarios and sweeps, and
-    the FMUs built for this test session as build/."""
-    root = Path(__file__).resolve().parents[1]
-    d = tmp_path_factory.mktemp("reader")
-    for name in ("scenarios", "sweeps"):
-        (d / name).symlink_to(root / name)
-    (d / "build").symlink_to(build_dir)
-    return d
+    the FMUs built for this test session as build/ (tools/docs_figures.py's folder)."""
+    return docs_figures().reader_folder(tmp_path_factory.mktemp("reader"), build_dir)
+
+
+def reader_run(command: str, folder: Path, timeout: float = 300) -> subprocess.CompletedProcess:
+    """A documented `tethersat ...` command as a reader types it, in ``folder``."""
+    return subprocess.run(
+        [sys.executable, "-m", "tethersat", *shlex.split(command)[1:]],
+        capture_output=True, text=True, cwd=folder, timeout=timeout,
+    )  # fmt: skip
 
 
 REELED = ("deployment", "retrieval", "retrieval_uncontrolled")
@@ -71,10 +75,7 @@ def reeled_runs(reader_folder):
     runs = {}
     for name in REELED:
         command = f"tethersat run scenarios/{name}.toml"
-        runs[command] = subprocess.run(
-            [sys.executable, "-m", "tethersat", *command.split()[1:]],
-            capture_output=True, text=True, cwd=reader_folder, timeout=600,
-        )  # fmt: skip
+        runs[command] = reader_run(command, reader_folder, timeout=600)
     return runs
 
 

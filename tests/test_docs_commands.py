@@ -4,13 +4,10 @@ with or without a "$ " prompt) and from inline code; synopsis lines with placeho
 ([--opt N], FILE, DIR, ...) are forms, not commands, and are left out."""
 
 import re
-import shlex
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
-from conftest import docs_figures
+from conftest import docs_figures, reader_run
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
@@ -66,17 +63,9 @@ def test_every_command_on_the_page_runs_as_written(page, reader_folder, reeled_r
             r = reeled_runs[c]
             assert r.returncode == 0, f"{page.name}: {c}\n{r.stderr[-2000:]}"
             continue
-        r = run(c, reader_folder)
+        r = reader_run(c, reader_folder)
         assert r.returncode == 0, f"{page.name}: {c}\n{r.stderr[-2000:]}"
         assert "Traceback" not in r.stderr
-
-
-def run(command: str, folder: Path) -> subprocess.CompletedProcess:
-    """A page's command as the reader types it, in the reader's folder."""
-    return subprocess.run(
-        [sys.executable, "-m", "tethersat", *shlex.split(command)[1:]],
-        capture_output=True, text=True, cwd=folder, timeout=300,
-    )  # fmt: skip
 
 
 def test_each_guides_picture_is_the_file_its_pages_commands_write(reader_folder):
@@ -92,7 +81,7 @@ def test_each_guides_picture_is_the_file_its_pages_commands_write(reader_folder)
         out = reader_folder / f.output
         if not out.is_file():
             for c in f.commands:
-                r = run(c, reader_folder)
+                r = reader_run(c, reader_folder)
                 assert r.returncode == 0, f"{c}\n{r.stderr[-2000:]}"
         assert out.is_file(), f"{' && '.join(f.commands)} wrote no {f.output}"
         with Image.open(out) as ran, Image.open(made.GUIDES / f.file) as shown:

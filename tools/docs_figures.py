@@ -116,11 +116,16 @@ def guides_sha256() -> str:
     return sources_sha256(ROOT, SOURCES + tuple(named))
 
 
-def reader_folder(where: Path) -> Path:
-    """A folder as a reader's clone is: the repository's scenarios and sweeps, its build/."""
-    for name in ("scenarios", "sweeps", "build"):
-        (ROOT / name).mkdir(exist_ok=True)
+def reader_folder(where: Path, build: Path | None = None) -> Path:
+    """A folder as a reader's clone is: the repository's scenarios and sweeps, and as build/
+    ``build`` (by default the repository's build/, where a run builds the FMUs it needs);
+    tests/conftest.py's reader_folder is this one with the test session's FMUs."""
+    for name in ("scenarios", "sweeps"):
         (where / name).symlink_to(ROOT / name)
+    if build is None:
+        build = ROOT / "build"
+        build.mkdir(exist_ok=True)
+    (where / "build").symlink_to(build)
     return where
 
 
