@@ -898,7 +898,8 @@ def sweep_figures(sweep, records: list[dict]):
                         ms=3,
                         label=label or None,
                     )
-                marked = m == "critical_length_m" and (_paper_axes(sweep) or "")[1:] == (x,)
+                paper = _paper_axes(sweep)
+                marked = m == "critical_length_m" and paper is not None and x == paper[1]
                 if marked:
                     ax.plot(PAPER_CRITICAL_MASS_KG * ix.factor, PAPER_CRITICAL_LENGTH_M * mf,
                             "k*", ms=12, ls="none", label=PAPER_MARK)  # fmt: skip
